@@ -1,0 +1,11 @@
+"""buoyland: vision-based automatic landing of a quadrotor on a floating platform.
+
+The one flow (see ``docs/architecture.md``): plant -> sensors -> estimators -> mission ->
+controller -> control allocation -> plant, stepped for a batch of vehicles at once.
+"""
+
+__version__ = "0.1.0"
+
+from .sim.api import simulate  # noqa: E402
+
+__all__ = ["simulate", "__version__"]

@@ -1,0 +1,48 @@
+"""Typed, validated parameter sets; TOML in and out."""
+
+from .io import dumps, from_dict, load_config, save_config, to_dict, with_overrides
+from .schema import (
+    UNCERTAINTY_FIELDS,
+    Actuator,
+    Atmosphere,
+    Config,
+    ConfigError,
+    ControlLimits,
+    Controller,
+    Environment,
+    LinearGains,
+    Platform,
+    Sensors,
+    SensorSpec,
+    Simulation,
+    Uncertainty,
+    Vehicle,
+    Wave,
+    Wind,
+)
+
+__all__ = [
+    "UNCERTAINTY_FIELDS",
+    "Actuator",
+    "Atmosphere",
+    "Config",
+    "ConfigError",
+    "ControlLimits",
+    "Controller",
+    "Environment",
+    "LinearGains",
+    "Platform",
+    "Sensors",
+    "SensorSpec",
+    "Simulation",
+    "Uncertainty",
+    "Vehicle",
+    "Wave",
+    "Wind",
+    "dumps",
+    "from_dict",
+    "load_config",
+    "save_config",
+    "to_dict",
+    "with_overrides",
+]

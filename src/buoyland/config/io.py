@@ -1,0 +1,171 @@
+"""TOML in and out, with validation at the boundary.
+
+Every problem is reported as a :class:`~buoyland.config.schema.ConfigError` that names the
+dotted field (``vehicle.mass``) and the rule it broke: an unknown key, a wrong type, or an
+impossible value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+import tomli_w
+
+from .schema import Config, ConfigError
+
+__all__ = ["from_dict", "to_dict", "load_config", "save_config", "dumps", "with_overrides"]
+
+T = TypeVar("T")
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(tp: Any, value: Any, path: str) -> Any:
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(path, f"must be a table, got {type(value).__name__}")
+        return from_dict(tp, value, path + ".")  # type: ignore[arg-type]
+    if origin is tuple:
+        (item_tp, _ellipsis) = typing.get_args(tp)
+        if not isinstance(value, list | tuple):
+            raise ConfigError(path, f"must be an array, got {type(value).__name__}")
+        return tuple(_convert(item_tp, v, f"{path}[{i}]") for i, v in enumerate(value))
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(path, f"must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(path, f"must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(path, f"must be a number, got {value!r}")
+        if not math.isfinite(float(value)):
+            raise ConfigError(path, f"must be a finite number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(path, f"must be a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported field type {_type_name(tp)} at {path}")  # pragma: no cover
+
+
+def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
+    """Build the dataclass ``cls`` from a plain dict, checking keys, types and rules.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass of :mod:`buoyland.config.schema`.
+    data : dict
+        Nested plain values, as read from TOML. Missing keys take their defaults.
+    prefix : str
+        Dotted path of ``data`` inside the whole config, used in error messages.
+
+    Returns
+    -------
+    object
+        A validated instance of ``cls``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first offending field and its rule.
+    """
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    for key in data:
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            raise ConfigError(f"{prefix}{key}", f"unknown key (known keys here: {known})")
+    kwargs = {}
+    for name, value in data.items():
+        path = f"{prefix}{name}"
+        converted = _convert(hints[name], value, path)
+        rule = fields[name].metadata.get("rule")
+        if rule is not None:
+            rule.check(path, float(converted))
+        kwargs[name] = converted
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:  # a rule checked in __post_init__ without the prefix
+        raise ConfigError(prefix + exc.field, exc.message) from None
+
+
+def to_dict(obj: Any) -> dict[str, Any]:
+    """The plain nested dict of a config dataclass (TOML-ready)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = to_dict(value)
+        elif isinstance(value, tuple):
+            out[f.name] = [to_dict(v) for v in value]
+        else:
+            out[f.name] = value
+    return out
+
+
+def dumps(cfg: Config) -> str:
+    """The TOML text of a config."""
+    return tomli_w.dumps(to_dict(cfg))
+
+
+def load_config(path: str | Path | None) -> Config:
+    """Read a TOML config file; ``None`` gives the defaults.
+
+    Raises
+    ------
+    ConfigError
+        For an unreadable file, invalid TOML, or any field that breaks its rule. The field
+        path starts with the file name.
+    """
+    if path is None:
+        return Config()
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(str(p), f"cannot read config file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(p), f"not valid TOML ({exc})") from None
+    try:
+        return from_dict(Config, data)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc.field}", exc.message) from None
+
+
+def save_config(cfg: Config, path: str | Path) -> None:
+    """Write a config as TOML."""
+    Path(path).write_text(dumps(cfg), encoding="utf-8")
+
+
+def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
+    """A copy of ``cfg`` with dotted-path overrides, validated like a file.
+
+    >>> with_overrides(Config(), {"uncertainty.mass": 1.25}).uncertainty.mass
+    1.25
+    """
+    data = to_dict(cfg)
+    for dotted, value in overrides.items():
+        node = data
+        parts = dotted.split(".")
+        for part in parts[:-1]:
+            if part not in node or not isinstance(node[part], dict):
+                raise ConfigError(dotted, "unknown section")
+            node = node[part]
+        if parts[-1] not in node:
+            raise ConfigError(dotted, "unknown key")
+        node[parts[-1]] = value
+    return from_dict(Config, data)

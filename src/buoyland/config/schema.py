@@ -1,0 +1,314 @@
+"""Typed parameter sets with the defaults of the reference (``PARAMETERS.md``).
+
+Every number the physics needs lives here, as a field of a frozen dataclass with its unit
+and the rule it must obey. The core reads these objects only; validation happens once, at
+the boundary (:mod:`buoyland.config.io`), and constructing a dataclass directly also checks
+its rules in ``__post_init__``.
+
+Values and their sources:
+
+* :class:`Vehicle` -- Table A-1.
+* :class:`Actuator` -- Table A-2 as read in ``PARAMETERS.md``; ``efficiency`` and
+  ``reduction_ratio`` lost their values in the extraction and are *inferred* (0.9 and 4, the
+  model the thesis inherits from Bouabdallah 2007); ``omega_max`` is not in the reference.
+* :class:`Atmosphere` -- Eq. 3-51..3-53.
+* :class:`Wind` -- Eq. 3-54.
+* :class:`Platform` -- Eq. 3-55.
+* :class:`Uncertainty` -- Section 3-11, Eq. 3-56..3-60.
+* :class:`LinearGains` -- Table E-1, gains from Eq. 7-101.
+* :class:`Sensors` -- Appendix A-1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "Rule",
+    "ConfigError",
+    "Vehicle",
+    "Actuator",
+    "Atmosphere",
+    "Wind",
+    "Wave",
+    "Platform",
+    "Environment",
+    "Uncertainty",
+    "LinearGains",
+    "ControlLimits",
+    "Controller",
+    "SensorSpec",
+    "Sensors",
+    "Simulation",
+    "Config",
+    "UNCERTAINTY_FIELDS",
+]
+
+
+class ConfigError(ValueError):
+    """A parameter broke its rule. ``field`` is the dotted path, e.g. ``vehicle.mass``."""
+
+    def __init__(self, field_path: str, message: str) -> None:
+        self.field = field_path
+        self.message = message
+        super().__init__(f"{field_path}: {message}")
+
+
+@dataclass(frozen=True)
+class Rule:
+    """The admissible range of a number. ``gt``/``lt`` are exclusive, ``ge``/``le`` inclusive."""
+
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+
+    def check(self, path: str, value: float) -> None:
+        if not math.isfinite(value):
+            raise ConfigError(path, f"must be a finite number, got {value!r}")
+        if self.gt is not None and not value > self.gt:
+            raise ConfigError(path, f"must be > {self.gt:g}, got {value:g}")
+        if self.ge is not None and not value >= self.ge:
+            raise ConfigError(path, f"must be >= {self.ge:g}, got {value:g}")
+        if self.lt is not None and not value < self.lt:
+            raise ConfigError(path, f"must be < {self.lt:g}, got {value:g}")
+        if self.le is not None and not value <= self.le:
+            raise ConfigError(path, f"must be <= {self.le:g}, got {value:g}")
+
+    def describe(self) -> str:
+        parts = []
+        for sym, val in ((">", self.gt), (">=", self.ge), ("<", self.lt), ("<=", self.le)):
+            if val is not None:
+                parts.append(f"{sym} {val:g}")
+        return ", ".join(parts) or "any finite value"
+
+
+POSITIVE = Rule(gt=0.0)
+NONNEG = Rule(ge=0.0)
+
+
+def num(default: float, unit: str, doc: str, rule: Rule = POSITIVE) -> Any:
+    """A numeric field with its unit, description and admissible range."""
+    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
+
+
+def _check_numbers(obj: Any, prefix: str = "") -> None:
+    for f in dataclasses.fields(obj):
+        rule = f.metadata.get("rule")
+        if rule is not None:
+            rule.check(prefix + f.name, float(getattr(obj, f.name)))
+
+
+class _Checked:
+    """Mixin: frozen dataclasses that validate their own numeric fields."""
+
+    def __post_init__(self) -> None:
+        _check_numbers(self, getattr(self, "_prefix", ""))
+
+
+@dataclass(frozen=True)
+class Vehicle(_Checked):
+    """Quadrotor airframe and rotors (Table A-1). Rotor layout: see :mod:`buoyland.plant.rotors`."""
+
+    mass: float = num(0.5, "kg", "mass m")
+    ixx: float = num(0.0050, "kg m^2", "moment of inertia about body x")
+    iyy: float = num(0.0050, "kg m^2", "moment of inertia about body y")
+    izz: float = num(0.0095, "kg m^2", "moment of inertia about body z")
+    rotor_inertia: float = num(6e-7, "kg m^2", "inertia J_r of one rotor (Eq. 3-30)")
+    drag_coefficient: float = num(0.5, "-", "structural drag coefficient C_D (Eq. 3-29)", NONNEG)
+    drag_area: float = num(0.0025, "m^2", "structural drag area A_D (Eq. 3-29)", NONNEG)
+    thrust_coefficient: float = num(0.08, "-", "rotor thrust coefficient C_T (Eq. 3-20)")
+    moment_coefficient: float = num(0.02, "-", "rotor drag-moment coefficient C_MQ (Eq. 3-24)")
+    rotor_radius: float = num(0.1, "m", "propeller radius R")
+    arm_length: float = num(0.15, "m", "distance l from the centre of mass to each rotor")
+    gear_height: float = num(
+        0.05, "m", "height of the centre of mass above the underside (not in the reference)"
+    )
+    rotor_plane_height: float = num(
+        0.0, "m", "height of the rotor plane above the centre of mass", Rule()
+    )
+
+
+@dataclass(frozen=True)
+class Actuator(_Checked):
+    """DC motor model, Eq. 3-39/3-40, values of Table A-2 as read in PARAMETERS.md."""
+
+    time_constant: float = num(0.12, "s", "motor time constant tau (Eq. 3-40)")
+    torque_constant: float = num(7.2e-4, "N m/A", "motor torque constant k_m")
+    resistance: float = num(0.1, "Ohm", "motor internal resistance R_m")
+    total_inertia: float = num(6e-7, "kg m^2", "total rotor inertia J_t seen by the motor")
+    efficiency: float = num(0.9, "-", "motor efficiency eta (inferred, see docs)", Rule(gt=0, le=1))
+    reduction_ratio: float = num(4.0, "-", "reduction ratio r (inferred, see docs)")
+    omega_max: float = num(
+        300.0, "rad/s", "rotor speed at full input; sets the input saturation via Eq. 7-111"
+    )
+
+
+@dataclass(frozen=True)
+class Atmosphere(_Checked):
+    """International Standard Atmosphere, Eq. 3-51..3-53."""
+
+    rho0: float = num(1.225, "kg/m^3", "ISA sea-level density at the ISA temperature")
+    isa_temperature: float = num(288.15, "K", "ISA sea-level temperature T0")
+    lapse_rate: float = num(-0.0065, "K/m", "tropospheric lapse rate lambda_trop", Rule(lt=0))
+    gas_constant: float = num(287.05, "J/(kg K)", "specific gas constant of air R")
+    g0: float = num(9.80665, "m/s^2", "gravity at mean sea level")
+    earth_radius: float = num(6367434.0, "m", "mean Earth radius R_e (Eq. 3-53)")
+    msl_temperature_c: float = num(
+        15.0, "degC", "actual MSL temperature (sampled in Monte-Carlo)", Rule(gt=-80, lt=60)
+    )
+
+
+@dataclass(frozen=True)
+class Wind(_Checked):
+    """Power-law wind profile over open sea, Eq. 3-54. No turbulence (as the reference)."""
+
+    speed_ref: float = num(0.0, "m/s", "wind speed at the reference height", NONNEG)
+    height_ref: float = num(100.0, "m", "reference height h_wind,ref")
+    exponent: float = num(0.10, "-", "power-law exponent P (0.10 over open sea)", NONNEG)
+    direction_deg: float = num(
+        0.0, "deg", "direction the wind blows FROM, clockwise from North", Rule(ge=-360, le=360)
+    )
+    min_height: float = num(0.1, "m", "heights below this use the speed at this height")
+
+
+@dataclass(frozen=True)
+class Wave(_Checked):
+    """One heave component A cos(2 pi t / T + phase) of Eq. 3-55."""
+
+    amplitude: float = num(0.0, "m", "heave amplitude A_i", NONNEG)
+    period: float = num(10.0, "s", "heave period T_i")
+    phase_deg: float = num(0.0, "deg", "phase phi_i", Rule(ge=-360, le=360))
+
+
+@dataclass(frozen=True)
+class Platform(_Checked):
+    """Anchored floating platform: heave only (Eq. 3-55), no horizontal motion, no tilt."""
+
+    north: float = num(0.0, "m", "platform centre, North coordinate", Rule())
+    east: float = num(0.0, "m", "platform centre, East coordinate", Rule())
+    deck_height: float = num(0.0, "m", "mean deck height above MSL", Rule())
+    radius: float = num(1.0, "m", "deck radius; outside it the vehicle is over the sea")
+    waves: tuple[Wave, ...] = ()
+
+
+@dataclass(frozen=True)
+class Environment(_Checked):
+    """Atmosphere, wind and the platform."""
+
+    atmosphere: Atmosphere = field(default_factory=Atmosphere)
+    wind: Wind = field(default_factory=Wind)
+    platform: Platform = field(default_factory=Platform)
+
+
+UNCERTAINTY_FIELDS = ("mass", "inertia", "motor_torque_constant", "motor_time_constant", "gyro")
+
+
+@dataclass(frozen=True)
+class Uncertainty(_Checked):
+    """Multiplicative model uncertainties epsilon (Section 3-11). 1 means no uncertainty.
+
+    They change the *plant* only; every controller keeps the nominal model.
+    """
+
+    mass: float = num(1.0, "-", "m = m0 eps (Eq. 3-56)")
+    inertia: float = num(1.0, "-", "J = J0 eps (Eq. 3-57)")
+    motor_torque_constant: float = num(1.0, "-", "k_m = k_m0 eps (Eq. 3-58)")
+    motor_time_constant: float = num(1.0, "-", "tau = tau0 eps (Eq. 3-59)")
+    gyro: float = num(1.0, "-", "M_ge = M_ge0 eps (Eq. 3-60)")
+
+
+@dataclass(frozen=True)
+class LinearGains(_Checked):
+    """Closed-loop time constants of Table E-1; the gains follow from Eq. 7-101.
+
+    Integral gains (Eq. 7-97..7-100) are zero in the reference; they are kept as parameters.
+    """
+
+    tau_p: float = num(0.05, "s", "roll-rate loop time constant")
+    tau_q: float = num(0.05, "s", "pitch-rate loop time constant")
+    tau_r: float = num(0.5, "s", "yaw-rate loop time constant")
+    tau_phi: float = num(0.2, "s", "roll loop time constant")
+    tau_theta: float = num(0.2, "s", "pitch loop time constant")
+    tau_psi: float = num(4.0, "s", "yaw loop time constant")
+    tau_u: float = num(0.5, "s", "forward-velocity loop time constant")
+    tau_v: float = num(0.5, "s", "lateral-velocity loop time constant")
+    tau_w: float = num(0.2, "s", "vertical-velocity loop time constant")
+    tau_x: float = num(1.0, "s", "North-position loop time constant")
+    tau_y: float = num(1.0, "s", "East-position loop time constant")
+    tau_z: float = num(1.0, "s", "vertical-position loop time constant")
+    ki_rate: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the rate loops", NONNEG)
+    ki_attitude: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the attitude loops", NONNEG)
+    ki_velocity: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the velocity loops", NONNEG)
+    ki_position: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the position loops", NONNEG)
+
+
+@dataclass(frozen=True)
+class ControlLimits(_Checked):
+    """Command limits (not in the reference; they keep large set-point steps physical)."""
+
+    max_horizontal_speed: float = num(3.0, "m/s", "bound on the commanded horizontal speed")
+    max_vertical_speed: float = num(2.0, "m/s", "bound on the commanded vertical speed")
+    max_tilt_deg: float = num(25.0, "deg", "bound on commanded roll and pitch", Rule(gt=0, lt=80))
+    max_integrator: float = num(1.0, "-", "bound on each integrator state (anti-windup)")
+
+
+@dataclass(frozen=True)
+class Controller(_Checked):
+    """Controller design: gains (shared by all controllers, Table E-1) and limits."""
+
+    gains: LinearGains = field(default_factory=LinearGains)
+    limits: ControlLimits = field(default_factory=ControlLimits)
+    tilt_compensation: bool = True
+
+
+@dataclass(frozen=True)
+class SensorSpec(_Checked):
+    """Constant bias and white-noise standard deviation of one sensor, and its rate."""
+
+    bias: float = num(0.0, "SI", "constant bias", Rule())
+    noise_std: float = num(0.0, "SI", "white-noise standard deviation", NONNEG)
+    rate_hz: float = num(100.0, "Hz", "output rate")
+
+
+def _spec(bias: float, noise: float, rate: float) -> Any:
+    return field(default_factory=lambda: SensorSpec(bias=bias, noise_std=noise, rate_hz=rate))
+
+
+@dataclass(frozen=True)
+class Sensors(_Checked):
+    """Sensor errors of Appendix A-1, in SI units (deg/s and deg converted to rad)."""
+
+    accelerometer: SensorSpec = _spec(0.01, 0.025, 100.0)
+    gyroscope: SensorSpec = _spec(math.radians(0.001), math.radians(0.5), 100.0)
+    magnetometer: SensorSpec = _spec(0.0, math.radians(0.1), 100.0)
+    barometer: SensorSpec = _spec(0.0, 0.01, 100.0)
+    camera: SensorSpec = _spec(0.0, 0.0, 10.0)
+    camera_delay: float = num(0.1, "s", "camera measurement delay", NONNEG)
+    camera_fov_x_deg: float = num(60.0, "deg", "camera field of view about body x", Rule(gt=0, lt=180))
+    camera_fov_y_deg: float = num(80.0, "deg", "camera field of view about body y", Rule(gt=0, lt=180))
+
+
+@dataclass(frozen=True)
+class Simulation(_Checked):
+    """Rates and steps of the closed loop."""
+
+    control_rate_hz: float = num(100.0, "Hz", "controller and estimator rate")
+    plant_substeps: int = num(2, "-", "RK4 plant steps per control step", Rule(ge=1, le=1000))
+    max_time: float = num(120.0, "s", "hard stop of one run")
+
+
+@dataclass(frozen=True)
+class Config(_Checked):
+    """The whole parameter set of one run."""
+
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    actuator: Actuator = field(default_factory=Actuator)
+    environment: Environment = field(default_factory=Environment)
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    controller: Controller = field(default_factory=Controller)
+    sensors: Sensors = field(default_factory=Sensors)
+    simulation: Simulation = field(default_factory=Simulation)

@@ -1,0 +1,310 @@
+"""Quadrotor-at-sea dynamics (chapter 3) and the batched fixed-step integrator.
+
+The derivative gathers Eq. 3-36 (rigid body in body axes, Euler kinematics Eq. 3-7, position
+via T^BN of Eq. 3-4) with:
+
+* per-rotor thrust F = b Omega^2, b = C_T rho A R^2 at the local density (Eq. 3-20), times the
+  ground-effect ratio Eq. 3-28 at the rotor-plane height above the surface beneath;
+* rotor drag moments d Omega^2, d = C_MQ rho A R^3 (Eq. 3-24), which make the yaw moment;
+* structural drag Eq. 3-29/3-37 on the velocity relative to the air (wind Eq. 3-54);
+* rotor gyro moments Eq. 3-38 (times the gyro uncertainty, Eq. 3-60);
+* motor dynamics Eq. 3-39 for each rotor with the input saturated to [0, u_max];
+* ISA density Eq. 3-51 and gravity Eq. 3-53 at the current height.
+
+:func:`step_batch` advances every vehicle of a batch by one control step with ``nsub`` RK4
+steps; it finds the touchdown instant within a step by bisection on the RK4 step length, so
+the touchdown state is the integrated state at that instant, not at a step boundary.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .environment import density_at, gravity, platform_height_p, wind_ned
+from .layout import (
+    NX,
+    P_ARM,
+    P_CDAD,
+    P_CMQ,
+    P_CT,
+    P_ETA_R3_JT,
+    P_G0,
+    P_GEAR,
+    P_GYRO,
+    P_IXX,
+    P_IYY,
+    P_IZZ,
+    P_JR,
+    P_KM,
+    P_MASS,
+    P_PLAT_E,
+    P_PLAT_N,
+    P_PLAT_R,
+    P_R,
+    P_RE,
+    P_ROTOR_H,
+    P_TAU,
+    P_UMAX,
+)
+from .rotors import ROTOR_X, ROTOR_Y, SPIN, ground_effect_ratio
+
+__all__ = [
+    "FLYING",
+    "LANDED",
+    "SEA",
+    "FLIPPED",
+    "DIVERGED",
+    "STATUS_NAMES",
+    "derivative",
+    "rk4",
+    "clearance",
+    "step_batch",
+    "specific_force",
+]
+
+FLYING, LANDED, SEA, FLIPPED, DIVERGED = 0, 1, 2, 3, 4
+STATUS_NAMES = ("flying", "landed", "sea", "flipped", "diverged")
+#: attitude beyond which a vehicle is recorded as flipped (the Euler model is singular at 90 deg)
+FLIP_LIMIT = math.radians(85.0)
+
+
+@njit(cache=True)
+def surface_below(t: float, north: float, east: float, p: np.ndarray) -> tuple[float, bool]:
+    """Height above MSL of the surface under (north, east): the deck, or the sea at MSL."""
+    dn = north - p[P_PLAT_N]
+    de = east - p[P_PLAT_E]
+    if dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]:
+        return platform_height_p(t, p), True
+    return 0.0, False
+
+
+@njit(cache=True)
+def clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
+    """Height (m) of the vehicle's underside above the surface beneath, and whether that
+    surface is the deck. The underside is the body point ``gear_height`` below the centre of
+    mass along body z."""
+    hs, over_deck = surface_below(t, x[0], x[1], p)
+    h_under = -x[2] - p[P_GEAR] * math.cos(x[6]) * math.cos(x[7])
+    return h_under - hs, over_deck
+
+
+@njit(cache=True)
+def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray) -> None:
+    """Write dx/dt of the 16-element plant state into ``xd`` (Eq. 3-36 with 3-37..3-39)."""
+    phi, theta, psi = x[6], x[7], x[8]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    u, v, w = x[3], x[4], x[5]
+    pr, qr, rr = x[9], x[10], x[11]
+
+    h = -x[2]
+    rho = density_at(h, p)
+    g = gravity(h, p[P_G0], p[P_RE])
+    radius = p[P_R]
+    area_r2 = math.pi * radius**4  # A R^2
+    b = p[P_CT] * rho * area_r2  # Eq. 3-20
+    d = p[P_CMQ] * rho * area_r2 * radius  # Eq. 3-24
+    hs, _ = surface_below(t, x[0], x[1], p)
+    ge = ground_effect_ratio(h + p[P_ROTOR_H] * ct * cf - hs, radius)  # Eq. 3-28
+
+    tau = p[P_TAU]
+    km = p[P_KM]
+    load = d / p[P_ETA_R3_JT]
+    arm = p[P_ARM]
+    umax = p[P_UMAX]
+    fz = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    om_r = 0.0
+    om_r_dot = 0.0
+    for i in range(4):
+        om = x[12 + i]
+        ui = min(max(u_m[i], 0.0), umax)
+        omd = -om / tau - load * om * om + ui / (km * tau)  # Eq. 3-39
+        xd[12 + i] = omd
+        thrust = b * om * om * ge
+        fz += thrust
+        mx -= ROTOR_Y[i] * arm * thrust
+        my += ROTOR_X[i] * arm * thrust
+        mz -= SPIN[i] * d * om * om
+        om_r -= SPIN[i] * om  # Eq. 3-31 in buoyland's numbering
+        om_r_dot -= SPIN[i] * omd
+    jr = p[P_GYRO] * p[P_JR]  # Eq. 3-60
+    mx += jr * qr * om_r  # Eq. 3-38
+    my -= jr * pr * om_r
+    mz += jr * om_r_dot
+
+    # velocity relative to the air, in body axes (wind is horizontal)
+    wn, we = wind_ned(h, p)
+    ur = u - (cp * ct * wn + sp * ct * we)
+    vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
+    wr = w - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
+    kd = 0.5 * p[P_CDAD] * rho  # Eq. 3-37
+    m = p[P_MASS]
+    xd[3] = rr * v - qr * w - g * st - kd * ur * abs(ur) / m
+    xd[4] = pr * w - rr * u + g * ct * sf - kd * vr * abs(vr) / m
+    xd[5] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / m
+
+    xd[0] = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+    xd[1] = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+    xd[2] = -st * u + ct * sf * v + ct * cf * w
+
+    xd[6] = pr + st / ct * (qr * sf + rr * cf)  # Eq. 3-7
+    xd[7] = qr * cf - rr * sf
+    xd[8] = (qr * sf + rr * cf) / ct
+
+    ixx, iyy, izz = p[P_IXX], p[P_IYY], p[P_IZZ]
+    xd[9] = ((iyy - izz) * qr * rr + mx) / ixx
+    xd[10] = ((izz - ixx) * rr * pr + my) / iyy
+    xd[11] = ((ixx - iyy) * pr * qr + mz) / izz
+
+
+@njit(cache=True)
+def specific_force(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float) -> np.ndarray:
+    """Specific force (m/s^2, body axes) that an ideal accelerometer at the centre of mass
+    reads: the non-gravitational force over the mass, from the same model as
+    :func:`derivative`."""
+    xd = np.empty(NX)
+    derivative(x, u_m, p, t, xd)
+    g = gravity(-x[2], p[P_G0], p[P_RE])
+    cf, sf = math.cos(x[6]), math.sin(x[6])
+    ct, st = math.cos(x[7]), math.sin(x[7])
+    u, v, w = x[3], x[4], x[5]
+    pr, qr, rr = x[9], x[10], x[11]
+    out = np.empty(3)
+    out[0] = xd[3] - (rr * v - qr * w) + g * st
+    out[1] = xd[4] - (pr * w - rr * u) - g * ct * sf
+    out[2] = xd[5] - (qr * u - pr * v) - g * ct * cf
+    return out
+
+
+@njit(cache=True)
+def rk4(
+    x: np.ndarray,
+    u_m: np.ndarray,
+    p: np.ndarray,
+    t: float,
+    h: float,
+    work: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """One classical Runge-Kutta step of length ``h`` from ``x`` into ``out``.
+
+    ``work`` is a ``(5, NX)`` scratch array (k1..k4 and the stage state).
+    """
+    k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
+    derivative(x, u_m, p, t, k1)
+    for j in range(NX):
+        xs[j] = x[j] + 0.5 * h * k1[j]
+    derivative(xs, u_m, p, t + 0.5 * h, k2)
+    for j in range(NX):
+        xs[j] = x[j] + 0.5 * h * k2[j]
+    derivative(xs, u_m, p, t + 0.5 * h, k3)
+    for j in range(NX):
+        xs[j] = x[j] + h * k3[j]
+    derivative(xs, u_m, p, t + h, k4)
+    for j in range(NX):
+        out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(cache=True)
+def _finite(x: np.ndarray) -> bool:
+    for j in range(x.shape[0]):
+        if not math.isfinite(x[j]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def step_one(
+    x: np.ndarray,
+    u_m: np.ndarray,
+    p: np.ndarray,
+    t0: float,
+    dt: float,
+    nsub: int,
+    work: np.ndarray,
+    event_x: np.ndarray,
+) -> tuple[int, float]:
+    """Advance one vehicle by ``dt`` in ``nsub`` RK4 steps; returns (status, event time).
+
+    On touchdown (the underside reaches the surface) the crossing inside the RK4 step is
+    found by bisection on the step length (to ~1e-12 of the step); ``x`` and ``event_x``
+    then hold the state at that instant.
+    """
+    h = dt / nsub
+    t = t0
+    xn = work[5]
+    for _s in range(nsub):
+        rk4(x, u_m, p, t, h, work, xn)
+        if not _finite(xn):
+            return DIVERGED, t
+        c1, over_deck = clearance(xn, t + h, p)
+        if c1 <= 0.0:
+            lo, hi = 0.0, 1.0
+            for _it in range(42):
+                mid = 0.5 * (lo + hi)
+                rk4(x, u_m, p, t, h * mid, work, xn)
+                cm, _ = clearance(xn, t + h * mid, p)
+                if cm > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            rk4(x, u_m, p, t, h * hi, work, xn)
+            _, over_deck = clearance(xn, t + h * hi, p)
+            x[:] = xn
+            event_x[:] = xn
+            return (LANDED if over_deck else SEA), t + h * hi
+        x[:] = xn
+        t += h
+        if abs(x[6]) > FLIP_LIMIT or abs(x[7]) > FLIP_LIMIT:
+            event_x[:] = x
+            return FLIPPED, t
+    return FLYING, t
+
+
+@njit(parallel=True, cache=True)
+def step_batch(
+    x: np.ndarray,
+    u_m: np.ndarray,
+    params: np.ndarray,
+    t0: float,
+    dt: float,
+    nsub: int,
+    status: np.ndarray,
+    event_t: np.ndarray,
+    event_x: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """Advance every flying vehicle of the batch by one control step ``dt``.
+
+    Parameters
+    ----------
+    x : (N, NX) array
+        Plant states, updated in place.
+    u_m : (N, 4) array
+        Motor inputs, held constant over the step (zero-order hold).
+    params : (N, NP) array
+        True plant parameters (:func:`buoyland.plant.layout.pack_plant_params`).
+    t0, dt : float
+        Time at the start of the step and its length (s).
+    nsub : int
+        RK4 steps per control step.
+    status, event_t, event_x : arrays
+        Per-vehicle outcome code, time of the event (touchdown, flip, divergence) and the
+        state at that instant; vehicles whose status is not FLYING are left untouched.
+    work : (N, 6, NX) array
+        Scratch space.
+    """
+    for n in prange(x.shape[0]):
+        if status[n] != FLYING:
+            continue
+        code, te = step_one(x[n], u_m[n], params[n], t0, dt, nsub, work[n], event_x[n])
+        if code != FLYING:
+            status[n] = code
+            event_t[n] = te

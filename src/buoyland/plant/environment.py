@@ -1,0 +1,127 @@
+"""The environment at sea: ISA atmosphere, gravity, power-law wind, heaving platform.
+
+Heights ``h`` are metres above mean sea level (``h = -z`` in NED). All functions are numba
+kernels, callable from Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .layout import (
+    MAX_WAVES,
+    P_G0,
+    P_LAPSE,
+    P_PLAT_H,
+    P_RGAS,
+    P_RHO0,
+    P_TISA,
+    P_TMSL,
+    P_WAVES,
+    P_WIND_DIR,
+    P_WIND_H,
+    P_WIND_HMIN,
+    P_WIND_P,
+    P_WIND_V,
+)
+
+__all__ = [
+    "isa_density",
+    "gravity",
+    "wind_ned",
+    "platform_height",
+    "platform_rate",
+    "density_at",
+    "platform_height_p",
+    "platform_rate_p",
+]
+
+
+@njit(cache=True)
+def isa_density(
+    h: float, t_msl: float, rho0: float, t_isa: float, lapse: float, r_gas: float, g0: float
+) -> float:
+    """Eq. 3-51: air density (kg/m^3) at height ``h`` (m) for an MSL temperature ``t_msl`` (K).
+
+    The reference fixes rho0 = 1.225 kg/m^3 at T0 = 288.15 K. With another MSL temperature
+    (sampled in Monte-Carlo) the MSL density follows the ideal-gas law at the standard MSL
+    pressure, rho_msl = rho0 T0 / T_msl, and Eq. 3-51 is applied with T_msl as T0.
+    """
+    rho_msl = rho0 * t_isa / t_msl
+    return rho_msl * (1.0 + lapse * h / t_msl) ** (-g0 / (r_gas * lapse) - 1.0)
+
+
+@njit(cache=True)
+def gravity(h: float, g0: float, earth_radius: float) -> float:
+    """Eq. 3-53: magnitude of gravity (m/s^2) at height ``h`` (m)."""
+    k = earth_radius / (earth_radius + h)
+    return g0 * k * k
+
+
+@njit(cache=True)
+def wind_ned(h: float, p: np.ndarray) -> tuple[float, float]:
+    """Eq. 3-54: the (North, East) air velocity (m/s) at height ``h`` for parameter row ``p``.
+
+    ``P_WIND_DIR`` is the meteorological direction the wind blows *from*, clockwise from
+    North; heights below ``P_WIND_HMIN`` use the speed there (the law goes to zero at h=0).
+    """
+    v_ref = p[P_WIND_V]
+    if v_ref == 0.0:
+        return 0.0, 0.0
+    hh = max(h, p[P_WIND_HMIN])
+    speed = v_ref * (hh / p[P_WIND_H]) ** p[P_WIND_P]
+    return -speed * math.cos(p[P_WIND_DIR]), -speed * math.sin(p[P_WIND_DIR])
+
+
+@njit(cache=True)
+def platform_height_p(t: float, p: np.ndarray) -> float:
+    """Eq. 3-55: deck height above MSL (m) at time ``t``, sum of the parameter row's waves."""
+    h = p[P_PLAT_H]
+    for k in range(MAX_WAVES):
+        a = p[P_WAVES + 3 * k]
+        if a != 0.0:
+            h += a * math.cos(p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2])
+    return h
+
+
+@njit(cache=True)
+def platform_rate_p(t: float, p: np.ndarray) -> float:
+    """Time derivative of Eq. 3-55 (m/s, positive up)."""
+    v = 0.0
+    for k in range(MAX_WAVES):
+        a = p[P_WAVES + 3 * k]
+        if a != 0.0:
+            w = p[P_WAVES + 3 * k + 1]
+            v -= a * w * math.sin(w * t + p[P_WAVES + 3 * k + 2])
+    return v
+
+
+@njit(cache=True)
+def density_at(h: float, p: np.ndarray) -> float:
+    """Eq. 3-51 for parameter row ``p``."""
+    return isa_density(h, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
+
+
+def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
+    """Vectorised Eq. 3-55: deck height (m) at times ``t`` for each parameter row.
+
+    ``params`` is ``(N, NP)``; the result has shape ``(N,)`` for scalar ``t`` or
+    ``(len(t), N)`` for an array of times.
+    """
+    t_arr = np.asarray(t, dtype=float)
+    waves = params[:, P_WAVES:].reshape(params.shape[0], MAX_WAVES, 3)
+    amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
+    tt = t_arr[..., None, None]
+    return params[:, P_PLAT_H] + np.sum(amp * np.cos(omega * tt + phase), axis=-1)
+
+
+def platform_rate(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
+    """Vectorised time derivative of Eq. 3-55 (m/s, positive up)."""
+    t_arr = np.asarray(t, dtype=float)
+    waves = params[:, P_WAVES:].reshape(params.shape[0], MAX_WAVES, 3)
+    amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
+    tt = t_arr[..., None, None]
+    return -np.sum(amp * omega * np.sin(omega * tt + phase), axis=-1)

@@ -1,0 +1,131 @@
+"""Array layouts of the batched plant: the state vector and the per-vehicle parameter row.
+
+The engine steps ``N`` vehicles at once. Their states live in one ``(N, NX)`` array and their
+(true, uncertain) parameters in one ``(N, NP)`` array, so the compiled kernels read plain
+floats and never touch Python objects. The index names below are the only place the layout
+is written down; everything else uses them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import Config
+
+__all__ = [
+    "NX",
+    "X_POS",
+    "X_VEL",
+    "X_EUL",
+    "X_RATE",
+    "X_OMEGA",
+    "STATE_NAMES",
+    "MAX_WAVES",
+    "NP",
+    "pack_plant_params",
+    "hover_state",
+]
+
+# --- state: NED position, body velocity, Euler angles 3-2-1, body rates, rotor speeds -------
+X_POS = 0  # x, y, z (NED, m)
+X_VEL = 3  # u, v, w (body, m/s)
+X_EUL = 6  # phi, theta, psi (rad)
+X_RATE = 9  # p, q, r (body, rad/s)
+X_OMEGA = 12  # Omega_1..4 (rad/s), rotor order of buoyland.plant.rotors
+NX = 16
+STATE_NAMES = (
+    "x", "y", "z", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r",
+    "omega1", "omega2", "omega3", "omega4",
+)  # fmt: skip
+
+# --- parameters --------------------------------------------------------------------------
+MAX_WAVES = 8
+(
+    P_MASS, P_IXX, P_IYY, P_IZZ, P_JR, P_CDAD, P_CT, P_CMQ, P_R, P_ARM, P_GEAR, P_ROTOR_H,
+    P_TAU, P_KM, P_ETA_R3_JT, P_UMAX, P_GYRO,
+    P_RHO0, P_TISA, P_LAPSE, P_RGAS, P_G0, P_RE, P_TMSL,
+    P_WIND_V, P_WIND_H, P_WIND_P, P_WIND_DIR, P_WIND_HMIN,
+    P_PLAT_N, P_PLAT_E, P_PLAT_H, P_PLAT_R,
+    P_WAVES,
+) = range(34)  # fmt: skip
+# waves: amplitude, angular frequency, phase for each of MAX_WAVES components
+NP = P_WAVES + 3 * MAX_WAVES
+
+
+def steady_input(omega: float, km: float, tau: float, d: float, eta_r3_jt: float) -> float:
+    """Eq. 7-111: the motor input that holds rotor speed ``omega`` in steady state."""
+    return km * (omega + d * tau / eta_r3_jt * omega * omega)
+
+
+def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
+    """The ``(n, NP)`` true-plant parameter rows for ``n`` copies of ``cfg``.
+
+    The uncertainty multipliers of ``cfg.uncertainty`` are applied here (Eq. 3-56..3-60):
+    this array is the *plant*; controllers build their own nominal parameters from the
+    config without them.
+    """
+    v, a, env, eps = cfg.vehicle, cfg.actuator, cfg.environment, cfg.uncertainty
+    atm, wind, plat = env.atmosphere, env.wind, env.platform
+    if len(plat.waves) > MAX_WAVES:
+        raise ValueError(f"at most {MAX_WAVES} platform waves are supported")
+    row = np.zeros(NP)
+    row[P_MASS] = v.mass * eps.mass
+    row[P_IXX] = v.ixx * eps.inertia
+    row[P_IYY] = v.iyy * eps.inertia
+    row[P_IZZ] = v.izz * eps.inertia
+    row[P_JR] = v.rotor_inertia
+    row[P_CDAD] = v.drag_coefficient * v.drag_area
+    row[P_CT] = v.thrust_coefficient
+    row[P_CMQ] = v.moment_coefficient
+    row[P_R] = v.rotor_radius
+    row[P_ARM] = v.arm_length
+    row[P_GEAR] = v.gear_height
+    row[P_ROTOR_H] = v.rotor_plane_height
+    row[P_TAU] = a.time_constant * eps.motor_time_constant
+    row[P_KM] = a.torque_constant * eps.motor_torque_constant
+    row[P_ETA_R3_JT] = a.efficiency * a.reduction_ratio**3 * a.total_inertia
+    # The saturation is a property of the electronics: the input that holds omega_max on the
+    # *nominal* motor at ISA density (Eq. 7-111); uncertain motors then reach another speed.
+    d_nom = v.moment_coefficient * atm.rho0 * math.pi * v.rotor_radius**5
+    row[P_UMAX] = steady_input(
+        a.omega_max, a.torque_constant, a.time_constant, d_nom, row[P_ETA_R3_JT]
+    )
+    row[P_GYRO] = eps.gyro
+    row[P_RHO0] = atm.rho0
+    row[P_TISA] = atm.isa_temperature
+    row[P_LAPSE] = atm.lapse_rate
+    row[P_RGAS] = atm.gas_constant
+    row[P_G0] = atm.g0
+    row[P_RE] = atm.earth_radius
+    row[P_TMSL] = atm.msl_temperature_c + 273.15
+    row[P_WIND_V] = wind.speed_ref
+    row[P_WIND_H] = wind.height_ref
+    row[P_WIND_P] = wind.exponent
+    row[P_WIND_DIR] = math.radians(wind.direction_deg)
+    row[P_WIND_HMIN] = wind.min_height
+    row[P_PLAT_N] = plat.north
+    row[P_PLAT_E] = plat.east
+    row[P_PLAT_H] = plat.deck_height
+    row[P_PLAT_R] = plat.radius
+    for i, w in enumerate(plat.waves):
+        row[P_WAVES + 3 * i] = w.amplitude
+        row[P_WAVES + 3 * i + 1] = 2.0 * math.pi / w.period
+        row[P_WAVES + 3 * i + 2] = math.radians(w.phase_deg)
+    return np.tile(row, (n, 1))
+
+
+def hover_state(cfg: Config, north: float, east: float, altitude: float) -> np.ndarray:
+    """A state at rest at ``altitude`` (m above MSL) with every rotor at the hover speed of
+    the *true* plant there, out of ground effect (Eq. 7-113 with b at the local density)."""
+    from .environment import gravity, isa_density
+
+    p = pack_plant_params(cfg, 1)[0]
+    rho = isa_density(altitude, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
+    g = gravity(altitude, p[P_G0], p[P_RE])
+    b = p[P_CT] * rho * math.pi * p[P_R] ** 4
+    x = np.zeros(NX)
+    x[X_POS : X_POS + 3] = (north, east, -altitude)
+    x[X_OMEGA : X_OMEGA + 4] = math.sqrt(p[P_MASS] * g / (4.0 * b))
+    return x

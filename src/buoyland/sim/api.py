@@ -1,0 +1,156 @@
+"""The Python entry point: ``buoyland.simulate(...)``, the same run as ``buoyland simulate``."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, with_overrides
+from ..control.allocation import NonlinearAllocation
+from ..control.linear import LinearController
+from ..plant.dynamics import STATUS_NAMES
+from ..plant.environment import density_at
+from ..plant.layout import P_CT, P_R, STATE_NAMES, pack_plant_params
+from ..plant.rotors import ground_effect_ratio
+from .engine import BatchLog, run_batch
+from .scenarios import get_scenario
+
+__all__ = ["CONTROLLERS", "SimulationResult", "simulate", "ned_velocity"]
+
+CONTROLLERS = {"lin": LinearController}
+
+
+def ned_velocity(state: np.ndarray) -> np.ndarray:
+    """NED velocity ``(..., 3)`` from plant states ``(..., NX)`` (Eq. 3-32)."""
+    phi, theta, psi = state[..., 6], state[..., 7], state[..., 8]
+    cf, sf, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    u, v, w = state[..., 3], state[..., 4], state[..., 5]
+    vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+    ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+    vd = -st * u + ct * sf * v + ct * cf * w
+    return np.stack([vn, ve, vd], axis=-1)
+
+
+@dataclass
+class SimulationResult:
+    """One simulated flight: ``summary`` (JSON-ready dict) and ``timeseries`` (column -> array)."""
+
+    summary: dict[str, Any]
+    timeseries: dict[str, np.ndarray]
+    config: Config
+    log: BatchLog = field(repr=False)
+
+    def to_arrow(self) -> pa.Table:
+        """The time series as a :class:`pyarrow.Table` (what ``timeseries.parquet`` holds)."""
+        return pa.table({k: pa.array(v) for k, v in self.timeseries.items()})
+
+
+def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
+    s = log.state[:, vehicle]
+    ts: dict[str, np.ndarray] = {"t": log.t.copy()}
+    for j, name in enumerate(STATE_NAMES):
+        ts[name] = s[:, j].copy()
+    vel = ned_velocity(s)
+    ts["vn"], ts["ve"], ts["vd"] = vel[:, 0], vel[:, 1], vel[:, 2]
+    ts["altitude"] = -s[:, 2]
+    ref = log.reference[:, vehicle]
+    for j, name in enumerate(("x_ref", "y_ref", "z_ref", "vn_ff", "ve_ff", "vd_ff", "z_mode", "psi_ref")):
+        ts[name] = ref[:, j].copy()
+    fm = log.force_moment[:, vehicle]
+    for j, name in enumerate(("Mx_cmd", "My_cmd", "Mz_cmd", "Fz_cmd")):
+        ts[name] = fm[:, j].copy()
+    for j in range(4):
+        ts[f"u_m{j + 1}"] = log.motor_input[:, vehicle, j].copy()
+    # true rotor thrusts (Eq. 3-20 at the local density, times ground effect Eq. 3-28)
+    p = log.params[vehicle]
+    plat = log.platform[:, vehicle]
+    ts["platform_height"] = plat.copy()
+    thrust = np.empty((len(log.t), 4))
+    for i in range(len(log.t)):
+        h = -s[i, 2]
+        b = p[P_CT] * density_at(h, p) * math.pi * p[P_R] ** 4
+        ge = ground_effect_ratio(h - plat[i], p[P_R])
+        thrust[i] = b * s[i, 12:16] ** 2 * ge
+    for j in range(4):
+        ts[f"F{j + 1}"] = thrust[:, j]
+    return ts
+
+
+def simulate(
+    scenario: str = "preliminary",
+    controller: str = "lin",
+    config: Config | None = None,
+    seed: int = 0,
+    uncertainty: dict[str, float] | None = None,
+) -> SimulationResult:
+    """Fly one vehicle through a scenario in closed loop.
+
+    Parameters
+    ----------
+    scenario : str
+        Scenario name (``"preliminary"``).
+    controller : str
+        Controller name (``"lin"``: linear cascaded, Section 7-3).
+    config : Config, optional
+        Parameter set; defaults to the reference values.
+    seed : int
+        Seed of the run's random streams (recorded; the preliminary scenario draws none).
+    uncertainty : dict, optional
+        Uncertainty multipliers by name (``mass``, ``inertia``, ``motor_torque_constant``,
+        ``motor_time_constant``, ``gyro``), applied to the plant only.
+
+    Returns
+    -------
+    SimulationResult
+        ``result.summary`` and ``result.timeseries`` (e.g. ``result.timeseries["altitude"]``).
+
+    Examples
+    --------
+    >>> import buoyland
+    >>> r = buoyland.simulate("preliminary", "lin")
+    >>> round(r.summary["figures"]["sink_rate_mean_mps"], 2)
+    0.5
+    """
+    cfg = config or Config()
+    if uncertainty:
+        unknown = set(uncertainty) - set(UNCERTAINTY_FIELDS)
+        if unknown:
+            raise ConfigError(
+                f"uncertainty.{sorted(unknown)[0]}",
+                f"unknown uncertainty (known: {', '.join(UNCERTAINTY_FIELDS)})",
+            )
+        cfg = with_overrides(cfg, {f"uncertainty.{k}": v for k, v in uncertainty.items()})
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+    scen = get_scenario(scenario)
+    dt = 1.0 / cfg.simulation.control_rate_hz
+    params = pack_plant_params(cfg, 1)
+    ctrl = CONTROLLERS[controller](cfg, 1)
+    alloc = NonlinearAllocation.from_config(cfg, 1)
+    x0 = scen.initial_states(cfg, 1)
+    wall = time.perf_counter()
+    log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps)
+    wall = time.perf_counter() - wall
+    ts = _timeseries(log)
+    figures = scen.summarize(ts["t"], log.state[:, 0], ts["vd"])
+    summary = {
+        "scenario": scen.name,
+        "controller": controller,
+        "seed": seed,
+        "outcome": STATUS_NAMES[int(log.status[0])],
+        "event_time_s": None if np.isnan(log.event_time[0]) else float(log.event_time[0]),
+        "simulated_time_s": float(ts["t"][-1]),
+        "control_step_s": dt,
+        "plant_step_s": dt / cfg.simulation.plant_substeps,
+        "wall_time_s": wall,
+        "uncertainty": {k: getattr(cfg.uncertainty, k) for k in UNCERTAINTY_FIELDS},
+        "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else {},
+        "figures": figures,
+    }
+    return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)

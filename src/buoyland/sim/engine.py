@@ -1,0 +1,171 @@
+"""The closed-loop engine: one code path for one vehicle and for a batch of thousands.
+
+Each control step, for the whole batch at once::
+
+    estimate  = estimator.estimate(t, truth)         # perfect knowledge passes the truth
+    reference = scenario.references(t, estimate)      # the mission / scenario logic
+    fm        = controller.command(estimate, ref)     # forces and moments
+    u_m       = allocation.motor_inputs(fm)           # motor inputs, held over the step
+    truth     = plant.step(truth, u_m)                # nsub RK4 steps, touchdown in-step
+
+Every stage is a compiled or vectorised kernel over the batch axis; the only Python-level
+work is this loop over time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ..control.linear import NR
+from ..plant.dynamics import FLYING, step_batch
+from ..plant.environment import platform_height
+from ..plant.layout import NX
+
+__all__ = ["Estimator", "Controller", "Allocation", "Scenario", "PerfectState", "BatchLog", "run_batch"]
+
+
+class Estimator(Protocol):
+    """What the controller sees. Reads sensor data only; ``PerfectState`` passes the truth."""
+
+    def estimate(self, t: float, truth: np.ndarray) -> np.ndarray: ...
+
+
+class Controller(Protocol):
+    name: str
+
+    def command(self, xh: np.ndarray, ref: np.ndarray, dt: float, out: np.ndarray) -> np.ndarray: ...
+
+
+class Allocation(Protocol):
+    def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray: ...
+
+
+class Scenario(Protocol):
+    name: str
+    t_end: float
+
+    def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray: ...
+
+
+class PerfectState:
+    """Perfect state knowledge: the estimate is the true state, through the same interface."""
+
+    def estimate(self, t: float, truth: np.ndarray) -> np.ndarray:
+        return truth
+
+
+@dataclass
+class BatchLog:
+    """What a batch run leaves: final status per vehicle and, if logged, the time histories.
+
+    Arrays with a time axis have shape ``(n_log, N, ...)``.
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    reference: np.ndarray
+    force_moment: np.ndarray
+    motor_input: np.ndarray
+    platform: np.ndarray
+    status: np.ndarray
+    event_time: np.ndarray
+    event_state: np.ndarray
+    final_state: np.ndarray
+    params: np.ndarray
+    steps: int
+
+
+def run_batch(
+    params: np.ndarray,
+    x0: np.ndarray,
+    controller: Controller,
+    allocation: Allocation,
+    scenario: Scenario,
+    dt: float,
+    nsub: int,
+    t_end: float | None = None,
+    estimator: Estimator | None = None,
+    log_every: int = 1,
+) -> BatchLog:
+    """Fly ``N`` vehicles in closed loop until ``t_end`` or until none is still flying.
+
+    Parameters
+    ----------
+    params : (N, NP) array
+        True plant parameter rows.
+    x0 : (N, NX) array
+        Initial plant states (copied).
+    controller, allocation, scenario, estimator
+        The stages of the loop; ``estimator`` defaults to :class:`PerfectState`.
+    dt : float
+        Control step (s).
+    nsub : int
+        RK4 plant steps per control step.
+    t_end : float, optional
+        Final time (s); defaults to ``scenario.t_end``.
+    log_every : int
+        Keep every ``log_every``-th control step in the log; 0 keeps no time history.
+    """
+    n = x0.shape[0]
+    if params.shape != (n, params.shape[1]):
+        raise ValueError("params and x0 must have one row per vehicle")
+    estimator = estimator or PerfectState()
+    t_end = scenario.t_end if t_end is None else t_end
+    steps = int(round(t_end / dt))
+    x = np.array(x0, dtype=float, copy=True)
+    status = np.zeros(n, dtype=np.int64)
+    event_t = np.full(n, np.nan)
+    event_x = np.full((n, NX), np.nan)
+    work = np.zeros((n, 6, NX))
+    ref = np.zeros((n, NR))
+    fm = np.zeros((n, 4))
+    u_m = np.zeros((n, 4))
+
+    logs = log_every > 0
+    n_cap = steps // log_every + 2 if logs else 0
+    lt = np.zeros(n_cap)
+    lx = np.zeros((n_cap, n, NX))
+    lr = np.zeros((n_cap, n, NR))
+    lf = np.zeros((n_cap, n, 4))
+    lu = np.zeros((n_cap, n, 4))
+    used = 0
+
+    def record(t: float) -> None:
+        nonlocal used
+        lt[used], lx[used], lr[used], lf[used], lu[used] = t, x, ref, fm, u_m
+        used += 1
+
+    k = 0
+    while k < steps:
+        t = k * dt
+        xh = estimator.estimate(t, x)
+        scenario.references(t, xh, ref)
+        controller.command(xh, ref, dt, fm)
+        allocation.motor_inputs(fm, u_m)
+        if logs and k % log_every == 0:
+            record(t)
+        step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
+        k += 1
+        if not (status == FLYING).any():
+            break
+    if logs:
+        record(k * dt)  # the final state (commands of the last step)
+    lt, lx, lr, lf, lu = lt[:used], lx[:used], lr[:used], lf[:used], lu[:used]
+    plat = platform_height(lt, params)
+    return BatchLog(
+        t=lt,
+        state=lx,
+        reference=lr,
+        force_moment=lf,
+        motor_input=lu,
+        platform=plat,
+        status=status,
+        event_time=event_t,
+        event_state=event_x,
+        final_state=x,
+        params=params,
+        steps=k,
+    )

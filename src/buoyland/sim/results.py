@@ -1,0 +1,74 @@
+"""Writing a run's results: ``summary.json``, ``timeseries.parquet``, figures.
+
+Everything is written into a staging folder beside the destination and moved into place
+only when complete, so an interrupted or failed run never leaves a half-written folder.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from ..config import dumps
+from ..report.figures import flight_figure
+from .api import SimulationResult
+
+__all__ = ["write_results", "format_summary"]
+
+
+def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
+    """Write ``summary.json``, ``timeseries.parquet``, ``config.toml`` and ``flight.png``.
+
+    Files of the same names already in ``out`` are replaced; other files there are kept.
+    Returns the written paths.
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        (stage / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+        pq.write_table(result.to_arrow(), stage / "timeseries.parquet")
+        (stage / "config.toml").write_text(dumps(result.config))
+        s = result.summary
+        flight_figure(
+            result.timeseries,
+            stage / "flight.png",
+            title=f"{s['scenario']} scenario, {s['controller']} controller",
+        )
+        out.mkdir(exist_ok=True)
+        written = []
+        for f in sorted(stage.iterdir()):
+            dest = out / f.name
+            f.replace(dest)
+            written.append(dest)
+        return written
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def format_summary(summary: dict) -> str:
+    """A short human-readable summary of a run."""
+    fig = summary["figures"]
+    lines = [
+        f"scenario {summary['scenario']}, controller {summary['controller']}: "
+        f"{summary['outcome']} after {summary['simulated_time_s']:.1f} s simulated "
+        f"({summary['wall_time_s']:.2f} s wall)",
+    ]
+    eps = {k: v for k, v in summary["uncertainty"].items() if v != 1.0}
+    if eps:
+        lines.append("  uncertainty: " + ", ".join(f"{k}={v:g}" for k, v in eps.items()))
+    if "horizontal_error_max_m" in fig:
+        lines += [
+            f"  horizontal error in hover   {fig['horizontal_error_max_m'] * 100:8.3f} cm",
+            f"  altitude error in hover     {fig['altitude_error_max_m'] * 100:8.3f} cm",
+            f"  descent rate                {fig['sink_rate_mean_mps']:8.4f} m/s "
+            f"(commanded {fig['sink_rate_commanded_mps']:.3f}, "
+            f"error {fig['sink_rate_error_rel'] * 100:.2f} %)",
+            f"  overshoot north / east      {fig['overshoot_north_m']:.3f} / "
+            f"{fig['overshoot_east_m']:.3f} m",
+        ]
+    return "\n".join(lines)

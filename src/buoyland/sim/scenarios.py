@@ -1,0 +1,119 @@
+"""Scenarios: initial conditions, the reference the vehicle follows, and the figures that
+judge the flight.
+
+``preliminary`` (Section 7-6, Fig. 7-2): start in hover with a horizontal offset, regulate x
+and y to zero while climbing to a reference altitude, hover, then descend at a constant rate
+(vertical velocity mode, Eq. 7-104).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..config import Config
+from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
+from ..plant.layout import X_POS, X_VEL, hover_state
+
+__all__ = ["Preliminary", "SCENARIOS", "get_scenario"]
+
+
+@dataclass(frozen=True)
+class Preliminary:
+    """The preliminary controller test of Section 7-6.
+
+    Parameters
+    ----------
+    start_north, start_east : float
+        Initial horizontal offset from the set-point (m).
+    start_altitude : float
+        Initial altitude above MSL (m); the vehicle starts at rest with rotors at hover.
+    altitude_ref : float
+        Reference altitude (m) to climb to and hold.
+    hover_until : float
+        Time (s) at which the constant-rate descent starts.
+    sink_rate : float
+        Commanded descent rate (m/s, positive down).
+    t_end : float
+        End of the run (s).
+    settle : float
+        Time (s) allowed after each change of reference before figures are read.
+    """
+
+    start_north: float = 2.0
+    start_east: float = -1.5
+    start_altitude: float = 5.0
+    altitude_ref: float = 10.0
+    hover_until: float = 25.0
+    sink_rate: float = 0.5
+    t_end: float = 40.0
+    settle: float = 10.0
+    name: str = "preliminary"
+
+    def initial_states(self, cfg: Config, n: int) -> np.ndarray:
+        x = hover_state(cfg, self.start_north, self.start_east, self.start_altitude)
+        return np.tile(x, (n, 1))
+
+    def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray:
+        out[:, R_POS : R_POS + 3] = (0.0, 0.0, -self.altitude_ref)
+        out[:, R_PSI] = 0.0
+        if t < self.hover_until:
+            out[:, R_VFF : R_VFF + 3] = 0.0
+            out[:, R_ZMODE] = 1.0
+        else:
+            out[:, R_VFF : R_VFF + 3] = (0.0, 0.0, self.sink_rate)
+            out[:, R_ZMODE] = 0.0
+        return out
+
+    def summarize(self, t: np.ndarray, state: np.ndarray, vd: np.ndarray) -> dict[str, Any]:
+        """Figures of one vehicle's flight: ``state`` is ``(T, NX)``, ``vd`` the NED down speed.
+
+        * horizontal and altitude errors: the largest over the last ``settle`` seconds of
+          the hover (from ``hover_until - settle`` to ``hover_until``);
+        * sink rate: the mean down speed from ``hover_until + 3`` s to the end (3 s lets the
+          vertical loop, time constant 0.2 s, and the velocity limit transient settle);
+        * transient figures for convergence checks: overshoots past the set-point and the
+          state at fixed times.
+        """
+        x = state[:, X_POS]
+        y = state[:, X_POS + 1]
+        h = -state[:, X_POS + 2]
+        hold = (t >= self.hover_until - self.settle) & (t <= self.hover_until)
+        desc = t >= self.hover_until + 3.0
+        horiz = np.hypot(x, y)
+        sink = float(np.mean(vd[desc])) if desc.any() else float("nan")
+
+        def at(time: float, arr: np.ndarray) -> float:
+            return float(np.interp(time, t, arr))
+
+        return {
+            "horizontal_error_max_m": float(horiz[hold].max()),
+            "altitude_error_max_m": float(np.abs(h[hold] - self.altitude_ref).max()),
+            "sink_rate_mean_mps": sink,
+            "sink_rate_commanded_mps": self.sink_rate,
+            "sink_rate_error_rel": abs(sink - self.sink_rate) / self.sink_rate,
+            "overshoot_north_m": float(max(0.0, -x[t < self.hover_until].min()))
+            if self.start_north > 0
+            else float(max(0.0, x[t < self.hover_until].max())),
+            "overshoot_east_m": float(max(0.0, y[t < self.hover_until].max()))
+            if self.start_east < 0
+            else float(max(0.0, -y[t < self.hover_until].min())),
+            "overshoot_altitude_m": float(max(0.0, h[t < self.hover_until].max() - self.altitude_ref)),
+            "north_at_2s_m": at(2.0, x),
+            "altitude_at_3s_m": at(3.0, h),
+            "final_altitude_m": float(h[-1]),
+            "max_speed_mps": float(np.linalg.norm(state[:, X_VEL : X_VEL + 3], axis=1).max()),
+        }
+
+
+SCENARIOS = {"preliminary": Preliminary}
+
+
+def get_scenario(name: str) -> Preliminary:
+    """The scenario called ``name`` with its default settings."""
+    try:
+        return SCENARIOS[name]()
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
