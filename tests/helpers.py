@@ -34,11 +34,19 @@ class OpenLoop:
 
     def run(self, duration: float, dt: float = 0.01) -> np.ndarray:
         for _ in range(int(round(duration / dt))):
-            step_batch(self.x, self.u, self.params, self.t, dt, self.nsub, self.status,
-                       self.event_t, self.event_x, self.work)
+            step_batch(
+                self.x,
+                self.u,
+                self.params,
+                self.t,
+                dt,
+                self.nsub,
+                self.status,
+                self.event_t,
+                self.event_x,
+                self.work,
+            )
             self.t += dt
             if (self.status != FLYING).all():
                 break
         return self.x[0]
-
-

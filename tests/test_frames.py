@@ -7,7 +7,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from buoyland.frames import body_rates_matrix, euler_rates_matrix, rot_x, rot_y, rot_z, t_nb, wrap_angle
+from buoyland.frames import (
+    body_rates_matrix,
+    euler_rates_matrix,
+    rot_x,
+    rot_y,
+    rot_z,
+    t_nb,
+    wrap_angle,
+)
 
 angle = st.floats(-math.pi, math.pi, allow_nan=False)
 pitch = st.floats(-1.4, 1.4, allow_nan=False)  # away from the Eq. 3-7 singularity at 90 deg
@@ -30,14 +38,18 @@ def test_t_nb_known_rotation():
     assert_allclose(t @ np.array([1.0, 0.0, 0.0]), [0.0, -1.0, 0.0], atol=1e-15)
     # a pure pitch-up of 30 deg: gravity (NED +z) has a body x component of -g sin(theta)
     t = t_nb(0.0, math.radians(30), 0.0)
-    assert_allclose(t @ np.array([0.0, 0.0, 1.0]), [-0.5, 0.0, math.cos(math.radians(30))], atol=1e-15)
+    assert_allclose(
+        t @ np.array([0.0, 0.0, 1.0]), [-0.5, 0.0, math.cos(math.radians(30))], atol=1e-15
+    )
 
 
 @settings(max_examples=200, deadline=None)
 @given(angle, pitch)
 def test_eq_3_6_inverts_eq_3_7(phi, theta):
     """Eq. 3-6 (Euler rates -> body rates) times Eq. 3-7 (body rates -> Euler rates) is I."""
-    assert_allclose(body_rates_matrix(phi, theta) @ euler_rates_matrix(phi, theta), np.eye(3), atol=1e-9)
+    assert_allclose(
+        body_rates_matrix(phi, theta) @ euler_rates_matrix(phi, theta), np.eye(3), atol=1e-9
+    )
 
 
 def test_eq_3_6_from_eq_3_5():

@@ -22,7 +22,6 @@ from buoyland.plant.layout import (
     pack_plant_params,
 )
 from buoyland.plant.rotors import ROTOR_X, ROTOR_Y, SPIN, allocation_matrix, ground_effect_ratio
-
 from helpers import OpenLoop, steady_motor_input
 
 G0 = 9.80665
@@ -54,14 +53,18 @@ def test_isa_density():
     the ideal gas at standard pressure gives 1.225 * 288.15 / 303.15."""
     args = (1.225, 288.15, -0.0065, 287.05, G0)
     assert isa_density(0.0, 288.15, *args) == pytest.approx(1.225, rel=1e-12)
-    assert isa_density(1000.0, 288.15, *args) == pytest.approx(89874.6 / (287.05 * 281.65), rel=3e-5)
+    assert isa_density(1000.0, 288.15, *args) == pytest.approx(
+        89874.6 / (287.05 * 281.65), rel=3e-5
+    )
     assert isa_density(0.0, 303.15, *args) == pytest.approx(1.225 * 288.15 / 303.15, rel=1e-12)
 
 
 def test_gravity_versus_height():
     """Eq. 3-53: g0 at MSL, g0 (Re/(Re+h))^2 above, with Re = 6367434 m."""
     assert gravity(0.0, G0, 6367434.0) == G0
-    assert gravity(10_000.0, G0, 6367434.0) == pytest.approx(G0 * (6367434 / 6377434) ** 2, rel=1e-14)
+    assert gravity(10_000.0, G0, 6367434.0) == pytest.approx(
+        G0 * (6367434 / 6377434) ** 2, rel=1e-14
+    )
     assert gravity(10_000.0, G0, 6367434.0) < G0 * 0.997  # a real, visible decrease
 
 
@@ -134,7 +137,9 @@ def test_ground_effect_ratio_is_eq_3_28():
     """Eq. 3-28 exactly for heights >= R/2; held at the R/2 value (4/3) below, so bounded."""
     r = 0.1
     for z in (0.05, 0.1, 0.2, 0.5, 1.0):
-        assert ground_effect_ratio(z, r) == pytest.approx(1.0 / (1.0 - (r / (4 * z)) ** 2), rel=1e-14)
+        assert ground_effect_ratio(z, r) == pytest.approx(
+            1.0 / (1.0 - (r / (4 * z)) ** 2), rel=1e-14
+        )
     assert ground_effect_ratio(0.05, r) == pytest.approx(4.0 / 3.0)
     for z in (0.0, 0.01, 0.025, -1.0):
         assert ground_effect_ratio(z, r) == pytest.approx(4.0 / 3.0)
@@ -144,7 +149,9 @@ def test_ground_effect_uses_height_above_surface_beneath():
     """Thrust over the deck (rotor 0.3 m above it) is Eq. 3-28 x the OGE thrust; beside the deck
     the same vehicle is 0.8 m above the sea."""
     plat = Platform(deck_height=0.5, radius=1.0)
-    cfg = dataclasses.replace(Config(), environment=dataclasses.replace(Config().environment, platform=plat))
+    cfg = dataclasses.replace(
+        Config(), environment=dataclasses.replace(Config().environment, platform=plat)
+    )
     p = pack_plant_params(cfg, 1)[0]
     for north, height in ((0.0, 0.3), (5.0, 0.8)):
         x = np.zeros(NX)
@@ -289,9 +296,7 @@ def test_allocation_matrix_is_eq_7_109():
     """The matrix built from the geometry equals Eq. 7-109 as printed, and Eq. 7-110 is its
     inverse as printed."""
     b, d, l = 3.0e-5, 7.7e-7, 0.15
-    printed = np.array(
-        [[0, 0, -l * b, l * b], [l * b, -l * b, 0, 0], [-d, -d, d, d], [b, b, b, b]]
-    )
+    printed = np.array([[0, 0, -l * b, l * b], [l * b, -l * b, 0, 0], [-d, -d, d, d], [b, b, b, b]])
     assert_allclose(allocation_matrix(b, d, l), printed, rtol=1e-15)
     inv_printed = np.array(
         [
@@ -301,7 +306,9 @@ def test_allocation_matrix_is_eq_7_109():
             [1 / (2 * b * l), 0, 1 / (4 * d), 1 / (4 * b)],
         ]
     )
-    assert_allclose(np.linalg.inv(printed), inv_printed, rtol=1e-12, atol=1e-12 * np.abs(inv_printed).max())
+    assert_allclose(
+        np.linalg.inv(printed), inv_printed, rtol=1e-12, atol=1e-12 * np.abs(inv_printed).max()
+    )
 
 
 # --- drag, wind ----------------------------------------------------------------------------
@@ -328,14 +335,18 @@ def test_wind_drag_on_a_hovering_vehicle():
 
 def heaving_config(amplitude=0.5, period=6.0) -> Config:
     plat = Platform(deck_height=0.5, radius=1.0, waves=(Wave(amplitude=amplitude, period=period),))
-    return dataclasses.replace(Config(), environment=dataclasses.replace(Config().environment, platform=plat))
+    return dataclasses.replace(
+        Config(), environment=dataclasses.replace(Config().environment, platform=plat)
+    )
 
 
 def test_platform_heave_is_eq_3_55():
     cfg = heaving_config()
     p = pack_plant_params(cfg, 2)
     t = np.array([0.0, 1.5, 3.0])
-    assert_allclose(platform_height(t, p)[:, 0], 0.5 + 0.5 * np.cos(2 * np.pi / 6.0 * t), atol=1e-15)
+    assert_allclose(
+        platform_height(t, p)[:, 0], 0.5 + 0.5 * np.cos(2 * np.pi / 6.0 * t), atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("north, outcome", [(0.2, LANDED), (3.0, SEA)])
@@ -392,8 +403,10 @@ def test_touchdown_state_is_the_integrated_state():
 def test_batch_equals_one_at_a_time():
     """Vehicles of different masses and inertias in one batch follow exactly the trajectories
     they follow alone (no cross-talk through the batch)."""
-    cfgs = [with_overrides(Config(), {"uncertainty.mass": m, "uncertainty.inertia": i})
-            for m, i in ((1.0, 1.0), (1.25, 1.0), (0.9, 2.0))]
+    cfgs = [
+        with_overrides(Config(), {"uncertainty.mass": m, "uncertainty.inertia": i})
+        for m, i in ((1.0, 1.0), (1.25, 1.0), (0.9, 2.0))
+    ]
     x0 = hover_state(Config(), 0, 0, 20.0)
     p0 = pack_plant_params(Config(), 1)[0]
     u = [steady_motor_input(p0, x0[X_OMEGA], 20.0) * f for f in (1.0, 1.002, 0.998, 1.0)]

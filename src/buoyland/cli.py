@@ -75,7 +75,9 @@ def main() -> None:
     default=None,
     help="TOML parameter file (see `buoyland config show`); defaults: the reference values.",
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the run.")
+@click.option(
+    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the run."
+)
 @click.option(
     "--uncertainty",
     multiple=True,

@@ -241,9 +241,15 @@ class LinearGains(_Checked):
     tau_y: float = num(1.0, "s", "East-position loop time constant")
     tau_z: float = num(1.0, "s", "vertical-position loop time constant")
     ki_rate: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the rate loops", NONNEG)
-    ki_attitude: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the attitude loops", NONNEG)
-    ki_velocity: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the velocity loops", NONNEG)
-    ki_position: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the position loops", NONNEG)
+    ki_attitude: float = num(
+        0.0, "1/s", "integral gain ratio K_i/K_p of the attitude loops", NONNEG
+    )
+    ki_velocity: float = num(
+        0.0, "1/s", "integral gain ratio K_i/K_p of the velocity loops", NONNEG
+    )
+    ki_position: float = num(
+        0.0, "1/s", "integral gain ratio K_i/K_p of the position loops", NONNEG
+    )
 
 
 @dataclass(frozen=True)
@@ -288,8 +294,12 @@ class Sensors(_Checked):
     barometer: SensorSpec = _spec(0.0, 0.01, 100.0)
     camera: SensorSpec = _spec(0.0, 0.0, 10.0)
     camera_delay: float = num(0.1, "s", "camera measurement delay", NONNEG)
-    camera_fov_x_deg: float = num(60.0, "deg", "camera field of view about body x", Rule(gt=0, lt=180))
-    camera_fov_y_deg: float = num(80.0, "deg", "camera field of view about body y", Rule(gt=0, lt=180))
+    camera_fov_x_deg: float = num(
+        60.0, "deg", "camera field of view about body x", Rule(gt=0, lt=180)
+    )
+    camera_fov_y_deg: float = num(
+        80.0, "deg", "camera field of view about body y", Rule(gt=0, lt=180)
+    )
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,9 @@ def _clip(a: float, lim: float) -> float:
 
 
 @njit(cache=True)
-def _loop(e: float, kp: float, ki: float, integ: np.ndarray, k: int, dt: float, imax: float) -> float:
+def _loop(
+    e: float, kp: float, ki: float, integ: np.ndarray, k: int, dt: float, imax: float
+) -> float:
     """Proportional-integral term of one SISO loop (Eq. 7-97..7-100)."""
     if ki != 0.0:
         integ[k] = _clip(integ[k] + e * dt, imax)

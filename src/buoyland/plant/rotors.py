@@ -67,6 +67,4 @@ def allocation_matrix(b: float, d: float, arm: float) -> np.ndarray:
     arm : float
         Arm length l (m).
     """
-    return np.vstack(
-        [-ROTOR_Y * arm * b, ROTOR_X * arm * b, -SPIN * d, np.ones(4) * b]
-    )
+    return np.vstack([-ROTOR_Y * arm * b, ROTOR_X * arm * b, -SPIN * d, np.ones(4) * b])

@@ -60,7 +60,9 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
     ts["vn"], ts["ve"], ts["vd"] = vel[:, 0], vel[:, 1], vel[:, 2]
     ts["altitude"] = -s[:, 2]
     ref = log.reference[:, vehicle]
-    for j, name in enumerate(("x_ref", "y_ref", "z_ref", "vn_ff", "ve_ff", "vd_ff", "z_mode", "psi_ref")):
+    for j, name in enumerate(
+        ("x_ref", "y_ref", "z_ref", "vn_ff", "ve_ff", "vd_ff", "z_mode", "psi_ref")
+    ):
         ts[name] = ref[:, j].copy()
     fm = log.force_moment[:, vehicle]
     for j, name in enumerate(("Mx_cmd", "My_cmd", "Mz_cmd", "Fz_cmd")):

@@ -24,7 +24,15 @@ from ..plant.dynamics import FLYING, step_batch
 from ..plant.environment import platform_height
 from ..plant.layout import NX
 
-__all__ = ["Estimator", "Controller", "Allocation", "Scenario", "PerfectState", "BatchLog", "run_batch"]
+__all__ = [
+    "Estimator",
+    "Controller",
+    "Allocation",
+    "Scenario",
+    "PerfectState",
+    "BatchLog",
+    "run_batch",
+]
 
 
 class Estimator(Protocol):
@@ -36,7 +44,9 @@ class Estimator(Protocol):
 class Controller(Protocol):
     name: str
 
-    def command(self, xh: np.ndarray, ref: np.ndarray, dt: float, out: np.ndarray) -> np.ndarray: ...
+    def command(
+        self, xh: np.ndarray, ref: np.ndarray, dt: float, out: np.ndarray
+    ) -> np.ndarray: ...
 
 
 class Allocation(Protocol):

@@ -100,7 +100,9 @@ class Preliminary:
             "overshoot_east_m": float(max(0.0, y[t < self.hover_until].max()))
             if self.start_east < 0
             else float(max(0.0, -y[t < self.hover_until].min())),
-            "overshoot_altitude_m": float(max(0.0, h[t < self.hover_until].max() - self.altitude_ref)),
+            "overshoot_altitude_m": float(
+                max(0.0, h[t < self.hover_until].max() - self.altitude_ref)
+            ),
             "north_at_2s_m": at(2.0, x),
             "altitude_at_3s_m": at(3.0, h),
             "final_altitude_m": float(h[-1]),

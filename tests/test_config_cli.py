@@ -1,0 +1,139 @@
+"""Configuration at the boundary, and the command line."""
+
+import json
+import math
+
+import pyarrow.parquet as pq
+import pytest
+from click.testing import CliRunner
+
+from buoyland.cli import main
+from buoyland.config import Config, ConfigError, dumps, from_dict, load_config, save_config
+
+
+@pytest.mark.parametrize(
+    "data, field, rule",
+    [
+        ({"vehicle": {"mass": -0.5}}, "vehicle.mass", "> 0"),
+        ({"vehicle": {"mas": 0.5}}, "vehicle.mas", "unknown key"),
+        ({"vehicel": {}}, "vehicel", "unknown key"),
+        ({"vehicle": {"mass": "heavy"}}, "vehicle.mass", "must be a number"),
+        ({"vehicle": {"mass": True}}, "vehicle.mass", "must be a number"),
+        ({"uncertainty": {"mass": 0.0}}, "uncertainty.mass", "> 0"),
+        ({"uncertainty": {"gyro": -1}}, "uncertainty.gyro", "> 0"),
+        ({"sensors": {"camera_fov_x_deg": 180}}, "sensors.camera_fov_x_deg", "< 180"),
+        ({"sensors": {"camera_fov_y_deg": 200.0}}, "sensors.camera_fov_y_deg", "< 180"),
+        ({"simulation": {"plant_substeps": 1.5}}, "simulation.plant_substeps", "integer"),
+        ({"actuator": {"efficiency": 1.5}}, "actuator.efficiency", "<= 1"),
+        (
+            {"environment": {"platform": {"waves": [{"period": 0}]}}},
+            "environment.platform.waves[0].period",
+            "> 0",
+        ),
+        ({"environment": {"wind": "strong"}}, "environment.wind", "must be a table"),
+        ({"vehicle": {"mass": math.nan}}, "vehicle.mass", "finite"),
+    ],
+)
+def test_bad_values_name_the_field_and_rule(data, field, rule):
+    with pytest.raises(ConfigError) as err:
+        from_dict(Config, data)
+    assert err.value.field == field
+    assert rule in err.value.message
+
+
+def test_toml_round_trip(tmp_path):
+    """Saving and loading gives the same parameter set, waves included."""
+    cfg = from_dict(
+        Config,
+        {
+            "uncertainty": {"mass": 1.25},
+            "environment": {"platform": {"waves": [{"amplitude": 0.4, "period": 7.0}]}},
+        },
+    )
+    path = tmp_path / "c.toml"
+    save_config(cfg, path)
+    assert load_config(path) == cfg
+    assert load_config(None) == Config()
+
+
+def test_load_config_errors_name_the_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[vehicle\nmass = 1")
+    with pytest.raises(ConfigError, match="bad.toml: not valid TOML"):
+        load_config(bad)
+    with pytest.raises(ConfigError, match="cannot read config file"):
+        load_config(tmp_path / "missing.toml")
+
+
+def test_cli_help():
+    r = CliRunner().invoke(main, ["--help"])
+    assert r.exit_code == 0 and "simulate" in r.output
+    r = CliRunner().invoke(main, ["simulate", "--help"])
+    for opt in ("--scenario", "--controller", "--config", "--seed", "--out", "--uncertainty"):
+        assert opt in r.output
+
+
+def test_cli_simulate_writes_results(tmp_path):
+    out = tmp_path / "run"
+    r = CliRunner().invoke(
+        main,
+        [
+            "simulate",
+            "--scenario",
+            "preliminary",
+            "--controller",
+            "lin",
+            "--out",
+            str(out),
+            "--seed",
+            "3",
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    assert "descent rate" in r.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["seed"] == 3 and summary["outcome"] == "flying"
+    table = pq.read_table(out / "timeseries.parquet")
+    assert {"t", "x", "altitude", "platform_height", "F1"} <= set(table.column_names)
+    assert (out / "flight.png").stat().st_size > 10_000
+    assert load_config(out / "config.toml") == Config()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.")]  # no staging left
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--uncertainty", "mass=-1"], "epsilon must be > 0"),
+        (["--uncertainty", "mass"], "NAME=VALUE"),
+        (["--uncertainty", "weight=1.2"], "unknown uncertainty"),
+        (["--seed", "-4"], "--seed"),
+        (["--controller", "pid"], "--controller"),
+    ],
+)
+def test_cli_bad_values_exit_2_and_write_nothing(tmp_path, args, message):
+    out = tmp_path / "never"
+    r = CliRunner().invoke(main, ["simulate", "--out", str(out), *args])
+    assert r.exit_code == 2
+    assert message in r.output
+    assert not out.exists()
+
+
+def test_cli_bad_config_file_exit_2(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[vehicle]\nmass = -0.5\n")
+    out = tmp_path / "never"
+    r = CliRunner().invoke(main, ["simulate", "--config", str(cfg), "--out", str(out)])
+    assert r.exit_code == 2
+    assert "vehicle.mass: must be > 0" in r.output
+    assert not out.exists()
+    r = CliRunner().invoke(main, ["config", "check", str(cfg)])
+    assert r.exit_code == 2 and "vehicle.mass" in r.output
+
+
+def test_cli_config_show_is_valid_toml(tmp_path):
+    r = CliRunner().invoke(main, ["config", "show"])
+    assert r.exit_code == 0
+    path = tmp_path / "d.toml"
+    path.write_text(r.output)
+    assert load_config(path) == Config()
+    assert r.output == dumps(Config())
