@@ -40,6 +40,8 @@ class Preliminary:
         End of the run (s).
     settle : float
         Time (s) allowed after each change of reference before figures are read.
+    name : str
+        Scenario name, as used by the command line.
     """
 
     start_north: float = 2.0
