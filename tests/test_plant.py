@@ -146,14 +146,16 @@ def test_ground_effect_ratio_is_eq_3_28():
 
 
 def test_ground_effect_uses_height_above_surface_beneath():
-    """Thrust over the deck (rotor 0.3 m above it) is Eq. 3-28 x the OGE thrust; beside the deck
-    the same vehicle is 0.8 m above the sea."""
+    """Thrust over the deck (centre of mass 0.3 m above it, rotor plane higher by
+    ``rotor_plane_height``) is Eq. 3-28 x the OGE thrust; beside the deck the same vehicle is
+    0.8 m above the sea."""
     plat = Platform(deck_height=0.5, radius=1.0)
     cfg = dataclasses.replace(
         Config(), environment=dataclasses.replace(Config().environment, platform=plat)
     )
     p = pack_plant_params(cfg, 1)[0]
-    for north, height in ((0.0, 0.3), (5.0, 0.8)):
+    rph = cfg.vehicle.rotor_plane_height
+    for north, height in ((0.0, 0.3 + rph), (5.0, 0.8 + rph)):
         x = np.zeros(NX)
         x[0], x[2] = north, -0.8
         om = 200.0

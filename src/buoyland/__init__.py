@@ -6,6 +6,10 @@ controller -> control allocation -> plant, stepped for a batch of vehicles at on
 
 __version__ = "0.1.0"
 
+from ._jitcache import configure_cache  # noqa: E402
+
+configure_cache()  # before any kernel is compiled
+
 from .sim.api import simulate  # noqa: E402
 
 __all__ = ["simulate", "__version__"]

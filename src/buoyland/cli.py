@@ -53,20 +53,28 @@ def main() -> None:
     """
 
 
+SCENARIO_HELP = "Scenario: preliminary (Section 7-6, Fig. 7-2) or descent (Section 8-5-1)."
+CONTROLLER_HELP = (
+    "Controller: lin = linear cascaded (Section 7-3), bks = backstepping (Eq. 7-72), "
+    "ibks = incremental backstepping (Section 7-2), hover = real-time hover loop (Section 9-6)."
+)
+CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
+
+
 @main.command()
 @click.option(
     "--scenario",
-    type=click.Choice(["preliminary"]),
+    type=click.Choice(["preliminary", "descent"]),
     default="preliminary",
     show_default=True,
-    help="Scenario to fly (preliminary: Section 7-6, Fig. 7-2).",
+    help=SCENARIO_HELP,
 )
 @click.option(
     "--controller",
-    type=click.Choice(["lin"]),
+    type=click.Choice(CONTROLLER_NAMES),
     default="lin",
     show_default=True,
-    help="Controller: lin = linear cascaded (Section 7-3).",
+    help=CONTROLLER_HELP,
 )
 @click.option(
     "--config",
@@ -119,6 +127,198 @@ def simulate(
     if not quiet:
         click.echo(format_summary(result.summary))
         click.echo(f"  wrote {', '.join(p.name for p in written)} to {out}/")
+
+
+@main.command()
+@click.option(
+    "--scenario",
+    type=click.Choice(["preliminary", "descent"]),
+    default="preliminary",
+    show_default=True,
+    help=SCENARIO_HELP,
+)
+@click.option(
+    "--controllers",
+    default="lin,bks,ibks,hover",
+    show_default=True,
+    help="Comma-separated controllers to compare.",
+)
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML parameter file.",
+)
+@click.option(
+    "--uncertainty",
+    multiple=True,
+    callback=_parse_uncertainty,
+    metavar="NAME=EPS",
+    help="Plant uncertainty multiplier, repeatable.",
+)
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output folder [default: buoyland-out/compare-SCENARIO].",
+)
+def compare(
+    scenario: str,
+    controllers: str,
+    config_path: Path | None,
+    uncertainty: dict[str, float],
+    out: Path | None,
+) -> None:
+    """Fly one scenario with several controllers; overlay figure and a figures table.
+
+    Writes overlay.png and compare.json into the output folder.
+    """
+    import json
+
+    from .report.figures import overlay_figure
+    from .sim.api import simulate as run
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    bad = [c for c in names if c not in CONTROLLER_NAMES]
+    if bad or not names:
+        _fail(
+            f"--controllers: unknown controller {bad[0] if bad else '(none)'}; "
+            f"known: {', '.join(CONTROLLER_NAMES)}"
+        )
+    try:
+        cfg = load_config(config_path)
+        results = {c: run(scenario, c, cfg, uncertainty=uncertainty) for c in names}
+    except ConfigError as exc:
+        _fail(str(exc))
+    out = out or Path("buoyland-out") / f"compare-{scenario}"
+    out.mkdir(parents=True, exist_ok=True)
+    eps = ", ".join(f"{k}={v:g}" for k, v in uncertainty.items())
+    overlay_figure(
+        {c: r.timeseries for c, r in results.items()},
+        out / "overlay.png",
+        title=f"{scenario} scenario" + (f", {eps}" if eps else ""),
+    )
+    table = {
+        c: {"outcome": r.summary["outcome"], **r.summary["figures"]} for c, r in results.items()
+    }
+    (out / "compare.json").write_text(json.dumps(table, indent=2) + "\n")
+    keys = [k for k in next(iter(table.values())) if k != "outcome"]
+    click.echo(f"{'figure':32}" + "".join(f"{c:>12}" for c in names))
+    click.echo(f"{'outcome':32}" + "".join(f"{table[c]['outcome']:>12}" for c in names))
+    for k in keys:
+        vals = [table[c].get(k) for c in names]
+        click.echo(
+            f"{k:32}"
+            + "".join(f"{v:12.4f}" if isinstance(v, float) else f"{'-':>12}" for v in vals)
+        )
+    click.echo(f"wrote overlay.png, compare.json to {out}/")
+
+
+@main.group()
+def analysis() -> None:
+    """Linear analysis of the designed loops (python-control)."""
+
+
+@analysis.command("margins")
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML parameter file.",
+)
+@click.option(
+    "--camera-delay",
+    type=click.FloatRange(min=0.0, max=2.0),
+    default=None,
+    help="Delay (s) on the velocity measurement for the velocity loops [default: sensors.camera_delay].",
+)
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("buoyland-out/analysis"),
+    show_default=True,
+    help="Output folder.",
+)
+def analysis_margins(config_path: Path | None, camera_delay: float | None, out: Path) -> None:
+    """Reproduce the Section 9-8 delay-margin example and analyse the project's own loops.
+
+    Prints closed-loop poles and stability margins (gain, phase, delay) of each axis chain
+    broken at the plant input, and of the horizontal loops broken at the velocity measurement;
+    writes bode_9_8.png (Fig. 9-16), bode_loops.png and margins.json.
+    """
+    import json
+
+    import numpy as np
+
+    from .analysis import (
+        CHAINS,
+        axis_loop,
+        closed_loop_poles,
+        margins,
+        section_9_8_loop,
+        velocity_loop,
+    )
+    from .report.figures import bode_figure
+
+    try:
+        cfg = load_config(config_path)
+    except ConfigError as exc:
+        _fail(str(exc))
+    delay = cfg.sensors.camera_delay if camera_delay is None else camera_delay
+    out.mkdir(parents=True, exist_ok=True)
+    ex = section_9_8_loop()
+    m98 = margins(ex)
+    click.echo(
+        "Section 9-8 example (inner roll loop wn 3 rad/s, zeta 0.7; outer gain -0.2 rad/(m/s)):"
+    )
+    click.echo(
+        f"  phase margin {m98.phase_margin_deg:.2f} deg at {m98.crossover_rad_s:.3f} rad/s, "
+        f"delay margin {m98.delay_margin_s:.3f} s (thesis: 0.338 s)"
+    )
+    bode_figure(
+        {"Section 9-8 example": ex},
+        out / "bode_9_8.png",
+        "Fig. 9-16: open loop of the Section 9-8 example",
+    )
+    report: dict = {"section_9_8": m98.as_dict(), "input_loops": {}, "velocity_loops": {}}
+    click.echo(
+        "\nProject loops broken at the plant input (linear controller gains, motor lag of Eq. 7-123):"
+    )
+    click.echo(
+        f"  {'chain':13} {'GM':>8} {'PM (deg)':>9} {'wc (rad/s)':>11} {'DM (s)':>8}  closed-loop poles"
+    )
+    loops = {}
+    for ch in CHAINS:
+        loop = axis_loop(cfg, ch, actuator=True)
+        loops[f"{ch} (input)"] = loop
+        m = margins(loop)
+        poles = closed_loop_poles(cfg, ch, actuator=True)
+        report["input_loops"][ch] = {**m.as_dict(), "poles": [[p.real, p.imag] for p in poles]}
+        ptxt = ", ".join(
+            f"{p.real:.2f}{p.imag:+.2f}j" if abs(p.imag) > 1e-9 else f"{p.real:.2f}" for p in poles
+        )
+        click.echo(
+            f"  {ch:13} {m.gain_margin:8.3f} {m.phase_margin_deg:9.2f} {m.crossover_rad_s:11.3f} "
+            f"{m.delay_margin_s:8.4f}  {ptxt}"
+        )
+    click.echo(
+        f"\nHorizontal loops broken at the velocity measurement (vision), with and without a {delay:g} s delay:"
+    )
+    for ch in ("lateral", "longitudinal"):
+        m0 = margins(velocity_loop(cfg, ch))
+        md = margins(velocity_loop(cfg, ch, delay=delay))
+        loops[f"{ch} (velocity)"] = velocity_loop(cfg, ch)
+        report["velocity_loops"][ch] = {"no_delay": m0.as_dict(), f"delay_{delay:g}s": md.as_dict()}
+        click.echo(
+            f"  {ch:13} PM {m0.phase_margin_deg:6.2f} deg, delay margin {m0.delay_margin_s:.3f} s; "
+            f"with the delay: PM {md.phase_margin_deg:6.2f} deg, delay margin left {md.delay_margin_s:.3f} s"
+        )
+    bode_figure(loops, out / "bode_loops.png", "Open loops of the linear cascaded controller")
+    (out / "margins.json").write_text(json.dumps(report, indent=2, default=float) + "\n")
+    del np
+    click.echo(f"\nwrote bode_9_8.png, bode_loops.png, margins.json to {out}/")
 
 
 @main.group()

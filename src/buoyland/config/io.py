@@ -94,6 +94,9 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
         rule = fields[name].metadata.get("rule")
         if rule is not None:
             rule.check(path, float(converted))
+        choices = fields[name].metadata.get("choices")
+        if choices is not None and converted not in choices:
+            raise ConfigError(path, f"must be one of {', '.join(choices)}, got {converted!r}")
         kwargs[name] = converted
     try:
         return cls(**kwargs)

@@ -35,10 +35,15 @@ __all__ = [
     "Wind",
     "Wave",
     "Platform",
+    "Disturbance",
     "Environment",
     "Uncertainty",
     "LinearGains",
     "ControlLimits",
+    "CommandFilters",
+    "Incremental",
+    "HoverLoop",
+    "ALLOCATIONS",
     "Controller",
     "SensorSpec",
     "Sensors",
@@ -125,10 +130,23 @@ class Vehicle(_Checked):
     rotor_radius: float = num(0.1, "m", "propeller radius R")
     arm_length: float = num(0.15, "m", "distance l from the centre of mass to each rotor")
     gear_height: float = num(
-        0.05, "m", "height of the centre of mass above the underside (not in the reference)"
+        0.10, "m", "height of the centre of mass above the underside (not in the reference)"
+    )
+    gyro_residual: str = field(
+        default="physical",
+        metadata={
+            "choices": ("physical", "as_printed"),
+            "doc": "rotor pairing of the gyro residual rate: 'physical' pairs the rotors of "
+            "equal spin (-O1 - O2 + O3 + O4, buoyland numbering); 'as_printed' is Eq. 3-31 "
+            "with the labels of Eq. 7-109 (-O1 + O2 - O3 + O4), which pairs rotors of opposite "
+            "spin and is kept only to reproduce the thesis's gyro experiments",
+        },
     )
     rotor_plane_height: float = num(
-        0.0, "m", "height of the rotor plane above the centre of mass", Rule()
+        0.05,
+        "m",
+        "height of the rotor plane above the centre of mass (not in the reference)",
+        Rule(),
     )
 
 
@@ -196,12 +214,22 @@ class Platform(_Checked):
 
 
 @dataclass(frozen=True)
+class Disturbance(_Checked):
+    """A constant external moment on the body (not in the reference; for rejection tests)."""
+
+    moment_x: float = num(0.0, "N m", "body-x disturbance moment", Rule())
+    moment_y: float = num(0.0, "N m", "body-y disturbance moment", Rule())
+    moment_z: float = num(0.0, "N m", "body-z disturbance moment", Rule())
+
+
+@dataclass(frozen=True)
 class Environment(_Checked):
-    """Atmosphere, wind and the platform."""
+    """Atmosphere, wind, the platform and external disturbances."""
 
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
     wind: Wind = field(default_factory=Wind)
     platform: Platform = field(default_factory=Platform)
+    disturbance: Disturbance = field(default_factory=Disturbance)
 
 
 UNCERTAINTY_FIELDS = ("mass", "inertia", "motor_torque_constant", "motor_time_constant", "gyro")
@@ -263,12 +291,80 @@ class ControlLimits(_Checked):
 
 
 @dataclass(frozen=True)
+class CommandFilters(_Checked):
+    """Command filters of the backstepping controllers (Appendix D; not given in the reference).
+
+    Each desired signal passes through a filter that supplies it and its derivative to the next
+    loop (command-filtered backstepping). The filters are several times faster than the loop
+    they feed, so that they add little lag.
+    """
+
+    velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter")
+    velocity_zeta: float = num(1.0, "-", "damping of the velocity command filter")
+    max_acceleration: float = num(
+        3.0,
+        "m/s^2",
+        "rate limit of the velocity command filter (g tan 17 deg, inside the tilt limit)",
+    )
+    attitude_wn: float = num(40.0, "rad/s", "natural frequency of the attitude command filter")
+    attitude_zeta: float = num(1.0, "-", "damping of the attitude command filter")
+    max_attitude_rate_deg: float = num(200.0, "deg/s", "rate limit of the attitude command filter")
+    rate_tau: float = num(0.01, "s", "time constant of the body-rate command filter")
+
+
+@dataclass(frozen=True)
+class Incremental(_Checked):
+    """Incremental backstepping (Section 7-2) measurement processing."""
+
+    accel_filter_tau: float = num(
+        0.02,
+        "s",
+        "first-order low-pass on the gyro rates whose derivative gives the angular "
+        "acceleration (Appendix D)",
+    )
+    synchronize: bool = True
+    actuator_substeps: int = num(
+        2, "-", "RK4 steps of the nominal actuator model per control step", Rule(ge=1, le=100)
+    )
+
+
+@dataclass(frozen=True)
+class HoverLoop(_Checked):
+    """The real-time hover loop (Section 9-6): reference filters and error bounds."""
+
+    reference_wn: float = num(8.0, "rad/s", "natural frequency of the position reference filters")
+    reference_zeta: float = num(1.0, "-", "damping of the position reference filters")
+    attitude_reference_wn: float = num(
+        30.0, "rad/s", "natural frequency of the attitude reference filters"
+    )
+    attitude_reference_zeta: float = num(0.85, "-", "damping of the attitude reference filters")
+    max_position_error: float = num(3.0, "m", "bound on each position error before the gains")
+    max_attitude_error_deg: float = num(
+        30.0, "deg", "bound on each attitude error before the gains"
+    )
+
+
+ALLOCATIONS = ("auto", "nonlinear", "linear", "supervision")
+
+
+@dataclass(frozen=True)
 class Controller(_Checked):
-    """Controller design: gains (shared by all controllers, Table E-1) and limits."""
+    """Controller design: gains (shared by all controllers, Table E-1), limits, filters."""
 
     gains: LinearGains = field(default_factory=LinearGains)
     limits: ControlLimits = field(default_factory=ControlLimits)
+    filters: CommandFilters = field(default_factory=CommandFilters)
+    incremental: Incremental = field(default_factory=Incremental)
+    hover: HoverLoop = field(default_factory=HoverLoop)
     tilt_compensation: bool = True
+    allocation: str = field(
+        default="auto",
+        metadata={
+            "choices": ALLOCATIONS,
+            "doc": "control allocation: nonlinear (Section 7-5-1), linear (7-5-2), supervision "
+            "(Eq. 9-1); auto = supervision for the hover loop, nonlinear otherwise",
+        },
+    )
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,8 @@
 """Control allocation (Section 7-5): from forces and moments to motor inputs.
 
+Two options (``controller.allocation``): ``nonlinear`` (Section 7-5-1, the default) and
+``linear`` about the hover trim (Section 7-5-2).
+
 The nonlinear allocation inverts Eq. 7-109 (the matrix is built from the rotor geometry of
 :mod:`buoyland.plant.rotors`, so its signs are derived, not typed) to get the squared rotor
 speeds (Eq. 7-110), then the steady-state motor input of Eq. 7-111. It uses the *nominal*
@@ -17,7 +20,13 @@ from numba import njit, prange
 from ..config import Config
 from ..plant.rotors import allocation_matrix
 
-__all__ = ["NominalActuator", "NonlinearAllocation", "allocate_nonlinear_batch"]
+__all__ = [
+    "NominalActuator",
+    "NonlinearAllocation",
+    "LinearAllocation",
+    "allocate_nonlinear_batch",
+    "allocate_linear_batch",
+]
 
 # allocation parameter row: inverse matrix (16), k_m, tau, d, eta r^3 J_t, omega_max
 A_INV, A_KM, A_TAU, A_D, A_ETA, A_OMMAX = 0, 16, 17, 18, 19, 20
@@ -106,4 +115,59 @@ class NonlinearAllocation:
     def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Motor inputs ``(N, 4)`` for forces and moments ``fm`` ``(N, 4)``, written to ``out``."""
         allocate_nonlinear_batch(fm, self.params, out)
+        return out
+
+
+@njit(parallel=True, cache=True)
+def allocate_linear_batch(fm: np.ndarray, lp: np.ndarray, u_m: np.ndarray) -> None:
+    """Eq. 7-118, 7-124 and 7-120 for each vehicle: ``u_m = u_0 + k (T_lca^-1 (fm - fm_0))``.
+
+    ``lp`` rows: T_lca^-1 (16), the trim forces ``[0, 0, 0, 4 b Omega_0^2]`` (4), the trim input
+    u_0 (Eq. 7-119) and the gain ``k_m (1 + 2 Omega_0 d tau / (eta r^3 J_t))`` of Eq. 7-124.
+    """
+    for n in prange(fm.shape[0]):
+        a = lp[n]
+        for i in range(4):
+            om_c = 0.0
+            for j in range(4):
+                om_c += a[4 * i + j] * (fm[n, j] - a[16 + j])
+            u_m[n, i] = a[20] + a[21] * om_c
+
+
+class LinearAllocation:
+    """Linear control allocation about the hover trim (Section 7-5-2, Eq. 7-112..7-124).
+
+    Parameters
+    ----------
+    nominal : NominalActuator
+        The nominal actuator model.
+    weight : float
+        Nominal weight W (N) that sets the trim Omega_0 = sqrt(W / 4b) (Eq. 7-113).
+    n : int
+        Batch size.
+    """
+
+    def __init__(self, nominal: NominalActuator, weight: float, n: int = 1) -> None:
+        self.nominal = nominal
+        om0 = nominal.hover_speed(weight)
+        self.omega0 = om0
+        # Eq. 7-116: T_lca = d(Eq. 7-109)/d(Omega) at Omega_0 = 2 Omega_0 B
+        self.matrix = 2.0 * om0 * allocation_matrix(nominal.b, nominal.d, nominal.arm)
+        row = np.zeros(22)
+        row[:16] = np.linalg.inv(self.matrix).ravel()
+        row[16:20] = (0.0, 0.0, 0.0, 4.0 * nominal.b * om0**2)
+        row[20] = nominal.steady_input(om0)  # Eq. 7-119
+        row[21] = nominal.km * (1.0 + 2.0 * om0 * nominal.d * nominal.tau / nominal.eta_r3_jt)
+        self.params = np.tile(row, (n, 1))
+
+    @classmethod
+    def from_config(cls, cfg: Config, n: int = 1) -> LinearAllocation:
+        """The linear allocation of the nominal vehicle of ``cfg``."""
+        return cls(
+            NominalActuator.from_config(cfg), cfg.vehicle.mass * cfg.environment.atmosphere.g0, n
+        )
+
+    def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Motor inputs ``(N, 4)`` for forces and moments ``fm`` ``(N, 4)``, written to ``out``."""
+        allocate_linear_batch(fm, self.params, out)
         return out

@@ -179,7 +179,31 @@ class LinearController:
         self.params = np.tile(row, (n, 1))
         self.integrators = np.zeros((n, 12))
 
-    def command(self, xh: np.ndarray, ref: np.ndarray, dt: float, out: np.ndarray) -> np.ndarray:
-        """Forces and moments ``[M_x, M_y, M_z, F_z]`` for state estimates ``xh``."""
+    needs_imu = False
+
+    def command(
+        self,
+        xh: np.ndarray,
+        ref: np.ndarray,
+        dt: float,
+        out: np.ndarray,
+        imu: np.ndarray | None = None,
+        u_prev: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Forces and moments ``[M_x, M_y, M_z, F_z]`` for state estimates ``xh``.
+
+        Parameters
+        ----------
+        xh : (N, >=12) array
+            State estimates in the plant layout.
+        ref : (N, NR) array
+            Reference rows.
+        dt : float
+            Control step (s).
+        out : (N, 4) array
+            Output.
+        imu, u_prev : arrays, optional
+            Unused by this controller (the common controller interface).
+        """
         linear_control_batch(xh, ref, self.params, self.integrators, dt, out)
         return out

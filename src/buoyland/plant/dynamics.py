@@ -33,6 +33,7 @@ from .layout import (
     P_ETA_R3_JT,
     P_G0,
     P_GEAR,
+    P_GSIGN,
     P_GYRO,
     P_IXX,
     P_IYY,
@@ -40,6 +41,7 @@ from .layout import (
     P_JR,
     P_KM,
     P_MASS,
+    P_MDIST,
     P_PLAT_E,
     P_PLAT_N,
     P_PLAT_R,
@@ -63,6 +65,7 @@ __all__ = [
     "clearance",
     "step_batch",
     "specific_force",
+    "ideal_imu_batch",
 ]
 
 FLYING, LANDED, SEA, FLIPPED, DIVERGED = 0, 1, 2, 3, 4
@@ -132,12 +135,12 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
         mx -= ROTOR_Y[i] * arm * thrust
         my += ROTOR_X[i] * arm * thrust
         mz -= SPIN[i] * d * om * om
-        om_r -= SPIN[i] * om  # Eq. 3-31 in buoyland's numbering
-        om_r_dot -= SPIN[i] * omd
+        om_r += p[P_GSIGN + i] * om  # Eq. 3-31 (physical: -sum s_i Omega_i)
+        om_r_dot += p[P_GSIGN + i] * omd
     jr = p[P_GYRO] * p[P_JR]  # Eq. 3-60
-    mx += jr * qr * om_r  # Eq. 3-38
-    my -= jr * pr * om_r
-    mz += jr * om_r_dot
+    mx += jr * qr * om_r + p[P_MDIST]  # Eq. 3-38, plus any external moment
+    my += -jr * pr * om_r + p[P_MDIST + 1]
+    mz += jr * om_r_dot + p[P_MDIST + 2]
 
     # velocity relative to the air, in body axes (wind is horizontal)
     wn, we = wind_ned(h, p)
@@ -181,6 +184,22 @@ def specific_force(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float) -> n
     out[1] = xd[4] - (pr * w - rr * u) - g * ct * sf
     out[2] = xd[5] - (qr * u - pr * v) - g * ct * cf
     return out
+
+
+@njit(parallel=True, cache=True)
+def ideal_imu_batch(
+    x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t: float, out: np.ndarray
+) -> None:
+    """Ideal IMU at the centre of mass for each vehicle: ``[A_x, A_y, A_z, p, q, r]``.
+
+    The specific force is the non-gravitational force over the mass of the plant model
+    (no noise, no bias); the rates are the body rates. Sensor errors are added by the
+    sensor models, not here.
+    """
+    for n in prange(x.shape[0]):
+        a = specific_force(x[n], u_m[n], params[n], t)
+        out[n, 0], out[n, 1], out[n, 2] = a[0], a[1], a[2]
+        out[n, 3], out[n, 4], out[n, 5] = x[n, 9], x[n, 10], x[n, 11]
 
 
 @njit(cache=True)

@@ -48,8 +48,11 @@ MAX_WAVES = 8
     P_RHO0, P_TISA, P_LAPSE, P_RGAS, P_G0, P_RE, P_TMSL,
     P_WIND_V, P_WIND_H, P_WIND_P, P_WIND_DIR, P_WIND_HMIN,
     P_PLAT_N, P_PLAT_E, P_PLAT_H, P_PLAT_R,
-    P_WAVES,
+    P_GSIGN,
 ) = range(34)  # fmt: skip
+# P_GSIGN: four coefficients c_i of the gyro residual rate Omega_r = sum c_i Omega_i (Eq. 3-31)
+P_MDIST = P_GSIGN + 4  # three constant body disturbance moments (N m)
+P_WAVES = P_MDIST + 3
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
 NP = P_WAVES + 3 * MAX_WAVES
 
@@ -93,6 +96,11 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         a.omega_max, a.torque_constant, a.time_constant, d_nom, row[P_ETA_R3_JT]
     )
     row[P_GYRO] = eps.gyro
+    row[P_GSIGN : P_GSIGN + 4] = (
+        (-1.0, -1.0, 1.0, 1.0) if v.gyro_residual == "physical" else (-1.0, 1.0, -1.0, 1.0)
+    )
+    dist = env.disturbance
+    row[P_MDIST : P_MDIST + 3] = (dist.moment_x, dist.moment_y, dist.moment_z)
     row[P_RHO0] = atm.rho0
     row[P_TISA] = atm.isa_temperature
     row[P_LAPSE] = atm.lapse_rate

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["flight_figure"]
+__all__ = ["flight_figure", "overlay_figure", "bode_figure"]
 
 
 def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Path:
@@ -66,6 +66,94 @@ def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Pat
     ax.legend(loc="best", ncol=2)
     for a in axes.ravel():
         a.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: str = "") -> Path:
+    """Several controllers' flights of one scenario on the same axes (Section 7-6, Fig. 7-2).
+
+    Parameters
+    ----------
+    runs : dict
+        Controller name -> time series (as from :func:`buoyland.simulate`).
+    path : Path
+        PNG file to write.
+    title : str
+        Figure title.
+    """
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    panels = (
+        ("x", "North x (m)", 1.0),
+        ("y", "East y (m)", 1.0),
+        ("altitude", "altitude (m)", 1.0),
+        ("vd", "down speed vd (m/s)", 1.0),
+        ("theta", "pitch (deg)", 180 / np.pi),
+        ("phi", "roll (deg)", 180 / np.pi),
+    )
+    for ax, (col, label, k) in zip(axes.ravel(), panels, strict=True):
+        for j, (name, ts) in enumerate(runs.items()):
+            ax.plot(ts["t"], ts[col] * k, color=f"C{j}", lw=1.3, label=name)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    first = next(iter(runs.values()))
+    axes[0, 0].plot(first["t"], first["x_ref"], "k--", lw=0.8, label="reference")
+    axes[0, 1].plot(first["t"], first["y_ref"], "k--", lw=0.8)
+    href = np.where(first["z_mode"] > 0.5, -first["z_ref"], np.nan)
+    axes[1, 0].plot(first["t"], href, "k--", lw=0.8)
+    vcmd = np.where(first["z_mode"] < 0.5, first["vd_ff"], np.nan)
+    axes[1, 1].plot(first["t"], vcmd, "k--", lw=0.8)
+    axes[0, 0].legend(loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
+    """Bode magnitude and phase of loop transfer functions, crossovers marked (Fig. 9-16).
+
+    Parameters
+    ----------
+    loops : dict
+        Label -> python-control LTI loop transfer function.
+    path : Path
+        PNG file to write.
+    title : str
+        Figure title.
+    """
+    import control as ct
+
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    omega = np.logspace(-2, 3, 800)
+    for j, (label, loop) in enumerate(loops.items()):
+        resp = ct.frequency_response(loop, omega)
+        mag = 20 * np.log10(np.abs(resp.complex).ravel())
+        phase = np.degrees(np.unwrap(np.angle(resp.complex).ravel()))
+        if phase[0] > 0:
+            phase -= 360.0
+        am.semilogx(omega, mag, color=f"C{j}", label=label)
+        ap.semilogx(omega, phase, color=f"C{j}")
+        gm, pm, _sm, _wpc, wgc, _ = ct.stability_margins(loop)
+        if np.isfinite(wgc):
+            am.axvline(wgc, color=f"C{j}", ls=":", lw=0.8)
+            ap.plot([wgc], [pm - 180.0], "o", color=f"C{j}")
+    am.axhline(0.0, color="k", lw=0.8)
+    ap.axhline(-180.0, color="k", lw=0.8)
+    am.set_ylabel("magnitude (dB)")
+    ap.set_ylabel("phase (deg)")
+    ap.set_xlabel("frequency (rad/s)")
+    am.legend(loc="best", fontsize=8)
+    for a in (am, ap):
+        a.grid(True, which="both", alpha=0.3)
     if title:
         fig.suptitle(title)
     fig.tight_layout()

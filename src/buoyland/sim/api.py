@@ -11,18 +11,15 @@ import numpy as np
 import pyarrow as pa
 
 from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, with_overrides
-from ..control.allocation import NonlinearAllocation
-from ..control.linear import LinearController
-from ..plant.dynamics import STATUS_NAMES
-from ..plant.environment import density_at
-from ..plant.layout import P_CT, P_R, STATE_NAMES, pack_plant_params
+from ..control.registry import CONTROLLERS, make_allocation, make_controller
+from ..plant.dynamics import LANDED, SEA, STATUS_NAMES
+from ..plant.environment import density_at, platform_rate
+from ..plant.layout import P_CT, P_PLAT_E, P_PLAT_N, P_R, STATE_NAMES, pack_plant_params
 from ..plant.rotors import ground_effect_ratio
 from .engine import BatchLog, run_batch
 from .scenarios import get_scenario
 
-__all__ = ["CONTROLLERS", "SimulationResult", "simulate", "ned_velocity"]
-
-CONTROLLERS = {"lin": LinearController}
+__all__ = ["CONTROLLERS", "SimulationResult", "simulate", "ned_velocity", "touchdown_criteria"]
 
 
 def ned_velocity(state: np.ndarray) -> np.ndarray:
@@ -49,6 +46,27 @@ class SimulationResult:
     def to_arrow(self) -> pa.Table:
         """The time series as a :class:`pyarrow.Table` (what ``timeseries.parquet`` holds)."""
         return pa.table({k: pa.array(v) for k, v in self.timeseries.items()})
+
+
+def touchdown_criteria(log: BatchLog, vehicle: int = 0) -> dict[str, Any]:
+    """Section 8-2 criteria at the touchdown instant: PHITD, TTATD (deg), XTD, YTD (m, platform
+    frame: from the deck centre, North and East axes since the deck does not rotate) and ZDTD
+    (relative sink rate, m/s, positive when closing). Empty when there was no touchdown."""
+    if int(log.status[vehicle]) not in (LANDED, SEA):
+        return {}
+    xe = log.event_state[vehicle]
+    te = float(log.event_time[vehicle])
+    p = log.params[vehicle]
+    vd = float(ned_velocity(xe)[2])
+    plat_rate = float(platform_rate(te, log.params[vehicle : vehicle + 1])[0])
+    return {
+        "PHITD_deg": float(np.degrees(xe[6])),
+        "TTATD_deg": float(np.degrees(xe[7])),
+        "XTD_m": float(xe[0] - p[P_PLAT_N]),
+        "YTD_m": float(xe[1] - p[P_PLAT_E]),
+        "ZDTD_mps": vd + plat_rate,
+        "touchdown_time_s": te,
+    }
 
 
 def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
@@ -96,9 +114,11 @@ def simulate(
     Parameters
     ----------
     scenario : str
-        Scenario name (``"preliminary"``).
+        Scenario name: ``"preliminary"`` (Section 7-6) or ``"descent"`` (Section 8-5-1).
     controller : str
-        Controller name (``"lin"``: linear cascaded, Section 7-3).
+        ``"lin"`` (linear cascaded, Section 7-3), ``"bks"`` (backstepping, Eq. 7-72),
+        ``"ibks"`` (incremental backstepping, Section 7-2) or ``"hover"`` (the real-time hover
+        loop, Section 9-6).
     config : Config, optional
         Parameter set; defaults to the reference values.
     seed : int
@@ -133,14 +153,14 @@ def simulate(
     scen = get_scenario(scenario)
     dt = 1.0 / cfg.simulation.control_rate_hz
     params = pack_plant_params(cfg, 1)
-    ctrl = CONTROLLERS[controller](cfg, 1)
-    alloc = NonlinearAllocation.from_config(cfg, 1)
+    ctrl = make_controller(controller, cfg, 1)
+    alloc = make_allocation(cfg, 1, controller)
     x0 = scen.initial_states(cfg, 1)
     wall = time.perf_counter()
     log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps)
     wall = time.perf_counter() - wall
     ts = _timeseries(log)
-    figures = scen.summarize(ts["t"], log.state[:, 0], ts["vd"])
+    figures = scen.summarize(ts, touchdown_criteria(log))
     summary = {
         "scenario": scen.name,
         "controller": controller,
@@ -152,7 +172,7 @@ def simulate(
         "plant_step_s": dt / cfg.simulation.plant_substeps,
         "wall_time_s": wall,
         "uncertainty": {k: getattr(cfg.uncertainty, k) for k in UNCERTAINTY_FIELDS},
-        "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else {},
+        "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else dict(ctrl.gains),
         "figures": figures,
     }
     return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)

@@ -20,7 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from ..control.linear import NR
-from ..plant.dynamics import FLYING, step_batch
+from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch
 from ..plant.environment import platform_height
 from ..plant.layout import NX
 
@@ -133,6 +133,8 @@ def run_batch(
     ref = np.zeros((n, NR))
     fm = np.zeros((n, 4))
     u_m = np.zeros((n, 4))
+    needs_imu = getattr(controller, "needs_imu", False)
+    imu = np.zeros((n, 6))
 
     logs = log_every > 0
     n_cap = steps // log_every + 2 if logs else 0
@@ -152,8 +154,10 @@ def run_batch(
     while k < steps:
         t = k * dt
         xh = estimator.estimate(t, x)
+        if needs_imu:
+            ideal_imu_batch(x, u_m, params, t, imu)
         scenario.references(t, xh, ref)
-        controller.command(xh, ref, dt, fm)
+        controller.command(xh, ref, dt, fm, imu, u_m)
         allocation.motor_inputs(fm, u_m)
         if logs and k % log_every == 0:
             record(t)

@@ -4,6 +4,9 @@ judge the flight.
 ``preliminary`` (Section 7-6, Fig. 7-2): start in hover with a horizontal offset, regulate x
 and y to zero while climbing to a reference altitude, hover, then descend at a constant rate
 (vertical velocity mode, Eq. 7-104).
+
+``descent`` (Section 8-5-1): hover, then a long descent at the design sink rate 0.5 m/s onto
+the deck, so that a steady sink-rate error and the touchdown criteria can be read.
 """
 
 from __future__ import annotations
@@ -15,9 +18,9 @@ import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
-from ..plant.layout import X_POS, X_VEL, hover_state
+from ..plant.layout import hover_state
 
-__all__ = ["Preliminary", "SCENARIOS", "get_scenario"]
+__all__ = ["Preliminary", "Descent", "SCENARIOS", "get_scenario"]
 
 
 @dataclass(frozen=True)
@@ -69,8 +72,8 @@ class Preliminary:
             out[:, R_ZMODE] = 0.0
         return out
 
-    def summarize(self, t: np.ndarray, state: np.ndarray, vd: np.ndarray) -> dict[str, Any]:
-        """Figures of one vehicle's flight: ``state`` is ``(T, NX)``, ``vd`` the NED down speed.
+    def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]:
+        """Figures of one vehicle's flight from its time series ``ts``.
 
         * horizontal and altitude errors: the largest over the last ``settle`` seconds of
           the hover (from ``hover_until - settle`` to ``hover_until``);
@@ -79,20 +82,25 @@ class Preliminary:
         * transient figures for convergence checks: overshoots past the set-point and the
           state at fixed times.
         """
-        x = state[:, X_POS]
-        y = state[:, X_POS + 1]
-        h = -state[:, X_POS + 2]
+        t, vd = ts["t"], ts["vd"]
+        x, y, h = ts["x"], ts["y"], ts["altitude"]
         hold = (t >= self.hover_until - self.settle) & (t <= self.hover_until)
         desc = t >= self.hover_until + 3.0
         horiz = np.hypot(x, y)
         sink = float(np.mean(vd[desc])) if desc.any() else float("nan")
 
         def at(time: float, arr: np.ndarray) -> float:
-            return float(np.interp(time, t, arr))
+            return float(np.interp(time, t, arr)) if t[-1] >= time else float("nan")
+
+        def peak(arr: np.ndarray, mask: np.ndarray) -> float:
+            """Largest value where ``mask`` holds; NaN when the flight ended before."""
+            return float(arr[mask].max()) if mask.any() else float("nan")
+
+        early = t < self.hover_until
 
         return {
-            "horizontal_error_max_m": float(horiz[hold].max()),
-            "altitude_error_max_m": float(np.abs(h[hold] - self.altitude_ref).max()),
+            "horizontal_error_max_m": peak(horiz, hold),
+            "altitude_error_max_m": peak(np.abs(h - self.altitude_ref), hold),
             "sink_rate_mean_mps": sink,
             "sink_rate_commanded_mps": self.sink_rate,
             "sink_rate_error_rel": abs(sink - self.sink_rate) / self.sink_rate,
@@ -108,14 +116,76 @@ class Preliminary:
             "north_at_2s_m": at(2.0, x),
             "altitude_at_3s_m": at(3.0, h),
             "final_altitude_m": float(h[-1]),
-            "max_speed_mps": float(np.linalg.norm(state[:, X_VEL : X_VEL + 3], axis=1).max()),
+            "max_speed_mps": float(np.sqrt(ts["u"] ** 2 + ts["v"] ** 2 + ts["w"] ** 2).max()),
         }
 
 
-SCENARIOS = {"preliminary": Preliminary}
+@dataclass(frozen=True)
+class Descent:
+    """Hover at altitude, then a long descent at the design sink rate onto the deck.
+
+    The steady sink-rate error of Section 8-5-1 (a heavier or weaker plant than the model,
+    without integral action) is read from the mean sink rate over the descent and from the
+    touchdown criteria (Section 8-2).
+
+    Parameters
+    ----------
+    start_altitude : float
+        Hover altitude above MSL (m); the vehicle starts at rest above the deck centre.
+    hover_until : float
+        Time (s) at which the descent starts.
+    sink_rate : float
+        Commanded inertial descent rate (m/s, positive down).
+    t_end : float
+        Time-out (s).
+    name : str
+        Scenario name.
+    """
+
+    start_altitude: float = 20.0
+    hover_until: float = 10.0
+    sink_rate: float = 0.5
+    t_end: float = 80.0
+    name: str = "descent"
+
+    def initial_states(self, cfg: Config, n: int) -> np.ndarray:
+        p = cfg.environment.platform
+        return np.tile(hover_state(cfg, p.north, p.east, self.start_altitude), (n, 1))
+
+    def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray:
+        out[:, R_POS : R_POS + 3] = (0.0, 0.0, -self.start_altitude)
+        out[:, R_PSI] = 0.0
+        out[:, R_VFF : R_VFF + 2] = 0.0
+        if t < self.hover_until:
+            out[:, R_VFF + 2] = 0.0
+            out[:, R_ZMODE] = 1.0
+        else:
+            out[:, R_VFF + 2] = self.sink_rate
+            out[:, R_ZMODE] = 0.0
+        return out
+
+    def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]:
+        """Mean sink rate from 5 s after the descent starts until 2 m above the deck, and the
+        touchdown criteria PHITD, TTATD (deg), XTD, YTD (m), ZDTD (relative sink rate, m/s)."""
+        t, vd = ts["t"], ts["vd"]
+        above = ts["altitude"] - ts["platform_height"]
+        win = (t >= self.hover_until + 5.0) & (above > 2.0)
+        sink = float(np.mean(vd[win])) if win.any() else float("nan")
+        out = {
+            "sink_rate_mean_mps": sink,
+            "sink_rate_commanded_mps": self.sink_rate,
+            "sink_rate_error_rel": abs(sink - self.sink_rate) / self.sink_rate,
+            "max_abs_roll_deg": float(np.degrees(np.abs(ts["phi"])).max()),
+            "max_abs_pitch_deg": float(np.degrees(np.abs(ts["theta"])).max()),
+        }
+        out.update(event)
+        return out
 
 
-def get_scenario(name: str) -> Preliminary:
+SCENARIOS: dict[str, type] = {"preliminary": Preliminary, "descent": Descent}
+
+
+def get_scenario(name: str) -> Any:
     """The scenario called ``name`` with its default settings."""
     try:
         return SCENARIOS[name]()

@@ -1,0 +1,185 @@
+"""Command filters (Appendix D): first and second order, with magnitude and rate limits.
+
+They give the filtered signal and its time derivative, and serve as reference generators and
+as the source of the desired signals' derivatives in command-filtered backstepping (Farrell et
+al. 2009, cited in Section 7-1-4).
+
+* First order, Eq. D-1/D-2: ``x_dot = sat_R((sat_M(x0) - x) / tau)``.
+* Second order, Eq. D-3/D-4, in Farrell's limited form::
+
+      x1_dot = x2
+      x2_dot = 2 zeta wn (sat_R(wn / (2 zeta) (sat_M(x0) - x1)) - x2)
+
+  which, without limits, is exactly ``x'' = -2 zeta wn x' + wn^2 (x0 - x)`` (Eq. D-4): a
+  rate limit R bounds the output rate, a magnitude limit M the output.
+
+The kernels integrate one control step with RK4 sub-steps short enough (``wn h <= 0.1`` or
+``h / tau <= 0.1``) that the step response matches the continuous transfer function to about
+1e-7. Limits of ``inf`` mean no limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["first_order_step", "second_order_step", "FirstOrderFilter", "SecondOrderFilter"]
+
+
+@njit(cache=True)
+def _sat(x: float, lim: float) -> float:
+    return min(max(x, -lim), lim)
+
+
+@njit(cache=True)
+def first_order_step(
+    x: float, x0: float, tau: float, dt: float, mag: float, rate: float
+) -> tuple[float, float]:
+    """Advance the first-order filter (Eq. D-2) by ``dt``; returns (x, x_dot) at the end.
+
+    Parameters
+    ----------
+    x : float
+        Filter state (the filtered signal).
+    x0 : float
+        Raw command, held over the step.
+    tau : float
+        Time constant (s).
+    dt : float
+        Step (s).
+    mag, rate : float
+        Magnitude and rate limits (``inf`` for none).
+    """
+    target = _sat(x0, mag)
+    n = max(1, int(math.ceil(dt / (0.1 * tau))))
+    h = dt / n
+    for _ in range(n):
+        k1 = _sat((target - x) / tau, rate)
+        k2 = _sat((target - (x + 0.5 * h * k1)) / tau, rate)
+        k3 = _sat((target - (x + 0.5 * h * k2)) / tau, rate)
+        k4 = _sat((target - (x + h * k3)) / tau, rate)
+        x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x, _sat((target - x) / tau, rate)
+
+
+@njit(cache=True)
+def _f2(x1: float, x2: float, target: float, wn: float, zeta: float, rate: float) -> float:
+    return 2.0 * zeta * wn * (_sat(wn / (2.0 * zeta) * (target - x1), rate) - x2)
+
+
+@njit(cache=True)
+def second_order_step(
+    x1: float, x2: float, x0: float, wn: float, zeta: float, dt: float, mag: float, rate: float
+) -> tuple[float, float, float]:
+    """Advance the second-order filter (Eq. D-4) by ``dt``.
+
+    Returns the filtered signal, its first and its second derivative at the end of the step.
+
+    Parameters
+    ----------
+    x1, x2 : float
+        Filter state: the filtered signal and its rate.
+    x0 : float
+        Raw command, held over the step.
+    wn, zeta : float
+        Natural frequency (rad/s) and damping ratio.
+    dt : float
+        Step (s).
+    mag, rate : float
+        Magnitude and rate limits (``inf`` for none).
+    """
+    target = _sat(x0, mag)
+    n = max(1, int(math.ceil(dt * wn / 0.1)))
+    h = dt / n
+    for _ in range(n):
+        a1 = x2
+        b1 = _f2(x1, x2, target, wn, zeta, rate)
+        a2 = x2 + 0.5 * h * b1
+        b2 = _f2(x1 + 0.5 * h * a1, a2, target, wn, zeta, rate)
+        a3 = x2 + 0.5 * h * b2
+        b3 = _f2(x1 + 0.5 * h * a2, a3, target, wn, zeta, rate)
+        a4 = x2 + h * b3
+        b4 = _f2(x1 + h * a3, a4, target, wn, zeta, rate)
+        x1 += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        x2 += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+    return x1, x2, _f2(x1, x2, target, wn, zeta, rate)
+
+
+class FirstOrderFilter:
+    """A vector of first-order command filters (Eq. D-1) for use from Python.
+
+    Parameters
+    ----------
+    tau : float
+        Time constant (s).
+    initial : array_like
+        Initial output, which also fixes the shape.
+    magnitude, rate : float
+        Limits (``inf`` for none).
+    """
+
+    def __init__(
+        self,
+        tau: float,
+        initial: np.ndarray | float,
+        magnitude: float = math.inf,
+        rate: float = math.inf,
+    ) -> None:
+        if not tau > 0:
+            raise ValueError("tau must be > 0")
+        self.tau, self.magnitude, self.rate = tau, magnitude, rate
+        self.x = np.array(initial, dtype=float, ndmin=1)
+        self.xdot = np.zeros_like(self.x)
+
+    def step(self, command: np.ndarray | float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Advance by ``dt`` with ``command`` held; returns (output, its derivative)."""
+        cmd = np.broadcast_to(np.asarray(command, dtype=float), self.x.shape)
+        for i in range(self.x.size):
+            self.x[i], self.xdot[i] = first_order_step(
+                self.x[i], cmd[i], self.tau, dt, self.magnitude, self.rate
+            )
+        return self.x.copy(), self.xdot.copy()
+
+
+class SecondOrderFilter:
+    """A vector of second-order command filters (Eq. D-3) for use from Python.
+
+    Parameters
+    ----------
+    wn : float
+        Natural frequency (rad/s).
+    zeta : float
+        Damping ratio.
+    initial : array_like
+        Initial output, which also fixes the shape.
+    magnitude, rate : float
+        Limits on the output and its rate (``inf`` for none).
+    """
+
+    def __init__(
+        self,
+        wn: float,
+        zeta: float,
+        initial: np.ndarray | float,
+        magnitude: float = math.inf,
+        rate: float = math.inf,
+    ) -> None:
+        if not (wn > 0 and zeta > 0):
+            raise ValueError("wn and zeta must be > 0")
+        self.wn, self.zeta, self.magnitude, self.rate = wn, zeta, magnitude, rate
+        self.x = np.array(initial, dtype=float, ndmin=1)
+        self.xdot = np.zeros_like(self.x)
+        self.xddot = np.zeros_like(self.x)
+
+    def step(
+        self, command: np.ndarray | float, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance by ``dt``; returns (output, first derivative, second derivative)."""
+        cmd = np.broadcast_to(np.asarray(command, dtype=float), self.x.shape)
+        for i in range(self.x.size):
+            self.x[i], self.xdot[i], self.xddot[i] = second_order_step(
+                self.x[i], self.xdot[i], cmd[i], self.wn, self.zeta, dt, self.magnitude, self.rate
+            )
+        return self.x.copy(), self.xdot.copy(), self.xddot.copy()
