@@ -80,6 +80,14 @@ class NominalActuator:
         return 1.0 / (1.0 / self.tau + 2.0 * self.d * omega0 / self.eta_r3_jt)
 
 
+def _check_batch(rows: np.ndarray, params: np.ndarray) -> None:
+    """The kernels index parameter rows by vehicle: a size mismatch must not read past them."""
+    if rows.shape[0] != params.shape[0]:
+        raise ValueError(
+            f"batch of {rows.shape[0]} vehicles given to a stage built for {params.shape[0]}"
+        )
+
+
 @njit(parallel=True, cache=True)
 def allocate_nonlinear_batch(fm: np.ndarray, ap: np.ndarray, u_m: np.ndarray) -> None:
     """Eq. 7-110 and 7-111 for each vehicle: ``fm`` rows are [M_x, M_y, M_z, F_z]."""
@@ -114,6 +122,7 @@ class NonlinearAllocation:
 
     def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Motor inputs ``(N, 4)`` for forces and moments ``fm`` ``(N, 4)``, written to ``out``."""
+        _check_batch(fm, self.params)
         allocate_nonlinear_batch(fm, self.params, out)
         return out
 
@@ -169,5 +178,6 @@ class LinearAllocation:
 
     def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Motor inputs ``(N, 4)`` for forces and moments ``fm`` ``(N, 4)``, written to ``out``."""
+        _check_batch(fm, self.params)
         allocate_linear_batch(fm, self.params, out)
         return out

@@ -44,7 +44,7 @@ from numba import njit, prange
 
 from ..config import Config
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
-from .allocation import NominalActuator
+from .allocation import NominalActuator, _check_batch
 from .filters import first_order_step, second_order_step
 from .linear import R_PSI, R_ZMODE
 
@@ -353,6 +353,7 @@ class BacksteppingController:
         u_prev : (N, 4) array, optional
             Motor inputs commanded over the last step (needed by the incremental law).
         """
+        _check_batch(xh, self.params)
         n = xh.shape[0]
         if imu is None:
             imu = np.zeros((n, 6))

@@ -15,7 +15,8 @@ al. 2009, cited in Section 7-1-4).
 
 The kernels integrate one control step with RK4 sub-steps short enough (``wn h <= 0.1`` or
 ``h / tau <= 0.1``) that the step response matches the continuous transfer function to about
-1e-7. Limits of ``inf`` mean no limit.
+1e-6 of the step. Limits of ``inf`` mean no limit. The magnitude limit is hard: the output is
+also held inside it (an underdamped filter would otherwise overshoot it by its step overshoot).
 """
 
 from __future__ import annotations
@@ -104,6 +105,10 @@ def second_order_step(
         b4 = _f2(x1 + h * a3, a4, target, wn, zeta, rate)
         x1 += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         x2 += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+        if abs(x1) > mag:
+            x1 = mag if x1 > 0 else -mag
+            if x1 * x2 > 0.0:
+                x2 = 0.0
     return x1, x2, _f2(x1, x2, target, wn, zeta, rate)
 
 

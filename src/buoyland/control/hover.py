@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from .allocation import NominalActuator
+from .allocation import NominalActuator, _check_batch
 from .filters import second_order_step
 from .linear import R_PSI, R_ZMODE
 
@@ -254,6 +254,7 @@ class HoverLoopController:
         imu, u_prev : arrays, optional
             Unused by this controller.
         """
+        _check_batch(xh, self.params)
         hover_loop_batch(xh, ref, self.params, self.state, dt, out)
         return out
 
@@ -302,6 +303,8 @@ class SupervisionAllocation:
 
     def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Motor inputs ``(N, 4)`` for physical commands ``fm`` ``(N, 4)``, written to ``out``."""
+        if fm.shape[0] != self.n:
+            raise ValueError(f"batch of {fm.shape[0]} vehicles given to a stage built for {self.n}")
         cmd = fm * self.scale
         cmd[:, 3] = (fm[:, 3] - self.weight) * self.scale[3]
         np.clip(self.u0 + cmd @ SUPERVISION.T, 0.0, self.umax, out=out)

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
+from .allocation import _check_batch
 
 __all__ = [
     "LinearDesign",
@@ -205,5 +206,6 @@ class LinearController:
         imu, u_prev : arrays, optional
             Unused by this controller (the common controller interface).
         """
+        _check_batch(xh, self.params)
         linear_control_batch(xh, ref, self.params, self.integrators, dt, out)
         return out

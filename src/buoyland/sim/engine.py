@@ -120,7 +120,7 @@ def run_batch(
         Keep every ``log_every``-th control step in the log; 0 keeps no time history.
     """
     n = x0.shape[0]
-    if params.shape != (n, params.shape[1]):
+    if params.shape[0] != n:
         raise ValueError("params and x0 must have one row per vehicle")
     estimator = estimator or PerfectState()
     t_end = scenario.t_end if t_end is None else t_end
