@@ -20,21 +20,24 @@ import numpy as np
 from buoyland.config import Config, with_overrides
 from buoyland.control.allocation import NonlinearAllocation
 from buoyland.control.linear import NR, LinearController
+from buoyland.control.registry import CONTROLLERS, make_allocation, make_controller
 from buoyland.plant.dynamics import step_batch
 from buoyland.plant.layout import NX, pack_plant_params
 from buoyland.sim.engine import run_batch
 from buoyland.sim.scenarios import Preliminary
 
 
-def bench(n: int, cfg: Config, t_end: float, repeat: int) -> tuple[float, float]:
+def bench(
+    n: int, cfg: Config, t_end: float, repeat: int, controller: str = "lin"
+) -> tuple[float, float]:
     scen = Preliminary(t_end=t_end)
     params = pack_plant_params(cfg, n)
     x0 = scen.initial_states(cfg, n)
     dt = 1.0 / cfg.simulation.control_rate_hz
     best = float("inf")
     for _ in range(repeat):
-        ctrl = LinearController(cfg, n)
-        alloc = NonlinearAllocation.from_config(cfg, n)
+        ctrl = make_controller(controller, cfg, n)
+        alloc = make_allocation(cfg, n, controller)
         t0 = time.perf_counter()
         log = run_batch(
             params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, log_every=0
@@ -87,6 +90,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--substeps", type=int, default=None, help="override simulation.plant_substeps")
     ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--controllers", nargs="+", default=["lin"], choices=list(CONTROLLERS))
     args = ap.parse_args()
     cfg = Config()
     if args.substeps:
@@ -101,11 +105,13 @@ def main() -> None:
         f"cores: {os.cpu_count()}, numba threads: {numba.get_num_threads()}, "
         f"threading layer: {numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'}"
     )
-    bench(4, cfg, 0.1, 1)  # compile / load the cache
-    print(f"{'N':>7} {'vehicle-steps/s':>16} {'wall (s)':>9}")
-    for n in args.n:
-        rate, wall = bench(n, cfg, args.t_end, args.repeat)
-        print(f"{n:>7} {rate:>16,.0f} {wall:>9.3f}")
+    for controller in args.controllers:
+        bench(4, cfg, 0.1, 1, controller)  # compile / load the cache
+        print(f"controller {controller}")
+        print(f"{'N':>7} {'vehicle-steps/s':>16} {'wall (s)':>9}")
+        for n in args.n:
+            rate, wall = bench(n, cfg, args.t_end, args.repeat, controller)
+            print(f"{n:>7} {rate:>16,.0f} {wall:>9.3f}")
     for n in (1, 1000):
         split = stage_split(n, cfg)
         total = sum(split.values())

@@ -216,8 +216,10 @@ def test_incremental_rejects_a_constant_disturbance_torque():
     incremental law none (the disturbance is in the measured angular acceleration)."""
     cfg = with_overrides(Config(), {"environment.disturbance.moment_x": 0.05,
                                     "environment.disturbance.moment_y": -0.05})  # fmt: skip
-    err = {c: buoyland.simulate(config=cfg, controller=c).summary["figures"]["horizontal_error_max_m"]
-           for c in ("lin", "bks", "ibks")}  # fmt: skip
+    err = {
+        c: buoyland.simulate(config=cfg, controller=c).summary["figures"]["horizontal_error_max_m"]
+        for c in ("lin", "bks", "ibks")
+    }
     assert err["lin"] > 0.5 and err["bks"] > 0.5
     assert err["ibks"] < 0.005
 

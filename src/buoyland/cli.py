@@ -232,7 +232,7 @@ def analysis() -> None:
     "--camera-delay",
     type=click.FloatRange(min=0.0, max=2.0),
     default=None,
-    help="Delay (s) on the velocity measurement for the velocity loops [default: sensors.camera_delay].",
+    help="Delay (s) on the velocity measurement [default: sensors.camera_delay].",
 )
 @click.option(
     "--out",
@@ -284,10 +284,12 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
     )
     report: dict = {"section_9_8": m98.as_dict(), "input_loops": {}, "velocity_loops": {}}
     click.echo(
-        "\nProject loops broken at the plant input (linear controller gains, motor lag of Eq. 7-123):"
+        "\nProject loops broken at the plant input "
+        "(linear controller gains, motor lag of Eq. 7-123):"
     )
     click.echo(
-        f"  {'chain':13} {'GM':>8} {'PM (deg)':>9} {'wc (rad/s)':>11} {'DM (s)':>8}  closed-loop poles"
+        f"  {'chain':13} {'GM':>8} {'PM (deg)':>9} {'wc (rad/s)':>11} {'DM (s)':>8}"
+        "  closed-loop poles"
     )
     loops = {}
     for ch in CHAINS:
@@ -304,7 +306,8 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
             f"{m.delay_margin_s:8.4f}  {ptxt}"
         )
     click.echo(
-        f"\nHorizontal loops broken at the velocity measurement (vision), with and without a {delay:g} s delay:"
+        "\nHorizontal loops broken at the velocity measurement (vision), "
+        f"with and without a {delay:g} s delay:"
     )
     for ch in ("lateral", "longitudinal"):
         m0 = margins(velocity_loop(cfg, ch))
@@ -313,7 +316,8 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
         report["velocity_loops"][ch] = {"no_delay": m0.as_dict(), f"delay_{delay:g}s": md.as_dict()}
         click.echo(
             f"  {ch:13} PM {m0.phase_margin_deg:6.2f} deg, delay margin {m0.delay_margin_s:.3f} s; "
-            f"with the delay: PM {md.phase_margin_deg:6.2f} deg, delay margin left {md.delay_margin_s:.3f} s"
+            f"with the delay: PM {md.phase_margin_deg:6.2f} deg, "
+            f"delay margin left {md.delay_margin_s:.3f} s"
         )
     bode_figure(loops, out / "bode_loops.png", "Open loops of the linear cascaded controller")
     (out / "margins.json").write_text(json.dumps(report, indent=2, default=float) + "\n")

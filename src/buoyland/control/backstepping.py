@@ -72,7 +72,8 @@ S_VC, S_VCD, S_AC, S_ACD, S_RC = (
 )  # velocity cmd + rate, attitude cmd + rate, rate cmd
 S_WF, S_OM, S_M0F, S_INIT = 15, 18, 22, 25  # gyro low-pass, actuator model, synced M0, init flag
 S_ERR = 26  # last errors z_p(3), z_V(3), z_Theta(3), z_omega(3), for Lyapunov checks
-NBS = 38
+S_RCD, S_WD0, S_M0 = 38, 41, 44  # scratch: rate-command derivative, omega_dot_0, M_0
+NBS = 47
 
 
 @njit(cache=True)
@@ -157,22 +158,21 @@ def backstepping_batch(
             st_[S_VC + 2] = a13 * u + a23 * v + a33 * w
             for i in range(3):
                 st_[S_VCD + i] = 0.0
-        vc = np.empty(3)
-        vcd = np.empty(3)
         cmd = (vdn, vde, vdd)
         for i in range(3):
             x1, x2, _x3 = second_order_step(
                 st_[S_VC + i], st_[S_VCD + i], cmd[i], c[B_VWN], c[B_VZ], dt, inf, c[B_VACC]
             )
             st_[S_VC + i], st_[S_VCD + i] = x1, x2
-            vc[i], vcd[i] = x1, x2
+        vc0, vc1, vc2 = st_[S_VC], st_[S_VC + 1], st_[S_VC + 2]
+        vd0, vd1, vd2 = st_[S_VCD], st_[S_VCD + 1], st_[S_VCD + 2]
         # to body axes: V_c = T^NB v_c, V_c_dot = T^NB v_c_dot - omega x V_c
-        uc = a11 * vc[0] + a12 * vc[1] + a13 * vc[2]
-        vcb = a21 * vc[0] + a22 * vc[1] + a23 * vc[2]
-        wc = a31 * vc[0] + a32 * vc[1] + a33 * vc[2]
-        ucd = a11 * vcd[0] + a12 * vcd[1] + a13 * vcd[2] - (q * wc - rr * vcb)
-        vcbd = a21 * vcd[0] + a22 * vcd[1] + a23 * vcd[2] - (rr * uc - p * wc)
-        wcd = a31 * vcd[0] + a32 * vcd[1] + a33 * vcd[2] - (p * vcb - q * uc)
+        uc = a11 * vc0 + a12 * vc1 + a13 * vc2
+        vcb = a21 * vc0 + a22 * vc1 + a23 * vc2
+        wc = a31 * vc0 + a32 * vc1 + a33 * vc2
+        ucd = a11 * vd0 + a12 * vd1 + a13 * vd2 - (q * wc - rr * vcb)
+        vcbd = a21 * vd0 + a22 * vd1 + a23 * vd2 - (rr * uc - p * wc)
+        wcd = a31 * vd0 + a32 * vd1 + a33 * vd2 - (p * vcb - q * uc)
         zu, zv, zw = u - uc, v - vcb, w - wc
 
         # velocity loop (Eq. 7-54 / 7-72)
@@ -203,22 +203,20 @@ def backstepping_batch(
         rdes = (ea - sth * ec, cf * eb + sf * ct * ec, -sf * eb + cf * ct * ec)
         if first:
             st_[S_RC], st_[S_RC + 1], st_[S_RC + 2] = p, q, rr
-        rc = np.empty(3)
-        rcd = np.empty(3)
         for i in range(3):
             x1, x1d = first_order_step(st_[S_RC + i], rdes[i], c[B_RTAU], dt, inf, inf)
             st_[S_RC + i] = x1
-            rc[i], rcd[i] = x1, x1d
-        zp, zq, zr = p - rc[0], q - rc[1], rr - rc[2]
+            st_[S_RCD + i] = x1d
+        zp, zq, zr = p - st_[S_RC], q - st_[S_RC + 1], rr - st_[S_RC + 2]
         # N^T z_Theta, N of Eq. 3-7
         tt = sth / ct
         nt0 = zph
         nt1 = sf * tt * zph + cf * zth + sf / ct * zps
         nt2 = cf * tt * zph - sf * zth + cf / ct * zps
         ixx, iyy, izz = c[B_IXX], c[B_IYY], c[B_IZZ]
-        nu0 = -c[B_KR] * zp + rcd[0] - nt0
-        nu1 = -c[B_KR + 1] * zq + rcd[1] - nt1
-        nu2 = -c[B_KR + 2] * zr + rcd[2] - nt2
+        nu0 = -c[B_KR] * zp + st_[S_RCD] - nt0
+        nu1 = -c[B_KR + 1] * zq + st_[S_RCD + 1] - nt1
+        nu2 = -c[B_KR + 2] * zr + st_[S_RCD + 2] - nt2
 
         if c[B_INCR] < 0.5:
             # Eq. 7-71 and 7-55
@@ -235,30 +233,32 @@ def backstepping_batch(
                 _actuator_model(om, u_prev[n], c, dt)
             # M_0 and F_z0 from the modelled rotor speeds (Eq. 7-109)
             b, d, arm = c[B_B], c[B_D], c[B_ARM]
-            m0 = np.zeros(3)
+            m0x = 0.0
+            m0y = 0.0
+            m0z = 0.0
             fz0 = 0.0
             for i in range(4):
                 t_i = b * om[i] * om[i]
-                m0[0] -= ROTOR_Y[i] * arm * t_i
-                m0[1] += ROTOR_X[i] * arm * t_i
-                m0[2] -= SPIN[i] * d * om[i] * om[i]
+                m0x -= ROTOR_Y[i] * arm * t_i
+                m0y += ROTOR_X[i] * arm * t_i
+                m0z -= SPIN[i] * d * om[i] * om[i]
                 fz0 += t_i
+            st_[S_M0], st_[S_M0 + 1], st_[S_M0 + 2] = m0x, m0y, m0z
             # angular accelerations: derivative of the low-passed gyro (Appendix D)
-            wd0 = np.empty(3)
             for i in range(3):
                 x1, x1d = first_order_step(st_[S_WF + i], imu[n, 3 + i], c[B_ATAU], dt, inf, inf)
                 st_[S_WF + i] = x1
-                wd0[i] = x1d
+                st_[S_WD0 + i] = x1d
                 if c[B_SYNC] > 0.5:
                     if first:
-                        st_[S_M0F + i] = m0[i]
-                    mf, _ = first_order_step(st_[S_M0F + i], m0[i], c[B_ATAU], dt, inf, inf)
+                        st_[S_M0F + i] = st_[S_M0 + i]
+                    mf, _ = first_order_step(st_[S_M0F + i], st_[S_M0 + i], c[B_ATAU], dt, inf, inf)
                     st_[S_M0F + i] = mf
-                    m0[i] = mf
+                    st_[S_M0 + i] = mf
             # Eq. 7-83/7-84
-            out[n, 0] = m0[0] + ixx * (nu0 - wd0[0])
-            out[n, 1] = m0[1] + iyy * (nu1 - wd0[1])
-            out[n, 2] = m0[2] + izz * (nu2 - wd0[2])
+            out[n, 0] = st_[S_M0] + ixx * (nu0 - st_[S_WD0])
+            out[n, 1] = st_[S_M0 + 1] + iyy * (nu1 - st_[S_WD0 + 1])
+            out[n, 2] = st_[S_M0 + 2] + izz * (nu2 - st_[S_WD0 + 2])
             # Eq. 7-89 (g for the misprinted q) and Eq. 7-87/7-88
             wdot0 = imu[n, 2] + g * ct * cf + q * u - p * v
             out[n, 3] = fz0 - m * (-wdot0 - c[B_KV + 2] * zw + wcd)

@@ -13,7 +13,8 @@ al. 2009, cited in Section 7-1-4).
   which, without limits, is exactly ``x'' = -2 zeta wn x' + wn^2 (x0 - x)`` (Eq. D-4): a
   rate limit R bounds the output rate, a magnitude limit M the output.
 
-The kernels integrate one control step with RK4 sub-steps short enough (``wn h <= 0.1`` or
+The first-order filter without a rate limit uses the exact solution over the step; otherwise
+the kernels integrate one control step with RK4 sub-steps short enough (``wn h <= 0.1`` or
 ``h / tau <= 0.1``) that the step response matches the continuous transfer function to about
 1e-6 of the step. Limits of ``inf`` mean no limit. The magnitude limit is hard: the output is
 also held inside it (an underdamped filter would otherwise overshoot it by its step overshoot).
@@ -54,6 +55,9 @@ def first_order_step(
         Magnitude and rate limits (``inf`` for none).
     """
     target = _sat(x0, mag)
+    if rate == math.inf:  # linear: the exact solution of Eq. D-2 over the step
+        x = target + (x - target) * math.exp(-dt / tau)
+        return x, (target - x) / tau
     n = max(1, int(math.ceil(dt / (0.1 * tau))))
     h = dt / n
     for _ in range(n):

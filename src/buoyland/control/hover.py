@@ -57,7 +57,8 @@ H_WN, H_ZETA, H_AWN, H_AZETA, H_EPOS, H_EATT, H_TILT, H_TCOMP, H_G, H_IMAX = ran
 NH = 33
 # state row: reference filters x, y, z, phi, theta, psi (value, rate), integrators, init flag
 HS_REF, HS_INT, HS_INIT, HS_ZMODE = 0, 12, 18, 19
-NHS = 20
+HS_C, HS_CD, HS_CDD = 20, 23, 26  # scratch: position reference, its rate and acceleration
+NHS = 29
 
 
 @njit(cache=True)
@@ -95,9 +96,9 @@ def hover_loop_batch(
 
         # position reference filters
         cmds = (r[0], r[1], r[2])
-        xc = np.empty(3)
-        xcd = np.empty(3)
-        xcdd = np.empty(3)
+        xc = st[HS_C : HS_C + 3]
+        xcd = st[HS_CD : HS_CD + 3]
+        xcdd = st[HS_CDD : HS_CDD + 3]
         for i in range(2 if not zmode else 3):
             a, b, d2 = second_order_step(
                 st[HS_REF + 2 * i],
@@ -225,9 +226,13 @@ class HoverLoopController:
         row[H_G], row[H_IMAX] = g0, lim.max_integrator
         self.params = np.tile(row, (n, 1))
         self.state = np.zeros((n, NHS))
-        names = ("K_xp", "K_xd", "K_xi", "K_yp", "K_yd", "K_yi", "K_phi_p", "K_phi_d", "K_phi_i",
-                 "K_phi_dd", "K_theta_p", "K_theta_d", "K_theta_i", "K_theta_dd", "K_psi_p",
-                 "K_psi_d", "K_psi_i", "K_psi_dd", "K_zp", "K_zd", "K_zi", "K_zdd", "trim")  # fmt: skip
+        names = (
+            "K_xp", "K_xd", "K_xi", "K_yp", "K_yd", "K_yi",
+            "K_phi_p", "K_phi_d", "K_phi_i", "K_phi_dd",
+            "K_theta_p", "K_theta_d", "K_theta_i", "K_theta_dd",
+            "K_psi_p", "K_psi_d", "K_psi_i", "K_psi_dd",
+            "K_zp", "K_zd", "K_zi", "K_zdd", "trim",
+        )  # fmt: skip
         self.gains = dict(zip(names, row[: len(names)].tolist(), strict=True))
 
     def command(

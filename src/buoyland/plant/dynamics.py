@@ -168,37 +168,43 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
 
 
 @njit(cache=True)
-def specific_force(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float) -> np.ndarray:
+def specific_force_into(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray, out: np.ndarray
+) -> None:
     """Specific force (m/s^2, body axes) that an ideal accelerometer at the centre of mass
-    reads: the non-gravitational force over the mass, from the same model as
-    :func:`derivative`."""
-    xd = np.empty(NX)
+    reads, written to ``out``: the non-gravitational force over the mass, from the same model
+    as :func:`derivative` (``xd`` is scratch of length NX)."""
     derivative(x, u_m, p, t, xd)
     g = gravity(-x[2], p[P_G0], p[P_RE])
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
-    out = np.empty(3)
     out[0] = xd[3] - (rr * v - qr * w) + g * st
     out[1] = xd[4] - (pr * w - rr * u) - g * ct * sf
     out[2] = xd[5] - (qr * u - pr * v) - g * ct * cf
+
+
+@njit(cache=True)
+def specific_force(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float) -> np.ndarray:
+    """Specific force (m/s^2, body axes) of an ideal accelerometer at the centre of mass."""
+    out = np.empty(3)
+    specific_force_into(x, u_m, p, t, np.empty(NX), out)
     return out
 
 
 @njit(parallel=True, cache=True)
 def ideal_imu_batch(
-    x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t: float, out: np.ndarray
+    x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t: float, out: np.ndarray, work: np.ndarray
 ) -> None:
     """Ideal IMU at the centre of mass for each vehicle: ``[A_x, A_y, A_z, p, q, r]``.
 
     The specific force is the non-gravitational force over the mass of the plant model
     (no noise, no bias); the rates are the body rates. Sensor errors are added by the
-    sensor models, not here.
+    sensor models, not here. ``work`` is the ``(N, 6, NX)`` scratch of :func:`step_batch`.
     """
     for n in prange(x.shape[0]):
-        a = specific_force(x[n], u_m[n], params[n], t)
-        out[n, 0], out[n, 1], out[n, 2] = a[0], a[1], a[2]
+        specific_force_into(x[n], u_m[n], params[n], t, work[n, 0], out[n, :3])
         out[n, 3], out[n, 4], out[n, 5] = x[n, 9], x[n, 10], x[n, 11]
 
 

@@ -155,7 +155,7 @@ def run_batch(
         t = k * dt
         xh = estimator.estimate(t, x)
         if needs_imu:
-            ideal_imu_batch(x, u_m, params, t, imu)
+            ideal_imu_batch(x, u_m, params, t, imu, work)
         scenario.references(t, xh, ref)
         controller.command(xh, ref, dt, fm, imu, u_m)
         allocation.motor_inputs(fm, u_m)

@@ -104,15 +104,9 @@ class Preliminary:
             "sink_rate_mean_mps": sink,
             "sink_rate_commanded_mps": self.sink_rate,
             "sink_rate_error_rel": abs(sink - self.sink_rate) / self.sink_rate,
-            "overshoot_north_m": float(max(0.0, -x[t < self.hover_until].min()))
-            if self.start_north > 0
-            else float(max(0.0, x[t < self.hover_until].max())),
-            "overshoot_east_m": float(max(0.0, y[t < self.hover_until].max()))
-            if self.start_east < 0
-            else float(max(0.0, -y[t < self.hover_until].min())),
-            "overshoot_altitude_m": float(
-                max(0.0, h[t < self.hover_until].max() - self.altitude_ref)
-            ),
+            "overshoot_north_m": max(0.0, peak(-x if self.start_north > 0 else x, early)),
+            "overshoot_east_m": max(0.0, peak(y if self.start_east < 0 else -y, early)),
+            "overshoot_altitude_m": max(0.0, peak(h - self.altitude_ref, early)),
             "north_at_2s_m": at(2.0, x),
             "altitude_at_3s_m": at(3.0, h),
             "final_altitude_m": float(h[-1]),
