@@ -10,7 +10,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["flight_figure", "overlay_figure", "bode_figure"]
+__all__ = [
+    "flight_figure",
+    "overlay_figure",
+    "bode_figure",
+    "inertia_fit_figures",
+    "inertia_vs_d_figure",
+]
 
 
 def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Path:
@@ -156,6 +162,96 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
         a.grid(True, which="both", alpha=0.3)
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def inertia_fit_figures(fits: list[dict], folder: Path, seconds: float = 5.0) -> list[Path]:
+    """Raw against fitted torque (and force) for the first moving vehicle run of each axis, in
+    the manner of Figs. 4-9..4-11; ``fits`` as in :class:`buoyland.inertia.ExperimentResult`.
+
+    Parameters
+    ----------
+    fits : list of dict
+        Fitted runs.
+    folder : Path
+        Folder for ``fit_AXIS.png``.
+    seconds : float
+        Length of the excerpt shown (s).
+    """
+    written = []
+    seen = set()
+    for f in fits:
+        spec = f["spec"]
+        if not spec.vehicle or spec.axis in seen:
+            continue
+        seen.add(spec.axis)
+        t = f["t"]
+        sel = t <= t[0] + seconds
+        rows = 2 if f["force"] is not None else 1
+        fig, axes = plt.subplots(rows, 1, figsize=(9, 3.2 * rows), sharex=True, squeeze=False)
+        ax = axes[0, 0]
+        ax.plot(t[sel], f["torque"][sel] * 1e3, color="0.6", lw=0.6, label="measured")
+        ax.plot(
+            t[sel],
+            f["torque_fit"](t[sel], spec.frequency_hz) * 1e3,
+            "C3",
+            lw=1.5,
+            label="fitted (Eq. 4-22)",
+        )
+        ax.set_ylabel(f"T{spec.axis} (N mm)")
+        ax.legend(loc="upper right")
+        if f["force"] is not None:
+            ax = axes[1, 0]
+            ax.plot(t[sel], f["force"][sel], color="0.6", lw=0.6, label="measured")
+            ax.plot(t[sel], f["force_fit"](t[sel], spec.frequency_hz), "C0", lw=1.5, label="fitted")
+            ax.set_ylabel("force (N)")
+        axes[-1, 0].set_xlabel("time (s)")
+        for a in axes.ravel():
+            a.grid(True, alpha=0.3)
+        fig.suptitle(
+            f"{spec.axis}-axis run {spec.file}: "
+            f"{spec.amplitude_deg:g} deg, {spec.frequency_hz:g} Hz"
+        )
+        fig.tight_layout()
+        path = folder / f"fit_{spec.axis}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def inertia_vs_d_figure(table: dict[str, dict[str, list[float]]], path: Path) -> Path:
+    """Table 4-2 as a figure: the x and y inertia of each run against the trial d.
+
+    Parameters
+    ----------
+    table : dict
+        Axis -> {d (str, m) -> inertia per run}.
+    path : Path
+        PNG file to write.
+    """
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for j, (axis, rows) in enumerate(table.items()):
+        d = np.array([float(k) for k in rows]) * 1e3
+        vals = np.array(list(rows.values()))
+        for r in range(vals.shape[1]):
+            ax.plot(
+                d,
+                vals[:, r],
+                color=f"C{j}",
+                ls=("-", "--", ":")[r % 3],
+                marker="o",
+                ms=3,
+                label=f"I_{axis}{axis}, run {r + 1}",
+            )
+    ax.set_xlabel("trial d (mm)")
+    ax.set_ylabel("estimated inertia (kg m^2)")
+    ax.set_title("Table 4-2: the runs agree at the right d")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
