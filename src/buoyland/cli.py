@@ -514,6 +514,99 @@ def inertia_experiment(folder: Path, out: Path | None) -> None:
 
 
 @main.group()
+def heave() -> None:
+    """Platform heave estimation (Section 6-2) on measured records."""
+
+
+@heave.command("estimate")
+@click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Folder for the figures and heave.json [default: next to the file].",
+)
+@click.option(
+    "--noise",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.05,
+    show_default=True,
+    help="Measurement noise standard deviation (m) the filter assumes.",
+)
+def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
+    """Estimate the heave and its period from a t_s,z_m record (CSV, uniform time step).
+
+    Prints the spectral peak, the period estimate over time and the innovation statistics;
+    writes spectrum.png (Fig. 6-1), heave_estimate.png (Figs. 6-2..6-4) and heave.json.
+    """
+    import dataclasses
+    import json
+
+    from .estimation import HeaveSettings
+    from .estimation.heave_io import HeaveInputError, estimate_record, read_heave_csv
+    from .report.figures import heave_figures
+
+    try:
+        t, z = read_heave_csv(path)
+        res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
+    except HeaveInputError as exc:
+        _fail(str(exc))
+    peak = res["spectral_peak_hz"]
+    click.echo(f"{path}: {len(t)} samples at {1 / res['dt']:.3g} Hz over {t[-1] - t[0]:.1f} s")
+    click.echo(
+        f"  spectral peak of the whole record {peak:.4f} Hz (period {1 / peak:.2f} s); "
+        f"of the first {res['settings'].init_window:g} s {res['initial_peak_hz']:.4f} Hz"
+    )
+    h = res["history"]
+    click.echo("  period estimate over time:")
+    for frac in (0.0, 0.25, 0.5, 0.75, 1.0):
+        i = min(int(frac * (len(h["t"]) - 1)), len(h["t"]) - 1)
+        click.echo(
+            f"    t = {h['t'][i]:7.1f} s: {h['period'][i]:6.2f} +- {h['period_std'][i]:.2f} s"
+            f"{'  (converged)' if h['converged'][i] else ''}"
+        )
+    st = res["innovation_statistics"]
+    click.echo(
+        f"  innovations: mean {st['mean'][0]:.2e} m, std {st['std'][0]:.4f} m "
+        f"(predicted {st['predicted_std_mean'][0]:.4f}); zero-mean {st['zero_mean']}, "
+        f"white {st['whiteness_fraction']:.2f} of lags, mean NIS {st['nis_mean']:.3f}"
+    )
+    out = out or path.parent / f"{path.stem}-heave"
+    out.mkdir(parents=True, exist_ok=True)
+    heave_figures(t, z, res, out)
+    summary = {
+        "spectral_peak_hz": peak, "initial_peak_hz": res["initial_peak_hz"],
+        "final_period_s": res["final_period_s"], "converged_at_s": res["converged_at_s"],
+        "innovation_statistics": st,
+    }  # fmt: skip
+    (out / "heave.json").write_text(json.dumps(summary, indent=2) + "\n")
+    click.echo(f"  wrote spectrum.png, heave_estimate.png, heave.json to {out}/")
+
+
+@heave.command("example")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("heave_example.csv"),
+    show_default=True,
+)
+@click.option(
+    "--period",
+    type=click.FloatRange(min=1, max=60),
+    default=20.0,
+    show_default=True,
+    help="Peak period of the narrow-band sea (s).",
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+def heave_example(out: Path, period: float, seed: int) -> None:
+    """Write a t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched) with 5 cm noise."""
+    from .estimation.heave_io import write_example
+
+    write_example(out, peak_period=period, seed=seed)
+    click.echo(f"wrote {out}")
+
+
+@main.group()
 def config() -> None:
     """Show or check parameter files."""
 

@@ -256,3 +256,77 @@ def inertia_vs_d_figure(table: dict[str, dict[str, list[float]]], path: Path) ->
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> list[Path]:
+    """Figures like Figs. 6-1..6-4: record and spectrum, measured against estimated height,
+    period estimate with its bounds, innovations with their predicted standard deviation.
+
+    Parameters
+    ----------
+    t, z : arrays
+        The measured record.
+    result : dict
+        As from :func:`buoyland.estimation.heave_io.estimate_record`.
+    folder : Path
+        Output folder.
+    """
+    h = result["history"]
+    spec = result["spectrum"]
+    st = result["settings"]
+    out = []
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5))
+    sel = t <= t[0] + 60
+    a1.plot(t[sel], z[sel], lw=0.8)
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel("platform height (m)")
+    a1.set_title("60-second sample of the record")
+    keep = spec.frequency <= 1.0
+    a2.plot(spec.frequency[keep], spec.amplitude[keep])
+    a2.axvline(
+        result["spectral_peak_hz"],
+        color="C3",
+        ls=":",
+        label=f"peak {result['spectral_peak_hz']:.4f} Hz",
+    )
+    a2.set_xlabel("frequency (Hz)")
+    a2.set_ylabel("amplitude (m)")
+    a2.legend()
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    out.append(folder / "spectrum.png")
+    fig.savefig(out[-1], dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    axes[0].plot(t, z, color="0.6", lw=0.6, label="measured")
+    axes[0].plot(h["t"], h["z"] + h["offset"], "C3", lw=1.2, label="estimated")
+    axes[0].set_ylabel("height (m)")
+    axes[0].legend(loc="upper right")
+    axes[1].plot(h["t"], h["period"], "C0", label="estimated period")
+    axes[1].fill_between(
+        h["t"], h["period"] - h["period_std"], h["period"] + h["period_std"], color="C0", alpha=0.2
+    )
+    axes[1].axhline(st.min_period, color="C3", lw=0.8)
+    axes[1].axhline(st.max_period, color="C3", lw=0.8)
+    axes[1].set_ylabel("period (s)")
+    conv = result["converged_at_s"]
+    if conv is not None:
+        axes[1].axvline(conv, color="k", ls=":", label="converged")
+    axes[1].legend(loc="upper right")
+    sd = np.sqrt(h["s"])
+    axes[2].plot(h["t"], h["innovation"], lw=0.6)
+    axes[2].plot(h["t"], sd, "C3", lw=0.8)
+    axes[2].plot(h["t"], -sd, "C3", lw=0.8)
+    stats = result["innovation_statistics"]
+    axes[2].set_title(f"innovations: mean {stats['mean'][0]:.2e} m, std {stats['std'][0]:.4f} m")
+    axes[2].set_ylabel("innovation (m)")
+    axes[2].set_xlabel("time (s)")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    out.append(folder / "heave_estimate.png")
+    fig.savefig(out[-1], dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,138 @@
+"""Reading a measured heave record and running the heave estimator over it (the
+``buoyland heave`` commands)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .core import innovation_tests
+from .heave import HeaveEstimator, HeaveSettings, narrow_band_sea
+from .spectrum import amplitude_spectrum, spectral_peak
+
+__all__ = ["HeaveInputError", "read_heave_csv", "estimate_record", "write_example"]
+
+
+class HeaveInputError(ValueError):
+    """A heave record broke a rule; the message names the file, the row and the problem."""
+
+
+def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a ``t_s,z_m`` record. Time must increase with a uniform step (within 1 %).
+
+    Raises
+    ------
+    HeaveInputError
+        Missing columns, a non-number or NaN, non-increasing or non-uniform time, too short.
+    """
+    p = Path(path)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = [h.strip() for h in next(reader, [])]
+            rows = list(reader)
+    except OSError as exc:
+        raise HeaveInputError(f"{p}: cannot read ({exc.strerror})") from None
+    for col in ("t_s", "z_m"):
+        if col not in header:
+            raise HeaveInputError(
+                f"{p}: missing column {col!r} (expected t_s,z_m; got {','.join(header)})"
+            )
+    it, iz = header.index("t_s"), header.index("z_m")
+    t = np.empty(len(rows))
+    z = np.empty(len(rows))
+    for i, row in enumerate(rows):
+        try:
+            t[i], z[i] = float(row[it]), float(row[iz])
+        except (ValueError, IndexError):
+            raise HeaveInputError(f"{p}: row {i + 2}: not a number") from None
+        if not (math.isfinite(t[i]) and math.isfinite(z[i])):
+            raise HeaveInputError(f"{p}: row {i + 2}: NaN or infinite value")
+        if i and t[i] <= t[i - 1]:
+            raise HeaveInputError(
+                f"{p}: row {i + 2}: time does not increase ({t[i]} after {t[i - 1]})"
+            )
+    if len(t) < 64:
+        raise HeaveInputError(f"{p}: {len(t)} rows; at least 64 are needed")
+    dt = np.diff(t)
+    if np.abs(dt / np.median(dt) - 1).max() > 0.01:
+        i = int(np.argmax(np.abs(dt / np.median(dt) - 1)))
+        raise HeaveInputError(
+            f"{p}: row {i + 3}: the time step is not uniform (resample the record)"
+        )
+    return t, z
+
+
+def estimate_record(
+    t: np.ndarray, z: np.ndarray, settings: HeaveSettings | None = None
+) -> dict[str, Any]:
+    """Run the heave estimator over a record; returns the time histories and statistics.
+
+    Parameters
+    ----------
+    t, z : arrays
+        Uniformly sampled time (s) and measured platform height (m).
+    settings : HeaveSettings, optional
+        Estimator tuning.
+    """
+    dt = float(np.median(np.diff(t)))
+    settings = settings or HeaveSettings()
+    if (t[-1] - t[0]) < settings.init_window * 1.5:
+        raise HeaveInputError(
+            f"the record lasts {t[-1] - t[0]:.1f} s; the estimator buffers "
+            f"{settings.init_window:g} s first and needs at least {1.5 * settings.init_window:g} s"
+        )
+    est = HeaveEstimator(dt, settings)
+    rows = [(ti, est.step(zi)) for ti, zi in zip(t, z, strict=True)]
+    run = [(ti, r) for ti, r in rows if r is not None]
+    keys = ("z", "z_dot", "period", "period_std", "innovation", "s", "converged", "offset")
+    hist = {k: np.array([r[k] for _, r in run]) for k in keys}
+    hist["t"] = np.array([ti for ti, _ in run])
+    settle = hist["t"] >= hist["t"][0] + min(60.0, 0.3 * (hist["t"][-1] - hist["t"][0]))
+    stats = innovation_tests(hist["innovation"][settle], hist["s"][settle])
+    spec = amplitude_spectrum(z, dt, pad=True)
+    return {
+        "dt": dt,
+        "initial_peak_hz": est.initial_peak_hz,
+        "spectral_peak_hz": spectral_peak(z, dt, pad=True),
+        "spectrum": spec,
+        "history": hist,
+        "innovation_statistics": stats,
+        "final_period_s": float(hist["period"][-1]),
+        "converged_at_s": float(hist["t"][np.argmax(hist["converged"])])
+        if hist["converged"].any()
+        else None,
+        "settings": settings,
+    }
+
+
+def write_example(
+    path: str | Path,
+    peak_period: float = 20.0,
+    duration: float = 300.0,
+    dt: float = 0.1,
+    noise: float = 0.05,
+    seed: int = 0,
+) -> Path:
+    """Write a ``t_s,z_m`` record of the narrow-band sea of Fig. 6-2 with white noise.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV to write.
+    peak_period, duration, dt : float
+        Sea peak period, record length and step (s).
+    noise : float
+        Measurement noise standard deviation (m).
+    seed : int
+        Noise seed.
+    """
+    t = np.arange(0.0, duration, dt)
+    z = narrow_band_sea(peak_period, t) + np.random.default_rng(seed).normal(0, noise, t.size)
+    p = Path(path)
+    np.savetxt(p, np.column_stack([t, z]), delimiter=",", header="t_s,z_m", comments="", fmt="%.5f")
+    return p
