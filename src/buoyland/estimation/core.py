@@ -283,11 +283,18 @@ class IteratedExtendedKalmanFilter(ExtendedKalmanFilter):
 
     Parameters
     ----------
+    f, jac_f, h, jac_h : callable
+        Process and observation models and their Jacobians, as :class:`ExtendedKalmanFilter`.
+    g, q, r : arrays
+        Noise input matrix, process-noise intensity, measurement covariance.
+    x0, p0 : arrays
+        Initial state and covariance.
+    substeps : int
+        RK4 steps of the prediction per filter step.
     max_iterations : int
         Upper bound on the local iterations l.
     epsilon : float
         Relative change that stops the iterations (Eq. 6-33).
-    (others as :class:`ExtendedKalmanFilter`)
     """
 
     max_iterations: int = 10
@@ -310,9 +317,8 @@ class IteratedExtendedKalmanFilter(ExtendedKalmanFilter):
             eta = eta_new
             if done:
                 break
-        hx = np.atleast_2d(self.jac_h(eta, u, self.t))
-        s = hx @ p_prior @ hx.T + r
-        k = p_prior @ hx.T @ np.linalg.inv(s)
+        # the covariance uses the Jacobian and gain of the last linearisation point, so that
+        # one iteration is exactly the EKF
         i_kh = np.eye(p_prior.shape[0]) - k @ hx
         p = i_kh @ p_prior @ i_kh.T + k @ r @ k.T
         self.x, self.p = eta, 0.5 * (p + p.T)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .core import ExtendedKalmanFilter, KalmanFilter, chi2_bounds, discretize
+from .core import ExtendedKalmanFilter, KalmanFilter, chi2_bounds, discretize, joseph_update
 from .spectrum import spectral_peak
 
 __all__ = [
@@ -72,7 +72,12 @@ class HeaveSettings:
         Interval (s) of the sliding spectral re-estimate of the peak over the last
         ``init_window`` seconds, fused as a measurement of omega (0 turns it off).
     spectrum_rel_std : float
-        Relative standard deviation of that omega measurement.
+        Smallest relative standard deviation of that period measurement; it grows with the
+        spectral resolution, ``0.1 T / window``.
+    spectrum_periods : float
+        The sliding window spans this many estimated periods (at least ``init_window``).
+    max_window : float
+        Longest sliding window (s).
     """
 
     measurement_std: float = 0.05
@@ -90,6 +95,8 @@ class HeaveSettings:
     omega_init_rel_std: float = 0.1
     spectrum_every: float = 10.0
     spectrum_rel_std: float = 0.02
+    spectrum_periods: float = 8.0
+    max_window: float = 240.0
 
 
 def _f(x: np.ndarray, u: object, t: float) -> np.ndarray:
@@ -206,7 +213,7 @@ class HeaveEstimator:
             nu, s_val = float(rec.innovation[0]), float(rec.s[0, 0])  # type: ignore[index]
             self.nis_history.append(nu * nu / s_val)
             self.recent.append(float(z_meas))
-            n_keep = int(round(self.settings.init_window / self.dt))
+            n_keep = int(round(self.settings.max_window / self.dt))
             if len(self.recent) > n_keep:
                 del self.recent[: len(self.recent) - n_keep]
         self._saturate()
@@ -233,7 +240,9 @@ class HeaveEstimator:
     def _spectrum_update(self) -> None:
         """Fuse the sliding spectral peak as a measurement of omega (an addition: a single
         oscillator's own frequency state drifts with the local frequency of a multi-component
-        sea, while the peak of the recent spectrum stays on the dominant component)."""
+        sea, while the peak of the recent spectrum stays on the dominant component). The
+        window spans ``spectrum_periods`` estimated periods, and the measurement's uncertainty
+        follows the spectral resolution."""
         st = self.settings
         if st.spectrum_every <= 0 or self.ekf is None:
             return
@@ -241,26 +250,22 @@ class HeaveEstimator:
         if self.steps_since_spectrum * self.dt < st.spectrum_every:
             return
         self.steps_since_spectrum = 0
-        n_keep = int(round(st.init_window / self.dt))
-        rec = (
-            list(self.buffer[-(n_keep - len(self.recent)) :]) + self.recent
-            if len(self.recent) < n_keep
-            else self.recent
-        )
-        if len(rec) < n_keep // 2:
-            return
-        peak = spectral_peak(np.array(rec), self.dt, pad=True, refine=st.refine_peak)
+        period = 2 * math.pi / math.sqrt(max(self.ekf.x[2], 1e-12))
+        window = min(max(st.init_window, st.spectrum_periods * period), st.max_window)
+        history = self.buffer + self.recent
+        n_keep = min(int(round(window / self.dt)), len(history))
+        window = n_keep * self.dt  # while the history is shorter, use all of it
+        peak = spectral_peak(np.array(history[-n_keep:]), self.dt, pad=True, refine=st.refine_peak)
         om = (2 * math.pi * peak) ** 2
         lo, hi = self._omega_bounds()
         if not lo <= om <= hi:
             return
+        rel = max(st.spectrum_rel_std, 0.1 * (1.0 / peak) / window)
         h = np.array([[0.0, 0.0, 1.0, 0.0]])
-        r = np.array([[(2 * st.spectrum_rel_std * om) ** 2]])  # 2 % in period is 4 % in omega
+        r = np.array([[(2 * rel * om) ** 2]])  # a relative error in period is twice that in omega
         e = self.ekf
         s_ = h @ e.p @ h.T + r
         k = e.p @ h.T @ np.linalg.inv(s_)
-        from .core import joseph_update
-
         e.x, e.p = joseph_update(e.x, e.p, k, h, r, np.array([om - e.x[2]]))
         self._saturate()
 
