@@ -100,6 +100,14 @@ CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
     default=None,
     help="Output folder [default: buoyland-out/SCENARIO].",
 )
+@click.option(
+    "--estimator",
+    type=click.Choice(["perfect", "ekf"]),
+    default="perfect",
+    show_default=True,
+    help="perfect = perfect state knowledge; ekf = Appendix A sensors, complementary filter "
+    "and position/velocity EKF in the loop (Section 6-3).",
+)
 @click.option("--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate(
     scenario: str,
@@ -108,6 +116,7 @@ def simulate(
     seed: int,
     uncertainty: dict[str, float],
     out: Path | None,
+    estimator: str,
     quiet: bool,
 ) -> None:
     """Fly one scenario in closed loop and write its results.
@@ -120,7 +129,9 @@ def simulate(
 
     try:
         cfg = load_config(config_path)
-        result = run(scenario, controller, cfg, seed=seed, uncertainty=uncertainty)
+        result = run(
+            scenario, controller, cfg, seed=seed, uncertainty=uncertainty, estimator=estimator
+        )
     except ConfigError as exc:
         _fail(str(exc))
     out = out or Path("buoyland-out") / scenario

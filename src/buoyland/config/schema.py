@@ -47,6 +47,7 @@ __all__ = [
     "Controller",
     "SensorSpec",
     "Sensors",
+    "Estimation",
     "Simulation",
     "Config",
     "UNCERTAINTY_FIELDS",
@@ -396,6 +397,30 @@ class Sensors(_Checked):
     camera_fov_y_deg: float = num(
         80.0, "deg", "camera field of view about body y", Rule(gt=0, lt=180)
     )
+    imu_lever_x: float = num(0.0, "m", "IMU position from the centre of mass, body x (D_x)", Rule())
+    imu_lever_y: float = num(0.0, "m", "IMU position from the centre of mass, body y (D_y)", Rule())
+    imu_lever_z: float = num(0.0, "m", "IMU position from the centre of mass, body z (D_z)", Rule())
+    gps_noise_std: float = num(0.5, "m", "GPS white noise per axis (not in the reference)", NONNEG)
+    gps_bias_std: float = num(1.5, "m", "spread of the constant GPS error per vehicle", NONNEG)
+
+
+@dataclass(frozen=True)
+class Estimation(_Checked):
+    """Tuning of the in-loop estimators (Appendix C, Section 6-3; not given in the reference)."""
+
+    cf_time_constant: float = num(10.0, "s", "complementary-filter time constant tau_cf (Eq. C-1)")
+    yaw_time_constant: float = num(2.0, "s", "complementary-filter time constant for yaw")
+    attitude_error_deg: float = num(
+        0.5, "deg", "attitude-estimate error the EKF allows for in the accelerations", NONNEG
+    )
+    camera_attitude_error_deg: float = num(
+        0.3, "deg", "attitude error in the camera's attitude compensation (Eq. 5-13)", NONNEG
+    )
+    camera_noise_floor: float = num(0.02, "m", "smallest camera position noise the EKF assumes")
+    bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
+    initial_position_std: float = num(1.0, "m", "initial position standard deviation")
+    initial_velocity_std: float = num(0.5, "m/s", "initial velocity standard deviation")
+    initial_bias_std: float = num(0.05, "m/s^2", "initial accelerometer-bias standard deviation")
 
 
 @dataclass(frozen=True)
@@ -417,4 +442,5 @@ class Config(_Checked):
     uncertainty: Uncertainty = field(default_factory=Uncertainty)
     controller: Controller = field(default_factory=Controller)
     sensors: Sensors = field(default_factory=Sensors)
+    estimation: Estimation = field(default_factory=Estimation)
     simulation: Simulation = field(default_factory=Simulation)

@@ -19,7 +19,15 @@ from ..plant.rotors import ground_effect_ratio
 from .engine import BatchLog, run_batch
 from .scenarios import get_scenario
 
-__all__ = ["CONTROLLERS", "SimulationResult", "simulate", "ned_velocity", "touchdown_criteria"]
+__all__ = [
+    "CONTROLLERS",
+    "ESTIMATORS",
+    "SimulationResult",
+    "simulate",
+    "ned_velocity",
+    "touchdown_criteria",
+    "estimation_statistics",
+]
 
 
 def ned_velocity(state: np.ndarray) -> np.ndarray:
@@ -99,7 +107,50 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
         thrust[i] = b * s[i, 12:16] ** 2 * ge
     for j in range(4):
         ts[f"F{j + 1}"] = thrust[:, j]
+    if log.estimate is not None:
+        for j, name in enumerate(STATE_NAMES[:12]):
+            ts[f"{name}_est"] = log.estimate[:, vehicle, j].copy()
+    if log.navigation is not None:
+        from ..estimation.navigation import NAV_LOG
+
+        for j, name in enumerate(NAV_LOG):
+            ts[name] = log.navigation[:, vehicle, j].copy()
     return ts
+
+
+ESTIMATORS = ("perfect", "ekf")
+
+
+def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) -> dict[str, Any]:
+    """Errors of the estimates against the truth (mean and std per state, as Table 6-2) after
+    ``settle`` seconds, and the reliability tests of the camera and barometer innovations."""
+    from ..estimation.core import innovation_tests
+    from ..estimation.navigation import NAV_LOG
+
+    out: dict[str, Any] = {}
+    if log.estimate is None:
+        return out
+    sel = log.t >= settle
+    truth = log.state[sel, vehicle, :12]
+    est = log.estimate[sel, vehicle]
+    err = est - truth
+    err[:, 6:9] = (err[:, 6:9] + np.pi) % (2 * np.pi) - np.pi
+    names = ("x", "y", "z", "u", "v", "w", "phi", "theta", "psi")
+    out["errors"] = {
+        nm: {"mean": float(err[:, i].mean()), "std": float(err[:, i].std())}
+        for i, nm in enumerate(names)
+    }
+    if log.navigation is not None:
+        nav = log.navigation[sel, vehicle]
+        tests = {}
+        for j, label in enumerate(("camera_x", "camera_y", "barometer")):
+            ok = np.isfinite(nav[:, j])
+            if ok.sum() > 30:
+                tests[label] = innovation_tests(nav[ok, j], nav[ok, 3 + j])
+                tests[label]["count"] = int(ok.sum())
+        out["innovations"] = tests
+        del NAV_LOG
+    return out
 
 
 def simulate(
@@ -108,6 +159,7 @@ def simulate(
     config: Config | None = None,
     seed: int = 0,
     uncertainty: dict[str, float] | None = None,
+    estimator: str = "perfect",
 ) -> SimulationResult:
     """Fly one vehicle through a scenario in closed loop.
 
@@ -126,6 +178,9 @@ def simulate(
     uncertainty : dict, optional
         Uncertainty multipliers by name (``mass``, ``inertia``, ``motor_torque_constant``,
         ``motor_time_constant``, ``gyro``), applied to the plant only.
+    estimator : str
+        ``"perfect"`` (perfect state knowledge) or ``"ekf"``: Appendix A sensors, the attitude
+        complementary filter and the position/velocity EKF in the loop (Section 6-3).
 
     Returns
     -------
@@ -156,8 +211,15 @@ def simulate(
     ctrl = make_controller(controller, cfg, 1)
     alloc = make_allocation(cfg, 1, controller)
     x0 = scen.initial_states(cfg, 1)
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {estimator!r}; known: {', '.join(ESTIMATORS)}")
+    est = None
+    if estimator == "ekf":
+        from ..estimation.navigation import Navigator
+
+        est = Navigator(cfg, 1, np.array([seed]), x0)
     wall = time.perf_counter()
-    log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps)
+    log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, estimator=est)
     wall = time.perf_counter() - wall
     ts = _timeseries(log)
     figures = scen.summarize(ts, touchdown_criteria(log))
@@ -173,6 +235,9 @@ def simulate(
         "wall_time_s": wall,
         "uncertainty": {k: getattr(cfg.uncertainty, k) for k in UNCERTAINTY_FIELDS},
         "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else dict(ctrl.gains),
+        "estimator": estimator,
         "figures": figures,
     }
+    if estimator != "perfect":
+        summary["estimation"] = estimation_statistics(log)
     return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)

@@ -86,6 +86,8 @@ class BatchLog:
     final_state: np.ndarray
     params: np.ndarray
     steps: int
+    estimate: np.ndarray | None = None
+    navigation: np.ndarray | None = None
 
 
 def run_batch(
@@ -150,12 +152,23 @@ def run_batch(
         lt[used], lx[used], lr[used], lf[used], lu[used] = t, x, ref, fm, u_m
         used += 1
 
+    sensing = hasattr(estimator, "sensors")  # an estimator that samples its own sensors
+    nav_log = np.full((n_cap, n, 6), np.nan) if logs and hasattr(estimator, "log_row") else None
+    est_log = np.zeros((n_cap, n, 12)) if logs else None
+
     k = 0
     while k < steps:
         t = k * dt
-        xh = estimator.estimate(t, x)
-        if needs_imu:
-            ideal_imu_batch(x, u_m, params, t, imu, work)
+        if sensing:
+            xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[call-arg]
+        else:
+            xh = estimator.estimate(t, x)
+            if needs_imu:
+                ideal_imu_batch(x, u_m, params, t, imu, work)
+        if logs:
+            est_log[used] = xh[:, :12]  # type: ignore[index]
+            if nav_log is not None:
+                nav_log[used] = estimator.log_row()  # type: ignore[attr-defined]
         scenario.references(t, xh, ref)
         controller.command(xh, ref, dt, fm, imu, u_m)
         allocation.motor_inputs(fm, u_m)
@@ -166,8 +179,14 @@ def run_batch(
         if not (status == FLYING).any():
             break
     if logs:
+        if est_log is not None:
+            est_log[used] = est_log[used - 1] if used else 0.0
         record(k * dt)  # the final state (commands of the last step)
     lt, lx, lr, lf, lu = lt[:used], lx[:used], lr[:used], lf[:used], lu[:used]
+    if est_log is not None:
+        est_log = est_log[:used]
+    if nav_log is not None:
+        nav_log = nav_log[:used]
     plat = platform_height(lt, params)
     return BatchLog(
         t=lt,
@@ -182,4 +201,6 @@ def run_batch(
         final_state=x,
         params=params,
         steps=k,
+        estimate=est_log,
+        navigation=nav_log,
     )

@@ -71,4 +71,18 @@ def format_summary(summary: dict) -> str:
             f"  overshoot north / east      {fig['overshoot_north_m']:.3f} / "
             f"{fig['overshoot_east_m']:.3f} m",
         ]
+    est = summary.get("estimation", {})
+    if est.get("errors"):
+        e = est["errors"]
+        lines.append(
+            "  estimate errors (mean / std): "
+            + ", ".join(
+                f"{k} {e[k]['mean']:+.3f}/{e[k]['std']:.3f}" for k in ("x", "y", "z", "u", "v", "w")
+            )
+        )
+    for name, st in est.get("innovations", {}).items():
+        lines.append(
+            f"  {name} innovations: mean {st['mean'][0]:+.4f}, std {st['std'][0]:.4f} "
+            f"(predicted {st['predicted_std_mean'][0]:.4f}), zero-mean {st['zero_mean']}"
+        )
     return "\n".join(lines)

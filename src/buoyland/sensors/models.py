@@ -1,0 +1,232 @@
+"""Sensor models (Section 3-9, values of Appendix A-1), batched over vehicles.
+
+* accelerometers, Eq. 3-41..3-45: specific force at the IMU (lever arm D from the centre of
+  mass: ``omega x (omega x D) + omega_dot x D``), plus a constant bias and white noise;
+* gyroscopes, Eq. 3-46/3-47: body rates plus bias and white noise;
+* magnetometer, Eq. 3-48: yaw plus white noise;
+* barometric altimeter, Eq. 3-49: height above MSL plus white noise (and an optional bias);
+* GPS: NED position with a constant per-vehicle error (metre level) plus white noise;
+* camera, Eq. 3-50: the target's position relative to the camera in body axes, only while the
+  target is inside the field of view (``fov_x`` about body x, ``fov_y`` about body y, full
+  angles), every ``camera_every`` control steps (10 Hz), delivered ``camera_delay`` steps
+  later (0.1 s), with optional bias and noise.
+
+Randomness: every draw is a counter-based normal variate keyed by (seed, vehicle, stream,
+step), so each sensor of each vehicle has its own stream and the result does not depend on how
+a campaign is split into batches or threads (:func:`normal`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange, uint64
+
+from ..config import Config
+from ..plant.dynamics import specific_force_into
+from ..plant.environment import platform_height_p
+from ..plant.layout import P_PLAT_E, P_PLAT_N
+
+__all__ = [
+    "normal",
+    "SensorSuite",
+    "sensor_row",
+    "measure_batch",
+    "NS",
+    "CAM_VALID",
+    "STREAMS",
+]
+
+# sensor parameter row
+SP_ACC_B, SP_ACC_S, SP_GYR_B, SP_GYR_S, SP_MAG_S, SP_BARO_B, SP_BARO_S = 0, 3, 4, 7, 8, 9, 10
+SP_CAM_B, SP_CAM_S, SP_LEVER, SP_FOVX, SP_FOVY, SP_GPS_B, SP_GPS_S = 11, 14, 15, 18, 19, 20, 23
+NS = 24
+#: stream numbers of each sensor channel
+STREAMS = {"acc": 0, "gyro": 3, "mag": 6, "baro": 7, "cam": 8, "gps": 11}
+CAM_VALID = 3  # column of the camera output holding the validity flag
+
+
+@njit(cache=True)
+def _splitmix(z: np.uint64) -> np.uint64:
+    z = (z + uint64(0x9E3779B97F4A7C15)) & uint64(0xFFFFFFFFFFFFFFFF)
+    z = ((z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)) & uint64(0xFFFFFFFFFFFFFFFF)
+    z = ((z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)) & uint64(0xFFFFFFFFFFFFFFFF)
+    return z ^ (z >> uint64(31))
+
+
+@njit(cache=True)
+def normal(seed: int, vehicle: int, stream: int, counter: int) -> float:
+    """A standard normal variate for (seed, vehicle, stream, counter): splitmix64 hashing of
+    the key and Box-Muller. Deterministic and independent of evaluation order."""
+    key = _splitmix(uint64(seed))
+    key = _splitmix(key ^ uint64(vehicle) * uint64(0xD1B54A32D192ED03))
+    key = _splitmix(key ^ uint64(stream) * uint64(0x8CB92BA72F3D8DD7))
+    a = _splitmix(key ^ uint64(2 * counter))
+    b = _splitmix(key ^ uint64(2 * counter + 1))
+    u1 = (float(a >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+    u2 = float(b >> uint64(11)) * (1.0 / 9007199254740992.0)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+def sensor_row(cfg: Config) -> np.ndarray:
+    """The sensor parameter row of ``cfg`` (Appendix A-1 defaults)."""
+    s = cfg.sensors
+    row = np.zeros(NS)
+    row[SP_ACC_B : SP_ACC_B + 3] = s.accelerometer.bias
+    row[SP_ACC_S] = s.accelerometer.noise_std
+    row[SP_GYR_B : SP_GYR_B + 3] = s.gyroscope.bias
+    row[SP_GYR_S] = s.gyroscope.noise_std
+    row[SP_MAG_S] = s.magnetometer.noise_std
+    row[SP_BARO_B] = s.barometer.bias
+    row[SP_BARO_S] = s.barometer.noise_std
+    row[SP_CAM_B : SP_CAM_B + 3] = s.camera.bias
+    row[SP_CAM_S] = s.camera.noise_std
+    row[SP_LEVER : SP_LEVER + 3] = (s.imu_lever_x, s.imu_lever_y, s.imu_lever_z)
+    row[SP_FOVX] = math.radians(s.camera_fov_x_deg) / 2
+    row[SP_FOVY] = math.radians(s.camera_fov_y_deg) / 2
+    row[SP_GPS_S] = s.gps_noise_std
+    return row
+
+
+@njit(parallel=True, cache=True)
+def measure_batch(
+    x: np.ndarray,
+    u_m: np.ndarray,
+    params: np.ndarray,
+    sp: np.ndarray,
+    seeds: np.ndarray,
+    t: float,
+    step: int,
+    camera_sample: bool,
+    imu: np.ndarray,
+    mag: np.ndarray,
+    baro: np.ndarray,
+    gps: np.ndarray,
+    cam: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """Every sensor of every vehicle at control step ``step`` (time ``t``).
+
+    Writes ``imu`` (N, 6) [A_x, A_y, A_z, p, q, r], ``mag`` (N,) yaw, ``baro`` (N,) height,
+    ``gps`` (N, 3) NED position and, when ``camera_sample``, ``cam`` (N, 4) [x, y, z, valid]:
+    the target relative to the camera in body axes, valid only inside the field of view.
+    ``work`` is (N, 6, NX) scratch.
+    """
+    for n in prange(x.shape[0]):
+        s = x[n]
+        c = sp[n]
+        seed = seeds[n]
+        base = step * 16
+        xd = work[n, 0]
+        specific_force_into(s, u_m[n], params[n], t, xd, imu[n, :3])
+        # lever arm, Eq. 3-41/3-42: omega x (omega x D) + omega_dot x D
+        dx, dy, dz = c[SP_LEVER], c[SP_LEVER + 1], c[SP_LEVER + 2]
+        if dx != 0.0 or dy != 0.0 or dz != 0.0:
+            p, q, r = s[9], s[10], s[11]
+            pd, qd, rd = xd[9], xd[10], xd[11]
+            imu[n, 0] += q * (p * dy - q * dx) - r * (r * dx - p * dz) + qd * dz - rd * dy
+            imu[n, 1] += r * (q * dz - r * dy) - p * (p * dy - q * dx) + rd * dx - pd * dz
+            imu[n, 2] += p * (r * dx - p * dz) - q * (q * dz - r * dy) + pd * dy - qd * dx
+        for i in range(3):  # Eq. 3-44, 3-46
+            imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal(seed, n, 0 + i, base + i)
+            imu[n, 3 + i] = (
+                s[9 + i] + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, n, 3 + i, base + i)
+            )
+        mag[n] = s[8] + c[SP_MAG_S] * normal(seed, n, 6, base)  # Eq. 3-48
+        baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, n, 7, base)  # Eq. 3-49
+        for i in range(3):
+            bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
+            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, n, 11 + i, base)
+        if camera_sample:
+            # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
+            pr = params[n]
+            rn = pr[P_PLAT_N] - s[0]
+            re = pr[P_PLAT_E] - s[1]
+            rd_ = -platform_height_p(t, pr) - s[2]
+            cf, sf = math.cos(s[6]), math.sin(s[6])
+            ct, st = math.cos(s[7]), math.sin(s[7])
+            cp, spsi = math.cos(s[8]), math.sin(s[8])
+            bx = cp * ct * rn + spsi * ct * re - st * rd_
+            by = (cp * st * sf - spsi * cf) * rn + (spsi * st * sf + cp * cf) * re + ct * sf * rd_
+            bz = (cp * st * cf + spsi * sf) * rn + (spsi * st * cf - cp * sf) * re + ct * cf * rd_
+            visible = (
+                bz > 0.0
+                and abs(math.atan2(bx, bz)) <= c[SP_FOVX]
+                and abs(math.atan2(by, bz)) <= c[SP_FOVY]
+            )
+            if visible:
+                cam[n, 0] = bx + c[SP_CAM_B] + c[SP_CAM_S] * normal(seed, n, 8, base)
+                cam[n, 1] = by + c[SP_CAM_B + 1] + c[SP_CAM_S] * normal(seed, n, 9, base)
+                cam[n, 2] = bz + c[SP_CAM_B + 2] + c[SP_CAM_S] * normal(seed, n, 10, base)
+                cam[n, CAM_VALID] = 1.0
+            else:
+                cam[n, CAM_VALID] = 0.0
+
+
+class SensorSuite:
+    """All sensors of a batch, with the camera's rate and delay line.
+
+    Parameters
+    ----------
+    cfg : Config
+        Parameter set (``[sensors]``).
+    n : int
+        Batch size.
+    seeds : array of int
+        One seed per vehicle (usually the campaign seed combined with the sample index).
+    """
+
+    def __init__(self, cfg: Config, n: int, seeds: np.ndarray) -> None:
+        dt = 1.0 / cfg.simulation.control_rate_hz
+        self.params = np.tile(sensor_row(cfg), (n, 1))
+        self.seeds = np.asarray(seeds, dtype=np.int64)
+        # a constant GPS error per vehicle (metre level), from its own stream
+        for k in range(n):
+            for i in range(3):
+                self.params[k, SP_GPS_B + i] = cfg.sensors.gps_bias_std * normal(
+                    int(self.seeds[k]), k, 14 + i, 0
+                )
+        self.camera_every = max(1, int(round(1.0 / (cfg.sensors.camera.rate_hz * dt))))
+        self.camera_delay = int(round(cfg.sensors.camera_delay / dt))
+        self.imu = np.zeros((n, 6))
+        self.mag = np.zeros(n)
+        self.baro = np.zeros(n)
+        self.gps = np.zeros((n, 3))
+        self._cam_now = np.zeros((n, 4))
+        self._line = np.zeros((max(1, self.camera_delay), n, 4))
+        self._line_step = np.full(max(1, self.camera_delay), -1, dtype=np.int64)
+        self.camera = np.zeros((n, 4))  # the measurement delivered at this step
+        self.camera_valid_step = -1
+
+    def measure(
+        self,
+        x: np.ndarray,
+        u_m: np.ndarray,
+        params: np.ndarray,
+        t: float,
+        step: int,
+        work: np.ndarray,
+    ) -> None:
+        """Sample every sensor at ``step``; the camera output is the one due now (delayed)."""
+        sample = step % self.camera_every == 0
+        self._cam_now[:, CAM_VALID] = 0.0
+        measure_batch(x, u_m, params, self.params, self.seeds, t, step, sample, self.imu, self.mag,
+                      self.baro, self.gps, self._cam_now, work)  # fmt: skip
+        if self.camera_delay == 0:
+            self.camera[:] = self._cam_now if sample else 0.0
+            self.camera_valid_step = step if sample else -1
+            return
+        slot = step % self.camera_delay
+        due_step = self._line_step[slot]
+        if due_step >= 0:
+            self.camera[:] = self._line[slot]
+            self.camera_valid_step = int(due_step)
+        else:
+            self.camera[:] = 0.0
+            self.camera_valid_step = -1
+        if sample:
+            self._line[slot] = self._cam_now
+            self._line_step[slot] = step
+        else:
+            self._line_step[slot] = -1
