@@ -28,7 +28,12 @@ from buoyland.sim.scenarios import Preliminary
 
 
 def bench(
-    n: int, cfg: Config, t_end: float, repeat: int, controller: str = "lin"
+    n: int,
+    cfg: Config,
+    t_end: float,
+    repeat: int,
+    controller: str = "lin",
+    estimator: str = "perfect",
 ) -> tuple[float, float]:
     scen = Preliminary(t_end=t_end)
     params = pack_plant_params(cfg, n)
@@ -38,9 +43,22 @@ def bench(
     for _ in range(repeat):
         ctrl = make_controller(controller, cfg, n)
         alloc = make_allocation(cfg, n, controller)
+        est = None
+        if estimator == "ekf":
+            from buoyland.estimation.navigation import Navigator
+
+            est = Navigator(cfg, n, np.arange(n), x0)
         t0 = time.perf_counter()
         log = run_batch(
-            params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, log_every=0
+            params,
+            x0,
+            ctrl,
+            alloc,
+            scen,
+            dt,
+            cfg.simulation.plant_substeps,
+            estimator=est,
+            log_every=0,
         )
         best = min(best, time.perf_counter() - t0)
     return log.steps * n / best, best
@@ -91,6 +109,7 @@ def main() -> None:
     ap.add_argument("--substeps", type=int, default=None, help="override simulation.plant_substeps")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--controllers", nargs="+", default=["lin"], choices=list(CONTROLLERS))
+    ap.add_argument("--estimator", choices=["perfect", "ekf"], default="perfect")
     args = ap.parse_args()
     cfg = Config()
     if args.substeps:
@@ -106,11 +125,11 @@ def main() -> None:
         f"threading layer: {numba.threading_layer() if hasattr(numba, 'threading_layer') else '?'}"
     )
     for controller in args.controllers:
-        bench(4, cfg, 0.1, 1, controller)  # compile / load the cache
-        print(f"controller {controller}")
+        bench(4, cfg, 0.1, 1, controller, args.estimator)  # compile / load the cache
+        print(f"controller {controller}, estimator {args.estimator}")
         print(f"{'N':>7} {'vehicle-steps/s':>16} {'wall (s)':>9}")
         for n in args.n:
-            rate, wall = bench(n, cfg, args.t_end, args.repeat, controller)
+            rate, wall = bench(n, cfg, args.t_end, args.repeat, controller, args.estimator)
             print(f"{n:>7} {rate:>16,.0f} {wall:>9.3f}")
     for n in (1, 1000):
         split = stage_split(n, cfg)
