@@ -618,6 +618,218 @@ def heave_example(out: Path, period: float, seed: int) -> None:
 
 
 @main.group()
+def vision() -> None:
+    """Red-target vision (chapter 5): detection on frames and a synthetic camera."""
+
+
+def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{name}: {text!r} is not three comma-separated numbers") from None
+    if len(vals) != 3:
+        raise click.BadParameter(f"{name}: {text!r} needs three values")
+    return vals  # type: ignore[return-value]
+
+
+@vision.command("detect")
+@click.argument("images", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option(
+    "--target-diameter",
+    type=click.FloatRange(min=0, min_open=True),
+    default=0.10,
+    show_default=True,
+    help="Diameter of the red circle (m).",
+)
+@click.option(
+    "--near-far", is_flag=True, help="The ring-with-disc target (1.0 m ring, 0.6 m hole, disc)."
+)
+@click.option(
+    "--camera",
+    "camera_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML with width, height, fx, fy, cx, cy [, distortion]; default: CASPA VL.",
+)
+@click.option(
+    "--attitude",
+    default=None,
+    metavar="ROLL,PITCH,YAW",
+    help="Vehicle attitude (deg) for the NED compensation of Eq. 5-13.",
+)
+@click.option(
+    "--condition",
+    type=click.Choice(["ratio", "sum", "distance", "hsv"]),
+    default="ratio",
+    show_default=True,
+    help="Red condition of Section 5-1-2.",
+)
+@click.option("--json", "as_json", is_flag=True, help="One JSON record per image.")
+@click.option(
+    "--annotate",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Folder for annotated copies of the images.",
+)
+def vision_detect(
+    images: tuple[Path, ...],
+    target_diameter: float,
+    near_far: bool,
+    camera_path: Path | None,
+    attitude: str | None,
+    condition: str,
+    as_json: bool,
+    annotate: Path | None,
+) -> None:
+    """Detect the red target in each image: centre and diameter (px), range and body-axis
+    position (m), integrity flags. A bad file is reported and the others are processed; the
+    exit status is 2 if any failed."""
+    import json
+    import math
+    import tomllib
+
+    import cv2
+
+    from .vision import (
+        CASPA_VL,
+        Detector,
+        PinholeCamera,
+        RedCondition,
+        TargetDesign,
+        VisionInputError,
+        read_image,
+    )
+
+    att = _triple(attitude, "--attitude")
+    att_rad = tuple(math.radians(a) for a in att) if att else None
+    cam = CASPA_VL
+    if camera_path is not None:
+        try:
+            d = tomllib.loads(camera_path.read_text())
+            cam = PinholeCamera(
+                int(d["width"]),
+                int(d["height"]),
+                float(d["fx"]),
+                float(d["fy"]),
+                float(d["cx"]),
+                float(d["cy"]),
+                tuple(d.get("distortion", ())),
+            )
+        except (OSError, KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as exc:
+            _fail(f"{camera_path}: not a camera file (width, height, fx, fy, cx, cy): {exc}")
+    target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
+    det = Detector(
+        target=target,
+        camera=cam,
+        condition=RedCondition(
+            kind=condition,
+            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0}[condition],
+        ),
+    )
+    failed = 0
+    if annotate:
+        annotate.mkdir(parents=True, exist_ok=True)
+    for path in images:
+        try:
+            img = read_image(path)
+            res = det.detect(img, att_rad)  # type: ignore[arg-type]
+        except VisionInputError as exc:
+            failed += 1
+            click.echo(f"buoyland: error: {exc}", err=True)
+            continue
+        rec = {"file": str(path), **res.as_dict()}
+        if as_json:
+            click.echo(json.dumps(rec))
+        elif res.detected:
+            x, y, z = res.body_m  # type: ignore[misc]
+            click.echo(
+                f"{path}: {res.feature} at ({res.center_px[0]:.1f}, {res.center_px[1]:.1f}) px, "  # type: ignore[index]
+                f"diameter {res.diameter_px:.1f} px, range {res.range_m:.3f} m, "
+                f"body x {x:+.3f} y {y:+.3f} m"
+            )
+        else:
+            click.echo(f"{path}: no target ({res.flags})")
+        if annotate:
+            out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+            if res.detected:
+                c = (int(round(res.center_px[0])), int(round(res.center_px[1])))  # type: ignore[index]
+                cv2.circle(out, c, int(round(res.diameter_px / 2)), (0, 255, 0), 2)  # type: ignore[operator]
+                cv2.drawMarker(out, c, (0, 255, 0), cv2.MARKER_CROSS, 12, 2)
+            cv2.imwrite(str(annotate / (Path(path).stem + "_annotated.png")), out)
+    if failed:
+        sys.exit(2)
+
+
+@vision.command("render")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("frame.png"),
+    show_default=True,
+)
+@click.option(
+    "--height",
+    type=click.FloatRange(min=0.05, max=200),
+    default=1.0,
+    show_default=True,
+    help="Camera height above the deck (m).",
+)
+@click.option(
+    "--offset",
+    default="0,0",
+    show_default=True,
+    metavar="NORTH,EAST",
+    help="Camera position relative to the target (m).",
+)
+@click.option(
+    "--attitude",
+    default="0,0,0",
+    show_default=True,
+    metavar="ROLL,PITCH,YAW",
+    help="Vehicle attitude (deg).",
+)
+@click.option("--near-far", is_flag=True, help="Render the ring-with-disc target.")
+@click.option("--glints", type=click.IntRange(min=0, max=50), default=0, help="Sun-glint spots.")
+@click.option(
+    "--distractor", default=None, metavar="NORTH,EAST,SIDE", help="A red square on the deck (m)."
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+def vision_render(
+    out: Path,
+    height: float,
+    offset: str,
+    attitude: str,
+    near_far: bool,
+    glints: int,
+    distractor: str | None,
+    seed: int,
+) -> None:
+    """Write a synthetic downward-camera frame (752 x 480, CASPA VL) and print its truth."""
+    import math
+
+    import cv2
+
+    from .vision import Scene, TargetDesign, render, true_relative_position
+
+    try:
+        n, e = (float(v) for v in offset.split(","))
+    except ValueError:
+        raise click.BadParameter(f"--offset: {offset!r} is not NORTH,EAST") from None
+    att = tuple(math.radians(a) for a in _triple(attitude, "--attitude"))  # type: ignore[union-attr]
+    dist = _triple(distractor, "--distractor") or (0.0, 0.0, 0.0)
+    target = TargetDesign.near_far() if near_far else TargetDesign()
+    img = render(n, e, height, att, Scene(target=target, glints=glints, distractor=dist, seed=seed))  # type: ignore[arg-type]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(out), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    truth = true_relative_position(n, e, height, att)  # type: ignore[arg-type]
+    click.echo(
+        f"wrote {out}; truth (body axes): x {truth[0]:+.4f} y {truth[1]:+.4f} z {truth[2]:+.4f} m"
+    )
+
+
+@main.group()
 def config() -> None:
     """Show or check parameter files."""
 

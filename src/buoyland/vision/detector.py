@@ -1,0 +1,200 @@
+"""Target detection with the integrity monitor (Section 5-3) and a target for near and far
+(Section 2-3).
+
+The default target is the thesis's single red circle (10 cm). :class:`TargetDesign` also
+describes the ring-with-inner-disc target Section 2-3 suggests: a red ring (outer diameter
+``ring_outer``, hole ``ring_inner``) around a small red disc. The detector uses the feature
+whose size suits the view: the ring while it lies wholly inside the image (far, the larger
+feature is the more accurate), the disc when the ring is cut by the image edges or too large
+(near), and the disc alone if the ring is not seen.
+
+Per frame (Fig. 5-2): candidates are the red blobs larger than ``min_area``; a candidate passes
+if its roundness score (Eq. 5-12, divided by the radius to be scale-free) is below
+``max_roundness``. The thesis tests the largest blob only; here the largest blob that passes is
+taken, so that a larger red object beside the target does not hide it. Over a sequence,
+:class:`IntegrityMonitor` adds the maximum-speed check between consecutive measurements and the
+target-lost decision after N consecutive frames without a measurement (Section 2-3).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..frames import t_nb
+from .pipeline import (
+    CASPA_VL,
+    Blob,
+    PinholeCamera,
+    RedCondition,
+    check_image,
+    find_blobs,
+    red_mask,
+    relative_position,
+)
+
+__all__ = ["TargetDesign", "Detection", "Detector", "IntegrityMonitor"]
+
+
+@dataclass(frozen=True)
+class TargetDesign:
+    """The target: a red disc of ``disc`` m, and optionally a red ring around it.
+
+    Parameters
+    ----------
+    disc : float
+        Diameter of the central disc (m); the thesis's circle is 0.10 m.
+    ring_outer, ring_inner : float
+        Outer and inner diameter of the ring (m); ``ring_outer = 0`` means no ring.
+    """
+
+    disc: float = 0.10
+    ring_outer: float = 0.0
+    ring_inner: float = 0.0
+
+    @classmethod
+    def near_far(cls) -> TargetDesign:
+        """The near/far target: a 10 cm disc inside a 1.0 m ring with a 0.6 m hole."""
+        return cls(disc=0.10, ring_outer=1.0, ring_inner=0.6)
+
+
+@dataclass
+class Detection:
+    """One frame's result (JSON-ready through :meth:`as_dict`)."""
+
+    detected: bool
+    feature: str = ""
+    center_px: tuple[float, float] | None = None
+    diameter_px: float | None = None
+    range_m: float | None = None
+    body_m: tuple[float, float, float] | None = None
+    ned_m: tuple[float, float, float] | None = None
+    flags: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        body = self.body_m if self.body_m is not None else (None, None, None)
+        return {
+            "detected": self.detected,
+            "feature": self.feature,
+            "center_px": self.center_px,
+            "diameter_px": self.diameter_px,
+            "range_m": self.range_m,
+            "x_body_m": body[0],
+            "y_body_m": body[1],
+            "z_body_m": body[2],
+            "ned_m": self.ned_m,
+            "integrity": self.flags,
+        }
+
+
+@dataclass(frozen=True)
+class Detector:
+    """Red-target detection and relative position, frame by frame.
+
+    Parameters
+    ----------
+    target : TargetDesign
+        The target.
+    camera : PinholeCamera
+        The camera model.
+    condition : RedCondition
+        The red test.
+    min_area : float
+        Area threshold th_A (pixels).
+    max_roundness : float
+        Roundness threshold th_R, relative to the radius.
+    mount : (3, 3) array, optional
+        Camera mounting rotation R^CB (Eq. 5-13).
+    """
+
+    target: TargetDesign = TargetDesign()
+    camera: PinholeCamera = CASPA_VL
+    condition: RedCondition = RedCondition()
+    min_area: float = 12.0
+    max_roundness: float = 0.12
+    mount: np.ndarray | None = None
+
+    def _round(self, b: Blob) -> bool:
+        return b.roundness_rel <= self.max_roundness and not b.touches_edge
+
+    def detect(
+        self, img: np.ndarray, attitude: tuple[float, float, float] | None = None
+    ) -> Detection:
+        """Detect the target in ``img`` (RGB uint8); ``attitude`` (rad) adds the NED relative
+        position of Eq. 5-13."""
+        rgb = check_image(img)
+        mask = red_mask(rgb, self.condition)
+        big = find_blobs(mask, min_area=self.min_area)
+        flags: dict[str, Any] = {
+            "blobs": len(big), "area_ok": bool(big), "round_ok": False, "rejected": 0,
+        }  # fmt: skip
+        t = self.target
+        chosen, feature, size = None, "", 0.0
+        if t.ring_outer > 0:
+            rings = [b for b in big if b.filled < 0.85 and self._round(b)]
+            if rings:
+                chosen, feature, size = rings[0], "ring", t.ring_outer
+        if chosen is None:
+            discs = [b for b in big if b.filled >= 0.85 and self._round(b)]
+            if discs:
+                chosen, feature, size = discs[0], "disc" if t.ring_outer > 0 else "circle", t.disc
+        flags["rejected"] = len(big) - (1 if chosen else 0)
+        if chosen is None:
+            return Detection(False, flags=flags)
+        flags["round_ok"] = True
+        flags["roundness"] = chosen.roundness_rel
+        diameter = chosen.diameter_extent if feature == "ring" else chosen.diameter_area
+        rel = relative_position(chosen.center, diameter, size, self.camera, self.mount)
+        ned = None
+        if attitude is not None:
+            ned = tuple(float(v) for v in t_nb(*attitude).T @ rel.body)
+        return Detection(True, feature, chosen.center, float(diameter), rel.range,
+                         tuple(float(v) for v in rel.body), ned, flags)  # fmt: skip
+
+
+@dataclass
+class IntegrityMonitor:
+    """Sequence checks of Section 5-3 and Section 2-3: maximum speed between consecutive
+    measurements and the target-lost decision after ``lost_after`` frames without one.
+
+    Parameters
+    ----------
+    max_speed : float
+        Largest speed (m/s) the airframe can fly; a faster apparent motion is rejected.
+    lost_after : int
+        Consecutive frames without a measurement after which the target is lost.
+    """
+
+    max_speed: float = 8.0
+    lost_after: int = 10
+    missing: int = field(default=0, init=False)
+    last: tuple[float, np.ndarray] | None = field(default=None, init=False)
+
+    @property
+    def lost(self) -> bool:
+        return self.missing >= self.lost_after
+
+    def update(self, t: float, detection: Detection) -> bool:
+        """Accept or reject one frame's detection at time ``t`` (s); returns acceptance."""
+        ok = detection.detected and detection.body_m is not None
+        if ok and self.last is not None:
+            t0, p0 = self.last
+            dt = t - t0
+            speed = (
+                float(np.linalg.norm(np.array(detection.body_m) - p0) / dt) if dt > 0 else math.inf
+            )
+            detection.flags["speed_mps"] = speed
+            if speed > self.max_speed:
+                ok = False
+                detection.flags["speed_ok"] = False
+        if ok:
+            self.last = (t, np.array(detection.body_m))
+            self.missing = 0
+            detection.flags["speed_ok"] = True
+        else:
+            self.missing += 1
+        detection.flags["lost"] = self.lost
+        return ok

@@ -1,0 +1,298 @@
+"""Red-target detection on camera frames (chapter 5), with OpenCV.
+
+Steps (Section 5-1-2): red-pixel search with one of the thesis's three conditions or an HSV
+condition, the binary image, blobs with their properties (area, perimeter, bounding box,
+centroid; connected components and contours from OpenCV, no pixel loops), then the range and
+horizontal position from the known target size (Section 5-1-3, 5-2) with a pinhole camera.
+
+Frames: an image is ``(H, W, 3)`` uint8 in RGB order (files are read with OpenCV and converted).
+Camera frame C: x along image columns (right), y along image rows (down), z along the optical
+axis. The camera looks down, image top toward the nose, so body x = -y_C, body y = x_C, body
+z = z_C; an extra mounting rotation R^CB can be given (Eq. 5-13).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+__all__ = [
+    "VisionInputError",
+    "RedCondition",
+    "Blob",
+    "PinholeCamera",
+    "CASPA_VL",
+    "check_image",
+    "read_image",
+    "red_mask",
+    "find_blobs",
+    "count_blobs",
+    "relative_position",
+    "RelativePosition",
+    "BODY_FROM_CAMERA",
+]
+
+
+class VisionInputError(ValueError):
+    """An image that the pipeline does not accept; the message says why."""
+
+
+@dataclass(frozen=True)
+class RedCondition:
+    """Which red test and its threshold (Section 5-1-2).
+
+    ``distance``: ``sqrt((R-255)^2 + G^2 + B^2) < threshold`` (condition 1);
+    ``ratio``: ``R > threshold G and R > threshold B`` (condition 2);
+    ``sum``: ``R > threshold (G + B)`` (condition 3);
+    ``hsv``: hue within ``hue_width`` deg of red, saturation and value above their minima.
+    """
+
+    kind: str = "ratio"
+    threshold: float = 1.8
+    min_red: int = 60
+    hue_width: float = 12.0
+    min_saturation: int = 100
+    min_value: int = 60
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("distance", "ratio", "sum", "hsv"):
+            raise ValueError(f"unknown red condition {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    """A pinhole camera: focal lengths and principal point in pixels (Eq. 5-2), image size,
+    optional radial-tangential distortion (OpenCV's k1, k2, p1, p2, k3)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    distortion: tuple[float, ...] = ()
+
+    @classmethod
+    def from_sensor(
+        cls, width: int, height: int, focal_mm: float, pixel_um: float
+    ) -> PinholeCamera:
+        """From the lens focal length and pixel pitch, principal point at the centre."""
+        f = focal_mm * 1e-3 / (pixel_um * 1e-6)
+        return cls(width, height, f, f, (width - 1) / 2, (height - 1) / 2)
+
+    @classmethod
+    def from_matrix(
+        cls, k: np.ndarray, width: int, height: int, distortion: tuple[float, ...] = ()
+    ) -> PinholeCamera:
+        """From a 3x3 calibration matrix K."""
+        return cls(
+            width,
+            height,
+            float(k[0, 0]),
+            float(k[1, 1]),
+            float(k[0, 2]),
+            float(k[1, 2]),
+            distortion,
+        )
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
+
+    @property
+    def fov_deg(self) -> tuple[float, float]:
+        """Full field of view across the columns and across the rows (deg)."""
+        return (
+            math.degrees(2 * math.atan(self.width / (2 * self.fx))),
+            math.degrees(2 * math.atan(self.height / (2 * self.fy))),
+        )
+
+    def undistort_points(self, pts: np.ndarray) -> np.ndarray:
+        """Pixel coordinates with the lens distortion removed."""
+        if not self.distortion:
+            return pts
+        out = cv2.undistortPoints(pts.reshape(-1, 1, 2).astype(np.float64), self.matrix,
+                                  np.array(self.distortion), P=self.matrix)  # fmt: skip
+        return out.reshape(-1, 2)
+
+
+#: the CASPA VL of Section 5-5: 752 x 480 active pixels, 6.0 um, 3.6 mm lens
+CASPA_VL = PinholeCamera.from_sensor(752, 480, 3.6, 6.0)
+#: body axes from camera axes for the downward camera, image top toward the nose
+BODY_FROM_CAMERA = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One blob's properties (pixels): area, outer perimeter, bounding box, centroid, and the
+    derived diameter (Eq. 5-9 from the area, Eq. 5-10 from the extent), centre (Eq. 5-11) and
+    roundness score (Eq. 5-12, and normalised by the radius)."""
+
+    area: float
+    perimeter: float
+    x: int
+    y: int
+    w: int
+    h: int
+    centroid: tuple[float, float]
+    touches_edge: bool = False
+    filled: float = 1.0
+
+    @property
+    def diameter_area(self) -> float:
+        return 2.0 * math.sqrt(self.area / math.pi)  # Eq. 5-9
+
+    @property
+    def diameter_extent(self) -> float:
+        return float(max(self.w, self.h))  # Eq. 5-10
+
+    @property
+    def center(self) -> tuple[float, float]:
+        return (self.x + (self.w - 1) / 2.0, self.y + (self.h - 1) / 2.0)  # Eq. 5-11
+
+    @property
+    def roundness(self) -> float:
+        """Eq. 5-12: |perimeter / 2 pi - diameter / 2| (pixels), extent diameter."""
+        return abs(self.perimeter / (2 * math.pi) - self.diameter_extent / 2)
+
+    @property
+    def roundness_rel(self) -> float:
+        """Eq. 5-12 divided by the radius: scale-free (0 for a perfect circle)."""
+        return self.roundness / max(self.diameter_extent / 2, 1e-9)
+
+
+def check_image(img: object) -> np.ndarray:
+    """The image as a contiguous ``(H, W, 3)`` uint8 array, or a :class:`VisionInputError`.
+
+    Accepted: uint8 arrays ``(H, W, 3)`` or ``(H, W, 4)`` (alpha dropped), at least 2x2.
+    Rejected with a reason: not an array, grayscale, 16-bit or float, empty, other shapes.
+    """
+    if not isinstance(img, np.ndarray):
+        raise VisionInputError(f"not an image array ({type(img).__name__})")
+    if img.size == 0 or img.ndim < 2 or min(img.shape[:2]) < 2:
+        raise VisionInputError(f"empty or degenerate image of shape {img.shape}")
+    if img.ndim == 2 or (img.ndim == 3 and img.shape[2] == 1):
+        raise VisionInputError("grayscale image: red detection needs colour (RGB)")
+    if img.ndim != 3 or img.shape[2] not in (3, 4):
+        raise VisionInputError(f"unsupported image shape {img.shape} (need H x W x 3)")
+    if img.dtype != np.uint8:
+        raise VisionInputError(
+            f"unsupported pixel type {img.dtype} "
+            "(need 8-bit; 16-bit or float images are not accepted)"
+        )
+    return np.ascontiguousarray(img[:, :, :3])
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """Read an image file as RGB uint8; :class:`VisionInputError` naming the file otherwise."""
+    p = Path(path)
+    if not p.is_file():
+        raise VisionInputError(f"{p}: no such file")
+    data = np.fromfile(str(p), dtype=np.uint8)
+    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+    if img is None:
+        raise VisionInputError(f"{p}: not an image file OpenCV can read")
+    try:
+        img = check_image(img)
+    except VisionInputError as exc:
+        raise VisionInputError(f"{p}: {exc}") from None
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray:
+    """The binary image (uint8 0/1) of the pixels that satisfy ``cond`` (Section 5-1-2)."""
+    rgb = check_image(img)
+    if cond.kind == "hsv":
+        hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)  # OpenCV hue in 0..179 (2 deg units)
+        hw = int(round(cond.hue_width / 2))
+        lo1 = cv2.inRange(hsv, (0, cond.min_saturation, cond.min_value), (hw, 255, 255))
+        lo2 = cv2.inRange(hsv, (180 - hw, cond.min_saturation, cond.min_value), (179, 255, 255))
+        return ((lo1 | lo2) > 0).astype(np.uint8)
+    r, g, b = cv2.split(rgb)
+    if cond.kind == "distance":
+        ri, gi, bi = (c.astype(np.int32) for c in (r, g, b))
+        m = (ri - 255) ** 2 + gi * gi + bi * bi < cond.threshold**2
+        return m.astype(np.uint8)
+    # saturating uint8 arithmetic: where threshold x G saturates at 255, R > it is false, as it
+    # should be (R <= 255 < threshold x G)
+    if cond.kind == "ratio":
+        m = cv2.compare(r, cv2.multiply(g, cond.threshold), cv2.CMP_GT)
+        m &= cv2.compare(r, cv2.multiply(b, cond.threshold), cv2.CMP_GT)
+    else:
+        m = cv2.compare(r, cv2.multiply(cv2.add(g, b), cond.threshold), cv2.CMP_GT)
+        m &= cv2.compare(cv2.add(g, b), 255, cv2.CMP_LT)  # G + B saturated: cannot be red
+    m &= cv2.compare(r, cond.min_red, cv2.CMP_GE)
+    return cv2.threshold(m, 0, 1, cv2.THRESH_BINARY)[1]
+
+
+def count_blobs(mask: np.ndarray) -> int:
+    """The number of blobs (8-connected) of a binary image."""
+    return int(cv2.connectedComponents(mask, connectivity=8)[0]) - 1
+
+
+def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
+    """Blobs of at least ``min_area`` pixels of a binary image, largest first, with their
+    properties (OpenCV connected components for area, box and centroid; the outer contour for
+    the perimeter)."""
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    hgt, wid = mask.shape
+    blobs = []
+    for i in range(1, n):
+        x, y, w, h, area = (int(v) for v in stats[i])
+        if area < min_area:
+            continue
+        sub = (labels[y : y + h, x : x + w] == i).astype(np.uint8)
+        contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        outer = max(contours, key=cv2.contourArea) if contours else None
+        perim = float(cv2.arcLength(outer, True)) if outer is not None else 0.0
+        hull_area = float(cv2.contourArea(outer)) if outer is not None else float(area)
+        edge = x == 0 or y == 0 or x + w == wid or y + h == hgt
+        blobs.append(Blob(float(area), perim, x, y, w, h, (float(cents[i][0]), float(cents[i][1])),
+                          edge, float(area) / max(hull_area, 1.0)))  # fmt: skip
+    return sorted(blobs, key=lambda b: -b.area)
+
+
+@dataclass(frozen=True)
+class RelativePosition:
+    """Target relative to the camera: camera axes and body axes (m), range z (m)."""
+
+    camera: np.ndarray
+    body: np.ndarray
+    range: float
+    diameter_px: float
+
+
+def relative_position(
+    center_px: tuple[float, float],
+    diameter_px: float,
+    target_diameter: float,
+    camera: PinholeCamera = CASPA_VL,
+    mount: np.ndarray | None = None,
+) -> RelativePosition:
+    """Range (Eq. 5-7) and horizontal position (Eq. 5-8) of a target of known diameter.
+
+    Parameters
+    ----------
+    center_px : (float, float)
+        Target centre in pixels (column, row).
+    diameter_px : float
+        Its diameter in pixels.
+    target_diameter : float
+        Its real diameter (m).
+    camera : PinholeCamera
+        The camera.
+    mount : (3, 3) array, optional
+        Extra rotation R^CB of the camera on the body (Eq. 5-13); default aligned.
+    """
+    if not diameter_px > 0:
+        raise ValueError("diameter_px must be > 0")
+    ((u, v),) = camera.undistort_points(np.array([center_px], dtype=float))
+    f = 0.5 * (camera.fx + camera.fy)
+    z = f * target_diameter / diameter_px  # Eq. 5-7
+    cam = np.array([z * (u - camera.cx) / camera.fx, z * (v - camera.cy) / camera.fy, z])  # Eq. 5-8
+    r_bc = BODY_FROM_CAMERA if mount is None else BODY_FROM_CAMERA @ mount.T
+    return RelativePosition(cam, r_bc @ cam, float(z), float(diameter_px))

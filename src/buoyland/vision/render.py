@@ -1,0 +1,131 @@
+"""A synthetic downward camera: what the camera sees for a vehicle pose above the deck.
+
+Every pixel's ray (pinhole model, camera-to-body rotation of :mod:`.pipeline`, body attitude)
+is intersected with the deck plane; the hit point is coloured by the target (a red disc and an
+optional ring, :class:`~buoyland.vision.detector.TargetDesign`), the grey deck within its
+radius, or the sea beyond, with a wave texture. On top: lighting gain, sensor noise, Gaussian
+blur, sun glint (bright specular spots on the sea) and other red objects on the deck. The truth
+of every frame is known: the target centre relative to the camera in body axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..frames import t_nb
+from .detector import TargetDesign
+from .pipeline import BODY_FROM_CAMERA, CASPA_VL, PinholeCamera
+
+__all__ = ["Scene", "render", "true_relative_position"]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What is in view and how it looks.
+
+    Parameters
+    ----------
+    target : TargetDesign
+        The target on the deck centre.
+    deck_radius : float
+        Deck radius (m).
+    light : float
+        Lighting gain (1 = nominal).
+    noise : float
+        Sensor noise standard deviation (grey levels).
+    blur : float
+        Gaussian blur sigma (pixels); 0 for none.
+    glints : int
+        Number of sun-glint spots on the sea.
+    distractor : tuple of float
+        A red square on the deck: (north, east, side) in m; side 0 for none.
+    seed : int
+        Seed of the noise, texture and glint positions.
+    """
+
+    target: TargetDesign = TargetDesign()
+    deck_radius: float = 1.5
+    light: float = 1.0
+    noise: float = 3.0
+    blur: float = 0.7
+    glints: int = 0
+    distractor: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    seed: int = 0
+
+
+def true_relative_position(
+    north: float, east: float, height: float, attitude: tuple[float, float, float]
+) -> np.ndarray:
+    """The target centre (at the origin of the deck plane) relative to a camera at
+    (north, east) and ``height`` above the deck, in body axes (m)."""
+    r_ned = np.array([-north, -east, height])
+    return t_nb(*attitude) @ r_ned
+
+
+def render(
+    north: float,
+    east: float,
+    height: float,
+    attitude: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    scene: Scene = Scene(),
+    camera: PinholeCamera = CASPA_VL,
+) -> np.ndarray:
+    """An RGB uint8 frame of the downward camera at (north, east) and ``height`` (m) above the
+    deck centre, with Euler angles ``attitude`` (rad).
+
+    Parameters
+    ----------
+    north, east, height : float
+        Camera position relative to the target (m).
+    attitude : tuple of float
+        Roll, pitch, yaw (rad).
+    scene : Scene
+        Target, deck, lighting and disturbances.
+    camera : PinholeCamera
+        The camera model.
+    """
+    rng = np.random.default_rng(scene.seed)
+    u, v = np.meshgrid(np.arange(camera.width, dtype=float), np.arange(camera.height, dtype=float))
+    d_cam = np.stack(
+        [(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, np.ones_like(u)], axis=-1
+    )
+    r_nb = t_nb(*attitude).T @ BODY_FROM_CAMERA
+    d_ned = d_cam @ r_nb.T
+    dz = d_ned[..., 2]
+    hits = dz > 1e-6
+    s = np.where(hits, height / np.where(hits, dz, 1.0), np.inf)
+    pn = north + s * d_ned[..., 0]
+    pe = east + s * d_ned[..., 1]
+    r = np.hypot(pn, pe)
+    img = np.empty((camera.height, camera.width, 3))
+    # sea with a wave texture, deck, target
+    wave = 0.5 + 0.5 * np.sin(0.9 * pn + 0.4 * pe) * np.cos(0.5 * pn - 1.1 * pe)
+    img[...] = np.stack([20 + 15 * wave, 60 + 30 * wave, 110 + 40 * wave], axis=-1)
+    deck = hits & (r <= scene.deck_radius)
+    img[deck] = (150, 150, 145)
+    t = scene.target
+    red = hits & (r <= t.disc / 2)
+    if t.ring_outer > 0:
+        red |= hits & (r >= t.ring_inner / 2) & (r <= t.ring_outer / 2)
+    dn, de, side = scene.distractor
+    if side > 0:
+        red |= hits & (np.abs(pn - dn) <= side / 2) & (np.abs(pe - de) <= side / 2)
+    img[red] = (205, 25, 30)
+    img *= scene.light
+    for _ in range(scene.glints):  # specular spots on the sea, in image space
+        cx, cy = rng.uniform(0, camera.width), rng.uniform(0, camera.height)
+        ax = rng.uniform(3, 12)
+        mask = np.zeros((camera.height, camera.width), np.uint8)
+        cv2.ellipse(
+            mask, (int(cx), int(cy)), (int(ax), int(ax * 0.6)), rng.uniform(0, 180), 0, 360, 1, -1
+        )
+        sea = mask.astype(bool) & ~deck
+        img[sea] = (255, 250, 240)
+    if scene.blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), scene.blur)
+    if scene.noise > 0:
+        img = img + rng.normal(0, scene.noise, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)
