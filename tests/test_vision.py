@@ -230,3 +230,22 @@ def test_cli_render(tmp_path):
     args = ["vision", "render", "--out", str(out), "--height", "2", "--offset", "0.1,0.2"]
     r = CliRunner().invoke(main, [*args, "--attitude", "2,-3,10", "--near-far"])
     assert r.exit_code == 0 and out.exists() and "truth" in r.output
+
+
+def test_image_in_the_loop_camera_matches_the_measurement_model():
+    """sensors.camera_model = "image": the frame rendered from the true pose and run through the
+    pipeline gives the relative position of the measurement model (Eq. 3-50) within 2 cm at 5 m."""
+    from buoyland.config import Config, with_overrides
+    from buoyland.plant.layout import NX, hover_state, pack_plant_params
+    from buoyland.sensors import SensorSuite
+
+    x = hover_state(Config(), 0.4, -0.3, 5.0)[None].copy()
+    x[0, 6:9] = (0.03, -0.02, 0.4)
+    out = []
+    for model in ("model", "image"):
+        cfg = with_overrides(Config(), {"sensors.camera_model": model})
+        s = SensorSuite(cfg, 1, np.array([1]))
+        s.measure(x, np.zeros((1, 4)), pack_plant_params(cfg, 1), 0.0, 0, np.zeros((1, 6, NX)))
+        out.append(s._cam_now[0].copy())
+    assert out[1][3] == 1.0
+    np.testing.assert_allclose(out[1][:3], out[0][:3], atol=0.02)

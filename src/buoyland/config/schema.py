@@ -402,6 +402,14 @@ class Sensors(_Checked):
     imu_lever_z: float = num(0.0, "m", "IMU position from the centre of mass, body z (D_z)", Rule())
     gps_noise_std: float = num(0.5, "m", "GPS white noise per axis (not in the reference)", NONNEG)
     gps_bias_std: float = num(1.5, "m", "spread of the constant GPS error per vehicle", NONNEG)
+    camera_model: str = field(
+        default="model",
+        metadata={
+            "choices": ("model", "image"),
+            "doc": "camera: 'model' = the measurement model (Eq. 3-50); 'image' = render each "
+            "frame and run the vision pipeline on it (ring-with-disc target; much slower)",
+        },
+    )
 
 
 @dataclass(frozen=True)

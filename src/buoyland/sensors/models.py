@@ -164,6 +164,10 @@ def measure_batch(
                 cam[n, CAM_VALID] = 0.0
 
 
+def _deck_height(params_row: np.ndarray, t: float) -> float:
+    return float(platform_height_p(t, params_row))
+
+
 class SensorSuite:
     """All sensors of a batch, with the camera's rate and delay line.
 
@@ -198,6 +202,15 @@ class SensorSuite:
         self._line_step = np.full(max(1, self.camera_delay), -1, dtype=np.int64)
         self.camera = np.zeros((n, 4))  # the measurement delivered at this step
         self.camera_valid_step = -1
+        self.image_camera = None
+        if cfg.sensors.camera_model == "image":
+            from ..vision import Detector, Scene, TargetDesign
+
+            target = TargetDesign.near_far()
+            self.image_camera = (
+                Detector(target=target),
+                Scene(target=target, deck_radius=cfg.environment.platform.radius),
+            )
 
     def measure(
         self,
@@ -213,6 +226,8 @@ class SensorSuite:
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, t, step, sample, self.imu, self.mag,
                       self.baro, self.gps, self._cam_now, work)  # fmt: skip
+        if sample and self.image_camera is not None:
+            self._image_measurements(x, params, t, step)
         if self.camera_delay == 0:
             self.camera[:] = self._cam_now if sample else 0.0
             self.camera_valid_step = step if sample else -1
@@ -230,3 +245,27 @@ class SensorSuite:
             self._line_step[slot] = step
         else:
             self._line_step[slot] = -1
+
+    def _image_measurements(self, x: np.ndarray, params: np.ndarray, t: float, step: int) -> None:
+        """Image-in-the-loop: render each vehicle's frame from its true pose and detect the
+        target in it; the detection replaces the measurement model's output."""
+        from ..vision import Scene, render
+
+        det, scene = self.image_camera  # type: ignore[misc]
+        for k in range(x.shape[0]):
+            s, pr = x[k], params[k]
+            height = -s[2] - _deck_height(pr, t)
+            if height <= 0.05:
+                self._cam_now[k, CAM_VALID] = 0.0
+                continue
+            att = (float(s[6]), float(s[7]), float(s[8]))
+            frame_scene = Scene(
+                target=scene.target, deck_radius=scene.deck_radius, seed=int(step) + 7919 * k
+            )
+            img = render(s[0] - pr[P_PLAT_N], s[1] - pr[P_PLAT_E], height, att, frame_scene)
+            d = det.detect(img)
+            if d.detected:
+                self._cam_now[k, :3] = d.body_m
+                self._cam_now[k, CAM_VALID] = 1.0
+            else:
+                self._cam_now[k, CAM_VALID] = 0.0
