@@ -165,3 +165,19 @@ def test_position_filter_observability():
     att, rates = np.array([0.05, -0.03, 0.4]), np.array([0.01, 0.02, 0.0])
     assert position_observability(att, rates, (0, 1, 2)) == 9
     assert position_observability(np.zeros(3), np.zeros(3), (2,)) == 3
+
+
+def test_camera_innovations_consistent_when_r_matches_the_camera():
+    """With a 2 cm camera noise (Appendix A's camera is noise-free) and R matched to it, the
+    camera innovations of the flight are zero-mean and consistent with their predicted variance
+    (mean NIS inside the chi-square bounds for their effective sample count); the barometer's
+    too. (With the default noise-free camera R must stay conservative, docs/results.md.)"""
+    cfg = with_overrides(Config(), {
+        "sensors.camera.noise_std": 0.02, "estimation.camera_attitude_error_deg": 0.0,
+        "estimation.camera_noise_floor": 0.02,
+    })  # fmt: skip
+    r = buoyland.simulate("preliminary", "lin", config=cfg, estimator="ekf", seed=1)
+    inn = r.summary["estimation"]["innovations"]
+    for name in ("camera_x", "camera_y", "barometer"):
+        assert inn[name]["zero_mean"], name
+        assert inn[name]["consistent_effective"], (name, inn[name]["nis_mean"])
