@@ -45,6 +45,22 @@ def _parse_uncertainty(
     return out
 
 
+config_option = click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML parameter file (see `buoyland config show`); defaults: the reference values.",
+)
+uncertainty_option = click.option(
+    "--uncertainty",
+    multiple=True,
+    callback=_parse_uncertainty,
+    metavar="NAME=EPS",
+    help=f"Plant uncertainty multiplier, repeatable; NAME in {', '.join(UNCERTAINTY_FIELDS)}.",
+)
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="buoyland")
 def main() -> None:
@@ -77,23 +93,11 @@ CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
     show_default=True,
     help=CONTROLLER_HELP,
 )
-@click.option(
-    "--config",
-    "config_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="TOML parameter file (see `buoyland config show`); defaults: the reference values.",
-)
+@config_option
 @click.option(
     "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the run."
 )
-@click.option(
-    "--uncertainty",
-    multiple=True,
-    callback=_parse_uncertainty,
-    metavar="NAME=EPS",
-    help=f"Plant uncertainty multiplier, repeatable; NAME in {', '.join(UNCERTAINTY_FIELDS)}.",
-)
+@uncertainty_option
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -155,20 +159,8 @@ def simulate(
     show_default=True,
     help="Comma-separated controllers to compare.",
 )
-@click.option(
-    "--config",
-    "config_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="TOML parameter file.",
-)
-@click.option(
-    "--uncertainty",
-    multiple=True,
-    callback=_parse_uncertainty,
-    metavar="NAME=EPS",
-    help="Plant uncertainty multiplier, repeatable.",
-)
+@config_option
+@uncertainty_option
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -233,13 +225,7 @@ def analysis() -> None:
 
 
 @analysis.command("margins")
-@click.option(
-    "--config",
-    "config_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="TOML parameter file.",
-)
+@config_option
 @click.option(
     "--camera-delay",
     type=click.FloatRange(min=0.0, max=2.0),

@@ -44,7 +44,8 @@ from numba import njit, prange
 
 from ..config import Config
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
-from .allocation import NominalActuator, _check_batch
+from .allocation import NominalActuator
+from .base import BatchController
 from .filters import first_order_step, second_order_step
 from .linear import R_PSI, R_ZMODE
 
@@ -275,7 +276,7 @@ def lyapunov_terms(state_rows: np.ndarray) -> np.ndarray:
     return np.cumsum(0.5 * np.sum(z * z, axis=-1), axis=-1)
 
 
-class BacksteppingController:
+class BacksteppingController(BatchController):
     """Backstepping position controller, Eq. 7-72, for a batch of ``n`` vehicles.
 
     Parameters
@@ -327,40 +328,11 @@ class BacksteppingController:
             "K_p": row[B_KR], "K_q": row[B_KR + 1], "K_r": row[B_KR + 2],
         }  # fmt: skip
 
-    def command(
-        self,
-        xh: np.ndarray,
-        ref: np.ndarray,
-        dt: float,
-        out: np.ndarray,
-        imu: np.ndarray | None = None,
-        u_prev: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Forces and moments ``[M_x, M_y, M_z, F_z]`` for estimates ``xh``.
-
-        Parameters
-        ----------
-        xh : (N, >=12) array
-            State estimates in the plant layout.
-        ref : (N, NR) array
-            Reference rows.
-        dt : float
-            Control step (s).
-        out : (N, 4) array
-            Output.
-        imu : (N, 6) array, optional
-            Measured specific force and body rates (needed by the incremental law).
-        u_prev : (N, 4) array, optional
-            Motor inputs commanded over the last step (needed by the incremental law).
-        """
-        _check_batch(xh, self.params)
+    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
         n = xh.shape[0]
-        if imu is None:
-            imu = np.zeros((n, 6))
-        if u_prev is None:
-            u_prev = np.zeros((n, 4))
+        imu = np.zeros((n, 6)) if imu is None else imu
+        u_prev = np.zeros((n, 4)) if u_prev is None else u_prev
         backstepping_batch(xh, imu, ref, self.params, self.state, u_prev, dt, out)
-        return out
 
 
 class IncrementalBacksteppingController(BacksteppingController):

@@ -38,7 +38,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from .allocation import NominalActuator, _check_batch
+from .allocation import NominalActuator
+from .base import BatchController
 from .filters import second_order_step
 from .linear import R_PSI, R_ZMODE
 
@@ -175,7 +176,7 @@ def hover_loop_batch(
         st[HS_INIT] = 1.0
 
 
-class HoverLoopController:
+class HoverLoopController(BatchController):
     """The real-time hover loop (Section 9-6) for a batch of ``n`` vehicles.
 
     Parameters
@@ -235,33 +236,8 @@ class HoverLoopController:
         )  # fmt: skip
         self.gains = dict(zip(names, row[: len(names)].tolist(), strict=True))
 
-    def command(
-        self,
-        xh: np.ndarray,
-        ref: np.ndarray,
-        dt: float,
-        out: np.ndarray,
-        imu: np.ndarray | None = None,
-        u_prev: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Physical commands ``[M_x, M_y, M_z, F_z]`` for estimates ``xh``.
-
-        Parameters
-        ----------
-        xh : (N, >=12) array
-            State estimates in the plant layout.
-        ref : (N, NR) array
-            Reference rows.
-        dt : float
-            Control step (s).
-        out : (N, 4) array
-            Output.
-        imu, u_prev : arrays, optional
-            Unused by this controller.
-        """
-        _check_batch(xh, self.params)
+    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
         hover_loop_batch(xh, ref, self.params, self.state, dt, out)
-        return out
 
 
 class SupervisionAllocation:

@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from .allocation import _check_batch
+from .base import BatchController
 
 __all__ = [
     "LinearDesign",
@@ -159,7 +159,7 @@ def linear_control_batch(
         out[n, 3] = fz
 
 
-class LinearController:
+class LinearController(BatchController):
     """The cascaded linear controller for a batch of ``n`` vehicles (nominal model only)."""
 
     name = "lin"
@@ -182,30 +182,5 @@ class LinearController:
 
     needs_imu = False
 
-    def command(
-        self,
-        xh: np.ndarray,
-        ref: np.ndarray,
-        dt: float,
-        out: np.ndarray,
-        imu: np.ndarray | None = None,
-        u_prev: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Forces and moments ``[M_x, M_y, M_z, F_z]`` for state estimates ``xh``.
-
-        Parameters
-        ----------
-        xh : (N, >=12) array
-            State estimates in the plant layout.
-        ref : (N, NR) array
-            Reference rows.
-        dt : float
-            Control step (s).
-        out : (N, 4) array
-            Output.
-        imu, u_prev : arrays, optional
-            Unused by this controller (the common controller interface).
-        """
-        _check_batch(xh, self.params)
+    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
         linear_control_batch(xh, ref, self.params, self.integrators, dt, out)
-        return out

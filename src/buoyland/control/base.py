@@ -1,0 +1,63 @@
+"""The contract every controller honours: forces and moments from estimates and references,
+for a batch, with the batch size checked before any compiled kernel reads parameter rows."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .allocation import _check_batch
+
+__all__ = ["BatchController"]
+
+
+class BatchController:
+    """Base of the controllers: ``command`` checks the batch and calls ``_command``.
+
+    Subclasses set ``name``, ``needs_imu`` and ``params`` (one row per vehicle) and implement
+    ``_command(xh, ref, dt, out, imu, u_prev)``.
+    """
+
+    name = ""
+    needs_imu = False
+    params: np.ndarray
+
+    def command(
+        self,
+        xh: np.ndarray,
+        ref: np.ndarray,
+        dt: float,
+        out: np.ndarray,
+        imu: np.ndarray | None = None,
+        u_prev: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Forces and moments ``[M_x, M_y, M_z, F_z]`` for state estimates ``xh``.
+
+        Parameters
+        ----------
+        xh : (N, >=12) array
+            State estimates in the plant layout.
+        ref : (N, NR) array
+            Reference rows.
+        dt : float
+            Control step (s).
+        out : (N, 4) array
+            Output.
+        imu : (N, 6) array, optional
+            Measured specific force and body rates (the incremental law needs them).
+        u_prev : (N, 4) array, optional
+            Motor inputs commanded over the last step (the incremental law needs them).
+        """
+        _check_batch(xh, self.params)
+        self._command(xh, ref, dt, out, imu, u_prev)
+        return out
+
+    def _command(
+        self,
+        xh: np.ndarray,
+        ref: np.ndarray,
+        dt: float,
+        out: np.ndarray,
+        imu: np.ndarray | None,
+        u_prev: np.ndarray | None,
+    ) -> None:
+        raise NotImplementedError
