@@ -1,8 +1,23 @@
-"""Mission geometry (chapter 2)."""
+"""The autoland mission (chapter 2): geometry, every mode transition, and flights."""
 
+import math
+
+import numpy as np
 import pytest
 
+import buoyland
+from buoyland.config import Config, from_dict
+from buoyland.control.linear import NR, R_VFF, R_ZMODE
 from buoyland.mission import search_altitude
+from buoyland.sim.mission import (
+    LAND_INERTIAL,
+    LAND_RELATIVE,
+    OBSERVATION,
+    SEARCH,
+    TRACKING,
+    Mission,
+    MissionSettings,
+)
 
 
 def test_search_altitude_example_section_2_3():
@@ -12,3 +27,193 @@ def test_search_altitude_example_section_2_3():
     assert dh == pytest.approx(1.732, abs=0.0005)
     with pytest.raises(ValueError):
         search_altitude(10.0, 2.0, 180.0)
+
+
+class _Sensors:
+    """A stub camera and barometer the test drives frame by frame."""
+
+    def __init__(self):
+        self.camera = np.zeros((1, 4))
+        self.camera_valid_step = -1
+        self.baro = np.zeros(1)
+
+
+class _Estimator:
+    def __init__(self):
+        self.sensors = _Sensors()
+
+
+class Harness:
+    """Drives a Mission's mode logic with chosen camera frames and vehicle states."""
+
+    def __init__(self, **settings):
+        self.m = Mission(Config(), MissionSettings(**settings))
+        self.est = _Estimator()
+        self.m.bind(self.est, 1)
+        self.t = 0.0
+        self.x = np.zeros((1, 12))
+        self.out = np.zeros((1, NR))
+
+    @property
+    def mode(self):
+        return self.m.vehicles[0].mode
+
+    def frame(self, visible, deck=0.0, altitude=12.0, at_target=True):
+        """One 10 Hz camera frame (10 control steps); the target below at the deck height."""
+        an, ae = self.m.anchor
+        self.x[0, :3] = (an, ae, -altitude) if at_target else (an + 3.0, ae, -altitude)
+        for k in range(10):
+            s = self.est.sensors
+            s.camera_valid_step = 0 if k == 0 else -1
+            s.camera[0] = (0.0, 0.0, altitude - deck, 1.0 if visible else 0.0)
+            s.baro[0] = altitude
+            self.m.references(self.t, self.x, self.out)
+            self.t += 0.01
+
+
+def test_search_to_tracking_after_acquisition():
+    """Search leaves for tracking only after `acquire_frames` consecutive frames with the target."""
+    h = Harness(acquire_frames=5)
+    for _ in range(4):
+        h.frame(True)
+    assert h.mode == SEARCH
+    h.frame(False)
+    for _ in range(4):
+        h.frame(True)
+    assert h.mode == SEARCH  # the run was broken
+    h.frame(True)
+    assert h.mode == TRACKING
+
+
+def test_target_leaving_the_view_in_tracking_returns_to_search():
+    """Tracking: N consecutive frames without the target (Section 2-3) return to search."""
+    h = Harness(acquire_frames=2, lost_frames=4)
+    h.frame(True), h.frame(True)
+    assert h.mode == TRACKING
+    for _ in range(3):
+        h.frame(False, at_target=False)
+    assert h.mode == TRACKING  # not yet N
+    h.frame(False, at_target=False)
+    assert h.mode == SEARCH
+
+
+def _to_observation(h):
+    h.frame(True), h.frame(True)
+    h.frame(True, altitude=5.0)  # aligned at the observation height above a 0 m deck
+    assert h.mode == OBSERVATION
+
+
+def test_target_lost_in_observation_returns_to_search():
+    h = Harness(acquire_frames=2, lost_frames=3)
+    _to_observation(h)
+    for _ in range(3):
+        h.frame(False, altitude=5.0)
+    assert h.mode == SEARCH
+
+
+def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
+    """Observation over a still deck (omega unobservable) gives no permission to land, however
+    long; over a heaving deck the estimator converges and the land mode follows."""
+    h = Harness(acquire_frames=2)
+    _to_observation(h)
+    for _ in range(1500):  # 150 s
+        h.frame(True, deck=0.0, altitude=5.0)
+    assert h.mode == OBSERVATION
+    h2 = Harness(acquire_frames=2)
+    _to_observation(h2)
+    for k in range(1500):
+        deck = 0.4 * math.sin(2 * math.pi * k * 0.1 / 8.0)
+        h2.frame(True, deck=deck, altitude=5.0)
+        if h2.mode != OBSERVATION:
+            break
+    assert h2.mode == LAND_INERTIAL
+    assert h2.m.vehicles[0].switches[-1][0] > 60.0  # after the 60 s spectral buffer
+
+
+def test_land_modes_and_their_commands():
+    """Land: inertial descent at the sink rate with K_z = 0 (Eq. 7-104/7-105), relative descent
+    below the switch height with sink + platform rate (Eq. 7-107); no lost-target abort."""
+    h = Harness(acquire_frames=2, lost_frames=2)
+    _to_observation(h)
+    for k in range(1500):
+        h.frame(True, deck=0.4 * math.sin(2 * math.pi * k * 0.1 / 8.0), altitude=5.0)
+        if h.mode != OBSERVATION:
+            break
+    assert h.mode == LAND_INERTIAL
+    assert h.out[0, R_ZMODE] == 0.0 and h.out[0, R_VFF + 2] == pytest.approx(0.5)
+    for _ in range(5):
+        h.frame(False, altitude=4.0)  # target out of view: no abort in land mode
+    assert h.mode == LAND_INERTIAL
+    h.frame(True, altitude=1.0)
+    assert h.mode == LAND_RELATIVE
+    z_dot = h.m.vehicles[0].heave_last["z_dot"]
+    assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - z_dot)
+
+
+@pytest.fixture(scope="module")
+def flights():
+    sea = from_dict(
+        Config, {"environment": {"platform": {"waves": [{"amplitude": 0.4, "period": 8.0}]}}}
+    )
+    return {(c, e): buoyland.simulate("mission", c, config=sea, estimator=e, seed=2)
+            for c in ("lin", "bks", "ibks", "hover") for e in ("perfect", "ekf")}  # fmt: skip
+
+
+@pytest.mark.parametrize("controller", ["lin", "bks", "ibks", "hover"])
+@pytest.mark.parametrize("estimator", ["perfect", "ekf"])
+def test_nominal_mission_lands(flights, controller, estimator):
+    """Issue requirement: the nominal mission lands with every controller, with perfect state
+    knowledge and with the estimators: ZDTD within 0.15 m/s of 0.5, |XTD| and |YTD| under 0.1 m,
+    attitude at touchdown within 3 deg."""
+    r = flights[(controller, estimator)]
+    f = r.summary["figures"]
+    assert r.summary["outcome"] == "landed"
+    assert abs(f["ZDTD_mps"] - 0.5) < 0.15
+    assert abs(f["XTD_m"]) < 0.1 and abs(f["YTD_m"]) < 0.1
+    assert abs(f["PHITD_deg"]) < 3 and abs(f["TTATD_deg"]) < 3
+    assert [m["mode"] for m in f["mode_switches"]] == [
+        "search", "tracking", "observation", "land_inertial", "land_relative",
+    ]  # fmt: skip
+
+
+def test_relative_descent_follows_the_platform(flights):
+    """Perfect state knowledge: over the last 2 s before touchdown the sink rate relative to the
+    heaving deck stays within 0.2 m/s of 0.5 (Eq. 7-106/7-107)."""
+    r = flights[("ibks", "perfect")]
+    ts = r.timeseries
+    td = r.summary["figures"]["touchdown_time_s"]
+    rel = -np.gradient(ts["altitude"] - ts["platform_height"], ts["t"])
+    window = (ts["t"] >= td - 2.0) & (ts["t"] <= td - 0.05)
+    assert np.abs(rel[window] - 0.5).max() < 0.2
+    deck_rate = np.gradient(ts["platform_height"], ts["t"])
+    assert np.abs(deck_rate[window]).max() > 0.05  # the deck really moves meanwhile
+
+
+def test_drifted_platform_is_found_and_landed_on():
+    """The platform 2 m from its anchor (within the drift radius): the vehicle navigates to the
+    anchor, finds the platform with the camera and lands on it (XTD, YTD relative to the
+    platform, not the anchor)."""
+    import dataclasses
+
+    from buoyland.sim import api
+
+    sea = from_dict(
+        Config, {"environment": {"platform": {"waves": [{"amplitude": 0.3, "period": 9.0}]}}}
+    )
+    original = api.Mission if hasattr(api, "Mission") else None
+    from buoyland.sim import mission as mission_mod
+
+    class Drifted(mission_mod.Mission):
+        def __init__(self, cfg):
+            super().__init__(cfg, dataclasses.replace(MissionSettings(), drift=(1.6, -1.2)))
+
+    mission_mod_orig = mission_mod.Mission
+    mission_mod.Mission = Drifted
+    try:
+        r = buoyland.simulate("mission", "ibks", config=sea, estimator="ekf", seed=4)
+    finally:
+        mission_mod.Mission = mission_mod_orig
+    del original
+    f = r.summary["figures"]
+    assert r.summary["outcome"] == "landed"
+    assert abs(f["XTD_m"]) < 0.1 and abs(f["YTD_m"]) < 0.1

@@ -70,7 +70,10 @@ def main() -> None:
     """
 
 
-SCENARIO_HELP = "Scenario: preliminary (Section 7-6, Fig. 7-2) or descent (Section 8-5-1)."
+SCENARIO_HELP = (
+    "Scenario: mission (the autoland mission, chapter 2), preliminary (Section 7-6, Fig. 7-2) "
+    "or descent (Section 8-5-1)."
+)
 CONTROLLER_HELP = (
     "Controller: lin = linear cascaded (Section 7-3), bks = backstepping (Eq. 7-72), "
     "ibks = incremental backstepping (Section 7-2), hover = real-time hover loop (Section 9-6)."
@@ -81,17 +84,16 @@ CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
 @main.command()
 @click.option(
     "--scenario",
-    type=click.Choice(["preliminary", "descent"]),
-    default="preliminary",
+    type=click.Choice(["mission", "preliminary", "descent"]),
+    default="mission",
     show_default=True,
     help=SCENARIO_HELP,
 )
 @click.option(
     "--controller",
     type=click.Choice(CONTROLLER_NAMES),
-    default="lin",
-    show_default=True,
-    help=CONTROLLER_HELP,
+    default=None,
+    help=CONTROLLER_HELP + " [default: ibks for the mission, lin otherwise]",
 )
 @config_option
 @click.option(
@@ -107,30 +109,34 @@ CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
 @click.option(
     "--estimator",
     type=click.Choice(["perfect", "ekf"]),
-    default="perfect",
-    show_default=True,
+    default=None,
     help="perfect = perfect state knowledge; ekf = Appendix A sensors, complementary filter "
-    "and position/velocity EKF in the loop (Section 6-3).",
+    "and position/velocity EKF in the loop (Section 6-3) [default: ekf for the mission, "
+    "perfect otherwise].",
 )
 @click.option("--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate(
     scenario: str,
-    controller: str,
+    controller: str | None,
     config_path: Path | None,
     seed: int,
     uncertainty: dict[str, float],
     out: Path | None,
-    estimator: str,
+    estimator: str | None,
     quiet: bool,
 ) -> None:
     """Fly one scenario in closed loop and write its results.
 
-    Writes summary.json, timeseries.parquet, config.toml and flight.png into the output
-    folder and prints a short summary.
+    The default is the complete autoland mission (search, tracking, observation, land) with
+    incremental backstepping, the estimators in the loop, and a sea and wind drawn from
+    Section 8-1 by the seed. Writes summary.json, timeseries.parquet, config.toml, flight.png
+    (and landing.png after a touchdown) into the output folder and prints a short summary.
     """
     from .sim.api import simulate as run
     from .sim.results import format_summary, write_results
 
+    controller = controller or ("ibks" if scenario == "mission" else "lin")
+    estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
     try:
         cfg = load_config(config_path)
         result = run(

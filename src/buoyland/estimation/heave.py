@@ -13,9 +13,10 @@ relative height, formed by the caller). Around it (Section 6-2-4, 6-2-5):
 * after every update the states are saturated: |z| <= max_amplitude, |z_dot| <= max_rate and
   omega within the squared angular frequencies of the longest and shortest expected periods;
 * a convergence indicator, :attr:`HeaveEstimator.converged`: the period's one-sigma
-  uncertainty is below ``period_tolerance`` of the period, and the mean NIS of the last
-  ``nis_window`` updates lies inside its chi-square bounds (innovations consistent with
-  Eq. 6-35). The mission uses it as the permission to land.
+  uncertainty is below ``period_tolerance`` of the period, the mean NIS of the last
+  ``nis_window`` updates is not above its 99 % chi-square bound (innovations no larger than
+  Eq. 6-35 predicts), and the heave amplitude stands clear of the noise (on a still deck
+  omega is unobservable). The mission uses it as the permission to land.
 
 :class:`LinearPositionFilter` is Eq. 9-6: ``[x, x_dot, lambda_a]`` driven by a measured
 acceleration, corrected by a position measurement, with the covariance reset of Section 9-8.
@@ -276,9 +277,20 @@ class HeaveEstimator:
             return False
         om = max(self.ekf.x[2], 1e-12)
         rel = math.sqrt(max(self.ekf.p[2, 2], 0.0)) / (2 * om)
-        lo, hi = chi2_bounds(1, self.settings.nis_window, 0.99)
+        _, hi = chi2_bounds(1, self.settings.nis_window, 0.99)
         mean_nis = float(np.mean(self.nis_history[-self.settings.nis_window :]))
-        return rel < self.settings.period_tolerance and lo <= mean_nis <= hi
+        # innovations larger than predicted (a wrong model) forbid landing; smaller ones (a
+        # conservative filter) do not
+        return rel < self.settings.period_tolerance and mean_nis <= hi and self._excited()
+
+    def _excited(self) -> bool:
+        """The platform moves: the estimated heave amplitude stands clear of the noise
+        (omega is unobservable on a still deck, Section 6-2-3)."""
+        e = self.ekf
+        assert e is not None
+        om = max(e.x[2], 1e-12)
+        amplitude = math.sqrt(e.x[0] ** 2 + e.x[1] ** 2 / om)
+        return amplitude > 3.0 * self.settings.measurement_std
 
 
 def narrow_band_sea(peak_period: float, t: np.ndarray, scale: float = 1.0) -> np.ndarray:

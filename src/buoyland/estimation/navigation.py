@@ -30,14 +30,14 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from ..plant.layout import P_PLAT_E, P_PLAT_N
 from ..sensors.models import CAM_VALID, SensorSuite
 
 __all__ = ["Navigator", "navigate_batch", "NAV_LOG", "position_observability"]
 
 # parameter row
-(N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY) = range(10)
-NNP = 10
+(N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
+ N_TGT_N, N_TGT_E) = range(14)  # fmt: skip
+NNP = 14
 # state row: attitude (3), x (9), P (81), innovations [cam x, cam y, baro] (3) and S (3)
 O_ATT, O_X, O_P, O_NU, O_S = 0, 3, 12, 93, 96
 NNS = 99
@@ -176,16 +176,19 @@ def navigate_batch(
     cam: np.ndarray,
     cam_step: int,
     step: int,
-    params: np.ndarray,
+    gps: np.ndarray,
+    gps_sample: bool,
     xh: np.ndarray,
     work: np.ndarray,
 ) -> None:
     """One step of the attitude filter and the position EKF for each vehicle (module doc).
 
     ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps, ``cam`` the camera
-    measurement delivered now and valid at ``cam_step`` (-1: none), ``params`` the plant rows
-    (for the target's anchor), ``xh`` (N, 12) the output in the plant layout. ``work`` is
-    (N, 3, 9, 9) scratch.
+    measurement delivered now and valid at ``cam_step`` (-1: none), ``gps`` (N, 3) the GPS
+    position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
+    ``xh`` (N, 12) the output in the plant layout. The camera fix is referred to the believed
+    target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to the true platform.
+    ``work`` is (N, 3, 9, 9) scratch.
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
@@ -199,6 +202,9 @@ def navigate_batch(
         _predict(x, p, imu[n], att, c, f, tmp)
         nu, s = _scalar_update(x, p, 2, -baro[n], c[N_RBARO])
         st[O_NU + 2], st[O_S + 2] = nu, s
+        if gps_sample and c[N_GPSON] > 0.5:
+            _scalar_update(x, p, 0, gps[n, 0], c[N_RGPS])
+            _scalar_update(x, p, 1, gps[n, 1], c[N_RGPS])
         st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
         h = hist[n, step % L]
         h[H_X : H_X + 9] = x
@@ -228,9 +234,8 @@ def navigate_batch(
             )
             rng = math.sqrt(bx * bx + by * by + bz * bz)
             r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2
-            pr = params[n]
-            nu_x, s_x = _scalar_update(xj, pj, 0, pr[P_PLAT_N] - rn, r_cam)
-            nu_y, s_y = _scalar_update(xj, pj, 1, pr[P_PLAT_E] - re, r_cam)
+            nu_x, s_x = _scalar_update(xj, pj, 0, c[N_TGT_N] - rn, r_cam)
+            nu_y, s_y = _scalar_update(xj, pj, 1, c[N_TGT_E] - re, r_cam)
             st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
             hj[H_X : H_X + 9] = xj
             hj[H_P : H_P + 81] = pj.ravel()
@@ -283,7 +288,12 @@ class Navigator:
         row[N_CATT] = math.radians(e.camera_attitude_error_deg)
         row[N_G], row[N_DT] = g0, dt
         row[N_DELAY] = self.sensors.camera_delay
+        row[N_RGPS] = s.gps_noise_std**2 + s.gps_bias_std**2
+        row[N_GPSON] = 0.0
+        row[N_TGT_N] = cfg.environment.platform.north
+        row[N_TGT_E] = cfg.environment.platform.east
         self.params = np.tile(row, (n, 1))
+        self.gps_every = max(1, int(round(0.2 / dt)))  # 5 Hz
         self.state = np.zeros((n, NNS))
         self.state[:, O_ATT : O_ATT + 3] = x0[:, 6:9]
         self.state[:, O_X : O_X + 6] = x0[:, 0:6]
@@ -308,10 +318,19 @@ class Navigator:
         sen.measure(truth, u_m, params, t, k, work)
         navigate_batch(
             self.state, self.history, self.params, sen.imu, sen.mag, sen.baro, sen.camera,
-            sen.camera_valid_step, k, params, self.xh, self.work,
+            sen.camera_valid_step, k, sen.gps, k % self.gps_every == 0, self.xh, self.work,
         )  # fmt: skip
         self.step_index += 1
         return self.xh, sen.imu
+
+    def set_gps(self, enabled: np.ndarray) -> None:
+        """Fuse GPS (x, y) for the vehicles where ``enabled`` (search mode)."""
+        self.params[:, N_GPSON] = np.asarray(enabled, dtype=float)
+
+    def set_target(self, north: np.ndarray, east: np.ndarray) -> None:
+        """The believed target position (the chosen anchor) the camera fixes refer to."""
+        self.params[:, N_TGT_N] = north
+        self.params[:, N_TGT_E] = east
 
     def log_row(self) -> np.ndarray:
         """Innovations and their predicted variances of this step, (N, 6) in NAV_LOG order."""

@@ -1,4 +1,4 @@
-"""The autoland mission (chapter 2). So far: the search-mode geometry; the mode logic is to come."""
+"""The autoland mission (chapter 2): search geometry; the mode logic is ``buoyland.sim.mission``."""
 
 from .search import search_altitude
 

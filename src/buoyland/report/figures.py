@@ -330,3 +330,49 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
     fig.savefig(out[-1], dpi=110)
     plt.close(fig)
     return out
+
+
+def landing_figure(
+    ts: dict[str, np.ndarray], touchdown_time: float, path: Path, seconds: float = 15.0
+) -> Path:
+    """The last seconds before touchdown (Figs. 8-3, 8-16): vehicle and deck heights, and the
+    relative sink rate commanded (the sink rate plus the platform rate, Eq. 7-107) and actual.
+
+    Parameters
+    ----------
+    ts : dict
+        Time series of a mission run.
+    touchdown_time : float
+        Touchdown instant (s).
+    path : Path
+        PNG file to write.
+    seconds : float
+        Length of the window before touchdown (s).
+    """
+    t = ts["t"]
+    sel = t >= touchdown_time - seconds
+    h = ts["altitude"] - 0.0
+    deck = ts["platform_height"]
+    rel_sink = -np.gradient(h - deck, t)
+    plat_rate = np.gradient(deck, t)
+    commanded_rel = ts["vd_ff"] + plat_rate  # inertial down-speed command minus the deck's
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    a1.plot(t[sel], h[sel], "C0", label="vehicle (centre of mass)")
+    a1.plot(t[sel], deck[sel], "k", label="platform deck")
+    a1.axvline(touchdown_time, color="C3", ls=":", label="touchdown")
+    a1.set_ylabel("height above MSL (m)")
+    a1.legend(loc="best")
+    land = sel & (ts["z_mode"] < 0.5)
+    a2.plot(t[sel], rel_sink[sel], "C0", label="relative sink rate")
+    a2.plot(t[land], commanded_rel[land], "C1--", label="commanded (relative)")
+    a2.axhline(0.5, color="k", lw=0.8, ls=":")
+    a2.axvline(touchdown_time, color="C3", ls=":")
+    a2.set_ylabel("sink rate relative to the deck (m/s)")
+    a2.set_xlabel("time (s)")
+    a2.legend(loc="best")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -56,6 +56,31 @@ class SimulationResult:
         return pa.table({k: pa.array(v) for k, v in self.timeseries.items()})
 
 
+#: Section 8-6 limits
+RISK_LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.52, "ZDTD_mps": 2.0}
+
+
+def mission_outcome(status: int, figures: dict[str, Any]) -> str:
+    """landed, outside the landing area, tipped, too fast, sea, crashed or timed out/lost."""
+    if status == LANDED:
+        if abs(figures["PHITD_deg"]) > 10 or abs(figures["TTATD_deg"]) > 10:
+            return "tipped"
+        if abs(figures["XTD_m"]) > 0.52 or abs(figures["YTD_m"]) > 0.52:
+            return "outside the landing area"
+        if figures["ZDTD_mps"] > 2.0:
+            return "too fast"
+        return "landed"
+    if status == SEA:
+        return "sea"
+    if status in (3, 4):
+        return "crashed"
+    return (
+        "lost"
+        if figures.get("final_mode") == "search" and figures.get("target_seen")
+        else "timed out"
+    )
+
+
 def touchdown_criteria(log: BatchLog, vehicle: int = 0) -> dict[str, Any]:
     """Section 8-2 criteria at the touchdown instant: PHITD, TTATD (deg), XTD, YTD (m, platform
     frame: from the deck centre, North and East axes since the deck does not rotate) and ZDTD
@@ -205,7 +230,16 @@ def simulate(
         cfg = with_overrides(cfg, {f"uncertainty.{k}": v for k, v in uncertainty.items()})
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
-    scen = get_scenario(scenario)
+    mission = None
+    if scenario == "mission":
+        from .mission import Mission, draw_conditions
+
+        cfg = draw_conditions(cfg, seed)
+        mission = Mission(cfg)
+        cfg = mission.platform_config()
+        scen: Any = mission
+    else:
+        scen = get_scenario(scenario)
     dt = 1.0 / cfg.simulation.control_rate_hz
     params = pack_plant_params(cfg, 1)
     ctrl = make_controller(controller, cfg, 1)
@@ -213,21 +247,29 @@ def simulate(
     x0 = scen.initial_states(cfg, 1)
     if estimator not in ESTIMATORS:
         raise ValueError(f"unknown estimator {estimator!r}; known: {', '.join(ESTIMATORS)}")
-    est = None
+    est: Any = None
     if estimator == "ekf":
         from ..estimation.navigation import Navigator
 
         est = Navigator(cfg, 1, np.array([seed]), x0)
+    if mission is not None:
+        from .mission import PerfectWithSensors
+
+        est = est or PerfectWithSensors(cfg, 1, np.array([seed]))
+        mission.bind(est, 1)
     wall = time.perf_counter()
     log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, estimator=est)
     wall = time.perf_counter() - wall
     ts = _timeseries(log)
     figures = scen.summarize(ts, touchdown_criteria(log))
+    outcome = STATUS_NAMES[int(log.status[0])]
+    if mission is not None:
+        outcome = mission_outcome(int(log.status[0]), figures)
     summary = {
         "scenario": scen.name,
         "controller": controller,
         "seed": seed,
-        "outcome": STATUS_NAMES[int(log.status[0])],
+        "outcome": outcome,
         "event_time_s": None if np.isnan(log.event_time[0]) else float(log.event_time[0]),
         "simulated_time_s": float(ts["t"][-1]),
         "control_step_s": dt,

@@ -39,6 +39,11 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
             stage / "flight.png",
             title=f"{s['scenario']} scenario, {s['controller']} controller",
         )
+        td = s["figures"].get("touchdown_time_s")
+        if td is not None:
+            from ..report.figures import landing_figure
+
+            landing_figure(result.timeseries, td, stage / "landing.png")
         out.mkdir(exist_ok=True)
         written = []
         for f in sorted(stage.iterdir()):
@@ -61,6 +66,17 @@ def format_summary(summary: dict) -> str:
     eps = {k: v for k, v in summary["uncertainty"].items() if v != 1.0}
     if eps:
         lines.append("  uncertainty: " + ", ".join(f"{k}={v:g}" for k, v in eps.items()))
+    if "mode_switches" in fig:
+        lines.append(
+            "  modes: "
+            + ", ".join(f"{m['mode']} at {m['t_s']:.1f} s" for m in fig["mode_switches"])
+        )
+    if "ZDTD_mps" in fig:
+        lines.append(
+            f"  touchdown at {fig['touchdown_time_s']:.2f} s: ZDTD {fig['ZDTD_mps']:.3f} m/s, "
+            f"XTD {fig['XTD_m']:+.3f} m, YTD {fig['YTD_m']:+.3f} m, "
+            f"PHITD {fig['PHITD_deg']:+.2f} deg, TTATD {fig['TTATD_deg']:+.2f} deg"
+        )
     if "horizontal_error_max_m" in fig:
         lines += [
             f"  horizontal error in hover   {fig['horizontal_error_max_m'] * 100:8.3f} cm",
