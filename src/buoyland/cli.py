@@ -6,7 +6,9 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 
 from __future__ import annotations
 
+import json
 import sys
+import time
 from pathlib import Path
 
 import click
@@ -818,6 +820,117 @@ def vision_render(
     truth = true_relative_position(n, e, height, att)  # type: ignore[arg-type]
     click.echo(
         f"wrote {out}; truth (body axes): x {truth[0]:+.4f} y {truth[1]:+.4f} z {truth[2]:+.4f} m"
+    )
+
+
+@main.command()
+@click.option(
+    "--samples",
+    type=click.IntRange(min=1),
+    default=20,
+    show_default=True,
+    help="Number of sampled conditions (Section 8-1).",
+)
+@click.option(
+    "--controllers", default="bks,ibks", show_default=True, help="Comma-separated controllers."
+)
+@click.option(
+    "--estimator", type=click.Choice(["perfect", "ekf"]), default="perfect", show_default=True
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option(
+    "--chunk-size",
+    type=click.IntRange(min=1),
+    default=10,
+    show_default=True,
+    help="Samples per chunk (one batch of the engine; each chunk is saved when done).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Local worker processes.",
+)
+@uncertainty_option
+@config_option
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("buoyland-out/montecarlo"),
+    show_default=True,
+)
+@click.option("--resume", is_flag=True, help="Complete an interrupted campaign in --out.")
+def montecarlo(
+    samples: int,
+    controllers: str,
+    estimator: str,
+    seed: int,
+    chunk_size: int,
+    workers: int,
+    uncertainty: dict[str, float],
+    config_path: Path | None,
+    out: Path,
+    resume: bool,
+) -> None:
+    """Fly the mission over sampled conditions with several controllers (chapter 8).
+
+    Every controller sees the same conditions. Writes chunks/ (one Parquet file per finished
+    chunk), runs.parquet (one row per sample and controller: conditions, seed, outcome,
+    touchdown criteria, mode times), stats.json and stats.csv (mean and std of the criteria,
+    success rate with its interval, exceedance probabilities of the Section 8-6 limits).
+    """
+    import csv
+
+    from .campaign import CampaignSpec, campaign_statistics, run_campaign
+    from .campaign.core import CRITERIA, iter_table_rows
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    bad = [c for c in names if c not in CONTROLLER_NAMES]
+    if bad or not names:
+        _fail(
+            f"--controllers: unknown controller {bad[0] if bad else '(none)'}; "
+            f"known: {', '.join(CONTROLLER_NAMES)}"
+        )
+    try:
+        cfg = load_config(config_path)
+    except ConfigError as exc:
+        _fail(str(exc))
+    spec = CampaignSpec(samples=samples, controllers=tuple(names), estimator=estimator, seed=seed,
+                        chunk_size=chunk_size, uncertainty=uncertainty)  # fmt: skip
+    started = time.perf_counter()
+    with click.progressbar(length=1, label="chunks", show_eta=True, show_pos=True) as bar:
+        state = {"last": 0}
+
+        def progress(done: int, total: int) -> None:
+            bar.length = total
+            bar.update(done - state["last"])
+            state["last"] = done
+
+        try:
+            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume, progress=progress)
+        except ValueError as exc:
+            _fail(str(exc))
+    stats = campaign_statistics(runs)
+    (out / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
+    with (out / "stats.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["controller", "statistic", *CRITERIA])
+        for c, st in stats.items():
+            for label in ("mean", "std"):
+                w.writerow([c, label, *(st.get(k, {}).get(label, "") for k in CRITERIA)])
+    for line in iter_table_rows(stats):
+        click.echo(line)
+    for c, st in stats.items():
+        lo, hi = st["success_ci95"]
+        click.echo(
+            f"{c}: landed {st['success_rate'] * 100:.1f} % "
+            f"(95 % interval {lo * 100:.1f}..{hi * 100:.1f} %), "
+            f"outcomes {st['outcomes']}"
+        )
+    click.echo(
+        f"{samples} samples x {len(names)} controllers in {time.perf_counter() - started:.1f} s; "
+        f"wrote runs.parquet, stats.json, stats.csv to {out}/"
     )
 
 
