@@ -158,6 +158,7 @@ class HeaveEstimator:
     ekf: ExtendedKalmanFilter | None = field(default=None, init=False)
     nis_history: list[float] = field(default_factory=list, init=False)
     initial_peak_hz: float | None = field(default=None, init=False)
+    _nis_hi: float | None = field(default=None, init=False, repr=False)
 
     @property
     def started(self) -> bool:
@@ -277,11 +278,18 @@ class HeaveEstimator:
             return False
         om = max(self.ekf.x[2], 1e-12)
         rel = math.sqrt(max(self.ekf.p[2, 2], 0.0)) / (2 * om)
-        _, hi = chi2_bounds(1, self.settings.nis_window, 0.99)
+        hi = self._nis_upper()
         mean_nis = float(np.mean(self.nis_history[-self.settings.nis_window :]))
         # innovations larger than predicted (a wrong model) forbid landing; smaller ones (a
         # conservative filter) do not
         return rel < self.settings.period_tolerance and mean_nis <= hi and self._excited()
+
+    def _nis_upper(self) -> float:
+        """The 99 % chi-square upper bound on the mean NIS of ``nis_window`` updates (cached:
+        the quantile is costly and constant)."""
+        if self._nis_hi is None:
+            self._nis_hi = chi2_bounds(1, self.settings.nis_window, 0.99)[1]
+        return self._nis_hi
 
     def _excited(self) -> bool:
         """The platform moves: the estimated heave amplitude stands clear of the noise
