@@ -195,12 +195,9 @@ def test_drifted_platform_is_found_and_landed_on():
     platform, not the anchor)."""
     import dataclasses
 
-    from buoyland.sim import api
-
     sea = from_dict(
         Config, {"environment": {"platform": {"waves": [{"amplitude": 0.3, "period": 9.0}]}}}
     )
-    original = api.Mission if hasattr(api, "Mission") else None
     from buoyland.sim import mission as mission_mod
 
     class Drifted(mission_mod.Mission):
@@ -213,7 +210,6 @@ def test_drifted_platform_is_found_and_landed_on():
         r = buoyland.simulate("mission", "ibks", config=sea, estimator="ekf", seed=4)
     finally:
         mission_mod.Mission = mission_mod_orig
-    del original
     f = r.summary["figures"]
     assert r.summary["outcome"] == "landed"
     assert abs(f["XTD_m"]) < 0.1 and abs(f["YTD_m"]) < 0.1

@@ -147,8 +147,6 @@ def test_ekf_covariance_psd_at_every_step():
     x0 = hover_state(cfg, 0.5, 0.2, 8.0)[None]
     nav = Navigator(cfg, 1, np.array([9]), x0)
     p = pack_plant_params(cfg, 1)
-    from buoyland.plant.layout import P_CMQ  # noqa: F401  (the plant rows of the same config)
-
     u = np.zeros((1, 4))
     work = np.zeros((1, 6, NX))
     seen_camera = 0

@@ -172,6 +172,23 @@ def axis_chain(cfg: Config, chain: str) -> tuple[np.ndarray, np.ndarray, np.ndar
     return a, b, np.array([kk], float)
 
 
+def _motor_lag(cfg: Config) -> ct.TransferFunction:
+    """The linearised motor at hover, 1 / (tau s + 1) with tau of Eq. 7-123."""
+    nom = NominalActuator.from_config(cfg)
+    tau = nom.linear_time_constant(
+        nom.hover_speed(cfg.vehicle.mass * cfg.environment.atmosphere.g0)
+    )
+    return ct.tf([1.0], [tau, 1.0])
+
+
+def _with_delay(loop: ct.LTI, delay: float) -> ct.LTI:
+    """``loop`` times a pure delay as a 5th-order Pade approximation (unchanged for 0)."""
+    if delay <= 0:
+        return loop
+    num, den = ct.pade(delay, 5)
+    return loop * ct.tf(num, den)
+
+
 def axis_loop(cfg: Config, chain: str, actuator: bool = True, delay: float = 0.0) -> ct.LTI:
     """The loop transfer function at the plant input of one axis chain.
 
@@ -190,15 +207,8 @@ def axis_loop(cfg: Config, chain: str, actuator: bool = True, delay: float = 0.0
     loop: ct.LTI = ct.ss(a, b, k, np.zeros((1, 1)))
     loop = ct.tf(loop)
     if actuator:
-        nom = NominalActuator.from_config(cfg)
-        tau = nom.linear_time_constant(
-            nom.hover_speed(cfg.vehicle.mass * cfg.environment.atmosphere.g0)
-        )
-        loop = loop * ct.tf([1.0], [tau, 1.0])
-    if delay > 0:
-        num, den = ct.pade(delay, 5)
-        loop = loop * ct.tf(num, den)
-    return loop
+        loop = loop * _motor_lag(cfg)
+    return _with_delay(loop, delay)
 
 
 def velocity_loop(
@@ -228,17 +238,11 @@ def velocity_loop(
     else:
         raise ValueError("velocity loops exist for the lateral and longitudinal chains only")
     s_ = ct.tf("s")
-    act = 1
-    if actuator:
-        nom = NominalActuator.from_config(cfg)
-        act = 1 / (nom.linear_time_constant(nom.hover_speed(v.mass * g)) * s_ + 1)
+    act = _motor_lag(cfg) if actuator else 1
     rate_cl = ct.feedback(kr * act / (inertia * s_), 1)  # p / p_ref
     att_cl = ct.feedback(ka * rate_cl / s_, 1)  # phi / phi_ref
     loop = kv * (1 + kp / s_) * att_cl * sign * g / s_  # K_u < 0 with u_dot = -g theta
-    if delay > 0:
-        num, den = ct.pade(delay, 5)
-        loop = loop * ct.tf(num, den)
-    return ct.minreal(loop, verbose=False)
+    return ct.minreal(_with_delay(loop, delay), verbose=False)
 
 
 def closed_loop_poles(cfg: Config, chain: str, actuator: bool = False) -> np.ndarray:

@@ -351,7 +351,7 @@ def landing_figure(
     """
     t = ts["t"]
     sel = t >= touchdown_time - seconds
-    h = ts["altitude"] - 0.0
+    h = ts["altitude"]
     deck = ts["platform_height"]
     rel_sink = -np.gradient(h - deck, t)
     plat_rate = np.gradient(deck, t)

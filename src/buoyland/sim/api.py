@@ -150,7 +150,6 @@ def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) 
     """Errors of the estimates against the truth (mean and std per state, as Table 6-2) after
     ``settle`` seconds, and the reliability tests of the camera and barometer innovations."""
     from ..estimation.core import innovation_tests
-    from ..estimation.navigation import NAV_LOG
 
     out: dict[str, Any] = {}
     if log.estimate is None:
@@ -174,7 +173,6 @@ def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) 
                 tests[label] = innovation_tests(nav[ok, j], nav[ok, 3 + j])
                 tests[label]["count"] = int(ok.sum())
         out["innovations"] = tests
-        del NAV_LOG
     return out
 
 
