@@ -271,3 +271,30 @@ def test_cli_heave_estimate(tmp_path):
     assert "spectral peak" in r.output and "innovations" in r.output
     assert (tmp_path / "res" / "heave_estimate.png").exists()
     assert (tmp_path / "res" / "spectrum.png").exists()
+
+
+def test_heave_bank_matches_the_single_estimator_sample_by_sample():
+    """The batched heave bank runs the same filter as HeaveEstimator: through the buffering,
+    the start, dropped frames and the sliding spectral fusion, states agree to 1e-9 (the
+    bank's Van Loan Taylor series against scipy's expm) and the convergence flag agrees at
+    every frame."""
+    from buoyland.estimation.heave import HeaveEstimator, HeaveSettings
+    from buoyland.estimation.heave_bank import HeaveBank
+
+    rng = np.random.default_rng(0)
+    st = HeaveSettings(measurement_std=0.05)
+    single = HeaveEstimator(0.1, st)
+    bank = HeaveBank(3, 0.1, st)
+    bank.reset(np.array([True, True, False]))
+    flags = []
+    for k in range(1500):
+        z = 0.4 * math.sin(2 * math.pi * k * 0.1 / 8.0) + 3.0 + 0.05 * rng.standard_normal()
+        meas = k % 7 != 0  # a dropped frame now and then: predict only
+        out = single.step(z if meas else None)
+        bank.frame(np.array([meas, meas, meas]), np.array([z, z, z]))
+        if out is not None:
+            np.testing.assert_allclose(bank.x[0], single.ekf.x, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(bank.p[1], single.ekf.p, rtol=0, atol=1e-9)
+            flags.append((out["converged"], bool(bank.converged[0])))
+    assert all(a == b for a, b in flags) and flags[-1] == (True, True)
+    assert not bank.started[2]  # an inactive vehicle is left alone

@@ -56,7 +56,7 @@ class Harness:
 
     @property
     def mode(self):
-        return self.m.vehicles[0].mode
+        return int(self.m.mode[0])
 
     def frame(self, visible, deck=0.0, altitude=12.0, at_target=True):
         """One 10 Hz camera frame (10 control steps); the target below at the deck height."""
@@ -127,7 +127,7 @@ def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
         if h2.mode != OBSERVATION:
             break
     assert h2.mode == LAND_INERTIAL
-    assert h2.m.vehicles[0].switches[-1][0] > 60.0  # after the 60 s spectral buffer
+    assert h2.m.switches[0][-1][0] > 60.0  # after the 60 s spectral buffer
 
 
 def test_land_modes_and_their_commands():
@@ -146,7 +146,7 @@ def test_land_modes_and_their_commands():
     assert h.mode == LAND_INERTIAL
     h.frame(True, altitude=1.0)
     assert h.mode == LAND_RELATIVE
-    z_dot = h.m.vehicles[0].heave_last["z_dot"]
+    z_dot = h.m.heave_estimate(0)["z_dot"]
     assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - z_dot)
 
 

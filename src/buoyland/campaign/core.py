@@ -173,15 +173,15 @@ def run_chunk(
     rows = []
     for k, i in enumerate(indices):
         crit = touchdown_criteria(log, k)
-        v = mission.vehicles[k]
-        fig = {**crit, "final_mode": MODES[v.mode], "target_seen": v.ever_seen}
+        fig = {**crit, "final_mode": MODES[int(mission.mode[k])],
+               "target_seen": bool(mission.ever_seen[k])}  # fmt: skip
         status = int(log.status[k])
         row: dict[str, Any] = {"sample": i, "controller": controller, "seed": spec.seed, **conds[k]}
         row["status"] = STATUS_NAMES[status]
         row["outcome"] = mission_outcome(status, fig) if crit or status not in (1, 2) else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))
-        times = {m: t for t, m in v.switches}
+        times = {m: t for t, m in mission.switches[k]}
         for m in MODES:
             row[f"t_{m}_s"] = float(times.get(m, math.nan))
         row["chunk_wall_s"] = wall

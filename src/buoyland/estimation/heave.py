@@ -118,6 +118,47 @@ def _jh(x: np.ndarray, u: object, t: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0, 1.0]])  # Eq. 6-46
 
 
+def _omega_bounds(s: HeaveSettings) -> tuple[float, float]:
+    """omega's saturation: the squared angular frequencies of the longest and shortest periods."""
+    return (2 * math.pi / s.max_period) ** 2, (2 * math.pi / s.min_period) ** 2
+
+
+def _initial_state(
+    buffer: np.ndarray, dt: float, s: HeaveSettings
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """Start of the filter from the buffered record (Section 6-2-4/6-2-5): the offset (the
+    buffer's mean), the spectral peak (Hz), the initial state and covariance."""
+    offset = float(buffer.mean())
+    peak = spectral_peak(buffer, dt, pad=True, refine=s.refine_peak)
+    lo, hi = _omega_bounds(s)
+    omega0 = min(max((2 * math.pi * peak) ** 2, lo), hi)
+    z = buffer - offset
+    n = max(3, int(round(1.0 / dt)))
+    slope = np.polyfit(np.arange(n) * dt, z[-n:], 1)[0]
+    x0 = np.array([z[-1], slope, omega0, 0.0])
+    p0 = np.diag([0.1**2, 0.25, (s.omega_init_rel_std * omega0) ** 2, 0.1**2])
+    return offset, peak, x0, p0
+
+
+def _spectral_omega(
+    history: np.ndarray, omega: float, dt: float, s: HeaveSettings
+) -> tuple[float, float] | None:
+    """The sliding spectral peak as a measurement of omega and its variance (None when it lies
+    outside the expected periods). The window spans ``spectrum_periods`` periods of the current
+    ``omega``, and the variance follows the spectral resolution."""
+    period = 2 * math.pi / math.sqrt(max(omega, 1e-12))
+    window = min(max(s.init_window, s.spectrum_periods * period), s.max_window)
+    n_keep = min(int(round(window / dt)), len(history))
+    window = n_keep * dt  # while the history is shorter, use all of it
+    peak = spectral_peak(history[-n_keep:], dt, pad=True, refine=s.refine_peak)
+    om = (2 * math.pi * peak) ** 2
+    lo, hi = _omega_bounds(s)
+    if not lo <= om <= hi:
+        return None
+    rel = max(s.spectrum_rel_std, 0.1 * (1.0 / peak) / window)
+    return om, (2 * rel * om) ** 2  # a relative error in period is twice that in omega
+
+
 def heave_observability(x: np.ndarray) -> int:
     """Rank of the observability matrix (Eq. B-3) of the heave filter linearised at ``x``:
     3 when the platform moves (z or z_dot not zero), less when it is still (Section 6-2-3).
@@ -165,22 +206,13 @@ class HeaveEstimator:
         return self.ekf is not None
 
     def _omega_bounds(self) -> tuple[float, float]:
-        s = self.settings
-        return (2 * math.pi / s.max_period) ** 2, (2 * math.pi / s.min_period) ** 2
+        return _omega_bounds(self.settings)
 
     def _start(self) -> None:
         s = self.settings
-        buf = np.array(self.buffer)
-        self.offset = float(buf.mean())  # Section 6-2-5: offset between the altitude sources
-        peak = spectral_peak(buf, self.dt, pad=True, refine=self.settings.refine_peak)
-        self.initial_peak_hz = peak
-        lo, hi = self._omega_bounds()
-        omega0 = min(max((2 * math.pi * peak) ** 2, lo), hi)
-        z = buf - self.offset
-        n = max(3, int(round(1.0 / self.dt)))
-        slope = np.polyfit(np.arange(n) * self.dt, z[-n:], 1)[0]
-        x0 = np.array([z[-1], slope, omega0, 0.0])
-        p0 = np.diag([0.1**2, 0.25, (self.settings.omega_init_rel_std * omega0) ** 2, 0.1**2])
+        self.offset, self.initial_peak_hz, x0, p0 = _initial_state(
+            np.array(self.buffer), self.dt, s
+        )
         self.ekf = ExtendedKalmanFilter(
             _f, _jf, _h, _jh, np.eye(4), np.diag([1e-8, s.q_rate, s.q_omega, s.q_offset]),
             np.array([[s.measurement_std**2]]), x0, p0, substeps=2,
@@ -252,19 +284,12 @@ class HeaveEstimator:
         if self.steps_since_spectrum * self.dt < st.spectrum_every:
             return
         self.steps_since_spectrum = 0
-        period = 2 * math.pi / math.sqrt(max(self.ekf.x[2], 1e-12))
-        window = min(max(st.init_window, st.spectrum_periods * period), st.max_window)
-        history = self.buffer + self.recent
-        n_keep = min(int(round(window / self.dt)), len(history))
-        window = n_keep * self.dt  # while the history is shorter, use all of it
-        peak = spectral_peak(np.array(history[-n_keep:]), self.dt, pad=True, refine=st.refine_peak)
-        om = (2 * math.pi * peak) ** 2
-        lo, hi = self._omega_bounds()
-        if not lo <= om <= hi:
+        meas = _spectral_omega(np.array(self.buffer + self.recent), self.ekf.x[2], self.dt, st)
+        if meas is None:
             return
-        rel = max(st.spectrum_rel_std, 0.1 * (1.0 / peak) / window)
+        om, r_om = meas
         h = np.array([[0.0, 0.0, 1.0, 0.0]])
-        r = np.array([[(2 * rel * om) ** 2]])  # a relative error in period is twice that in omega
+        r = np.array([[r_om]])
         e = self.ekf
         s_ = h @ e.p @ h.T + r
         k = e.p @ h.T @ np.linalg.inv(s_)

@@ -25,15 +25,15 @@ too (the vision filter works relative to the platform), so a drifted platform is
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
-from ..estimation.heave import HeaveEstimator, HeaveSettings
-from ..frames import t_nb
+from ..estimation.heave import HeaveSettings
+from ..estimation.heave_bank import HeaveBank
 from ..mission.search import search_altitude
 from ..plant.dynamics import ideal_imu_batch
 from ..plant.layout import hover_state
@@ -155,21 +155,42 @@ class PerfectWithSensors:
         return truth[:, :12], self._imu
 
 
-@dataclass
-class _Vehicle:
-    mode: int = SEARCH
-    seen: int = 0
-    missing: int = 0
-    waypoint: int = 0
-    switches: list[tuple[float, str]] = field(default_factory=list)
-    heave: HeaveEstimator | None = None
-    deck_samples: list[float] = field(default_factory=list)
-    heave_last: dict[str, float] | None = None
-    ever_seen: bool = False
+def _relative_ned(x: np.ndarray, cam: np.ndarray) -> np.ndarray:
+    """The camera's body-axes relative positions ``cam`` (N, 3) rotated to NED with each
+    vehicle's Euler angles ``x[:, 6:9]`` (T_BN of Eq. 3-6, batched)."""
+    cf, sf = np.cos(x[:, 6]), np.sin(x[:, 6])
+    ct, st = np.cos(x[:, 7]), np.sin(x[:, 7])
+    cp, sp = np.cos(x[:, 8]), np.sin(x[:, 8])
+    bx, by, bz = cam[:, 0], cam[:, 1], cam[:, 2]
+    out = np.empty((x.shape[0], 3))
+    out[:, 0] = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
+    out[:, 1] = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
+    out[:, 2] = -st * bx + ct * sf * by + ct * cf * bz
+    return out
+
+
+def _spiral(spacing: float, n: int = 24) -> np.ndarray:
+    """Offsets (n, 2) of a square spiral with legs growing by ``spacing``: the coverage
+    pattern of the search mode."""
+    pts = [(0.0, 0.0)]
+    leg, i, px, py = 1, 0, 0.0, 0.0
+    dirs = ((1, 0), (0, 1), (-1, 0), (0, -1))
+    while len(pts) < n:
+        for _ in range(2):
+            dx, dy = dirs[i % 4]
+            px, py = px + dx * leg * spacing, py + dy * leg * spacing
+            pts.append((px, py))
+            i += 1
+        leg += 1
+    return np.array(pts[:n])
 
 
 class Mission:
     """The autoland mission as a scenario of the batched engine (module docstring).
+
+    The mode logic runs on arrays over the batch (one NumPy expression per rule), and the heave
+    estimators of the vehicles in observation are one :class:`~..estimation.heave_bank.HeaveBank`.
+    Per vehicle: ``mode``, ``ever_seen`` and ``switches`` (the list of ``(time, mode name)``).
 
     Parameters
     ----------
@@ -180,6 +201,7 @@ class Mission:
     """
 
     name = "mission"
+    deck_window = 50  # camera frames averaged for the deck height before the heave filter runs
 
     def __init__(self, cfg: Config, settings: MissionSettings = MissionSettings()) -> None:
         self.cfg = cfg
@@ -192,8 +214,8 @@ class Mission:
         h, dh = search_altitude(settings.drift_radius + cfg.environment.platform.radius,
                                 settings.gps_error_window, fov)  # fmt: skip
         self.search_height = h + dh  # above the mean deck
+        self.spiral = _spiral(0.8 * self.search_height * math.tan(math.radians(30.0)))
         self.estimator: Any = None
-        self.vehicles: list[_Vehicle] = []
         self.dt = 1.0 / cfg.simulation.control_rate_hz
         self.step = 0
         # z_plat = baro - camera height: barometer and camera noise, and the attitude error at
@@ -207,6 +229,7 @@ class Mission:
                 + (settings.observation_height * math.radians(0.2)) ** 2
             ),
         )
+        self.bind(None, 0)
 
     def platform_config(self) -> Config:
         """The config with the platform at the chosen anchor plus its drift."""
@@ -224,30 +247,55 @@ class Mission:
     def bind(self, estimator: Any, n: int) -> None:
         """Attach the estimator whose sensors the mission reads (and whose GPS it switches)."""
         self.estimator = estimator
-        self.vehicles = [_Vehicle() for _ in range(n)]
-        for v in self.vehicles:
-            v.switches.append((0.0, "search"))
-        if hasattr(estimator, "set_target"):
+        self.n = n
+        self.mode = np.full(n, SEARCH, dtype=np.int64)
+        self.seen = np.zeros(n, dtype=np.int64)
+        self.missing = np.zeros(n, dtype=np.int64)
+        self.waypoint = np.zeros(n, dtype=np.int64)
+        self.ever_seen = np.zeros(n, dtype=bool)
+        self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
+        self.deck_buf = np.zeros((n, self.deck_window))
+        self.deck_n = np.zeros(n, dtype=np.int64)
+        self.target = np.tile(np.asarray(self.anchor, dtype=float), (n, 1))
+        if isinstance(estimator, PerfectWithSensors):
+            # perfect knowledge includes the platform's position: its anchor plus its drift
+            self.target += np.asarray(self.s.drift, dtype=float)
+        self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
+        self.heave_valid = np.zeros(n, dtype=bool)
+        self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
+        if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
 
-    def _switch(self, k: int, v: _Vehicle, mode: int, t: float) -> None:
-        v.mode = mode
-        v.switches.append((t, MODES[mode]))
-        if hasattr(self.estimator, "set_gps"):
-            flags = np.array([w.mode == SEARCH for w in self.vehicles])
-            self.estimator.set_gps(flags)
+    def _switch(self, which: np.ndarray, mode: int, t: float) -> None:
+        idx = np.flatnonzero(which)
+        if idx.size == 0:
+            return
+        self.mode[idx] = mode
+        for k in idx:
+            self.switches[k].append((t, MODES[mode]))
         if mode == SEARCH:
-            v.seen = 0
-            v.heave = None
-            v.deck_samples.clear()
+            self.seen[idx] = 0
+            self.heave.stop(which)
+            self.heave_valid[idx] = False
+            self.deck_n[idx] = 0
+            self.deck_buf[idx] = 0.0  # slots beyond deck_n must read zero (the mean below)
+        if hasattr(self.estimator, "set_gps"):
+            self.estimator.set_gps(self.mode == SEARCH)
 
-    def _filter_std(self, k: int) -> float:
+    def _filter_std(self) -> np.ndarray:
         cov = getattr(self.estimator, "covariance", None)
         if cov is None:
-            return 0.0
-        p = cov()[k]
-        return float(math.sqrt(max(p[0, 0], p[1, 1])))
+            return np.zeros(self.n)
+        p = cov()
+        return np.sqrt(np.maximum(p[:, 0, 0], p[:, 1, 1]))
+
+    def heave_estimate(self, k: int) -> dict[str, float] | None:
+        """The latest heave estimate of vehicle ``k`` (None before its filter runs)."""
+        if not self.heave_valid[k]:
+            return None
+        z, z_dot, off = self.heave_last[k]
+        return {"z": float(z), "z_dot": float(z_dot), "offset": float(off)}
 
     def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray:
         s = self.s
@@ -255,94 +303,72 @@ class Mission:
         frame = sen.camera_valid_step >= 0
         an, ae = self.anchor
         out[:, R_PSI] = 0.0
-        for k, v in enumerate(self.vehicles):
-            x = xh[k]
-            visible = frame and sen.camera[k, CAM_VALID] > 0.5
-            deck_meas = None
-            if frame:
-                if visible:
-                    v.seen += 1
-                    v.missing = 0
-                    v.ever_seen = True
-                    r_n = t_nb(x[6], x[7], x[8]).T @ sen.camera[k, :3]
-                    deck_meas = float(sen.baro[k] - r_n[2])  # Eq. 6-45's measurement
-                    v.deck_samples.append(deck_meas)
-                    if len(v.deck_samples) > 50:
-                        v.deck_samples.pop(0)
-                else:
-                    v.seen = 0
-                    v.missing += 1
-            deck = float(np.mean(v.deck_samples)) if v.deck_samples else 0.0
-            if v.heave is not None and frame:
-                v.heave_last = v.heave.step(deck_meas)
-            target = (an, ae)
-            if self.estimator.__class__.__name__ == "PerfectWithSensors" and visible:
-                # perfect knowledge: the relative position places the platform itself
-                r_n = t_nb(x[6], x[7], x[8]).T @ sen.camera[k, :3]
-                target = (x[0] + r_n[0], x[1] + r_n[1])
-            if v.mode == SEARCH:
-                wp = self._waypoint(v, x, t)
-                out[k, R_POS : R_POS + 3] = (wp[0], wp[1], -(deck + self.search_height))
-                out[k, R_VFF : R_VFF + 3] = 0.0
-                out[k, R_ZMODE] = 1.0
-                if v.seen >= s.acquire_frames and self._filter_std(k) < s.converged_std:
-                    self._switch(k, v, TRACKING, t)
-            elif v.mode in (TRACKING, OBSERVATION):
-                h_ref = deck + s.observation_height
-                out[k, R_POS : R_POS + 3] = (target[0], target[1], -h_ref)
-                out[k, R_VFF : R_VFF + 3] = 0.0
-                out[k, R_ZMODE] = 1.0
-                if v.missing >= s.lost_frames:
-                    self._switch(k, v, SEARCH, t)
-                elif v.mode == TRACKING:
-                    herr = math.hypot(x[0] - target[0], x[1] - target[1])
-                    if herr < s.align_tolerance and abs(-x[2] - h_ref) < s.align_tolerance:
-                        v.heave = HeaveEstimator(0.1, HeaveSettings(measurement_std=self.heave_std))
-                        self._switch(k, v, OBSERVATION, t)
-                elif v.heave is not None and v.heave.converged:
-                    self._switch(k, v, LAND_INERTIAL, t)
-            else:
-                est = v.heave_last or {"z": 0.0, "z_dot": 0.0, "offset": deck}
-                deck_now = est["z"] + est["offset"]
-                height = -x[2] - deck_now
-                out[k, R_POS : R_POS + 3] = (target[0], target[1], x[2])
-                out[k, R_ZMODE] = 0.0
-                out[k, R_VFF : R_VFF + 2] = 0.0
-                if v.mode == LAND_INERTIAL:
-                    out[k, R_VFF + 2] = s.sink_rate  # Eq. 7-105
-                    if height < s.relative_height:
-                        self._switch(k, v, LAND_RELATIVE, t)
-                else:
-                    out[k, R_VFF + 2] = s.sink_rate - est["z_dot"]  # Eq. 7-107 (NED down)
+        if frame:
+            visible = sen.camera[:, CAM_VALID] > 0.5
+            self.seen = np.where(visible, self.seen + 1, 0)
+            self.missing = np.where(visible, 0, self.missing + 1)
+            self.ever_seen |= visible
+            r_n = _relative_ned(xh, sen.camera)
+            deck_meas = sen.baro - r_n[:, 2]  # Eq. 6-45's measurement
+            vis = np.flatnonzero(visible)
+            self.deck_buf[vis, self.deck_n[vis] % self.deck_window] = deck_meas[vis]
+            self.deck_n[vis] += 1
+            if self.heave.active.any():
+                self.heave.frame(visible, deck_meas)
+                est = self.heave.estimate()
+                run = self.heave.active
+                self.heave_valid = run & self.heave.started
+                self.heave_last[run, 0] = est["z"][run]
+                self.heave_last[run, 1] = est["z_dot"][run]
+                self.heave_last[run, 2] = est["offset"][run]
+        n_deck = np.minimum(self.deck_n, self.deck_window)
+        deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1), 0.0)
+        mode = self.mode.copy()  # the rules act on the mode at the start of the step
+        tgt = self.target
+        search = mode == SEARCH
+        near = (mode == TRACKING) | (mode == OBSERVATION)
+        land = mode >= LAND_INERTIAL
+        # search: the anchor, then the coverage spiral while nothing is in view
+        wp = self.spiral[np.minimum(self.waypoint, len(self.spiral) - 1)]
+        wpn, wpe = an + wp[:, 0], ae + wp[:, 1]
+        arrived = np.hypot(xh[:, 0] - wpn, xh[:, 1] - wpe) < 1.0
+        self.waypoint += search & arrived & (self.seen == 0)
+        h_ref = deck + s.observation_height
+        out[:, R_POS] = np.where(search, wpn, tgt[:, 0])
+        out[:, R_POS + 1] = np.where(search, wpe, tgt[:, 1])
+        out[:, R_POS + 2] = np.where(search, -(deck + self.search_height),
+                                     np.where(near, -h_ref, xh[:, 2]))  # fmt: skip
+        out[:, R_ZMODE] = np.where(land, 0.0, 1.0)
+        out[:, R_VFF : R_VFF + 2] = 0.0
+        deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
+        z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
+        out[:, R_VFF + 2] = np.where(mode == LAND_INERTIAL, s.sink_rate,  # Eq. 7-105
+                                     np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0))
+        # Eq. 7-107 above (NED down); the transitions
+        if search.any():
+            self._switch(search & (self.seen >= s.acquire_frames)
+                         & (self._filter_std() < s.converged_std), TRACKING, t)  # fmt: skip
+        if near.any():
+            lost = near & (self.missing >= s.lost_frames)
+            self._switch(lost, SEARCH, t)
+            herr = np.hypot(xh[:, 0] - tgt[:, 0], xh[:, 1] - tgt[:, 1])
+            aligned = (mode == TRACKING) & ~lost & (herr < s.align_tolerance)
+            aligned &= np.abs(-xh[:, 2] - h_ref) < s.align_tolerance
+            if aligned.any():
+                self.heave.reset(aligned)
+                self.heave_valid[aligned] = False
+                self._switch(aligned, OBSERVATION, t)
+            self._switch((mode == OBSERVATION) & ~lost & self.heave.converged, LAND_INERTIAL, t)
+        if land.any():
+            height = -xh[:, 2] - deck_now
+            self._switch((mode == LAND_INERTIAL) & (height < s.relative_height), LAND_RELATIVE, t)
         self.step += 1
         return out
 
-    def _waypoint(self, v: _Vehicle, x: np.ndarray, t: float) -> tuple[float, float]:
-        """The anchor, then a square spiral around it (coverage) while nothing is in view."""
-        an, ae = self.anchor
-        spacing = 0.8 * self.search_height * math.tan(math.radians(30.0))
-        pts = [(0.0, 0.0)]
-        leg = 1
-        dirs = ((1, 0), (0, 1), (-1, 0), (0, -1))
-        px, py = 0.0, 0.0
-        i = 0
-        while len(pts) < 24:
-            for _ in range(2):
-                dx, dy = dirs[i % 4]
-                px, py = px + dx * leg * spacing, py + dy * leg * spacing
-                pts.append((px, py))
-                i += 1
-            leg += 1
-        wp = pts[min(v.waypoint, len(pts) - 1)]
-        if math.hypot(x[0] - an - wp[0], x[1] - ae - wp[1]) < 1.0 and v.seen == 0:
-            v.waypoint += 1
-        return an + wp[0], ae + wp[1]
-
     def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]:
         """Touchdown criteria, mode switch times and the outcome against Section 8-6's limits."""
-        v = self.vehicles[0]
         out: dict[str, Any] = dict(event)
-        out["mode_switches"] = [{"t_s": t, "mode": m} for t, m in v.switches]
-        out["final_mode"] = MODES[v.mode]
-        out["target_seen"] = v.ever_seen
+        out["mode_switches"] = [{"t_s": t, "mode": m} for t, m in self.switches[0]]
+        out["final_mode"] = MODES[int(self.mode[0])]
+        out["target_seen"] = bool(self.ever_seen[0])
         return out

@@ -1,0 +1,270 @@
+"""The heave estimator of Section 6-2 for a whole batch of vehicles at once.
+
+:class:`HeaveBank` runs one :class:`~.heave.HeaveEstimator` per vehicle, with the same
+equations, saturations, sliding spectral omega fusion and convergence indicator, but the
+per-frame work (prediction, update, saturation, NIS history) is one compiled kernel over the
+batch. What remains in Python is rare: the start of a filter after its buffer is full and the
+sliding spectral re-estimate every ``spectrum_every`` seconds, both needing an FFT.
+
+The prediction matches ``ExtendedKalmanFilter.predict``: RK4 on Eq. 6-42 (two sub-steps), Phi
+and Q_d from the Van Loan exponential of the Jacobian at x(k|k), here summed as a Taylor
+series (the 8x8 matrix's norm is below 0.5 for any saturated state at 10 Hz, so 14 terms leave
+an error below 1e-16). ``tests/test_estimation.py`` checks the bank against the single-vehicle
+estimator sample by sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .core import chi2_bounds
+from .heave import HeaveSettings, _initial_state, _omega_bounds, _spectral_omega
+
+__all__ = ["HeaveBank"]
+
+# constants row of the kernel
+C_DT, C_QRATE, C_QOM, C_QOFF, C_R, C_ZMAX, C_RMAX, C_OMLO, C_OMHI = range(9)
+_TAYLOR_TERMS = 14
+
+
+@njit(cache=True)
+def _deriv(x: np.ndarray, out: np.ndarray) -> None:
+    out[0] = x[1]
+    out[1] = -x[2] * x[0]  # Eq. 6-42
+    out[2] = 0.0
+    out[3] = 0.0
+
+
+@njit(cache=True)
+def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
+    """Eq. 6-24..6-26 over one frame: RK4 state, Van Loan Phi and Q_d at x(k|k)."""
+    dt = c[C_DT]
+    # Van Loan: M = [[-F, Q], [0, F^T]] dt, E = exp(M); Phi = E22^T, Q_d = Phi E12
+    m = np.zeros((8, 8))
+    f = np.zeros((4, 4))
+    f[0, 1] = 1.0
+    f[1, 0] = -x[2]
+    f[1, 2] = -x[0]  # Eq. 6-44
+    q = (1e-8, c[C_QRATE], c[C_QOM], c[C_QOFF])
+    for i in range(4):
+        for j in range(4):
+            m[i, j] = -f[i, j] * dt
+            m[4 + i, 4 + j] = f[j, i] * dt
+        m[i, 4 + i] = q[i] * dt
+    e = np.eye(8)
+    term = np.eye(8)
+    nxt = np.zeros((8, 8))
+    for k in range(1, _TAYLOR_TERMS):
+        for i in range(8):
+            for j in range(8):
+                acc = 0.0
+                for l in range(8):
+                    acc += term[i, l] * m[l, j]
+                nxt[i, j] = acc / k
+        term[:, :] = nxt
+        e += term
+    phi = e[4:, 4:].T.copy()
+    qd = phi @ e[:4, 4:].copy()
+    # RK4, two sub-steps
+    h = dt / 2.0
+    k1, k2, k3, k4, tmp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    for _ in range(2):
+        _deriv(x, k1)
+        for i in range(4):
+            tmp[i] = x[i] + 0.5 * h * k1[i]
+        _deriv(tmp, k2)
+        for i in range(4):
+            tmp[i] = x[i] + 0.5 * h * k2[i]
+        _deriv(tmp, k3)
+        for i in range(4):
+            tmp[i] = x[i] + h * k3[i]
+        _deriv(tmp, k4)
+        for i in range(4):
+            x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+    pn = phi @ p @ phi.T
+    for i in range(4):
+        for j in range(4):
+            p[i, j] = 0.5 * (pn[i, j] + pn[j, i]) + 0.5 * (qd[i, j] + qd[j, i])
+
+
+@njit(cache=True)
+def _update(x: np.ndarray, p: np.ndarray, hv: np.ndarray, nu: float, r: float) -> float:
+    """Scalar update with row ``hv`` and innovation ``nu``, Joseph form; returns S."""
+    ph = p @ hv
+    s = hv @ ph + r
+    k = ph / s
+    for i in range(4):
+        x[i] += k[i] * nu
+    a = np.eye(4) - np.outer(k, hv)
+    p[:, :] = a @ p @ a.T + np.outer(k, k) * r
+    return s
+
+
+@njit(cache=True)
+def _saturate(x: np.ndarray, c: np.ndarray) -> None:
+    x[0] = min(max(x[0], -c[C_ZMAX]), c[C_ZMAX])
+    x[1] = min(max(x[1], -c[C_RMAX]), c[C_RMAX])
+    x[2] = min(max(x[2], c[C_OMLO]), c[C_OMHI])
+
+
+@njit(parallel=True, cache=True)
+def heave_frame_batch(
+    run: np.ndarray,
+    has_meas: np.ndarray,
+    z: np.ndarray,
+    offset: np.ndarray,
+    x: np.ndarray,
+    p: np.ndarray,
+    nis: np.ndarray,
+    nis_count: np.ndarray,
+    c: np.ndarray,
+) -> None:
+    """One frame for every vehicle where ``run``: predict, update with ``z - offset`` where
+    ``has_meas`` (recording the NIS in the ring ``nis``), saturate."""
+    hv = np.array([1.0, 0.0, 0.0, 1.0])  # Eq. 6-46 with the offset state
+    w = nis.shape[1]
+    for n in prange(x.shape[0]):
+        if not run[n]:
+            continue
+        _predict(x[n], p[n], c)
+        if has_meas[n]:
+            nu = z[n] - offset[n] - x[n, 0] - x[n, 3]
+            s = _update(x[n], p[n], hv, nu, c[C_R])
+            nis[n, nis_count[n] % w] = nu * nu / s
+            nis_count[n] += 1
+        _saturate(x[n], c)
+
+
+class HeaveBank:
+    """One heave estimator per vehicle of a batch (module docstring).
+
+    Parameters
+    ----------
+    n : int
+        Batch size.
+    dt : float
+        Frame interval (s).
+    settings : HeaveSettings
+        Tuning, shared by the batch.
+    """
+
+    def __init__(self, n: int, dt: float, settings: HeaveSettings = HeaveSettings()) -> None:
+        s = settings
+        self.n, self.dt, self.settings = n, dt, s
+        self.n_init = int(math.ceil(s.init_window / dt - 1e-9))
+        self.n_keep = int(round(s.max_window / dt))
+        self.active = np.zeros(n, dtype=bool)
+        self.started = np.zeros(n, dtype=bool)
+        self.buffer = np.zeros((n, self.n_init))
+        self.n_buffer = np.zeros(n, dtype=np.int64)
+        self.recent = np.zeros((n, self.n_keep))  # ring of the measurements after the start
+        self.n_recent = np.zeros(n, dtype=np.int64)
+        self.since_spectrum = np.zeros(n, dtype=np.int64)
+        self.offset = np.zeros(n)
+        self.x = np.zeros((n, 4))
+        self.p = np.zeros((n, 4, 4))
+        self.nis = np.zeros((n, s.nis_window))
+        self.nis_count = np.zeros(n, dtype=np.int64)
+        self.initial_peak_hz = np.full(n, np.nan)
+        lo, hi = _omega_bounds(s)
+        self.const = np.array([dt, s.q_rate, s.q_omega, s.q_offset, s.measurement_std**2,
+                               s.max_amplitude, s.max_rate, lo, hi])  # fmt: skip
+        self._nis_hi = chi2_bounds(1, s.nis_window, 0.99)[1]
+
+    def reset(self, which: np.ndarray) -> None:
+        """Start afresh (empty buffer) for the vehicles where ``which``: entering observation."""
+        self.active[which] = True
+        self.started[which] = False
+        self.n_buffer[which] = 0
+        self.n_recent[which] = 0
+        self.since_spectrum[which] = 0
+        self.nis_count[which] = 0
+
+    def stop(self, which: np.ndarray) -> None:
+        """Stop the estimators of the vehicles where ``which`` (leaving observation for search)."""
+        self.active[which] = False
+        self.started[which] = False
+
+    def frame(self, has_meas: np.ndarray, z: np.ndarray) -> None:
+        """Process one frame for every active vehicle: a measurement ``z`` where ``has_meas``,
+        a prediction only elsewhere (the single estimator's ``step``)."""
+        s = self.settings
+        buffering = self.active & ~self.started
+        add = np.flatnonzero(buffering & has_meas & (self.n_buffer < self.n_init))
+        self.buffer[add, self.n_buffer[add]] = z[add]
+        self.n_buffer[add] += 1
+        running = self.active & self.started
+        if running.any():
+            heave_frame_batch(running, has_meas, z, self.offset, self.x, self.p, self.nis,
+                              self.nis_count, self.const)  # fmt: skip
+            got = np.flatnonzero(running & has_meas)
+            self.recent[got, self.n_recent[got] % self.n_keep] = z[got]
+            self.n_recent[got] += 1
+            if s.spectrum_every > 0:
+                self.since_spectrum[running] += 1
+                due = running & (self.since_spectrum * self.dt >= s.spectrum_every)
+                for k in np.flatnonzero(due):
+                    self._spectrum_update(int(k))
+        for k in np.flatnonzero(buffering & (self.n_buffer * self.dt >= s.init_window)):
+            self._start(int(k))
+
+    def _start(self, k: int) -> None:
+        off, peak, x0, p0 = _initial_state(self.buffer[k], self.dt, self.settings)
+        self.offset[k], self.initial_peak_hz[k] = off, peak
+        self.x[k], self.p[k] = x0, p0
+        self.started[k] = True
+
+    def history(self, k: int) -> np.ndarray:
+        """Vehicle ``k``'s buffer followed by its recent measurements, oldest first."""
+        m = self.n_recent[k]
+        if m <= self.n_keep:
+            recent = self.recent[k, :m]
+        else:
+            recent = np.roll(self.recent[k], -(m % self.n_keep))
+        return np.concatenate([self.buffer[k, : self.n_buffer[k]], recent])
+
+    def _spectrum_update(self, k: int) -> None:
+        self.since_spectrum[k] = 0
+        meas = _spectral_omega(self.history(k), self.x[k, 2], self.dt, self.settings)
+        if meas is None:
+            return
+        om, r = meas
+        x, p = self.x[k], self.p[k]
+        s = p[2, 2] + r
+        gain = p[:, 2] / s
+        x += gain * (om - x[2])
+        a = np.eye(4)
+        a[:, 2] -= gain
+        self.p[k] = a @ p @ a.T + np.outer(gain, gain) * r
+        _saturate(x, self.const)
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Permission to land per vehicle (:attr:`.heave.HeaveEstimator.converged`)."""
+        s = self.settings
+        om = np.maximum(self.x[:, 2], 1e-12)
+        rel = np.sqrt(np.maximum(self.p[:, 2, 2], 0.0)) / (2 * om)
+        mean_nis = self.nis.mean(axis=1)
+        amplitude = np.sqrt(self.x[:, 0] ** 2 + self.x[:, 1] ** 2 / om)
+        return (
+            self.active
+            & self.started
+            & (self.nis_count >= s.nis_window)
+            & (rel < s.period_tolerance)
+            & (mean_nis <= self._nis_hi)
+            & (amplitude > 3.0 * s.measurement_std)
+        )
+
+    def estimate(self) -> dict[str, np.ndarray]:
+        """Per vehicle: ``z``, ``z_dot``, ``omega``, ``offset`` (total) and ``period`` (s)."""
+        om = np.maximum(self.x[:, 2], 1e-12)
+        return {
+            "z": self.x[:, 0].copy(),
+            "z_dot": self.x[:, 1].copy(),
+            "omega": self.x[:, 2].copy(),
+            "offset": self.x[:, 3] + self.offset,
+            "period": 2 * np.pi / np.sqrt(om),
+        }
