@@ -147,12 +147,12 @@ class HeaveBank:
         Batch size.
     dt : float
         Frame interval (s).
-    settings : HeaveSettings
+    settings : HeaveSettings, optional
         Tuning, shared by the batch.
     """
 
-    def __init__(self, n: int, dt: float, settings: HeaveSettings = HeaveSettings()) -> None:
-        s = settings
+    def __init__(self, n: int, dt: float, settings: HeaveSettings | None = None) -> None:
+        s = settings or HeaveSettings()
         self.n, self.dt, self.settings = n, dt, s
         self.n_init = int(math.ceil(s.init_window / dt - 1e-9))
         self.n_keep = int(round(s.max_window / dt))

@@ -342,8 +342,11 @@ class Mission:
         out[:, R_VFF : R_VFF + 2] = 0.0
         deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
-        out[:, R_VFF + 2] = np.where(mode == LAND_INERTIAL, s.sink_rate,  # Eq. 7-105
-                                     np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0))
+        out[:, R_VFF + 2] = np.where(
+            mode == LAND_INERTIAL,
+            s.sink_rate,  # Eq. 7-105
+            np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0),
+        )
         # Eq. 7-107 above (NED down); the transitions
         if search.any():
             self._switch(search & (self.seen >= s.acquire_frames)
