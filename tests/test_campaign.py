@@ -1,12 +1,25 @@
-"""Monte-Carlo campaigns: per-sample seeding, storage, resume, workers, statistics."""
+"""Monte-Carlo campaigns: definition, per-sample seeding, storage, resume, workers, Dask,
+statistics, risk analysis and the report."""
+
+import math
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from click.testing import CliRunner
 
-from buoyland.campaign import CampaignSpec, campaign_statistics, run_campaign, sample_conditions
+from buoyland.campaign import (
+    CampaignSpec,
+    Distribution,
+    campaign_statistics,
+    load_campaign,
+    run_campaign,
+    sample_conditions,
+)
+from buoyland.campaign.definition import sea_state_distributions
+from buoyland.campaign.risk import exceedance, radius_at_risk
 from buoyland.cli import main
+from buoyland.config import ConfigError
 
 
 def test_conditions_follow_section_8_1_and_the_sample_index():
@@ -81,3 +94,135 @@ def test_cli_montecarlo_rejects_bad_values(tmp_path):
     assert r.exit_code == 2 and "unknown controller" in r.output
     r = CliRunner().invoke(main, ["montecarlo", "--samples", "0"])
     assert r.exit_code == 2
+
+
+def test_changing_one_distribution_leaves_the_other_draws():
+    """One uniform variate per condition in a fixed order: overriding the wind's distribution
+    changes the wind only; a fixed condition takes its value; a normal one its quantile."""
+    base = sample_conditions(2, 5)
+    d = {**sea_state_distributions(4), "wind_mps": Distribution("fixed", 3.0),
+         "temperature_c": Distribution("normal", 15.0, 0.0)}  # fmt: skip
+    other = sample_conditions(2, 5, d)
+    assert other["wind_mps"] == 3.0 and other["temperature_c"] == 15.0
+    assert {k: v for k, v in other.items() if k not in ("wind_mps", "temperature_c")} == {
+        k: v for k, v in base.items() if k not in ("wind_mps", "temperature_c")
+    }
+
+
+def test_sea_state_presets_bound_wind_and_heave():
+    """Beaufort presets: level 4 is Section 8-1 (8 m/s, 1 m); level 2 caps the wind at 3.3 m/s
+    and each heave amplitude at 0.2 m; level 0 has a still deck."""
+    d4 = sea_state_distributions(4)
+    assert (d4["wind_mps"].b, d4["wave_amp_m"].b) == (8.0, 1.0)
+    draws = [sample_conditions(0, i, sea_state_distributions(2)) for i in range(200)]
+    assert max(c["wind_mps"] for c in draws) <= 3.3
+    assert max(c["wave1_amp_m"] for c in draws) <= 0.2
+    still = [sample_conditions(0, i, sea_state_distributions(0)) for i in range(20)]
+    assert all(c["wave0_amp_m"] == 0.0 for c in still)
+    with pytest.raises(ValueError, match="sea_state"):
+        sea_state_distributions(5)
+
+
+def test_campaign_toml_is_read_and_bad_fields_are_named(tmp_path):
+    good = tmp_path / "c.toml"
+    good.write_text(
+        'samples = 30\ncontrollers = ["lin", "ibks"]\nestimator = "ekf"\nsea_state = 3\n'
+        "[uncertainty]\nmass = 1.25\n"
+        '[distributions.wind_dir_deg]\nkind = "fixed"\nvalue = 90.0\n'
+    )
+    spec = load_campaign(good)
+    assert spec.samples == 30 and spec.controllers == ("lin", "ibks")
+    assert spec.uncertainty == {"mass": 1.25} and spec.conditions()["wind_mps"].b == 5.4
+    assert spec.conditions()["wind_dir_deg"] == Distribution("fixed", 90.0)
+    cases = [
+        ("samples = 0", "samples"),
+        ('controllers = ["pid"]', "controllers"),
+        ('estimator = "ukf"', "estimator"),
+        ("sea_state = 7", "sea_state"),
+        ("[uncertainty]\nmass = -1", "uncertainty.mass"),
+        ('[distributions.wind_mps]\nkind = "uniform"\nlow = 5\nhigh = 1', "wind_mps.high"),
+        ('[distributions.gusts]\nkind = "fixed"\nvalue = 1', "distributions.gusts"),
+        ("colour = 1", "colour"),
+    ]
+    for text, field in cases:
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text + "\n")
+        with pytest.raises(ConfigError, match=field):
+            load_campaign(bad)
+        r = CliRunner().invoke(main, ["montecarlo", "--campaign", str(bad), "--out",
+                                      str(tmp_path / "never")])  # fmt: skip
+        assert r.exit_code == 2 and field.split(".")[-1] in r.output
+        assert not (tmp_path / "never").exists()  # nothing half-written
+
+
+TABLE_8_7 = {  # means and stds of PHITD, TTATD, XTD, YTD, ZDTD
+    "bks": ((-0.1409, -0.0950, 0.0409, -0.0443, 0.7705), (2.0923, 1.8025, 0.0550, 0.0847, 0.2563)),
+    "ibks": ((-0.1660, 0.0085, 0.0064, -0.0849, 0.7009), (1.9672, 1.8131, 0.0579, 0.0914, 0.2493)),
+}
+TABLE_8_13 = {
+    "bks": (1.8534e-6, 3.0203e-8, 1.0101e-24, 9.7684e-9, 8.0484e-7),
+    "ibks": (4.0663e-7, 3.4808e-8, 4.8824e-20, 9.5568e-7, 9.3917e-8),
+}
+
+
+def test_risk_reproduces_table_8_13_from_table_8_7():
+    """Section 8-6: the fitted-normal exceedance of Table 8-7's means and stds gives Table 8-13.
+    Tolerance: Table 8-7 prints 4 decimals, so each Table 8-13 value must lie within the range
+    the risk takes when each printed mean and std moves by its rounding, +-0.5e-4.
+
+    XTD is the exception, and the docs say so: Table 8-13's 1.0e-24 (BKS) and 4.9e-20 (IBKS)
+    are not what Table 8-7's XTD fits give (1.5e-18, 4.1e-19, 8.7 and 8.9 standard
+    deviations out) for any rounding of them; they would need stds of 0.047 and 0.056."""
+    keys = ("PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m", "ZDTD_mps")
+    for c, (means, stds) in TABLE_8_7.items():
+        for i, key in enumerate(keys):
+            if key == "XTD_m":
+                assert exceedance(key, means[i], stds[i]) > 5 * TABLE_8_13[c][i]
+                continue
+            vals = [exceedance(key, means[i] + dm, stds[i] + ds)
+                    for dm in (-5e-5, 0, 5e-5) for ds in (-5e-5, 0, 5e-5)]  # fmt: skip
+            assert min(vals) * 0.9999 <= TABLE_8_13[c][i] <= max(vals) * 1.0001, (c, key)
+
+
+def test_landing_radius_at_1e6_is_the_thesis_0_52_m():
+    """Fig. 8-27: the worst axis of the worst controller of Table 8-7 (IBKS's YTD) reaches a
+    risk of 1e-6 at R = 0.52 m (Section 8-6); to the printed two decimals."""
+    fits = [(m[2 + a], s[2 + a]) for m, s in TABLE_8_7.values() for a in (0, 1)]
+    assert radius_at_risk(fits, 1e-6) == pytest.approx(0.52, abs=0.005)
+    r = radius_at_risk(fits, 1e-6)
+    assert max(exceedance("YTD_m", m, s, r) for m, s in fits) == pytest.approx(1e-6, rel=1e-6)
+
+
+def test_chunking_does_not_change_a_sample(serial, tmp_path):
+    """A sample's conditions and noise are keyed by its index: one chunk of two equals two
+    chunks of one."""
+    out, spec, runs = serial
+    import dataclasses
+
+    whole = run_campaign(dataclasses.replace(spec, chunk_size=2), tmp_path / "whole")
+    assert whole.drop_columns(["chunk_wall_s"]).equals(runs.drop_columns(["chunk_wall_s"]))
+
+
+def test_dask_local_cluster_gives_identical_results(serial, tmp_path):
+    """The Dask executor (a local cluster of two worker processes) gives the same table."""
+    pytest.importorskip("distributed")
+    out, spec, runs = serial
+    dk = run_campaign(spec, tmp_path / "dask", workers=2, scheduler="local")
+    assert dk.drop_columns(["chunk_wall_s"]).equals(runs.drop_columns(["chunk_wall_s"]))
+
+
+def test_report_and_cli_outputs(tmp_path):
+    """`buoyland montecarlo` writes the runs, the statistics and one HTML report with every
+    figure embedded; the radius at 1e-6 is reported."""
+    out = tmp_path / "mc"
+    r = CliRunner().invoke(main, ["montecarlo", "--samples", "2", "--controllers", "ibks",
+                                  "--chunk-size", "2", "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "radius at 1e-6" in r.output
+    for name in ("runs.parquet", "stats.json", "stats.csv", "report.html"):
+        assert (out / name).exists()
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 4  # boxplots, conditions, ECDF, risk
+    assert "Table 8-13" in page
+    assert math.isfinite(campaign_statistics(pq.read_table(out / "runs.parquet"))["ibks"]
+                         ["ZDTD_mps"]["mean"])  # fmt: skip

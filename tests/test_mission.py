@@ -114,11 +114,11 @@ def test_target_lost_in_observation_returns_to_search():
 def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
     """Observation over a still deck (omega unobservable) gives no permission to land, however
     long; over a heaving deck the estimator converges and the land mode follows."""
-    h = Harness(acquire_frames=2)
+    h = Harness(acquire_frames=2, max_observation=1e9)
     _to_observation(h)
     for _ in range(1500):  # 150 s
         h.frame(True, deck=0.0, altitude=5.0)
-    assert h.mode == OBSERVATION
+    assert h.mode == OBSERVATION and not h.m.forced[0]
     h2 = Harness(acquire_frames=2)
     _to_observation(h2)
     for k in range(1500):
@@ -128,6 +128,18 @@ def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
             break
     assert h2.mode == LAND_INERTIAL
     assert h2.m.switches[0][-1][0] > 60.0  # after the 60 s spectral buffer
+
+
+def test_observation_ends_after_max_observation_as_a_forced_landing():
+    """A deck the estimator cannot fit never converges; after max_observation the vehicle
+    lands on the running estimate, and the run records the landing as forced."""
+    h = Harness(acquire_frames=2, max_observation=90.0)
+    _to_observation(h)
+    t_obs = h.t
+    while h.mode == OBSERVATION and h.t < 200.0:
+        h.frame(True, deck=0.0, altitude=5.0)
+    assert h.mode == LAND_INERTIAL and h.m.forced[0]
+    assert h.t - t_obs == pytest.approx(90.0, abs=0.2)
 
 
 def test_land_modes_and_their_commands():

@@ -825,32 +825,39 @@ def vision_render(
 
 @main.command()
 @click.option(
-    "--samples",
-    type=click.IntRange(min=1),
-    default=20,
-    show_default=True,
-    help="Number of sampled conditions (Section 8-1).",
+    "--campaign",
+    "campaign_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Campaign TOML file (docs/commands/montecarlo.md); the options below override it.",
 )
 @click.option(
-    "--controllers", default="bks,ibks", show_default=True, help="Comma-separated controllers."
+    "--samples", type=click.IntRange(min=1), help="Sampled conditions (Section 8-1). [200]"
 )
+@click.option("--controllers", help="Comma-separated controllers. [bks,ibks]")
 @click.option(
-    "--estimator", type=click.Choice(["perfect", "ekf"]), default="perfect", show_default=True
+    "--estimator", type=click.Choice(["perfect", "ekf"]), help="State knowledge. [perfect]"
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), help="Campaign seed. [0]")
+@click.option(
+    "--sea-state",
+    type=click.IntRange(0, 4),
+    help="Beaufort preset bounding wind and heave (4: Section 8-1). [4]",
+)
 @click.option(
     "--chunk-size",
     type=click.IntRange(min=1),
-    default=10,
-    show_default=True,
-    help="Samples per chunk (one batch of the engine; each chunk is saved when done).",
+    help="Samples per chunk (one batch of the engine; each chunk is saved when done). [50]",
 )
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
     default=1,
     show_default=True,
-    help="Local worker processes.",
+    help="Local worker processes (or local Dask workers with --scheduler local).",
+)
+@click.option(
+    "--scheduler",
+    help="Run the chunks on a Dask cluster: its address (tcp://host:8786), or 'local'.",
 )
 @uncertainty_option
 @config_option
@@ -861,43 +868,49 @@ def vision_render(
     show_default=True,
 )
 @click.option("--resume", is_flag=True, help="Complete an interrupted campaign in --out.")
+@click.option("--no-report", is_flag=True, help="Skip the figures and report.html.")
 def montecarlo(
-    samples: int,
-    controllers: str,
-    estimator: str,
-    seed: int,
-    chunk_size: int,
+    campaign_path: Path | None,
+    samples: int | None,
+    controllers: str | None,
+    estimator: str | None,
+    seed: int | None,
+    sea_state: int | None,
+    chunk_size: int | None,
     workers: int,
+    scheduler: str | None,
     uncertainty: dict[str, float],
     config_path: Path | None,
     out: Path,
     resume: bool,
+    no_report: bool,
 ) -> None:
     """Fly the mission over sampled conditions with several controllers (chapter 8).
 
     Every controller sees the same conditions. Writes chunks/ (one Parquet file per finished
     chunk), runs.parquet (one row per sample and controller: conditions, seed, outcome,
-    touchdown criteria, mode times), stats.json and stats.csv (mean and std of the criteria,
-    success rate with its interval, exceedance probabilities of the Section 8-6 limits).
+    touchdown criteria, mode times), stats.json and stats.csv (Tables 8-1..8-13: mean, std,
+    exceedance of the Section 8-6 limits, success rate with its interval, landing radius at
+    1e-6), figures/ and report.html.
     """
-    import csv
+    from .campaign import CampaignSpec, campaign_statistics, load_campaign, run_campaign
+    from .campaign.core import iter_table_rows
+    from .campaign.report import write_report, write_stats_csv
 
-    from .campaign import CampaignSpec, campaign_statistics, run_campaign
-    from .campaign.core import CRITERIA, iter_table_rows
-
-    names = [c.strip() for c in controllers.split(",") if c.strip()]
-    bad = [c for c in names if c not in CONTROLLER_NAMES]
-    if bad or not names:
-        _fail(
-            f"--controllers: unknown controller {bad[0] if bad else '(none)'}; "
-            f"known: {', '.join(CONTROLLER_NAMES)}"
-        )
     try:
+        base_spec = load_campaign(campaign_path) if campaign_path else CampaignSpec()
+        overrides = {
+            "samples": samples, "controllers": controllers, "estimator": estimator,
+            "seed": seed, "sea_state": sea_state, "chunk_size": chunk_size,
+        }  # fmt: skip
+        d = base_spec.as_dict()
+        d.update({k: v for k, v in overrides.items() if v is not None})
+        if uncertainty:
+            d["uncertainty"] = {**d["uncertainty"], **uncertainty}
+        spec = CampaignSpec.from_dict(d, "options" if campaign_path is None else str(campaign_path))
         cfg = load_config(config_path)
     except ConfigError as exc:
         _fail(str(exc))
-    spec = CampaignSpec(samples=samples, controllers=tuple(names), estimator=estimator, seed=seed,
-                        chunk_size=chunk_size, uncertainty=uncertainty)  # fmt: skip
     started = time.perf_counter()
     with click.progressbar(length=1, label="chunks", show_eta=True, show_pos=True) as bar:
         state = {"last": 0}
@@ -908,17 +921,14 @@ def montecarlo(
             state["last"] = done
 
         try:
-            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume, progress=progress)
-        except ValueError as exc:
+            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume, progress=progress,
+                                scheduler=scheduler)  # fmt: skip
+        except (ValueError, OSError) as exc:
             _fail(str(exc))
+    wall = time.perf_counter() - started
     stats = campaign_statistics(runs)
     (out / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
-    with (out / "stats.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["controller", "statistic", *CRITERIA])
-        for c, st in stats.items():
-            for label in ("mean", "std"):
-                w.writerow([c, label, *(st.get(k, {}).get(label, "") for k in CRITERIA)])
+    write_stats_csv(stats, out / "stats.csv")
     for line in iter_table_rows(stats):
         click.echo(line)
     for c, st in stats.items():
@@ -926,11 +936,18 @@ def montecarlo(
         click.echo(
             f"{c}: landed {st['success_rate'] * 100:.1f} % "
             f"(95 % interval {lo * 100:.1f}..{hi * 100:.1f} %), "
-            f"outcomes {st['outcomes']}"
+            f"outcomes {st['outcomes']}, radius at 1e-6 {st['radius_at_1e-6_m']:.3f} m"
         )
+    if not no_report:
+        meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
+                "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
+                spec.sea_state, "uncertainty": spec.uncertainty or "none",
+                "wall time (s)": f"{wall:.1f}"}  # fmt: skip
+        write_report(runs, stats, out, meta)
     click.echo(
-        f"{samples} samples x {len(names)} controllers in {time.perf_counter() - started:.1f} s; "
-        f"wrote runs.parquet, stats.json, stats.csv to {out}/"
+        f"{spec.samples} samples x {len(spec.controllers)} controllers in {wall:.1f} s; "
+        f"wrote runs.parquet, stats.json, stats.csv{'' if no_report else ', report.html'} "
+        f"to {out}/"
     )
 
 

@@ -19,81 +19,48 @@ storage that survives interruption, and statistics.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import os
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-from scipy.stats import norm
 
-from ..config import Config, Wave, from_dict, to_dict
+from ..config import Config, ConfigError, Wave, from_dict, to_dict
 from ..control.registry import make_allocation, make_controller
 from ..plant.dynamics import STATUS_NAMES
 from ..plant.layout import hover_state, pack_plant_params
+from .definition import CampaignSpec, Distribution, default_distributions
+from .risk import LIMITS, ONE_SIDED, exceedance, radius_at_risk
 
-__all__ = ["CampaignSpec", "sample_conditions", "run_campaign", "campaign_statistics", "CRITERIA"]
+__all__ = ["sample_conditions", "run_chunk", "run_campaign", "campaign_statistics", "CRITERIA"]
 
 CRITERIA = ("PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m", "ZDTD_mps")
-LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.52, "ZDTD_mps": 2.0}
 
 
-@dataclass(frozen=True)
-class CampaignSpec:
-    """A campaign: what to fly and how often.
-
-    Parameters
-    ----------
-    samples : int
-        Number of sampled conditions.
-    controllers : tuple of str
-        Controllers compared on the same conditions.
-    estimator : str
-        ``perfect`` or ``ekf``.
-    seed : int
-        Campaign seed.
-    chunk_size : int
-        Samples per chunk (one batch of the engine).
-    uncertainty : dict
-        Plant uncertainty multipliers.
-    """
-
-    samples: int = 200
-    controllers: tuple[str, ...] = ("bks", "ibks")
-    estimator: str = "perfect"
-    seed: int = 0
-    chunk_size: int = 25
-    uncertainty: dict[str, float] = field(default_factory=dict)
-
-    def as_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["controllers"] = list(self.controllers)
-        return d
-
-
-def sample_conditions(seed: int, index: int) -> dict[str, float]:
-    """The Section 8-1 conditions of sample ``index`` of a campaign with ``seed``."""
+def sample_conditions(
+    seed: int, index: int, distributions: dict[str, Distribution] | None = None
+) -> dict[str, float]:
+    """The conditions of sample ``index`` of a campaign with ``seed``: one uniform variate per
+    condition in a fixed order, through each condition's inverse CDF (Section 8-1 by default,
+    :mod:`.definition`)."""
+    d = distributions or default_distributions()
     rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
-    c: dict[str, float] = {
-        "x0_m": float(rng.uniform(-2.5, 2.5)),
-        "y0_m": float(rng.uniform(-2.5, 2.5)),
-        "h0_m": float(rng.uniform(30.0, 31.0)),
-        "wind_mps": float(rng.uniform(0, 8)),
-        "wind_dir_deg": float(rng.uniform(0, 360)),
-        "temperature_c": float(rng.uniform(0, 30)),
-    }
+    c: dict[str, float] = {}
+    for name in ("x0_m", "y0_m", "h0_m", "wind_mps", "wind_dir_deg", "temperature_c"):
+        c[name] = d[name].sample(float(rng.random()))
     for k in range(3):
-        c[f"wave{k}_amp_m"] = float(rng.uniform(0, 1))
-        c[f"wave{k}_period_s"] = float(rng.uniform(5, 15))
-        c[f"wave{k}_phase_deg"] = float(rng.uniform(0, 360))
+        for name, key in (("amp_m", "wave_amp_m"), ("period_s", "wave_period_s"),
+                          ("phase_deg", "wave_phase_deg")):  # fmt: skip
+            c[f"wave{k}_{name}"] = d[key].sample(float(rng.random()))
     return c
 
 
@@ -131,9 +98,10 @@ def run_chunk(
     from ..sim.engine import run_batch
     from ..sim.mission import MODES, Mission, MissionSettings, PerfectWithSensors
 
-    spec = CampaignSpec(**{**spec_dict, "controllers": tuple(spec_dict["controllers"])})
+    spec = CampaignSpec.from_dict(spec_dict)
     base = from_dict(Config, base_dict)
-    conds = [sample_conditions(spec.seed, i) for i in indices]
+    dists = spec.conditions()
+    conds = [sample_conditions(spec.seed, i, dists) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
     n = len(indices)
     mission = Mission(cfgs[0], MissionSettings(start=(0.0, 0.0, 30.0), anchors=((0.0, 0.0),)))
@@ -150,9 +118,9 @@ def run_chunk(
     if spec.estimator == "ekf":
         from ..estimation.navigation import Navigator
 
-        est: Any = Navigator(base, n, seeds, x0)
+        est: Any = Navigator(base, n, seeds, x0, ids=np.array(indices))
     else:
-        est = PerfectWithSensors(base, n, seeds)
+        est = PerfectWithSensors(base, n, seeds, ids=np.array(indices))
     mission.bind(est, n)
     ctrl = make_controller(controller, base, n)
     alloc = make_allocation(base, n, controller)
@@ -178,6 +146,7 @@ def run_chunk(
         status = int(log.status[k])
         row: dict[str, Any] = {"sample": i, "controller": controller, "seed": spec.seed, **conds[k]}
         row["status"] = STATUS_NAMES[status]
+        row["landing_forced"] = bool(mission.forced[k])
         row["outcome"] = mission_outcome(status, fig) if crit or status not in (1, 2) else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))
@@ -195,6 +164,38 @@ def _write_atomic(table: pa.Table, path: Path) -> None:
     os.replace(tmp, path)
 
 
+@contextlib.contextmanager
+def _single_threaded_blas() -> Iterator[None]:
+    """Worker processes inherit one BLAS thread each: BLAS threads that spin beside numba's
+    OpenMP threads slowed a chunk several-fold on two cores (measured, docs/results.md)."""
+    keys = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    old = {k: os.environ.get(k) for k in keys}
+    for k in keys:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _dask_client(scheduler: str, workers: int) -> tuple[Any, Any]:
+    """A Dask client for ``scheduler``: an address (``tcp://host:8786``) or ``local`` (a local
+    cluster of ``workers`` single-threaded processes, for testing)."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("--scheduler", "needs Dask: pip install 'buoyland[cluster]'") from None
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None)  # fmt: skip
+        return Client(cluster), cluster
+    return Client(scheduler), None
+
+
 def run_campaign(
     spec: CampaignSpec,
     out: str | Path,
@@ -202,6 +203,7 @@ def run_campaign(
     workers: int = 1,
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    scheduler: str | None = None,
 ) -> pa.Table:
     """Run (or resume) a campaign into ``out``; returns the runs table (one row per sample and
     controller, sorted). See the module docstring.
@@ -215,16 +217,19 @@ def run_campaign(
     base : Config, optional
         Base parameter set.
     workers : int
-        Local worker processes (1: in this process).
+        Local worker processes (1: in this process), or the workers of a local Dask cluster.
     resume : bool
         Keep the chunks already written (the spec must be the same).
     progress : callable, optional
         Called with (chunks done, chunks total).
+    scheduler : str, optional
+        A Dask scheduler address, or ``local`` for a local Dask cluster; the chunks run there
+        and are written here as they finish.
     """
+    spec.validate()
     base = base or Config()
     out = Path(out)
     chunks_dir = out / "chunks"
-    chunks_dir.mkdir(parents=True, exist_ok=True)
     spec_path = out / "campaign.json"
     spec_json = {"spec": spec.as_dict(), "config": to_dict(base)}
     if spec_path.exists() and resume:
@@ -232,10 +237,11 @@ def run_campaign(
             raise ValueError(
                 f"{spec_path}: the campaign there differs from this one; use another --out"
             )
-    elif spec_path.exists() and any(chunks_dir.iterdir()):
+    elif spec_path.exists() and chunks_dir.exists() and any(chunks_dir.iterdir()):
         raise ValueError(
             f"{out}: holds a campaign already; pass --resume to complete it or use another --out"
         )
+    chunks_dir.mkdir(parents=True, exist_ok=True)
     spec_path.write_text(json.dumps(spec_json, indent=2))
     jobs = []
     for controller in spec.controllers:
@@ -249,22 +255,41 @@ def run_campaign(
     if progress:
         progress(done, total)
     sd, bd = spec.as_dict(), to_dict(base)
-    if workers <= 1:
+
+    def finished(rows: list[dict[str, Any]], path: Path) -> None:
+        nonlocal done
+        _write_atomic(pa.Table.from_pylist(rows), path)
+        done += 1
+        if progress:
+            progress(done, total)
+
+    if scheduler:
+        with _single_threaded_blas():
+            client, cluster = _dask_client(scheduler, workers)
+        try:
+            from distributed import as_completed as dask_completed
+
+            futs = {client.submit(run_chunk, sd, bd, c, idx, 1, pure=False): path
+                    for c, idx, path in jobs}  # fmt: skip
+            for fut in dask_completed(list(futs)):
+                finished(fut.result(), futs[fut])
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    elif workers <= 1:
         for controller, idx, path in jobs:
-            _write_atomic(pa.Table.from_pylist(run_chunk(sd, bd, controller, idx)), path)
-            done += 1
-            if progress:
-                progress(done, total)
+            finished(run_chunk(sd, bd, controller, idx), path)
     else:
         import multiprocessing as mp
 
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        with (
+            _single_threaded_blas(),
+            ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool,
+        ):
             futs = {pool.submit(run_chunk, sd, bd, c, idx, 1): path for c, idx, path in jobs}
             for fut in as_completed(futs):
-                _write_atomic(pa.Table.from_pylist(fut.result()), futs[fut])
-                done += 1
-                if progress:
-                    progress(done, total)
+                finished(fut.result(), futs[fut])
     tables = [pq.read_table(p) for p in sorted(chunks_dir.glob("*.parquet"))]
     runs = pa.concat_tables(tables).sort_by([("controller", "ascending"), ("sample", "ascending")])
     _write_atomic(runs.drop_columns(["chunk_wall_s"]), out / "runs.parquet")
@@ -282,9 +307,10 @@ def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
-    """Per controller: mean and std of the touchdown criteria over the landed runs, the success
-    rate with its Wilson 95 % interval, and the probability of exceeding each Section 8-6 limit,
-    empirically and from the fitted normal (two-sided for the angles and positions)."""
+    """Per controller: mean and std of the touchdown criteria over the runs that touched down,
+    the success rate with its Wilson 95 % interval, the probability of exceeding each Section
+    8-6 limit, empirically and from the fitted normal (two-sided for the angles and positions,
+    :mod:`.risk`), and the landing-area radius at a risk of 1e-6 (Fig. 8-27)."""
     data = runs.to_pylist()
     out: dict[str, Any] = {}
     for controller in sorted({r["controller"] for r in data}):
@@ -304,13 +330,11 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
                 continue
             mu, sd = float(x.mean()), float(x.std(ddof=1))
             lim = LIMITS[key]
-            if key == "ZDTD_mps":
-                p_fit = float(norm.sf(lim, mu, sd))
-                p_emp = float(np.mean(x > lim))
-            else:
-                p_fit = float(norm.sf(lim, mu, sd) + norm.cdf(-lim, mu, sd))
-                p_emp = float(np.mean(np.abs(x) > lim))
-            stats[key] = {"mean": mu, "std": sd, "p_exceed_fit": p_fit, "p_exceed_empirical": p_emp}
+            p_emp = float(np.mean(x > lim) if key in ONE_SIDED else np.mean(np.abs(x) > lim))
+            stats[key] = {"mean": mu, "std": sd, "p_exceed_fit": exceedance(key, mu, sd),
+                          "p_exceed_empirical": p_emp}  # fmt: skip
+        fits = [(stats[k]["mean"], stats[k]["std"]) for k in ("XTD_m", "YTD_m") if k in stats]
+        stats["radius_at_1e-6_m"] = radius_at_risk(fits, 1e-6)
         out[controller] = stats
     return out
 

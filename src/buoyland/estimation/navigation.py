@@ -269,12 +269,21 @@ class Navigator:
     x0 : (N, NX) array
         Initial true states: the filters start at the truth plus nothing (position and
         velocity uncertain by their initial standard deviations).
+    ids : array of int, optional
+        Vehicle numbers of the sensor-noise key (:class:`~..sensors.models.SensorSuite`).
     """
 
-    def __init__(self, cfg: Config, n: int, seeds: np.ndarray, x0: np.ndarray) -> None:
+    def __init__(
+        self,
+        cfg: Config,
+        n: int,
+        seeds: np.ndarray,
+        x0: np.ndarray,
+        ids: np.ndarray | None = None,
+    ) -> None:
         e, s = cfg.estimation, cfg.sensors
         dt = 1.0 / cfg.simulation.control_rate_hz
-        self.sensors = SensorSuite(cfg, n, seeds)
+        self.sensors = SensorSuite(cfg, n, seeds, ids)
         row = np.zeros(NNP)
         row[N_TCF], row[N_TPSI] = e.cf_time_constant, e.yaw_time_constant
         g0 = cfg.environment.atmosphere.g0

@@ -96,6 +96,7 @@ def measure_batch(
     params: np.ndarray,
     sp: np.ndarray,
     seeds: np.ndarray,
+    ids: np.ndarray,
     t: float,
     step: int,
     camera_sample: bool,
@@ -117,6 +118,7 @@ def measure_batch(
         s = x[n]
         c = sp[n]
         seed = seeds[n]
+        vid = ids[n]
         base = step * 16
         xd = work[n, 0]
         specific_force_into(s, u_m[n], params[n], t, xd, imu[n, :3])
@@ -129,15 +131,15 @@ def measure_batch(
             imu[n, 1] += r * (q * dz - r * dy) - p * (p * dy - q * dx) + rd * dx - pd * dz
             imu[n, 2] += p * (r * dx - p * dz) - q * (q * dz - r * dy) + pd * dy - qd * dx
         for i in range(3):  # Eq. 3-44, 3-46
-            imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal(seed, n, 0 + i, base + i)
+            imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal(seed, vid, 0 + i, base + i)
             imu[n, 3 + i] = (
-                s[9 + i] + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, n, 3 + i, base + i)
+                s[9 + i] + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, vid, 3 + i, base + i)
             )
-        mag[n] = s[8] + c[SP_MAG_S] * normal(seed, n, 6, base)  # Eq. 3-48
-        baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, n, 7, base)  # Eq. 3-49
+        mag[n] = s[8] + c[SP_MAG_S] * normal(seed, vid, 6, base)  # Eq. 3-48
+        baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, vid, 7, base)  # Eq. 3-49
         for i in range(3):
             bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
-            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, n, 11 + i, base)
+            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, vid, 11 + i, base)
         if camera_sample:
             # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
             pr = params[n]
@@ -156,9 +158,9 @@ def measure_batch(
                 and abs(math.atan2(by, bz)) <= c[SP_FOVY]
             )
             if visible:
-                cam[n, 0] = bx + c[SP_CAM_B] + c[SP_CAM_S] * normal(seed, n, 8, base)
-                cam[n, 1] = by + c[SP_CAM_B + 1] + c[SP_CAM_S] * normal(seed, n, 9, base)
-                cam[n, 2] = bz + c[SP_CAM_B + 2] + c[SP_CAM_S] * normal(seed, n, 10, base)
+                cam[n, 0] = bx + c[SP_CAM_B] + c[SP_CAM_S] * normal(seed, vid, 8, base)
+                cam[n, 1] = by + c[SP_CAM_B + 1] + c[SP_CAM_S] * normal(seed, vid, 9, base)
+                cam[n, 2] = bz + c[SP_CAM_B + 2] + c[SP_CAM_S] * normal(seed, vid, 10, base)
                 cam[n, CAM_VALID] = 1.0
             else:
                 cam[n, CAM_VALID] = 0.0
@@ -179,17 +181,23 @@ class SensorSuite:
         Batch size.
     seeds : array of int
         One seed per vehicle (usually the campaign seed combined with the sample index).
+    ids : array of int, optional
+        The vehicle's number in the noise key (default: its batch position). A campaign passes
+        the sample index, so a sample's noise does not depend on the chunk it runs in.
     """
 
-    def __init__(self, cfg: Config, n: int, seeds: np.ndarray) -> None:
+    def __init__(
+        self, cfg: Config, n: int, seeds: np.ndarray, ids: np.ndarray | None = None
+    ) -> None:
         dt = 1.0 / cfg.simulation.control_rate_hz
         self.params = np.tile(sensor_row(cfg), (n, 1))
         self.seeds = np.asarray(seeds, dtype=np.int64)
+        self.ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
         # a constant GPS error per vehicle (metre level), from its own stream
         for k in range(n):
             for i in range(3):
                 self.params[k, SP_GPS_B + i] = cfg.sensors.gps_bias_std * normal(
-                    int(self.seeds[k]), k, 14 + i, 0
+                    int(self.seeds[k]), int(self.ids[k]), 14 + i, 0
                 )
         self.camera_every = max(1, int(round(1.0 / (cfg.sensors.camera.rate_hz * dt))))
         self.camera_delay = int(round(cfg.sensors.camera_delay / dt))
@@ -224,8 +232,8 @@ class SensorSuite:
         """Sample every sensor at ``step``; the camera output is the one due now (delayed)."""
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
-        measure_batch(x, u_m, params, self.params, self.seeds, t, step, sample, self.imu, self.mag,
-                      self.baro, self.gps, self._cam_now, work)  # fmt: skip
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
+                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
         if self.camera_delay == 0:

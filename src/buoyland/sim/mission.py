@@ -107,6 +107,10 @@ class MissionSettings:
         Horizontal standard deviation of the vision filter that counts as converged (m).
     align_tolerance : float
         Horizontal and vertical alignment for the observation to start (m).
+    max_observation : float
+        Longest observation (s): after it the vehicle lands on the running heave estimate even
+        without the convergence indicator (a sea with no dominant component, which a single
+        oscillator cannot fit, never gives it), and the run records the landing as forced.
     timeout : float
         End of the run (s).
     """
@@ -123,6 +127,7 @@ class MissionSettings:
     lost_frames: int = 10
     converged_std: float = 0.3
     align_tolerance: float = 0.3
+    max_observation: float = 120.0
     timeout: float = 300.0
 
 
@@ -138,10 +143,14 @@ class PerfectWithSensors:
         Batch size.
     seeds : array of int
         Seeds per vehicle.
+    ids : array of int, optional
+        Vehicle numbers of the sensor-noise key (:class:`~..sensors.models.SensorSuite`).
     """
 
-    def __init__(self, cfg: Config, n: int, seeds: np.ndarray) -> None:
-        self.sensors = SensorSuite(cfg, n, seeds)
+    def __init__(
+        self, cfg: Config, n: int, seeds: np.ndarray, ids: np.ndarray | None = None
+    ) -> None:
+        self.sensors = SensorSuite(cfg, n, seeds, ids)
         self._imu = np.zeros((n, 6))
         self.step_index = 0
 
@@ -253,6 +262,8 @@ class Mission:
         self.missing = np.zeros(n, dtype=np.int64)
         self.waypoint = np.zeros(n, dtype=np.int64)
         self.ever_seen = np.zeros(n, dtype=bool)
+        self.forced = np.zeros(n, dtype=bool)  # landed after max_observation, unconverged
+        self.t_observe = np.zeros(n)
         self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
         self.deck_buf = np.zeros((n, self.deck_window))
         self.deck_n = np.zeros(n, dtype=np.int64)
@@ -360,8 +371,14 @@ class Mission:
             if aligned.any():
                 self.heave.reset(aligned)
                 self.heave_valid[aligned] = False
+                self.t_observe[aligned] = t
                 self._switch(aligned, OBSERVATION, t)
-            self._switch((mode == OBSERVATION) & ~lost & self.heave.converged, LAND_INERTIAL, t)
+            observing = (mode == OBSERVATION) & ~lost
+            converged = self.heave.converged
+            late = observing & ~converged & self.heave.started
+            late &= t - self.t_observe >= s.max_observation
+            self.forced |= late
+            self._switch(observing & (converged | late), LAND_INERTIAL, t)
         if land.any():
             height = -xh[:, 2] - deck_now
             self._switch((mode == LAND_INERTIAL) & (height < s.relative_height), LAND_RELATIVE, t)
@@ -374,4 +391,5 @@ class Mission:
         out["mode_switches"] = [{"t_s": t, "mode": m} for t, m in self.switches[0]]
         out["final_mode"] = MODES[int(self.mode[0])]
         out["target_seen"] = bool(self.ever_seen[0])
+        out["landing_forced"] = bool(self.forced[0])
         return out
