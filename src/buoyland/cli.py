@@ -6,6 +6,7 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 
 from __future__ import annotations
 
+import math
 import json
 import sys
 import time
@@ -891,7 +892,9 @@ def montecarlo(
     chunk), runs.parquet (one row per sample and controller: conditions, seed, outcome,
     touchdown criteria, mode times), stats.json and stats.csv (Tables 8-1..8-13: mean, std,
     exceedance of the Section 8-6 limits, success rate with its interval, landing radius at
-    1e-6), figures/ and report.html.
+    1e-6, vehicles lost and the combined risk), summary.json (per controller: success, losses
+    by kind with their 95 % interval, the combined probability of no safe landing, peak tilt),
+    figures/ and report.html.
     """
     from .campaign import CampaignSpec, campaign_statistics, load_campaign, run_campaign
     from .campaign.core import iter_table_rows
@@ -931,6 +934,7 @@ def montecarlo(
     write_stats_csv(stats, out / "stats.csv")
     for line in iter_table_rows(stats):
         click.echo(line)
+    summary = {}
     for c, st in stats.items():
         lo, hi = st["success_ci95"]
         click.echo(
@@ -938,6 +942,17 @@ def montecarlo(
             f"(95 % interval {lo * 100:.1f}..{hi * 100:.1f} %), "
             f"outcomes {st['outcomes']}, radius at 1e-6 {st['radius_at_1e-6_m']:.3f} m"
         )
+        ls, us = st["loss"], st["unsafe"]
+        click.echo(
+            f"{c}: lost {ls['count']} of {st['samples']} ({ls['rate']:.2e}, 95 % interval "
+            f"{ls['ci95'][0]:.1e}..{ls['ci95'][1]:.1e}); not a safe landing: combined "
+            f"{us['combined']:.2e}, upper 95 % {us['combined_upper95']:.2e}; peak tilt "
+            f"{st.get('peak_tilt_deg', {}).get('max', math.nan):.1f} deg"
+        )
+        summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
+                                         "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
+        summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not no_report:
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":

@@ -41,7 +41,7 @@ from ..plant.layout import hover_state, pack_plant_params
 from .definition import CampaignSpec, Distribution, default_distributions
 from .risk import LIMITS, ONE_SIDED, exceedance, radius_at_risk
 
-__all__ = ["sample_conditions", "run_chunk", "run_campaign", "campaign_statistics", "CRITERIA"]
+__all__ = ["sample_conditions", "build_chunk", "run_chunk", "loss_statistics", "run_campaign", "campaign_statistics", "CRITERIA"]
 
 CRITERIA = ("PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m", "ZDTD_mps")
 
@@ -61,6 +61,8 @@ def sample_conditions(
         for name, key in (("amp_m", "wave_amp_m"), ("period_s", "wave_period_s"),
                           ("phase_deg", "wave_phase_deg")):  # fmt: skip
             c[f"wave{k}_{name}"] = d[key].sample(float(rng.random()))
+    # drawn last, so that the Section 8-1 draws above are those of earlier campaigns
+    c["yaw0_deg"] = d["yaw0_deg"].sample(float(rng.random()))
     return c
 
 
@@ -82,6 +84,62 @@ def _sample_config(base: Config, c: dict[str, float], uncertainty: dict[str, flo
     return dataclasses.replace(base, environment=new_env, uncertainty=unc)
 
 
+def build_chunk(
+    spec: CampaignSpec, base: Config, controller: str, indices: list[int]
+) -> dict[str, Any]:
+    """The stages of one chunk, ready for :func:`~..sim.engine.run_batch`: a dict with the
+    sampled ``conditions``, plant ``params``, initial states ``x0``, ``controller``,
+    ``allocation``, ``mission`` (the scenario), ``estimator``, ``dt`` and ``nsub``.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    base : Config
+        Base parameter set.
+    controller : str
+        Controller name.
+    indices : list of int
+        Sample indices of the chunk.
+    """
+    from ..sim.mission import Mission, MissionSettings, PerfectWithSensors
+
+    dists = spec.conditions()
+    conds = [sample_conditions(spec.seed, i, dists) for i in indices]
+    cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
+    n = len(indices)
+    mission = Mission(cfgs[0], MissionSettings(start=(0.0, 0.0, 30.0), anchors=((0.0, 0.0),)))
+    params = np.vstack([pack_plant_params(c) for c in cfgs])
+    x0 = np.vstack(
+        [
+            hover_state(c, cd["x0_m"], cd["y0_m"], cd["h0_m"])
+            for c, cd in zip(cfgs, conds, strict=True)
+        ]
+    )
+    x0[:, 8] = np.radians([cd["yaw0_deg"] for cd in conds])
+    seeds = np.array(
+        [int(np.random.SeedSequence([spec.seed, i, 7]).generate_state(1)[0]) for i in indices]
+    )
+    if spec.estimator == "ekf":
+        from ..estimation.navigation import Navigator
+
+        est: Any = Navigator(base, n, seeds, x0, ids=np.array(indices))
+    else:
+        est = PerfectWithSensors(base, n, seeds, ids=np.array(indices))
+    mission.bind(est, n)
+    return {
+        "conditions": conds,
+        "params": params,
+        "x0": x0,
+        "controller": make_controller(controller, base, n),
+        "allocation": make_allocation(base, n, controller),
+        "mission": mission,
+        "estimator": est,
+        "dt": 1.0 / base.simulation.control_rate_hz,
+        "nsub": base.simulation.plant_substeps,
+    }
+
+
 def run_chunk(
     spec_dict: dict[str, Any],
     base_dict: dict[str, Any],
@@ -96,45 +154,22 @@ def run_chunk(
         numba.set_num_threads(threads)
     from ..sim.api import mission_outcome, touchdown_criteria
     from ..sim.engine import run_batch
-    from ..sim.mission import MODES, Mission, MissionSettings, PerfectWithSensors
+    from ..sim.mission import MODES
 
     spec = CampaignSpec.from_dict(spec_dict)
     base = from_dict(Config, base_dict)
-    dists = spec.conditions()
-    conds = [sample_conditions(spec.seed, i, dists) for i in indices]
-    cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
-    n = len(indices)
-    mission = Mission(cfgs[0], MissionSettings(start=(0.0, 0.0, 30.0), anchors=((0.0, 0.0),)))
-    params = np.vstack([pack_plant_params(c) for c in cfgs])
-    x0 = np.vstack(
-        [
-            hover_state(c, cd["x0_m"], cd["y0_m"], cd["h0_m"])
-            for c, cd in zip(cfgs, conds, strict=True)
-        ]
-    )
-    seeds = np.array(
-        [int(np.random.SeedSequence([spec.seed, i, 7]).generate_state(1)[0]) for i in indices]
-    )
-    if spec.estimator == "ekf":
-        from ..estimation.navigation import Navigator
-
-        est: Any = Navigator(base, n, seeds, x0, ids=np.array(indices))
-    else:
-        est = PerfectWithSensors(base, n, seeds, ids=np.array(indices))
-    mission.bind(est, n)
-    ctrl = make_controller(controller, base, n)
-    alloc = make_allocation(base, n, controller)
-    dt = 1.0 / base.simulation.control_rate_hz
+    b = build_chunk(spec, base, controller, indices)
+    conds, mission = b["conditions"], b["mission"]
     t0 = time.perf_counter()
     log = run_batch(
-        params,
-        x0,
-        ctrl,
-        alloc,
+        b["params"],
+        b["x0"],
+        b["controller"],
+        b["allocation"],
         mission,
-        dt,
-        base.simulation.plant_substeps,
-        estimator=est,
+        b["dt"],
+        b["nsub"],
+        estimator=b["estimator"],
         log_every=0,
     )
     wall = time.perf_counter() - t0
@@ -153,6 +188,8 @@ def run_chunk(
         times = {m: t for t, m in mission.switches[k]}
         for m in MODES:
             row[f"t_{m}_s"] = float(times.get(m, math.nan))
+        row["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[k]))  # type: ignore[index]
+        row["peak_tilt_time_s"] = float(log.peak_tilt_time[k])  # type: ignore[index]
         row["chunk_wall_s"] = wall
         rows.append(row)
     return rows
@@ -310,7 +347,9 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
     """Per controller: mean and std of the touchdown criteria over the runs that touched down,
     the success rate with its Wilson 95 % interval, the probability of exceeding each Section
     8-6 limit, empirically and from the fitted normal (two-sided for the angles and positions,
-    :mod:`.risk`), and the landing-area radius at a risk of 1e-6 (Fig. 8-27)."""
+    :mod:`.risk`), the landing-area radius at a risk of 1e-6 (Fig. 8-27), and what the fitted
+    normals cannot see: the vehicles lost (:func:`loss_statistics`) and the combined
+    probability that a mission does not end in a safe landing."""
     data = runs.to_pylist()
     out: dict[str, Any] = {}
     for controller in sorted({r["controller"] for r in data}):
@@ -335,7 +374,65 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
                           "p_exceed_empirical": p_emp}  # fmt: skip
         fits = [(stats[k]["mean"], stats[k]["std"]) for k in ("XTD_m", "YTD_m") if k in stats]
         stats["radius_at_1e-6_m"] = radius_at_risk(fits, 1e-6)
+        stats.update(loss_statistics(rows, stats))
         out[controller] = stats
+    return out
+
+
+#: how a run that did not touch down on the deck lost the vehicle, by its plant status
+LOSS_KINDS = {"flipped": "flip", "diverged": "divergence", "sea": "sea", "flying": "time-out"}
+
+
+def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[str, Any]:
+    """The losses of one controller's runs and the combined risk (issue 12).
+
+    * ``loss``: the runs that never touched down on the deck, by kind (flip, divergence, sea,
+      time-out: still flying at the end), with the observed rate and its Wilson 95 % interval
+      (0 of 2000 still leaves 1.9e-3 as the upper bound: the campaign size is the limit).
+    * ``unsafe``: the probability that a mission does not end in a safe landing (inside the
+      landing area, under the angle and sink-rate limits, not lost): ``observed`` counts every
+      run whose outcome is not ``landed``; ``combined`` is ``P_loss + (1 - P_loss) P_any``
+      with ``P_any = 1 - prod(1 - P_fit)`` over the Table 8-13 fitted-normal exceedances
+      (treated as independent), once with the observed loss rate and once with its upper
+      95 % bound (``combined_upper95``, the figure to quote).
+    * ``peak_tilt_deg``: the largest tilt of any run, its 99th percentile and median.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The runs of one controller (rows of the runs table).
+    stats : dict
+        That controller's statistics so far (the ``p_exceed_fit`` of each criterion).
+    """
+    n = len(rows)
+    by_kind = {kind: 0 for kind in LOSS_KINDS.values()}
+    for r in rows:
+        if r["status"] in LOSS_KINDS:
+            by_kind[LOSS_KINDS[r["status"]]] += 1
+    lost = sum(by_kind.values())
+    p_loss = lost / n if n else math.nan
+    lo, hi = _wilson(lost, n)
+    p_fit = [stats[k]["p_exceed_fit"] for k in CRITERIA if k in stats]
+    p_any = 1.0 - float(np.prod([1.0 - p for p in p_fit])) if p_fit else math.nan
+    unsafe_obs = sum(r["outcome"] != "landed" for r in rows)
+    out: dict[str, Any] = {
+        "loss": {"count": lost, "rate": p_loss, "ci95": (lo, hi), "by_kind": by_kind},
+        "unsafe": {
+            "observed": unsafe_obs / n if n else math.nan,
+            "observed_ci95": _wilson(unsafe_obs, n),
+            "fitted_exceedance_any": p_any,
+            "combined": p_loss + (1.0 - p_loss) * p_any,
+            "combined_upper95": hi + (1.0 - hi) * p_any,
+        },
+    }
+    tilt = np.array([r.get("peak_tilt_deg", math.nan) for r in rows], dtype=float)
+    tilt = tilt[np.isfinite(tilt)]
+    if tilt.size:
+        out["peak_tilt_deg"] = {
+            "max": float(tilt.max()),
+            "p99": float(np.percentile(tilt, 99)),
+            "median": float(np.median(tilt)),
+        }
     return out
 
 

@@ -84,6 +84,8 @@ CONDITIONS: dict[str, tuple[str, Distribution]] = {
     "wind_mps": ("wind speed at the reference altitude (m/s)", Distribution("uniform", 0.0, 8.0)),
     "wind_dir_deg": ("wind direction (deg)", Distribution("uniform", 0.0, 360.0)),
     "temperature_c": ("MSL temperature (C)", Distribution("uniform", 0.0, 30.0)),
+    "yaw0_deg": ("initial yaw (deg; not in Section 8-1, which starts at 0)",
+                 Distribution("fixed", 0.0)),
 }  # fmt: skip
 
 #: Beaufort level: (upper wind speed m/s, upper heave amplitude per component m)

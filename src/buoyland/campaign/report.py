@@ -179,6 +179,20 @@ def write_report(
             f"<td>{st['success_rate'] * 100:.1f} % ({lo * 100:.1f}..{hi * 100:.1f} %)</td>"
             f"<td>{html.escape(outs)}</td><td>{_fmt(st.get('radius_at_1e-6_m'))}</td></tr>"
         )
+    loss_rows = []
+    for c, st in stats.items():
+        if "loss" not in st:
+            continue
+        ls, us = st["loss"], st["unsafe"]
+        kinds = ", ".join(f"{k}: {v}" for k, v in ls["by_kind"].items() if v) or "none"
+        llo, lhi = ls["ci95"]
+        loss_rows.append(
+            f"<tr><th>{c.upper()}</th><td>{ls['count']} of {st['samples']} ({html.escape(kinds)})"
+            f"</td><td>{ls['rate']:.2e} ({llo:.1e}..{lhi:.1e})</td>"
+            f"<td>{_fmt(us['fitted_exceedance_any'], True)}</td><td>{us['observed']:.2e}</td>"
+            f"<td>{_fmt(us['combined'], True)}</td><td>{_fmt(us['combined_upper95'], True)}</td>"
+            f"<td>{_fmt(st.get('peak_tilt_deg', {}).get('max'))}</td></tr>"
+        )
     limits = ", ".join(
         f"{'|' if k != 'ZDTD_mps' else ''}{LABELS[k]}{'|' if k != 'ZDTD_mps' else ''} > {v:g}"
         for k, v in LIMITS.items()
@@ -208,6 +222,15 @@ img {{ max-width: 100%; }} figure {{ margin: 1.5em 0; }}
 <h2>Outcomes</h2>
 <table><tr><th></th><th>samples</th><th>landed (95 % interval)</th><th>outcomes</th>
 <th>radius at 1e-6 (m)</th></tr>{"".join(outcome_rows)}</table>
+<h2>Vehicles lost and the combined risk</h2>
+<p>The fitted normals of Table 8-13 describe the runs that touched down; a vehicle lost
+(flip, divergence, sea, still flying at the end) is counted here. Combined: the probability
+that a mission does not end in a safe landing, P_loss + (1 - P_loss) P_any, with P_any the
+probability that any fitted criterion exceeds its limit; "upper 95 %" uses the upper bound of
+the loss rate, the figure a safety case can quote.</p>
+<table><tr><th></th><th>lost</th><th>loss rate (95 % interval)</th>
+<th>P_any (fitted)</th><th>not landed safely (observed)</th><th>combined</th>
+<th>combined, upper 95 %</th><th>peak tilt (deg)</th></tr>{"".join(loss_rows)}</table>
 <h2>Touchdown criteria (Tables 8-1..8-12)</h2>
 <p>Mean and standard deviation over the runs that touched down.</p>
 {_table(stats, ("mean", "std"))}

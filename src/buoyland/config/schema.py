@@ -296,21 +296,29 @@ class CommandFilters(_Checked):
     """Command filters of the backstepping controllers (Appendix D; not given in the reference).
 
     Each desired signal passes through a filter that supplies it and its derivative to the next
-    loop (command-filtered backstepping). The filters are several times faster than the loop
-    they feed, so that they add little lag.
+    loop (command-filtered backstepping). The values follow from the plant (docs/design.md,
+    "Command filters from the plant"): at hover each rotor has 50 % speed headroom, which gives
+    about 46 rad/s^2 of roll or pitch acceleration; the attitude filter may ask for half of it
+    (``2 zeta wn R <= 23 rad/s^2``) and stays below the rate loop's 15 rad/s crossover with the
+    motor lag; the rate filter is as slow as the linearised motors (Eq. 7-123, 0.058 s), so the
+    rate loop is never asked to be faster than they are; the velocity filter's jerk ``2 zeta wn
+    A`` stays near ``g R``, so its feed-forward never commands tilt faster than the attitude
+    filter passes.
     """
 
-    velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter")
+    velocity_wn: float = num(5.0, "rad/s", "natural frequency of the velocity command filter")
     velocity_zeta: float = num(1.0, "-", "damping of the velocity command filter")
     max_acceleration: float = num(
-        3.0,
+        2.0,
         "m/s^2",
-        "rate limit of the velocity command filter (g tan 17 deg, inside the tilt limit)",
+        "rate limit of the velocity command filter (g tan 11.5 deg: half the tilt limit)",
     )
-    attitude_wn: float = num(40.0, "rad/s", "natural frequency of the attitude command filter")
+    attitude_wn: float = num(8.0, "rad/s", "natural frequency of the attitude command filter")
     attitude_zeta: float = num(1.0, "-", "damping of the attitude command filter")
-    max_attitude_rate_deg: float = num(200.0, "deg/s", "rate limit of the attitude command filter")
-    rate_tau: float = num(0.01, "s", "time constant of the body-rate command filter")
+    max_attitude_rate_deg: float = num(80.0, "deg/s", "rate limit of the attitude command filter")
+    rate_tau: float = num(
+        0.06, "s", "time constant of the body-rate command filter (the motors', Eq. 7-123)"
+    )
 
 
 @dataclass(frozen=True)
@@ -326,6 +334,15 @@ class Incremental(_Checked):
     synchronize: bool = True
     actuator_substeps: int = num(
         2, "-", "RK4 steps of the nominal actuator model per control step", Rule(ge=1, le=100)
+    )
+    vertical_law: str = field(
+        default="inertial",
+        metadata={
+            "choices": ("inertial", "as_printed"),
+            "doc": "incremental thrust law: 'inertial' compares body-z components of the "
+            "inertial accelerations, without the p z_v - q z_u rate-velocity products of the "
+            "body-axis form (not in the reference); 'as_printed' is Eq. 7-87/7-89",
+        },
     )
 
 
@@ -358,6 +375,15 @@ class Controller(_Checked):
     incremental: Incremental = field(default_factory=Incremental)
     hover: HoverLoop = field(default_factory=HoverLoop)
     tilt_compensation: bool = True
+    saturation: str = field(
+        default="priority",
+        metadata={
+            "choices": ("priority", "clip"),
+            "doc": "what the allocation gives up when the rotors cannot deliver the command: "
+            "'priority' keeps roll and pitch, then yaw, then thrust (not in the reference); "
+            "'clip' saturates each rotor on its own (the reference)",
+        },
+    )
     allocation: str = field(
         default="auto",
         metadata={
@@ -416,7 +442,9 @@ class Sensors(_Checked):
 class Estimation(_Checked):
     """Tuning of the in-loop estimators (Appendix C, Section 6-3; not given in the reference)."""
 
-    cf_time_constant: float = num(10.0, "s", "complementary-filter time constant tau_cf (Eq. C-1)")
+    cf_time_constant: float = num(
+        30.0, "s", "complementary-filter time constant tau_cf (Eq. C-1; docs/design.md)"
+    )
     yaw_time_constant: float = num(2.0, "s", "complementary-filter time constant for yaw")
     attitude_error_deg: float = num(
         0.5, "deg", "attitude-estimate error the EKF allows for in the accelerations", NONNEG
@@ -429,6 +457,18 @@ class Estimation(_Checked):
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")
     initial_velocity_std: float = num(0.5, "m/s", "initial velocity standard deviation")
     initial_bias_std: float = num(0.05, "m/s^2", "initial accelerometer-bias standard deviation")
+    gate_probability: float = num(
+        0.9999,
+        "-",
+        "innovation gate: measurements beyond this chi-square quantile are rejected",
+        Rule(gt=0.5, lt=1.0),
+    )
+    max_rejections: int = num(
+        20,
+        "-",
+        "consecutive rejections of one sensor after which the filter takes it, widened",
+        Rule(ge=1, le=100000),
+    )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,17 @@ q, ``w_dot = A_z + g cos(theta) cos(phi) + q u - p v``; M_0 and F_z0 come from t
 motor inputs through the nominal actuator model (Eq. 3-39, nominal parameters) and Eq. 7-109.
 With ``synchronize`` (on by default, an addition to the reference) M_0 passes through the
 same low-pass as the gyro, so that M_0 and omega_dot_0 describe the same instant.
+
+The incremental vertical law departs from Eq. 7-87/7-89 by default
+(``controller.incremental.vertical_law = "inertial"``). Written in the rotating body axes, the
+measured ``w_dot_0`` carries ``q u - p v`` and the filtered ``w_dot_des`` carries
+``-(p v_c - q u_c)``; their difference leaves ``p z_v - q z_u`` in ``F_z``: body rates times
+velocity errors, a transport term of the rotating frame and no acceleration the thrust has to
+make. At 7-10 rad/s and 1-3 m/s errors it swung ``F_z`` from -7 to +37 N (hover 4.9 N) and
+stopped every rotor. The inertial form uses the body-z components of the inertial
+accelerations instead, ``w_dot_0 = A_z + g cos(theta) cos(phi)`` and ``w_dot_des = e_z^B .
+v_c_dot`` (NED), so ``F_z`` stays bounded by the acceleration command. Near hover (small rates)
+the two laws agree; ``"as_printed"`` keeps Eq. 7-87/7-89.
 """
 
 from __future__ import annotations
@@ -62,7 +73,8 @@ B_MASS, B_IXX, B_IYY, B_IZZ, B_G = 12, 13, 14, 15, 16
 B_VH, B_VV, B_TILT = 17, 18, 19
 B_VWN, B_VZ, B_VACC, B_AWN, B_AZ, B_ARATE, B_RTAU = 20, 21, 22, 23, 24, 25, 26
 B_INCR, B_ATAU, B_SYNC, B_KM, B_TAU, B_D, B_ETA, B_B, B_ARM, B_UMAX, B_SUB = range(27, 38)
-NB = 38
+B_VINERT = 38
+NB = 39
 # state row
 S_VC, S_VCD, S_AC, S_ACD, S_RC = (
     0,
@@ -260,9 +272,16 @@ def backstepping_batch(
             out[n, 0] = st_[S_M0] + ixx * (nu0 - st_[S_WD0])
             out[n, 1] = st_[S_M0 + 1] + iyy * (nu1 - st_[S_WD0 + 1])
             out[n, 2] = st_[S_M0 + 2] + izz * (nu2 - st_[S_WD0 + 2])
-            # Eq. 7-89 (g for the misprinted q) and Eq. 7-87/7-88
-            wdot0 = imu[n, 2] + g * ct * cf + q * u - p * v
-            out[n, 3] = fz0 - m * (-wdot0 - c[B_KV + 2] * zw + wcd)
+            if c[B_VINERT] > 0.5:
+                # inertial form: the body-z components of the desired and the measured
+                # inertial accelerations; Eq. 7-87/7-89 less p z_v - q z_u (module docstring)
+                wdot0 = imu[n, 2] + g * ct * cf
+                wcd_i = a31 * vd0 + a32 * vd1 + a33 * vd2
+                out[n, 3] = fz0 - m * (-wdot0 - c[B_KV + 2] * zw + wcd_i)
+            else:
+                # Eq. 7-89 (g for the misprinted q) and Eq. 7-87/7-88
+                wdot0 = imu[n, 2] + g * ct * cf + q * u - p * v
+                out[n, 3] = fz0 - m * (-wdot0 - c[B_KV + 2] * zw + wcd)
         st_[S_INIT] = 1.0
         errs = (zx, zy, zz if r[R_ZMODE] > 0.5 else 0.0, zu, zv, zw, zph, zth, zps, zp, zq, zr)
         for i in range(12):
@@ -317,6 +336,7 @@ class BacksteppingController(BatchController):
         d_nom = nom.d
         row[B_UMAX] = nom.km * (nom.omega_max + d_nom * nom.tau / nom.eta_r3_jt * nom.omega_max**2)
         row[B_SUB] = inc.actuator_substeps
+        row[B_VINERT] = 1.0 if inc.vertical_law == "inertial" else 0.0
         self.params = np.tile(row, (n, 1))
         self.state = np.zeros((n, NBS))
         # the actuator model starts in trim (the rotor speeds are not measured)

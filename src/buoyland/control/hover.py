@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from .allocation import NominalActuator
+from .allocation import NominalActuator, prioritized_mix
 from .base import BatchController
 from .filters import second_order_step
 from .linear import R_PSI, R_ZMODE
@@ -113,14 +113,13 @@ def hover_loop_batch(
             )
             st[HS_REF + 2 * i], st[HS_REF + 2 * i + 1] = a, b
             xc[i], xcd[i], xcdd[i] = a, b, d2
-        # feed-forward velocity (Eq. 7-105/7-107): added to the reference rates
-        xcd[0] += r[3]
-        xcd[1] += r[4]
+        # feed-forward velocity (Eq. 7-105/7-107) in velocity mode; in position mode the
+        # reference filters already differentiate a moving position reference (the mission's
+        # rate-limited references carry their velocity in r[3:6] too: adding it would count
+        # it twice)
         if not zmode:
             st[HS_REF + 4] = s[2]
             xc[2], xcd[2], xcdd[2] = s[2], r[5], 0.0
-        else:
-            xcd[2] += r[5]
 
         imax = c[H_IMAX]
         ep = c[H_EPOS]
@@ -246,7 +245,9 @@ class SupervisionAllocation:
     The physical commands are scaled into motor-input units with the linearised actuator about
     hover (Eq. 7-113, 7-116, 7-124): ``cmd_roll = k M_x / (2 b l 2 Omega_0)``, likewise for
     pitch, ``cmd_yaw = k M_z / (4 d 2 Omega_0)``, ``cmd_thrust = k (F_z - W) / (4 b 2 Omega_0)``
-    with ``k = k_m (1 + 2 Omega_0 d tau / (eta r^3 J_t))``; inputs are then saturated.
+    with ``k = k_m (1 + 2 Omega_0 d tau / (eta r^3 J_t))``; inputs are then saturated, with
+    roll and pitch kept first (``saturation = "priority"``,
+    :func:`~.allocation.prioritized_mix`) or each input clipped on its own (``"clip"``).
 
     Parameters
     ----------
@@ -256,9 +257,16 @@ class SupervisionAllocation:
         Nominal weight (N).
     n : int
         Batch size.
+    saturation : str
+        ``priority`` or ``clip``.
     """
 
-    def __init__(self, nominal: NominalActuator, weight: float, n: int = 1) -> None:
+    def __init__(
+        self, nominal: NominalActuator, weight: float, n: int = 1, saturation: str = "priority"
+    ) -> None:
+        if saturation not in ("priority", "clip"):
+            raise ValueError(f"saturation must be priority or clip, not {saturation!r}")
+        self.priority = saturation == "priority"
         om0 = nominal.hover_speed(weight)
         k = nominal.km * (1.0 + 2.0 * om0 * nominal.d * nominal.tau / nominal.eta_r3_jt)
         two_om0 = 2.0 * om0
@@ -279,7 +287,10 @@ class SupervisionAllocation:
     def from_config(cls, cfg: Config, n: int = 1) -> SupervisionAllocation:
         """The supervision of the nominal vehicle of ``cfg``."""
         return cls(
-            NominalActuator.from_config(cfg), cfg.vehicle.mass * cfg.environment.atmosphere.g0, n
+            NominalActuator.from_config(cfg),
+            cfg.vehicle.mass * cfg.environment.atmosphere.g0,
+            n,
+            cfg.controller.saturation,
         )
 
     def motor_inputs(self, fm: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -288,5 +299,21 @@ class SupervisionAllocation:
             raise ValueError(f"batch of {fm.shape[0]} vehicles given to a stage built for {self.n}")
         cmd = fm * self.scale
         cmd[:, 3] = (fm[:, 3] - self.weight) * self.scale[3]
-        np.clip(self.u0 + cmd @ SUPERVISION.T, 0.0, self.umax, out=out)
+        if self.priority:
+            _supervision_priority(cmd, self.u0, self.umax, out)
+        else:
+            np.clip(self.u0 + cmd @ SUPERVISION.T, 0.0, self.umax, out=out)
         return out
+
+
+@njit(cache=True)
+def _supervision_priority(cmd: np.ndarray, u0: float, umax: float, out: np.ndarray) -> None:
+    """Eq. 9-1 with the priority saturation: roll/pitch, then yaw, then thrust."""
+    rp, yw, du = np.empty(4), np.empty(4), np.empty(4)
+    for n in range(cmd.shape[0]):
+        for i in range(4):
+            rp[i] = SUPERVISION[i, 0] * cmd[n, 0] + SUPERVISION[i, 1] * cmd[n, 1]
+            yw[i] = SUPERVISION[i, 2] * cmd[n, 2]
+        prioritized_mix(rp, yw, cmd[n, 3], -u0, umax - u0, du)
+        for i in range(4):
+            out[n, i] = u0 + du[i]

@@ -1,25 +1,39 @@
 """The in-loop estimators, batched over vehicles: attitude complementary filter (Appendix C) and
 the position/velocity EKF with accelerometer biases (Section 6-3).
 
-Each control step, for each vehicle:
+Each control step ``k``, for each vehicle (the state held between steps is the prediction
+for ``t_k``; the output is the estimate *at* ``t_k``, from the measurements of ``t_k``):
 
-1. **Attitude** (Appendix C): Euler rates from the gyros through Eq. 3-7, complemented by the
-   accelerometer's tilt for roll and pitch (time constant ``cf_time_constant``) and by the
-   magnetometer for yaw. (A quadrotor's accelerometer mostly reads thrust along body z, so its
-   tilt is a weak reference in manoeuvres: hence the long time constant.)
-2. **Prediction** of the nine states ``[x, y, z, u, v, w, lambda_Ax, lambda_Ay, lambda_Az]``
-   with Eq. 6-56 (accelerometer minus bias, gravity, estimated attitude, measured rates), the
-   Jacobian Eq. 6-60, ``Phi = I + F dt + (F dt)^2 / 2`` and ``Q_d = G Q G^T dt`` (accelerometer
-   noise plus the acceleration error of the attitude estimate, and a small bias random walk).
-3. **Barometer** update of z (Eq. 6-61, every step).
-4. **Camera** update of x and y at its **time of validity**: the measurement of step ``j``
-   arrives ``D`` steps later; the filter returns to its stored state of step ``j``, fuses it
-   there (horizontal position from Eq. 5-13: the known target position minus the
-   attitude-compensated relative position), and re-runs the stored predictions and barometer
-   updates up to now. The thesis left the delay unhandled.
+1. **Measurement updates** at ``t_k``: barometer (Eq. 6-61) and, in search mode, GPS x and y,
+   each through an innovation gate (below).
+2. **Camera** update of x and y at its **time of validity** ``t_j``: the measurement taken at
+   step ``j`` arrives ``D`` steps later; the filter returns to its stored prediction for
+   ``t_j``, applies that step's stored barometer and GPS decisions, fuses the fix there
+   (horizontal position from Eq. 5-13: the known target position minus the relative position
+   rotated to NED with the **attitude estimate of t_j**), and re-runs the stored predictions
+   and updates up to now. The thesis left the delay unhandled.
+3. **Output** the estimate at ``t_k``: position and velocity, the attitude of ``t_k``, and the
+   measured body rates.
+4. **Prediction** to ``t_{k+1}``: Eq. 6-56 for the nine states ``[x, y, z, u, v, w,
+   lambda_Ax, lambda_Ay, lambda_Az]`` (accelerometer minus bias, gravity, estimated attitude,
+   measured rates), the Jacobian Eq. 6-60, ``Phi = I + F dt + (F dt)^2 / 2`` and ``Q_d = G Q
+   G^T dt``; and the attitude complementary filter (Appendix C): Euler rates from the gyros
+   through Eq. 3-7, complemented by the accelerometer's tilt for roll and pitch (time constant
+   ``cf_time_constant``) and by the magnetometer for yaw.
+
+**Innovation gating** (an addition to the reference): each measurement whose normalised
+innovation squared exceeds the chi-square quantile of ``estimation.gate_probability`` (1
+degree of freedom for the barometer, 2 for the camera's and the GPS's x-y pair) is rejected
+and counted. After ``estimation.max_rejections`` consecutive rejections of one sensor the
+filter takes the measurement after all, with its covariance widened by the innovation (a
+filter that has drifted must not lock itself out); such recoveries are counted too.
 
 Updates are scalar and sequential, in the Joseph form. Innovations and their predicted
 variances are kept for the reliability tests (camera x, y and barometer).
+
+The attitude and the prediction were one step ahead before (the state after step ``k`` was
+the prediction for ``t_{k+1}``, and a delayed fix was rotated with it): at 7 rad/s that put
+0.07 rad, 2 m at 30 m, into a camera fix.
 """
 
 from __future__ import annotations
@@ -32,19 +46,36 @@ from numba import njit, prange
 from ..config import Config
 from ..sensors.models import CAM_VALID, SensorSuite
 
-__all__ = ["Navigator", "navigate_batch", "NAV_LOG", "position_observability"]
+__all__ = [
+    "Navigator",
+    "navigate_batch",
+    "NAV_LOG",
+    "GATED",
+    "position_observability",
+]
 
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
- N_TGT_N, N_TGT_E) = range(14)  # fmt: skip
-NNP = 14
-# state row: attitude (3), x (9), P (81), innovations [cam x, cam y, baro] (3) and S (3)
+ N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ) = range(17)  # fmt: skip
+NNP = 17
+# state row: attitude (3), x (9), P (81), innovations [cam x, cam y, baro] (3) and S (3),
+# per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
+# recoveries (3); the last camera fix (North, East) and its step (3); the previous step's Euler
+# rates and a flag (4)
 O_ATT, O_X, O_P, O_NU, O_S = 0, 3, 12, 93, 96
-NNS = 99
-# history per step: x (9), P (81), imu (6), attitude (3), baro (1)
-H_X, H_P, H_IMU, H_ATT, H_BARO = 0, 9, 90, 96, 99
-NH = 100
+O_REJ, O_CONS, O_REC, O_FIX, O_PREV = 99, 102, 105, 108, 111
+NNS = 115
+# history per step: predicted x (9) and P (81) for that step, imu (6), attitude (3), baro (1),
+# gps x-y (2), whether baro and gps were fused (2) and the covariance widening of a recovery
+# (baro 1, gps 2)
+H_X, H_P, H_IMU, H_ATT, H_BARO, H_GPS, H_BUSE, H_GUSE, H_BINF, H_GINF = (
+    0, 9, 90, 96, 99, 100, 102, 103, 104, 105
+)  # fmt: skip
+NH = 107
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
+#: the gated sensors, in the order of the rejection counters
+GATED = ("camera", "gps", "baro")
+G_CAM, G_GPS, G_BARO = 0, 1, 2
 
 
 @njit(cache=True)
@@ -146,8 +177,13 @@ def _scalar_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float) -> 
 
 
 @njit(cache=True)
-def _attitude(att: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray) -> None:
-    """Appendix C complementary filter, one step."""
+def _attitude(att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray) -> None:
+    """Appendix C complementary filter, one step from ``t_k`` to ``t_{k+1}``.
+
+    The Euler rates (Eq. 3-7) are integrated with the two-step Adams-Bashforth rule, ``(3 e_k -
+    e_{k-1}) / 2``, from this step's and the previous step's (``prev``, updated); forward Euler
+    lags half a step, 0.035 rad at 7 rad/s and 100 Hz.
+    """
     dt = c[N_DT]
     phi, th = att[0], att[1]
     p, q, r = imu[3], imu[4], imu[5]
@@ -155,14 +191,55 @@ def _attitude(att: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray) -> No
     phid = p + sf * tt * q + cf * tt * r  # Eq. 3-7
     thd = cf * q - sf * r
     psid = (sf * q + cf * r) / ct
+    if prev[3] < 0.5:  # the first step: Euler
+        prev[0], prev[1], prev[2], prev[3] = phid, thd, psid, 1.0
+    rates = (1.5 * phid - 0.5 * prev[0], 1.5 * thd - 0.5 * prev[1], 1.5 * psid - 0.5 * prev[2])
+    prev[0], prev[1], prev[2] = phid, thd, psid
     ax, ay, az = imu[0], imu[1], imu[2]
     phi_acc = math.atan2(-ay, -az)
     th_acc = math.atan2(ax, math.sqrt(ay * ay + az * az))
-    att[0] += dt * (phid + (phi_acc - phi) / c[N_TCF])
-    att[1] += dt * (thd + (th_acc - th) / c[N_TCF])
+    att[0] += dt * (rates[0] + (phi_acc - phi) / c[N_TCF])
+    att[1] += dt * (rates[1] + (th_acc - th) / c[N_TCF])
     epsi = (mag - att[2] + math.pi) % (2.0 * math.pi) - math.pi
-    att[2] += dt * (psid + epsi / c[N_TPSI])
+    att[2] += dt * (rates[2] + epsi / c[N_TPSI])
     att[2] = (att[2] + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _pair_nis(p: np.ndarray, nu_x: float, nu_y: float, r: float) -> float:
+    """NIS of an x-y position pair with measurement variance ``r`` on each axis."""
+    a, b, d = p[0, 0] + r, p[0, 1], p[1, 1] + r
+    det = a * d - b * b
+    return (d * nu_x * nu_x - 2.0 * b * nu_x * nu_y + a * nu_y * nu_y) / det
+
+
+@njit(cache=True)
+def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) -> int:
+    """Gate decision with counting: 0 rejected, 1 accepted, 2 accepted after
+    ``max_rej`` consecutive rejections (a recovery, with the covariance widened)."""
+    if nis <= gate:
+        st[O_CONS + sensor] = 0.0
+        return 1
+    st[O_REJ + sensor] += 1.0
+    st[O_CONS + sensor] += 1.0
+    if st[O_CONS + sensor] >= max_rej:
+        st[O_CONS + sensor] = 0.0
+        st[O_REC + sensor] += 1.0
+        return 2
+    return 0
+
+
+@njit(cache=True)
+def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) -> None:
+    """The barometer and GPS updates of one stored step, as decided when it was live."""
+    if h[H_BUSE] > 0.5:
+        p[2, 2] += h[H_BINF]
+        _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO])
+    if h[H_GUSE] > 0.5:
+        p[0, 0] += h[H_GINF]
+        p[1, 1] += h[H_GINF + 1]
+        _scalar_update(x, p, 0, h[H_GPS], c[N_RGPS])
+        _scalar_update(x, p, 1, h[H_GPS + 1], c[N_RGPS])
 
 
 @njit(parallel=True, cache=True)
@@ -181,14 +258,14 @@ def navigate_batch(
     xh: np.ndarray,
     work: np.ndarray,
 ) -> None:
-    """One step of the attitude filter and the position EKF for each vehicle (module doc).
+    """One step of the position EKF and the attitude filter for each vehicle (module doc).
 
     ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps, ``cam`` the camera
     measurement delivered now and valid at ``cam_step`` (-1: none), ``gps`` (N, 3) the GPS
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
-    ``xh`` (N, 12) the output in the plant layout. The camera fix is referred to the believed
-    target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to the true platform.
-    ``work`` is (N, 3, 9, 9) scratch.
+    ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
+    is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
+    the true platform. ``work`` is (N, 3, 9, 9) scratch.
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
@@ -198,20 +275,34 @@ def navigate_batch(
         x = st[O_X : O_X + 9]
         p = st[O_P : O_P + 81].reshape(9, 9)
         f, tmp = work[n, 0], work[n, 1:3]
-        _attitude(att, imu[n], mag[n], c)
-        _predict(x, p, imu[n], att, c, f, tmp)
-        nu, s = _scalar_update(x, p, 2, -baro[n], c[N_RBARO])
-        st[O_NU + 2], st[O_S + 2] = nu, s
-        if gps_sample and c[N_GPSON] > 0.5:
-            _scalar_update(x, p, 0, gps[n, 0], c[N_RGPS])
-            _scalar_update(x, p, 1, gps[n, 1], c[N_RGPS])
-        st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
+        gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
+        # the record of this step: the prediction for t_k and its measurements
         h = hist[n, step % L]
         h[H_X : H_X + 9] = x
         h[H_P : H_P + 81] = p.ravel()
         h[H_IMU : H_IMU + 6] = imu[n]
         h[H_ATT : H_ATT + 3] = att
         h[H_BARO] = baro[n]
+        h[H_GPS], h[H_GPS + 1] = gps[n, 0], gps[n, 1]
+        h[H_BINF], h[H_GINF], h[H_GINF + 1] = 0.0, 0.0, 0.0
+        # barometer, gated (1 degree of freedom)
+        s_b = p[2, 2] + c[N_RBARO]
+        nu_b = -baro[n] - x[2]
+        use = _gate(st, G_BARO, nu_b * nu_b / s_b, gate1, max_rej)
+        h[H_BUSE] = 1.0 if use > 0 else 0.0
+        if use == 2:
+            h[H_BINF] = nu_b * nu_b
+        st[O_NU + 2], st[O_S + 2] = nu_b, s_b + h[H_BINF]
+        # GPS x-y pair, gated (2 degrees of freedom)
+        h[H_GUSE] = 0.0
+        if gps_sample and c[N_GPSON] > 0.5:
+            gx, gy = gps[n, 0] - x[0], gps[n, 1] - x[1]
+            use = _gate(st, G_GPS, _pair_nis(p, gx, gy, c[N_RGPS]), gate2, max_rej)
+            h[H_GUSE] = 1.0 if use > 0 else 0.0
+            if use == 2:
+                h[H_GINF], h[H_GINF + 1] = gx * gx, gy * gy
+        _stored_updates(x, p, h, c)
+        st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
         if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
             hj = hist[n, cam_step % L]
             xj = hj[H_X : H_X + 9].copy()
@@ -221,7 +312,7 @@ def navigate_batch(
             ct_, st_ = math.cos(a[1]), math.sin(a[1])
             cp_, sp_ = math.cos(a[2]), math.sin(a[2])
             bx, by, bz = cam[n, 0], cam[n, 1], cam[n, 2]
-            # Eq. 5-13: the relative position rotated to NED with the attitude at validity
+            # Eq. 5-13: the relative position rotated to NED with the attitude of t_j
             rn = (
                 cp_ * ct_ * bx
                 + (cp_ * st_ * sf_ - sp_ * cf_) * by
@@ -234,18 +325,29 @@ def navigate_batch(
             )
             rng = math.sqrt(bx * bx + by * by + bz * bz)
             r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2
-            nu_x, s_x = _scalar_update(xj, pj, 0, c[N_TGT_N] - rn, r_cam)
-            nu_y, s_y = _scalar_update(xj, pj, 1, c[N_TGT_E] - re, r_cam)
-            st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
-            hj[H_X : H_X + 9] = xj
-            hj[H_P : H_P + 81] = pj.ravel()
-            # re-run the stored steps from validity to now
-            for k in range(cam_step + 1, step + 1):
+            zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
+            st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, float(cam_step)
+            # replay from t_j to t_k: stored updates, the fix at t_j, stored predictions
+            for k in range(cam_step, step + 1):
                 hk = hist[n, k % L]
-                _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
-                _scalar_update(xj, pj, 2, -hk[H_BARO], c[N_RBARO])
-                hk[H_X : H_X + 9] = xj
-                hk[H_P : H_P + 81] = pj.ravel()
+                if k > cam_step:
+                    hk[H_X : H_X + 9] = xj
+                    hk[H_P : H_P + 81] = pj.ravel()
+                _stored_updates(xj, pj, hk, c)
+                if k == cam_step:
+                    nu_x, nu_y = zx - xj[0], zy - xj[1]
+                    use = _gate(st, G_CAM, _pair_nis(pj, nu_x, nu_y, r_cam), gate2, max_rej)
+                    if use == 2:
+                        pj[0, 0] += nu_x * nu_x
+                        pj[1, 1] += nu_y * nu_y
+                    if use > 0:
+                        nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam)
+                        nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam)
+                    else:
+                        s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
+                    st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
+                if k < step:
+                    _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
             x[:] = xj
             p[:, :] = pj
         out = xh[n]
@@ -253,6 +355,9 @@ def navigate_batch(
         out[3], out[4], out[5] = x[3], x[4], x[5]
         out[6], out[7], out[8] = att[0], att[1], att[2]
         out[9], out[10], out[11] = imu[n, 3], imu[n, 4], imu[n, 5]
+        # prediction to the next step, with this step's attitude and measurements
+        _predict(x, p, imu[n], att, c, f, tmp)
+        _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
 
 
 class Navigator:
@@ -301,6 +406,11 @@ class Navigator:
         row[N_GPSON] = 0.0
         row[N_TGT_N] = cfg.environment.platform.north
         row[N_TGT_E] = cfg.environment.platform.east
+        from scipy.stats import chi2
+
+        row[N_GATE1] = float(chi2.ppf(e.gate_probability, 1))
+        row[N_GATE2] = float(chi2.ppf(e.gate_probability, 2))
+        row[N_MAXREJ] = e.max_rejections
         self.params = np.tile(row, (n, 1))
         self.gps_every = max(1, int(round(0.2 / dt)))  # 5 Hz
         self.state = np.zeros((n, NNS))
@@ -312,6 +422,7 @@ class Navigator:
             + [e.initial_bias_std**2] * 3
         )
         self.state[:, O_P : O_P + 81] = p0.ravel()
+        self.state[:, O_FIX : O_FIX + 3] = np.nan
         self.history = np.zeros((n, self.sensors.camera_delay + 2, NH))
         self.xh = np.zeros((n, 12))
         self.work = np.zeros((n, 3, 9, 9))
@@ -346,8 +457,23 @@ class Navigator:
         return self.state[:, O_NU : O_NU + 6]
 
     def covariance(self) -> np.ndarray:
-        """The EKF covariances (N, 9, 9)."""
+        """The EKF covariances (N, 9, 9): the prediction for the next step."""
         return self.state[:, O_P : O_P + 81].reshape(-1, 9, 9)
+
+    def rejections(self) -> np.ndarray:
+        """Measurements rejected by the innovation gate so far, (N, 3) in :data:`GATED`
+        order (camera fixes, GPS fixes, barometer samples)."""
+        return self.state[:, O_REJ : O_REJ + 3].copy()
+
+    def recoveries(self) -> np.ndarray:
+        """Measurements taken after ``max_rejections`` consecutive rejections, with the
+        covariance widened, (N, 3) in :data:`GATED` order."""
+        return self.state[:, O_REC : O_REC + 3].copy()
+
+    def last_camera_fix(self) -> np.ndarray:
+        """The latest camera position fix (N, 3): North and East (m) from Eq. 5-13 and the
+        step it is valid at (NaN before the first)."""
+        return self.state[:, O_FIX : O_FIX + 3].copy()
 
 
 def position_observability(

@@ -60,6 +60,7 @@ __all__ = [
     "FLIPPED",
     "DIVERGED",
     "STATUS_NAMES",
+    "track_peak_tilt",
     "derivative",
     "rk4",
     "clearance",
@@ -291,6 +292,19 @@ def step_one(
             event_x[:] = x
             return FLIPPED, t
     return FLYING, t
+
+
+@njit(cache=True)
+def track_peak_tilt(x: np.ndarray, t: float, peak: np.ndarray, peak_t: np.ndarray) -> None:
+    """Raise ``peak`` (N,) to each vehicle's tilt, the angle between body z and the vertical,
+    ``acos(cos(phi) cos(theta))`` (rad), and note its time ``t`` in ``peak_t``. A vehicle's
+    state stays at its event (touchdown, flip) once it has ended, so the peak includes it."""
+    for n in range(x.shape[0]):
+        c = math.cos(x[n, 6]) * math.cos(x[n, 7])
+        tilt = math.acos(min(max(c, -1.0), 1.0))
+        if tilt > peak[n]:
+            peak[n] = tilt
+            peak_t[n] = t
 
 
 @njit(parallel=True, cache=True)

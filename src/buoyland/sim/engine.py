@@ -20,7 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from ..control.linear import NR
-from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch
+from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
 from ..plant.layout import NX
 
@@ -88,6 +88,8 @@ class BatchLog:
     steps: int
     estimate: np.ndarray | None = None
     navigation: np.ndarray | None = None
+    peak_tilt: np.ndarray | None = None  # (N,) largest tilt (rad)
+    peak_tilt_time: np.ndarray | None = None  # (N,) when it was reached (s)
 
 
 def run_batch(
@@ -137,6 +139,8 @@ def run_batch(
     u_m = np.zeros((n, 4))
     needs_imu = getattr(controller, "needs_imu", False)
     imu = np.zeros((n, 6))
+    peak = np.zeros(n)
+    peak_t = np.zeros(n)
 
     logs = log_every > 0
     n_cap = steps // log_every + 2 if logs else 0
@@ -175,6 +179,7 @@ def run_batch(
         if logs and k % log_every == 0:
             record(t)
         step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
+        track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
         k += 1
         if not (status == FLYING).any():
             break
@@ -203,4 +208,6 @@ def run_batch(
         steps=k,
         estimate=est_log,
         navigation=nav_log,
+        peak_tilt=peak,
+        peak_tilt_time=peak_t,
     )

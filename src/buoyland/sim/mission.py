@@ -39,7 +39,14 @@ from ..plant.dynamics import ideal_imu_batch
 from ..plant.layout import hover_state
 from ..sensors.models import CAM_VALID, SensorSuite
 
-__all__ = ["MODES", "MissionSettings", "Mission", "PerfectWithSensors", "draw_conditions"]
+__all__ = [
+    "MODES",
+    "MissionSettings",
+    "Mission",
+    "PerfectWithSensors",
+    "draw_conditions",
+    "limited_reference",
+]
 
 
 def draw_conditions(cfg: Config, seed: int) -> Config:
@@ -113,6 +120,13 @@ class MissionSettings:
         oscillator cannot fit, never gives it), and the run records the landing as forced.
     timeout : float
         End of the run (s).
+    reference_speed : (float, float)
+        Horizontal and vertical speed limits of the position reference (m/s).
+    reference_accel : (float, float)
+        Horizontal and vertical acceleration limits of the position reference (m/s^2): the
+        reference leaves the current state and reaches each new goal (a waypoint, the target,
+        a new height) along a speed- and acceleration-limited path, so no mode switch
+        commands a step (docs/design.md).
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -129,6 +143,8 @@ class MissionSettings:
     align_tolerance: float = 0.3
     max_observation: float = 120.0
     timeout: float = 300.0
+    reference_speed: tuple[float, float] = (2.0, 1.5)
+    reference_accel: tuple[float, float] = (1.0, 0.5)
 
 
 class PerfectWithSensors:
@@ -176,6 +192,43 @@ def _relative_ned(x: np.ndarray, cam: np.ndarray) -> np.ndarray:
     out[:, 1] = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
     out[:, 2] = -st * bx + ct * sf * by + ct * cf * bz
     return out
+
+
+def limited_reference(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    goal: np.ndarray,
+    vmax: float,
+    amax: float,
+    dt: float,
+) -> None:
+    """Advance speed- and acceleration-limited references toward ``goal``, in place.
+
+    ``pos``, ``vel`` and ``goal`` are (N, D): D = 2 moves in the horizontal plane along the
+    straight line to the goal, D = 1 along one axis. The desired velocity points at the goal
+    with the speed ``min(vmax, sqrt(2 amax d))`` at distance ``d`` (the fastest approach that
+    can still brake at ``amax``); the velocity moves toward it by at most ``amax dt`` a step.
+
+    Parameters
+    ----------
+    pos, vel : (N, D) arrays
+        Reference positions (m) and velocities (m/s), updated.
+    goal : (N, D) array
+        Goals (m).
+    vmax, amax : float
+        Speed (m/s) and acceleration (m/s^2) limits.
+    dt : float
+        Step (s).
+    """
+    e = goal - pos
+    d = np.sqrt(np.sum(e * e, axis=1))
+    speed = np.minimum(vmax, np.sqrt(2.0 * amax * d))
+    scale = np.where(d > 1e-12, speed / np.maximum(d, 1e-12), 0.0)
+    dv = e * scale[:, None] - vel
+    dvn = np.sqrt(np.sum(dv * dv, axis=1))
+    lim = np.where(dvn > amax * dt, amax * dt / np.maximum(dvn, 1e-12), 1.0)
+    vel += dv * lim[:, None]
+    pos += vel * dt
 
 
 def _spiral(spacing: float, n: int = 24) -> np.ndarray:
@@ -274,6 +327,12 @@ class Mission:
         self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
+        # the rate- and acceleration-limited position references (NED) and their velocities
+        self.ref_h = np.zeros((n, 2))
+        self.ref_vh = np.zeros((n, 2))
+        self.ref_z = np.zeros((n, 1))
+        self.ref_vz = np.zeros((n, 1))
+        self.ref_started = False
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -345,20 +404,37 @@ class Mission:
         arrived = np.hypot(xh[:, 0] - wpn, xh[:, 1] - wpe) < 1.0
         self.waypoint += search & arrived & (self.seen == 0)
         h_ref = deck + s.observation_height
-        out[:, R_POS] = np.where(search, wpn, tgt[:, 0])
-        out[:, R_POS + 1] = np.where(search, wpe, tgt[:, 1])
-        out[:, R_POS + 2] = np.where(search, -(deck + self.search_height),
-                                     np.where(near, -h_ref, xh[:, 2]))  # fmt: skip
-        out[:, R_ZMODE] = np.where(land, 0.0, 1.0)
-        out[:, R_VFF : R_VFF + 2] = 0.0
+        goal_h = np.empty((self.n, 2))
+        goal_h[:, 0] = np.where(search, wpn, tgt[:, 0])
+        goal_h[:, 1] = np.where(search, wpe, tgt[:, 1])
+        goal_z = np.where(search, -(deck + self.search_height), -h_ref)[:, None]
         deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
-        out[:, R_VFF + 2] = np.where(
+        sink = np.where(
             mode == LAND_INERTIAL,
             s.sink_rate,  # Eq. 7-105
             np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0),
         )
-        # Eq. 7-107 above (NED down); the transitions
+        if not self.ref_started:  # the references leave the state the vehicles are in
+            self.ref_h[:] = xh[:, 0:2]
+            self.ref_z[:, 0] = xh[:, 2]
+            self.ref_vh[:] = 0.0
+            self.ref_vz[:] = 0.0
+            self.ref_started = True
+        limited_reference(self.ref_h, self.ref_vh, goal_h, s.reference_speed[0],
+                          s.reference_accel[0], self.dt)  # fmt: skip
+        limited_reference(self.ref_z, self.ref_vz, goal_z, s.reference_speed[1],
+                          s.reference_accel[1], self.dt)  # fmt: skip
+        # in the landing the height is the vehicle's own and the sink rate the command
+        # (Eq. 7-104..7-107): the vertical reference follows it, to leave smoothly if needed
+        self.ref_z[land, 0] = xh[land, 2]
+        self.ref_vz[land, 0] = sink[land]
+        out[:, R_POS : R_POS + 2] = self.ref_h
+        out[:, R_POS + 2] = self.ref_z[:, 0]
+        out[:, R_ZMODE] = np.where(land, 0.0, 1.0)
+        out[:, R_VFF : R_VFF + 2] = self.ref_vh
+        out[:, R_VFF + 2] = np.where(land, sink, self.ref_vz[:, 0])  # Eq. 7-107 (NED down)
+        # the transitions
         if search.any():
             self._switch(search & (self.seen >= s.acquire_frames)
                          & (self._filter_std() < s.converged_std), TRACKING, t)  # fmt: skip
