@@ -122,8 +122,25 @@ def markdown(results: dict[str, dict]) -> str:
                 lines.append(
                     f"| {c.upper()} | " + " | ".join(cells) + f" | {st['radius_at_1e-6_m']:.3f} m |"
                 )
+        lines += ["", f"Losses and the combined risk (Table {table})", "",
+                  "| | lost (kinds) | loss rate 95 % interval | P_any (fitted) | "
+                  "combined | combined, upper 95 % | peak tilt max (deg) |",
+                  "|---|---|---|---|---|---|---|"]  # fmt: skip
+        for c, st in stats.items():
+            ls, us = st["loss"], st["unsafe"]
+            kinds = ", ".join(f"{k} {v}" for k, v in ls["by_kind"].items() if v) or "-"
+            lo, hi = ls["ci95"]
+            lines.append(
+                f"| {c.upper()} | {ls['count']} ({kinds}) | {lo:.1e}..{hi:.1e}"
+                f" | {_p(us['fitted_exceedance_any'])} | {_p(us['combined'])} | "
+                f"{_p(us['combined_upper95'])} | {st['peak_tilt_deg']['max']:.1f} |"
+            )
         lines.append("")
     return "\n".join(lines)
+
+
+def _p(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2e}"
 
 
 def main() -> None:

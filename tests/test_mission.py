@@ -228,21 +228,22 @@ def test_drifted_platform_is_found_and_landed_on():
 
 
 def test_search_flies_a_coverage_spiral_while_nothing_is_in_view():
-    """Search: once at the anchor with nothing in view, the set-point moves out along a square
-    spiral around it (coverage), at the search altitude of Eq. 2-1/2-2."""
+    """Search: once at the anchor with nothing in view, the goal of the references moves out
+    along a square spiral around it (coverage), at the search altitude of Eq. 2-1/2-2."""
     h = Harness()
     an, ae = h.m.anchor
     points = []
     for _ in range(6):
-        h.x[0, :3] = (h.out[0, 0], h.out[0, 1], -12.0) if points else (an, ae, -12.0)
+        g = h.m.goal[0]
+        h.x[0, :3] = (g[0], g[1], -12.0) if points else (an, ae, -12.0)
         for k in range(10):
             h.est.sensors.camera_valid_step = 0 if k == 0 else -1
             h.est.sensors.camera[0, 3] = 0.0
             h.m.references(h.t, h.x, h.out)
             h.t += 0.01
-        points.append((round(h.out[0, 0] - an, 3), round(h.out[0, 1] - ae, 3)))
+        points.append((round(h.m.goal[0, 0] - an, 3), round(h.m.goal[0, 1] - ae, 3)))
     assert len(set(points)) >= 5  # a new waypoint each time the last one is reached
     radii = [math.hypot(*p) for p in points]
     assert radii[-1] > radii[1] > 0  # spiralling outwards
-    assert h.out[0, 2] == pytest.approx(-h.m.search_height)  # over a deck at 0 m
+    assert h.m.goal[0, 2] == pytest.approx(-h.m.search_height)  # over a deck at 0 m
     assert h.m.search_height == pytest.approx(sum(search_altitude(4.0, 4.0, 60.0)))

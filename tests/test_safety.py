@@ -20,7 +20,7 @@ from buoyland.sim.engine import run_batch
 TILT_LIMIT_DEG = 25.0 + 5.0  # the commanded tilt limit plus the issue's 5 deg margin
 
 
-def _worst_starts(controller: str) -> dict:
+def _worst_starts() -> list[dict[str, Distribution]]:
     """Missions from 31 m with the 2.5 m diagonal offset in each quadrant and the yaws that
     turn the vehicle furthest from the reference (180 deg) or across it (+-90, 135 deg)."""
     offsets = [(2.5, 2.5), (-2.5, 2.5), (-2.5, -2.5), (2.5, -2.5)]
@@ -34,7 +34,7 @@ def _worst_starts(controller: str) -> dict:
             "yaw0_deg": Distribution("fixed", yaw),
         }
         batches.append(dists)
-    return {"batches": batches}
+    return batches
 
 
 @pytest.mark.parametrize("controller", ["lin", "bks", "ibks", "hover"])
@@ -42,7 +42,7 @@ def test_worst_start_peak_tilt_under_30_deg(controller: str) -> None:
     """31 m, 2.5 m diagonal offset, worst initial yaw, estimators in the loop: the whole
     mission flies with a peak tilt under 25 + 5 deg and lands (issue 12)."""
     peaks, status = [], []
-    for dists in _worst_starts(controller)["batches"]:
+    for dists in _worst_starts():
         spec = CampaignSpec(samples=2, controllers=(controller,), estimator="ekf", seed=8,
                             chunk_size=2, distributions=dists)  # fmt: skip
         b = build_chunk(spec, Config(), controller, [0, 1])
@@ -117,14 +117,15 @@ def test_fix_ten_sigma_off_is_rejected_and_counted() -> None:
     assert np.isfinite(s_x)
     before = nav.rejections()[0, 0]
     k_bad = (k // every + 1) * every  # the next camera sample
-    for k in range(k + 1, k_bad + every + 1):  # up to the delivery of the bad sample
-        nav.sensors.params[0, SP_CAM_B] = 10.0 * math.sqrt(s_x) if k == k_bad else 0.0
-        nav.estimate(k * dt, x, u_m, params, work)
+    k_end = k_bad + every  # its delivery (the camera delay is one frame interval)
+    for j in range(k + 1, k_end + 1):
+        nav.sensors.params[0, SP_CAM_B] = 10.0 * math.sqrt(s_x) if j == k_bad else 0.0
+        nav.estimate(j * dt, x, u_m, params, work)
     nav.sensors.params[0, SP_CAM_B] = 0.0
     assert nav.rejections()[0, 0] == before + 1
     assert abs(nav.xh[0, 0]) < 3.0 * math.sqrt(s_x)
-    for k in range(k + 1, k + 5 * every):
-        nav.estimate(k * dt, x, u_m, params, work)
+    for j in range(k_end + 1, k_end + 5 * every):
+        nav.estimate(j * dt, x, u_m, params, work)
     assert nav.rejections()[0, 0] == before + 1  # the good fixes after it pass the gate
 
 
@@ -163,9 +164,10 @@ def test_priority_allocation_keeps_roll_pitch_direction() -> None:
     clip.motor_inputs(fm, u)
     om_c = (-1.0 + np.sqrt(1.0 + 4.0 * k * u / nom.km)) / (2.0 * k)
     got_c = (allocation_matrix(nom.b, nom.d, nom.arm) @ (om_c**2).T).T
-    assert np.dot(fm[1, :2], got_c[1, :2]) / np.linalg.norm(fm[1, :2]) / np.linalg.norm(
-        got_c[1, :2]
-    ) < 1.0 - 1e-6
+    assert (
+        np.dot(fm[1, :2], got_c[1, :2]) / np.linalg.norm(fm[1, :2]) / np.linalg.norm(got_c[1, :2])
+        < 1.0 - 1e-6
+    )
 
 
 def test_prioritized_mix_passes_a_command_that_fits() -> None:
@@ -175,3 +177,89 @@ def test_prioritized_mix_passes_a_command_that_fits() -> None:
     out = np.zeros(4)
     prioritized_mix(a, y, 0.5, 0.0, 1.0, out)
     np.testing.assert_allclose(out, 0.5 + a + y, atol=1e-15)
+
+
+def test_loss_statistics_count_every_lost_vehicle() -> None:
+    """A synthetic runs table: 3 flips, 1 sea, 1 still flying and 95 touchdowns among 100
+    runs. The loss rate is 5 % with the Wilson interval of 5/100 (2.15..11.2 %, the closed
+    form), the observed share without a safe landing counts the one touchdown outside the
+    limits too, and the combined risk is P_loss + (1 - P_loss) P_any."""
+    import pyarrow as pa
+
+    from buoyland.campaign import campaign_statistics
+
+    rng = np.random.default_rng(1)
+    rows = []
+    for i in range(100):
+        status = "landed"
+        if i < 3:
+            status = "flipped"
+        elif i == 3:
+            status = "sea"
+        elif i == 4:
+            status = "flying"
+        touched = status in ("landed", "sea")
+        r = {"sample": i, "controller": "bks", "status": status, "peak_tilt_deg": 10.0 + i / 10,
+             "outcome": {"flipped": "crashed", "sea": "sea", "flying": "timed out"}.get(
+                 status, "too fast" if i == 5 else "landed")}  # fmt: skip
+        for key, mu, sd in (("PHITD_deg", 0, 0.5), ("TTATD_deg", 0, 0.5), ("XTD_m", 0, 0.05),
+                            ("YTD_m", 0, 0.05), ("ZDTD_mps", 0.55, 0.15)):  # fmt: skip
+            r[key] = float(rng.normal(mu, sd)) if touched and status == "landed" else math.nan
+        rows.append(r)
+    st = campaign_statistics(pa.Table.from_pylist(rows))["bks"]
+    loss = st["loss"]
+    assert loss["count"] == 5
+    assert loss["by_kind"] == {"flip": 3, "divergence": 0, "sea": 1, "time-out": 1}
+    assert loss["rate"] == pytest.approx(0.05)
+    # Wilson interval of 5 of 100 at z = 1.96
+    z, p, n = 1.96, 0.05, 100
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    assert loss["ci95"] == pytest.approx((c - h, c + h), rel=1e-12)
+    assert loss["ci95"][0] == pytest.approx(0.0215, abs=1e-4)
+    unsafe = st["unsafe"]
+    assert unsafe["observed"] == pytest.approx(0.06)  # 5 lost + 1 too fast
+    p_any = unsafe["fitted_exceedance_any"]
+    assert 0.0 <= p_any < 1e-3
+    assert unsafe["combined"] == pytest.approx(0.05 + 0.95 * p_any, rel=1e-12)
+    assert unsafe["combined_upper95"] == pytest.approx((c + h) + (1 - (c + h)) * p_any)
+    assert st["peak_tilt_deg"]["max"] == pytest.approx(19.9)
+
+
+def test_zero_losses_still_bound_the_risk() -> None:
+    """0 losses in 2000 runs: the rate is 0 but the upper 95 % bound is 1.9e-3 (Wilson), and
+    the combined upper figure cannot be smaller than it."""
+    from buoyland.campaign.core import loss_statistics
+
+    rows = [{"status": "landed", "outcome": "landed", "peak_tilt_deg": 12.0}] * 2000
+    out = loss_statistics(rows, {})
+    assert out["loss"]["rate"] == 0.0
+    assert out["loss"]["ci95"][1] == pytest.approx(1.92e-3, rel=1e-2)
+
+
+def test_mission_reference_is_speed_and_acceleration_limited() -> None:
+    """The reference leaves rest toward a 20 m vertical and a 3 m diagonal goal (the 30 m
+    start): its speed never exceeds the limits, its velocity changes by at most a_max dt a
+    step, and it arrives (within 1 cm, no overshoot beyond 1 cm) with no step anywhere."""
+    from buoyland.sim.mission import limited_reference
+
+    dt, vmax, amax = 0.01, 1.5, 0.5
+    pos, vel = np.zeros((1, 1)), np.zeros((1, 1))
+    goal = np.array([[20.0]])
+    speeds, xs = [], []
+    for _ in range(3000):
+        v_old = vel.copy()
+        limited_reference(pos, vel, goal, vmax, amax, dt)
+        assert abs(vel[0, 0] - v_old[0, 0]) <= amax * dt * (1 + 1e-12)
+        speeds.append(abs(vel[0, 0]))
+        xs.append(pos[0, 0])
+    assert max(speeds) <= vmax * (1 + 1e-12)
+    assert max(xs) < 20.0 + 0.01 and abs(xs[-1] - 20.0) < 0.01
+    # a horizontal goal is approached along the straight line
+    pos2, vel2 = np.zeros((1, 2)), np.zeros((1, 2))
+    goal2 = np.array([[2.5, 2.5]])
+    for _ in range(1000):
+        limited_reference(pos2, vel2, goal2, 2.0, 1.0, dt)
+        assert abs(pos2[0, 0] - pos2[0, 1]) < 1e-12
+        assert np.hypot(*vel2[0]) <= 2.0 * (1 + 1e-12)
+    np.testing.assert_allclose(pos2[0], goal2[0], atol=0.01)

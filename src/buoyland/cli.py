@@ -6,8 +6,8 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 
 from __future__ import annotations
 
-import math
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -945,9 +945,10 @@ def montecarlo(
         ls, us = st["loss"], st["unsafe"]
         click.echo(
             f"{c}: lost {ls['count']} of {st['samples']} ({ls['rate']:.2e}, 95 % interval "
-            f"{ls['ci95'][0]:.1e}..{ls['ci95'][1]:.1e}); not a safe landing: combined "
-            f"{us['combined']:.2e}, upper 95 % {us['combined_upper95']:.2e}; peak tilt "
-            f"{st.get('peak_tilt_deg', {}).get('max', math.nan):.1f} deg"
+            f"{ls['ci95'][0]:.1e}..{ls['ci95'][1]:.1e}); not a safe landing: observed "
+            f"{us['observed']:.2e}, combined {_num(us['combined'])}, upper 95 % "
+            f"{_num(us['combined_upper95'])}; peak tilt "
+            f"{(st.get('peak_tilt_deg') or {}).get('max', math.nan):.1f} deg"
         )
         summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
                                          "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
@@ -964,6 +965,11 @@ def montecarlo(
         f"wrote runs.parquet, stats.json, stats.csv{'' if no_report else ', report.html'} "
         f"to {out}/"
     )
+
+
+def _num(v: float | None) -> str:
+    """A probability for the terminal: ``-`` where there is none."""
+    return "-" if v is None else f"{v:.2e}"
 
 
 @main.group()

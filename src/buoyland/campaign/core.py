@@ -41,7 +41,15 @@ from ..plant.layout import hover_state, pack_plant_params
 from .definition import CampaignSpec, Distribution, default_distributions
 from .risk import LIMITS, ONE_SIDED, exceedance, radius_at_risk
 
-__all__ = ["sample_conditions", "build_chunk", "run_chunk", "loss_statistics", "run_campaign", "campaign_statistics", "CRITERIA"]
+__all__ = [
+    "sample_conditions",
+    "build_chunk",
+    "run_chunk",
+    "loss_statistics",
+    "run_campaign",
+    "campaign_statistics",
+    "CRITERIA",
+]
 
 CRITERIA = ("PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m", "ZDTD_mps")
 
@@ -173,6 +181,9 @@ def run_chunk(
         log_every=0,
     )
     wall = time.perf_counter() - t0
+    est = b["estimator"]
+    rejected = est.rejections() if hasattr(est, "rejections") else None
+    recovered = est.recoveries() if hasattr(est, "recoveries") else None
     rows = []
     for k, i in enumerate(indices):
         crit = touchdown_criteria(log, k)
@@ -190,6 +201,12 @@ def run_chunk(
             row[f"t_{m}_s"] = float(times.get(m, math.nan))
         row["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[k]))  # type: ignore[index]
         row["peak_tilt_time_s"] = float(log.peak_tilt_time[k])  # type: ignore[index]
+        if rejected is not None and recovered is not None:
+            from ..estimation.navigation import GATED
+
+            for j, sensor in enumerate(GATED):
+                row[f"rejected_{sensor}"] = int(rejected[k, j])
+                row[f"recovered_{sensor}"] = int(recovered[k, j])
         row["chunk_wall_s"] = wall
         rows.append(row)
     return rows
@@ -413,16 +430,17 @@ def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[s
     p_loss = lost / n if n else math.nan
     lo, hi = _wilson(lost, n)
     p_fit = [stats[k]["p_exceed_fit"] for k in CRITERIA if k in stats]
-    p_any = 1.0 - float(np.prod([1.0 - p for p in p_fit])) if p_fit else math.nan
+    p_any = 1.0 - float(np.prod([1.0 - p for p in p_fit])) if p_fit else None
     unsafe_obs = sum(r["outcome"] != "landed" for r in rows)
     out: dict[str, Any] = {
         "loss": {"count": lost, "rate": p_loss, "ci95": (lo, hi), "by_kind": by_kind},
         "unsafe": {
             "observed": unsafe_obs / n if n else math.nan,
             "observed_ci95": _wilson(unsafe_obs, n),
+            # no fit without touchdowns: no combined figure (None, not a number)
             "fitted_exceedance_any": p_any,
-            "combined": p_loss + (1.0 - p_loss) * p_any,
-            "combined_upper95": hi + (1.0 - hi) * p_any,
+            "combined": None if p_any is None else p_loss + (1.0 - p_loss) * p_any,
+            "combined_upper95": None if p_any is None else hi + (1.0 - hi) * p_any,
         },
     }
     tilt = np.array([r.get("peak_tilt_deg", math.nan) for r in rows], dtype=float)

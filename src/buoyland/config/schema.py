@@ -301,12 +301,12 @@ class CommandFilters(_Checked):
     about 46 rad/s^2 of roll or pitch acceleration; the attitude filter may ask for half of it
     (``2 zeta wn R <= 23 rad/s^2``) and stays below the rate loop's 15 rad/s crossover with the
     motor lag; the rate filter is as slow as the linearised motors (Eq. 7-123, 0.058 s), so the
-    rate loop is never asked to be faster than they are; the velocity filter's jerk ``2 zeta wn
-    A`` stays near ``g R``, so its feed-forward never commands tilt faster than the attitude
-    filter passes.
+    rate loop is never asked to be faster than they are; the velocity filter (ten times the
+    position loop's bandwidth, so it adds no overshoot) may ask for half the tilt limit as
+    acceleration, and the attitude filter's rate limit bounds how fast that tilt is commanded.
     """
 
-    velocity_wn: float = num(5.0, "rad/s", "natural frequency of the velocity command filter")
+    velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter")
     velocity_zeta: float = num(1.0, "-", "damping of the velocity command filter")
     max_acceleration: float = num(
         2.0,
@@ -317,7 +317,7 @@ class CommandFilters(_Checked):
     attitude_zeta: float = num(1.0, "-", "damping of the attitude command filter")
     max_attitude_rate_deg: float = num(80.0, "deg/s", "rate limit of the attitude command filter")
     rate_tau: float = num(
-        0.06, "s", "time constant of the body-rate command filter (the motors', Eq. 7-123)"
+        0.01, "s", "time constant of the body-rate command filter (docs/design.md)"
     )
 
 

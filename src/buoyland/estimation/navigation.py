@@ -177,7 +177,9 @@ def _scalar_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float) -> 
 
 
 @njit(cache=True)
-def _attitude(att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray) -> None:
+def _attitude(
+    att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray
+) -> None:
     """Appendix C complementary filter, one step from ``t_k`` to ``t_{k+1}``.
 
     The Euler rates (Eq. 3-7) are integrated with the two-step Adams-Bashforth rule, ``(3 e_k -

@@ -280,4 +280,11 @@ def simulate(
     }
     if estimator != "perfect":
         summary["estimation"] = estimation_statistics(log)
+        from ..estimation.navigation import GATED
+
+        summary["estimation"]["gate"] = {
+            "rejected": {s: int(v) for s, v in zip(GATED, est.rejections()[0], strict=True)},
+            "recovered": {s: int(v) for s, v in zip(GATED, est.recoveries()[0], strict=True)},
+        }
+    summary["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[0]))  # type: ignore[index]
     return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)

@@ -333,6 +333,7 @@ class Mission:
         self.ref_z = np.zeros((n, 1))
         self.ref_vz = np.zeros((n, 1))
         self.ref_started = False
+        self.goal = np.zeros((n, 3))  # where the references are going (NED, m)
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -408,6 +409,8 @@ class Mission:
         goal_h[:, 0] = np.where(search, wpn, tgt[:, 0])
         goal_h[:, 1] = np.where(search, wpe, tgt[:, 1])
         goal_z = np.where(search, -(deck + self.search_height), -h_ref)[:, None]
+        self.goal[:, :2] = goal_h
+        self.goal[:, 2] = np.where(land, xh[:, 2], goal_z[:, 0])
         deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
         sink = np.where(

@@ -87,7 +87,15 @@ def format_summary(summary: dict) -> str:
             f"  overshoot north / east      {fig['overshoot_north_m']:.3f} / "
             f"{fig['overshoot_east_m']:.3f} m",
         ]
+    if summary.get("peak_tilt_deg") is not None:
+        lines.append(f"  peak tilt {summary['peak_tilt_deg']:.1f} deg")
     est = summary.get("estimation", {})
+    if est.get("gate"):
+        rej = est["gate"]["rejected"]
+        lines.append(
+            "  measurements rejected by the innovation gate: "
+            + ", ".join(f"{k} {v}" for k, v in rej.items())
+        )
     if est.get("errors"):
         e = est["errors"]
         lines.append(
