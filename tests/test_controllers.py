@@ -95,20 +95,12 @@ def test_backstepping_lyapunov_function_decreases():
     the 1 mm steady altitude offset (the nominal model's sea-level density and gravity), and
     falls by more than five orders of magnitude.
 
-    The Lyapunov argument of Eq. 7-44..7-68 assumes the desired signals' exact derivatives, so
-    the test uses the earlier command filters, fast and loosely limited enough to be nearly
-    transparent (attitude 40 rad/s and 200 deg/s, velocity 3 m/s^2). The default filters are
-    slower on purpose, sized to the rotor headroom (docs/design.md); with them the errors to
-    the filtered commands need not decrease at every step (7 steps out of 1450 do not)."""
-    cfg = with_overrides(
-        Config(),
-        {
-            "controller.filters.attitude_wn": 40.0,
-            "controller.filters.max_attitude_rate_deg": 200.0,
-            "controller.filters.rate_tau": 0.01,
-            "controller.filters.max_acceleration": 3.0,
-        },
-    )
+    The Lyapunov argument of Eq. 7-44..7-68 assumes the desired signals' exact derivatives,
+    which a rate-limited command filter does not give while it is on its limit. The default
+    velocity-filter limit (2 m/s^2, sized to the tilt budget, docs/design.md) is reached in
+    this regulation, and 7 of its 1450 steps (0.54-0.60 s) then do not decrease; the test
+    uses the earlier 3 m/s^2, with which every step after 0.5 s decreases."""
+    cfg = with_overrides(Config(), {"controller.filters.max_acceleration": 3.0})
     x = hover_state(cfg, 1.0, -0.5, 10.0)[None].copy()
     x[0, 2] = -9.5
     p = pack_plant_params(cfg, 1)

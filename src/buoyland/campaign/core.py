@@ -181,9 +181,7 @@ def run_chunk(
         log_every=0,
     )
     wall = time.perf_counter() - t0
-    est = b["estimator"]
-    rejected = est.rejections() if hasattr(est, "rejections") else None
-    recovered = est.recoveries() if hasattr(est, "recoveries") else None
+    gate = log.gate_counts  # at each vehicle's end, not after the batch's
     rows = []
     for k, i in enumerate(indices):
         crit = touchdown_criteria(log, k)
@@ -201,12 +199,12 @@ def run_chunk(
             row[f"t_{m}_s"] = float(times.get(m, math.nan))
         row["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[k]))  # type: ignore[index]
         row["peak_tilt_time_s"] = float(log.peak_tilt_time[k])  # type: ignore[index]
-        if rejected is not None and recovered is not None:
+        if gate is not None:
             from ..estimation.navigation import GATED
 
             for j, sensor in enumerate(GATED):
-                row[f"rejected_{sensor}"] = int(rejected[k, j])
-                row[f"recovered_{sensor}"] = int(recovered[k, j])
+                row[f"rejected_{sensor}"] = int(gate[k, j])
+                row[f"recovered_{sensor}"] = int(gate[k, 3 + j])
         row["chunk_wall_s"] = wall
         rows.append(row)
     return rows

@@ -296,14 +296,12 @@ class CommandFilters(_Checked):
     """Command filters of the backstepping controllers (Appendix D; not given in the reference).
 
     Each desired signal passes through a filter that supplies it and its derivative to the next
-    loop (command-filtered backstepping). The values follow from the plant (docs/design.md,
-    "Command filters from the plant"): at hover each rotor has 50 % speed headroom, which gives
-    about 46 rad/s^2 of roll or pitch acceleration; the attitude filter may ask for half of it
-    (``2 zeta wn R <= 23 rad/s^2``) and stays below the rate loop's 15 rad/s crossover with the
-    motor lag; the rate filter is as slow as the linearised motors (Eq. 7-123, 0.058 s), so the
-    rate loop is never asked to be faster than they are; the velocity filter (ten times the
-    position loop's bandwidth, so it adds no overshoot) may ask for half the tilt limit as
-    acceleration, and the attitude filter's rate limit bounds how fast that tilt is commanded.
+    loop (command-filtered backstepping). The limits follow from the plant (docs/design.md,
+    "Command filters from the plant"): at hover each rotor has 50 % speed headroom, about
+    46 rad/s^2 of roll or pitch acceleration; the attitude command may move only as fast as
+    half of that can stop it within 5 deg (``R^2 / 23 rad/s^2 <= 5 deg``), and the velocity
+    command's acceleration uses at most half the tilt limit, the other half left to the
+    feedback.
     """
 
     velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter")
@@ -313,9 +311,11 @@ class CommandFilters(_Checked):
         "m/s^2",
         "rate limit of the velocity command filter (g tan 11.5 deg: half the tilt limit)",
     )
-    attitude_wn: float = num(8.0, "rad/s", "natural frequency of the attitude command filter")
+    attitude_wn: float = num(40.0, "rad/s", "natural frequency of the attitude command filter")
     attitude_zeta: float = num(1.0, "-", "damping of the attitude command filter")
-    max_attitude_rate_deg: float = num(80.0, "deg/s", "rate limit of the attitude command filter")
+    max_attitude_rate_deg: float = num(
+        120.0, "deg/s", "rate limit of the attitude command filter (stops within 5 deg)"
+    )
     rate_tau: float = num(
         0.01, "s", "time constant of the body-rate command filter (docs/design.md)"
     )

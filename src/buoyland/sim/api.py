@@ -282,9 +282,10 @@ def simulate(
         summary["estimation"] = estimation_statistics(log)
         from ..estimation.navigation import GATED
 
+        g = log.gate_counts[0]  # type: ignore[index]
         summary["estimation"]["gate"] = {
-            "rejected": {s: int(v) for s, v in zip(GATED, est.rejections()[0], strict=True)},
-            "recovered": {s: int(v) for s, v in zip(GATED, est.recoveries()[0], strict=True)},
+            "rejected": {s: int(v) for s, v in zip(GATED, g[:3], strict=True)},
+            "recovered": {s: int(v) for s, v in zip(GATED, g[3:], strict=True)},
         }
     summary["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[0]))  # type: ignore[index]
     return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)

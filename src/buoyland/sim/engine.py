@@ -90,6 +90,9 @@ class BatchLog:
     navigation: np.ndarray | None = None
     peak_tilt: np.ndarray | None = None  # (N,) largest tilt (rad)
     peak_tilt_time: np.ndarray | None = None  # (N,) when it was reached (s)
+    # (N, 6) the estimator's gate counts (rejections, recoveries per gated sensor) when each
+    # vehicle ended: a landed vehicle's filter keeps running on a frozen plant afterwards
+    gate_counts: np.ndarray | None = None
 
 
 def run_batch(
@@ -141,6 +144,13 @@ def run_batch(
     imu = np.zeros((n, 6))
     peak = np.zeros(n)
     peak_t = np.zeros(n)
+    gated = hasattr(estimator, "rejections")
+    gate = np.zeros((n, 6)) if gated else None
+    ended = np.zeros(n, dtype=bool)
+
+    def snapshot(which: np.ndarray) -> None:
+        gate[which, :3] = estimator.rejections()[which]  # type: ignore[attr-defined,index]
+        gate[which, 3:] = estimator.recoveries()[which]  # type: ignore[attr-defined,index]
 
     logs = log_every > 0
     n_cap = steps // log_every + 2 if logs else 0
@@ -181,8 +191,14 @@ def run_batch(
         step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
         track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
         k += 1
-        if not (status == FLYING).any():
+        flying = status == FLYING
+        if gated and (~flying & ~ended).any():
+            snapshot(~flying & ~ended)
+            ended |= ~flying
+        if not flying.any():
             break
+    if gated and not ended.all():
+        snapshot(~ended)
     if logs:
         if est_log is not None:
             est_log[used] = est_log[used - 1] if used else 0.0
@@ -210,4 +226,5 @@ def run_batch(
         navigation=nav_log,
         peak_tilt=peak,
         peak_tilt_time=peak_t,
+        gate_counts=gate,
     )

@@ -127,6 +127,14 @@ class MissionSettings:
         reference leaves the current state and reaches each new goal (a waypoint, the target,
         a new height) along a speed- and acceleration-limited path, so no mode switch
         commands a step (docs/design.md).
+    settle_time : float
+        The navigation warm-up (s): the references hold the estimated position until then,
+        while the first GPS and camera fixes move the estimate (a real autopilot waits for
+        its filter before it flies a mission).
+    reset_threshold : float
+        A jump of the position estimate larger than this in one step (m, beyond what its
+        velocity explains) is a navigation reset, like the GPS-to-camera handover: the
+        references move with it, so that the jump is not a step in the position error.
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -145,6 +153,8 @@ class MissionSettings:
     timeout: float = 300.0
     reference_speed: tuple[float, float] = (2.0, 1.5)
     reference_accel: tuple[float, float] = (1.0, 0.5)
+    settle_time: float = 1.0
+    reset_threshold: float = 0.05
 
 
 class PerfectWithSensors:
@@ -334,6 +344,9 @@ class Mission:
         self.ref_vz = np.zeros((n, 1))
         self.ref_started = False
         self.goal = np.zeros((n, 3))  # where the references are going (NED, m)
+        self.prev_pos = np.zeros((n, 3))  # last step's position estimate and NED velocity
+        self.prev_vel = np.zeros((n, 3))
+        self.resets = np.zeros(n, dtype=np.int64)  # navigation resets followed
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -418,7 +431,19 @@ class Mission:
             s.sink_rate,  # Eq. 7-105
             np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0),
         )
-        if not self.ref_started:  # the references leave the state the vehicles are in
+        vel_ned = _relative_ned(xh, xh[:, 3:6])
+        if self.ref_started:
+            jump = xh[:, 0:3] - (self.prev_pos + self.prev_vel * self.dt)
+            reset = np.sqrt(np.sum(jump * jump, axis=1)) > s.reset_threshold
+            if reset.any():
+                self.ref_h[reset] += jump[reset, 0:2]
+                self.ref_z[reset, 0] += jump[reset, 2]
+                self.resets += reset
+        self.prev_pos[:] = xh[:, 0:3]
+        self.prev_vel[:] = vel_ned
+        if not self.ref_started or t < s.settle_time:
+            # the references leave the state the vehicles are in, once the navigation has
+            # settled
             self.ref_h[:] = xh[:, 0:2]
             self.ref_z[:, 0] = xh[:, 2]
             self.ref_vh[:] = 0.0
