@@ -54,19 +54,24 @@ def test_worst_start_peak_tilt_under_30_deg(controller: str) -> None:
     assert all(s not in (FLYING, 3, 4) for s in status), status
 
 
-def _rolling_navigator(amplitude: float, omega: float, seconds: float):
-    """A Navigator fed a prescribed truth: 30 m above the deck centre, rolling as
-    ``amplitude sin(omega t)``; returns the fixes (North, East) it fused and the navigator."""
+def _hover_navigator(altitude: float, seed: int) -> tuple:
+    """A one-vehicle Navigator (default config) started at rest above the deck centre, with
+    the arrays its ``estimate`` needs: (state, plant params, navigator, work, u_m, dt)."""
     from buoyland.estimation.navigation import Navigator
     from buoyland.plant.layout import hover_state, pack_plant_params
 
     cfg = Config()
-    x = hover_state(cfg, 0.0, 0.0, 30.0)[None, :].copy()
+    x = hover_state(cfg, 0.0, 0.0, altitude)[None, :].copy()
     params = pack_plant_params(cfg, 1)
-    nav = Navigator(cfg, 1, np.array([3]), x)
+    nav = Navigator(cfg, 1, np.array([seed]), x)
     work = np.zeros((1, 6, x.shape[1]))
-    u_m = np.zeros((1, 4))
-    dt = 1.0 / cfg.simulation.control_rate_hz
+    return x, params, nav, work, np.zeros((1, 4)), 1.0 / cfg.simulation.control_rate_hz
+
+
+def _rolling_navigator(amplitude: float, omega: float, seconds: float):
+    """A Navigator fed a prescribed truth: 30 m above the deck centre, rolling as
+    ``amplitude sin(omega t)``; returns the fixes (North, East) it fused and the navigator."""
+    x, params, nav, work, u_m, dt = _hover_navigator(30.0, 3)
     fixes, last = [], -1.0
     for k in range(int(seconds / dt)):
         t = k * dt
@@ -97,17 +102,9 @@ def test_fix_ten_sigma_off_is_rejected_and_counted() -> None:
     """At hover, one camera fix moved by 10 sigma of its innovation is rejected by the
     chi-square gate and counted; the position estimate does not move toward it; the next
     fixes are taken again."""
-    from buoyland.estimation.navigation import Navigator
-    from buoyland.plant.layout import hover_state, pack_plant_params
     from buoyland.sensors.models import SP_CAM_B
 
-    cfg = Config()
-    x = hover_state(cfg, 0.0, 0.0, 10.0)[None, :].copy()
-    params = pack_plant_params(cfg, 1)
-    nav = Navigator(cfg, 1, np.array([5]), x)
-    work = np.zeros((1, 6, x.shape[1]))
-    u_m = np.zeros((1, 4))
-    dt = 1.0 / cfg.simulation.control_rate_hz
+    x, params, nav, work, u_m, dt = _hover_navigator(10.0, 5)
     every = nav.sensors.camera_every
     k, s_x = 0, math.nan
     for k in range(300):  # converge
