@@ -1,6 +1,7 @@
 """Monte-Carlo campaigns: definition, per-sample seeding, storage, resume, workers, Dask,
 statistics, risk analysis and the report."""
 
+import json
 import math
 
 import numpy as np
@@ -213,15 +214,23 @@ def test_dask_local_cluster_gives_identical_results(serial, tmp_path):
 
 def test_report_and_cli_outputs(tmp_path):
     """`buoyland montecarlo` writes the runs, the statistics and one HTML report with every
-    figure embedded; the radius at 1e-6 is reported."""
+    figure embedded; the radius at 1e-6 is reported, and the losses with the combined risk
+    (printed, in summary.json and in the report)."""
     out = tmp_path / "mc"
     r = CliRunner().invoke(main, ["montecarlo", "--samples", "2", "--controllers", "ibks",
                                   "--chunk-size", "2", "--out", str(out)])  # fmt: skip
     assert r.exit_code == 0, r.output
     assert "radius at 1e-6" in r.output
-    for name in ("runs.parquet", "stats.json", "stats.csv", "report.html"):
+    for name in ("runs.parquet", "stats.json", "stats.csv", "summary.json", "report.html"):
         assert (out / name).exists()
+    assert "ibks: lost 0 of 2" in r.output
+    summary = json.loads((out / "summary.json").read_text())["ibks"]
+    assert summary["loss"]["count"] == 0
+    assert summary["loss"]["ci95"][1] == pytest.approx(0.658, abs=1e-3)  # Wilson, 0 of 2
+    assert summary["unsafe"]["combined_upper95"] >= summary["loss"]["ci95"][1]
+    assert summary["peak_tilt_deg"]["max"] < 30.0
     page = (out / "report.html").read_text()
+    assert "Vehicles lost and the combined risk" in page
     assert page.count("data:image/png;base64,") == 4  # boxplots, conditions, ECDF, risk
     assert "Table 8-13" in page
     assert math.isfinite(campaign_statistics(pq.read_table(out / "runs.parquet"))["ibks"]

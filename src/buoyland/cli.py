@@ -962,8 +962,8 @@ def montecarlo(
         write_report(runs, stats, out, meta)
     click.echo(
         f"{spec.samples} samples x {len(spec.controllers)} controllers in {wall:.1f} s; "
-        f"wrote runs.parquet, stats.json, stats.csv{'' if no_report else ', report.html'} "
-        f"to {out}/"
+        f"wrote runs.parquet, stats.json, stats.csv, summary.json"
+        f"{'' if no_report else ', report.html'} to {out}/"
     )
 
 
