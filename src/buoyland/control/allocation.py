@@ -67,6 +67,14 @@ def prioritized_mix(
     convex in ``k_y``, so bisection finds it); the collective ``s`` is ``s0`` moved as little
     as needed to bring every rotor inside the range. A command that fits is returned as is.
     """
+    inside = True
+    for i in range(a.shape[0]):
+        v = (a[i] + y[i]) + s0  # the same rounding as the full path below
+        inside &= lo <= v <= hi
+    if inside:  # the common case: nothing to give up
+        for i in range(a.shape[0]):
+            out[i] = (a[i] + y[i]) + s0
+        return
     width = hi - lo
     k_rp, k_y = 1.0, 1.0
     amin, amax = _span(a, y, 0.0)
@@ -152,11 +160,12 @@ def _check_batch(rows: np.ndarray, params: np.ndarray) -> None:
 @njit(parallel=True, cache=True)
 def allocate_nonlinear_batch(fm: np.ndarray, ap: np.ndarray, u_m: np.ndarray) -> None:
     """Eq. 7-110 and 7-111 for each vehicle: ``fm`` rows are [M_x, M_y, M_z, F_z]."""
+    scratch = np.empty((fm.shape[0], 3, 4))  # one allocation per call, none per vehicle
     for n in prange(fm.shape[0]):
         a = ap[n]
         om_max2 = a[A_OMMAX] * a[A_OMMAX]
         k = a[A_D] * a[A_TAU] / a[A_ETA]
-        rp, yw, om2 = np.empty(4), np.empty(4), np.empty(4)
+        rp, yw, om2 = scratch[n, 0], scratch[n, 1], scratch[n, 2]
         for i in range(4):
             rp[i] = a[A_INV + 4 * i] * fm[n, 0] + a[A_INV + 4 * i + 1] * fm[n, 1]
             yw[i] = a[A_INV + 4 * i + 2] * fm[n, 2]
@@ -224,9 +233,10 @@ def allocate_linear_batch(fm: np.ndarray, lp: np.ndarray, u_m: np.ndarray) -> No
     u_0 (Eq. 7-119), the gain ``k_m (1 + 2 Omega_0 d tau / (eta r^3 J_t))`` of Eq. 7-124, the
     saturated input u_max and the priority flag (the range of ``om_c`` is ``u`` in [0, u_max]).
     """
+    scratch = np.empty((fm.shape[0], 3, 4))  # one allocation per call, none per vehicle
     for n in prange(fm.shape[0]):
         a = lp[n]
-        rp, yw, om_c = np.empty(4), np.empty(4), np.empty(4)
+        rp, yw, om_c = scratch[n, 0], scratch[n, 1], scratch[n, 2]
         for i in range(4):
             rp[i] = a[4 * i] * (fm[n, 0] - a[16]) + a[4 * i + 1] * (fm[n, 1] - a[17])
             yw[i] = a[4 * i + 2] * (fm[n, 2] - a[18])
