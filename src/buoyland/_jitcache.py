@@ -5,7 +5,11 @@ module-level constants they import (the array layouts of ``plant.layout``, say) 
 time. A change in one file could then leave a stale kernel cached for another. Keying the
 whole cache folder by a hash of every source file makes any change start a fresh cache.
 
-A user's ``NUMBA_CACHE_DIR`` is respected as the parent folder.
+A user's ``NUMBA_CACHE_DIR`` is respected as the parent folder. Each cache folder carries a
+marker file written by buoyland (:data:`MARKER`); old cache folders are pruned only by
+:func:`prune_caches`, which the ``buoyland`` command calls, never at import, and which removes
+only folders that carry the marker (a ``NUMBA_CACHE_DIR`` that points at a working folder
+holding ``buoyland-out`` keeps it).
 """
 
 from __future__ import annotations
@@ -14,11 +18,24 @@ import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["configure_cache"]
+__all__ = ["configure_cache", "prune_caches", "MARKER"]
+
+#: the file that marks a folder as a buoyland numba cache (its content names the tool)
+MARKER = ".buoyland-numba-cache"
+
+
+def _base() -> Path:
+    return Path(
+        os.environ.get("NUMBA_CACHE_DIR")
+        or os.path.join(
+            os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "numba"
+        )
+    )
 
 
 def configure_cache() -> Path:
-    """Point numba's cache at ``<base>/buoyland-<hash>`` and return that folder."""
+    """Point numba's cache at ``<base>/buoyland-<hash>`` and return that folder; the folder
+    and its marker are written when they can be (best effort: numba falls back if not)."""
     import numba.core.config as nb_config
 
     pkg = Path(__file__).resolve().parent
@@ -26,23 +43,44 @@ def configure_cache() -> Path:
     for path in sorted(pkg.rglob("*.py")):
         digest.update(str(path.relative_to(pkg)).encode())
         digest.update(path.read_bytes())
-    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "numba"
-    )
-    folder = Path(base) / f"buoyland-{digest.hexdigest()[:16]}"
+    folder = _base() / f"buoyland-{digest.hexdigest()[:16]}"
     nb_config.CACHE_DIR = str(folder)
-    if not folder.exists():
-        _prune(Path(base), keep=3)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        marker = folder / MARKER
+        if marker.exists():
+            os.utime(marker)  # the marker's time is the folder's last use
+        else:
+            marker.write_text("numba cache of buoyland's compiled kernels; safe to delete\n")
+    except OSError:
+        pass
     return folder
 
 
-def _prune(base: Path, keep: int) -> None:
-    """Remove all but the ``keep`` most recently used buoyland cache folders (best effort)."""
+def prune_caches(keep: int = 3) -> list[Path]:
+    """Remove all but the ``keep`` most recently used buoyland cache folders: only folders
+    named ``buoyland-*`` that carry :data:`MARKER`, and never the one in use. Best effort;
+    returns the folders removed.
+
+    Parameters
+    ----------
+    keep : int
+        How many marked cache folders to keep.
+    """
     import shutil
 
+    import numba.core.config as nb_config
+
+    current = Path(str(nb_config.CACHE_DIR))
     try:
-        old = sorted(base.glob("buoyland-*"), key=lambda p: p.stat().st_mtime, reverse=True)
+        marked = [p for p in _base().glob("buoyland-*") if (p / MARKER).is_file()]
+        marked.sort(key=lambda p: (p / MARKER).stat().st_mtime, reverse=True)
     except OSError:
-        return
-    for path in old[keep:]:
+        return []
+    removed = []
+    for path in marked[keep:]:
+        if path.resolve() == current.resolve() or path.is_symlink():
+            continue
         shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed

@@ -71,6 +71,9 @@ def main() -> None:
 
     Run `buoyland COMMAND --help` for the options of a command.
     """
+    from ._jitcache import prune_caches
+
+    prune_caches()  # old compiled-kernel folders of earlier versions (marked ones only)
 
 
 SCENARIO_HELP = (

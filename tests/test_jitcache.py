@@ -1,0 +1,58 @@
+"""The numba cache folders: marked by buoyland, pruned only by the command and only when
+marked (issue 18, item 2: an import deleted a user's `buoyland-out`)."""
+
+from __future__ import annotations
+
+import os
+
+import numba.core.config as nb_config
+
+from buoyland import _jitcache
+
+
+def _marked(base, name, age_s):
+    folder = base / name
+    folder.mkdir()
+    marker = folder / _jitcache.MARKER
+    marker.write_text("x")
+    t = 1_700_000_000 - age_s
+    os.utime(marker, (t, t))
+    return folder
+
+
+def test_import_configuration_deletes_nothing(tmp_path, monkeypatch):
+    """configure_cache (what `import buoyland` runs) writes its own marked folder and leaves
+    every other folder alone, `buoyland-*` names included."""
+    (tmp_path / "buoyland-out").mkdir()
+    (tmp_path / "buoyland-out" / "summary.json").write_text("{}")
+    for k in range(5):
+        (tmp_path / f"buoyland-{k}").mkdir()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    old = nb_config.CACHE_DIR
+    try:
+        folder = _jitcache.configure_cache()
+    finally:
+        nb_config.CACHE_DIR = old
+    assert (folder / _jitcache.MARKER).is_file()
+    assert (tmp_path / "buoyland-out" / "summary.json").read_text() == "{}"
+    assert all((tmp_path / f"buoyland-{k}").is_dir() for k in range(5))
+
+
+def test_prune_removes_only_old_marked_cache_folders(tmp_path, monkeypatch):
+    """Five marked cache folders, the one in use among the oldest, and an unmarked
+    `buoyland-out`: prune keeps the three newest and the one in use, removes the other
+    one, and never touches the unmarked folder."""
+    out = tmp_path / "buoyland-out"
+    out.mkdir()
+    (out / "runs.parquet").write_text("data")
+    folders = [_marked(tmp_path, f"buoyland-{k:02d}", age_s=100 * k) for k in range(5)]
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    old = nb_config.CACHE_DIR
+    nb_config.CACHE_DIR = str(folders[4])  # the oldest is the one in use
+    try:
+        removed = _jitcache.prune_caches(keep=3)
+    finally:
+        nb_config.CACHE_DIR = old
+    assert removed == [folders[3]]
+    assert [f.is_dir() for f in folders] == [True, True, True, False, True]
+    assert (out / "runs.parquet").read_text() == "data"
