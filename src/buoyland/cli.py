@@ -16,6 +16,7 @@ import click
 import numpy as np
 
 from . import __version__
+from ._files import write_text_atomic
 from .config import UNCERTAINTY_FIELDS, Config, ConfigError, dumps, load_config
 
 __all__ = ["main"]
@@ -218,7 +219,7 @@ def compare(
     table = {
         c: {"outcome": r.summary["outcome"], **r.summary["figures"]} for c, r in results.items()
     }
-    (out / "compare.json").write_text(json.dumps(table, indent=2) + "\n")
+    write_text_atomic(out / "compare.json", json.dumps(table, indent=2) + "\n")
     keys = [k for k in next(iter(table.values())) if k != "outcome"]
     click.echo(f"{'figure':32}" + "".join(f"{c:>12}" for c in names))
     click.echo(f"{'outcome':32}" + "".join(f"{table[c]['outcome']:>12}" for c in names))
@@ -330,7 +331,7 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
             f"delay margin left {md.delay_margin_s:.3f} s"
         )
     bode_figure(loops, out / "bode_loops.png", "Open loops of the linear cascaded controller")
-    (out / "margins.json").write_text(json.dumps(report, indent=2, default=float) + "\n")
+    write_text_atomic(out / "margins.json", json.dumps(report, indent=2, default=float) + "\n")
     del np
     click.echo(f"\nwrote bode_9_8.png, bode_loops.png, margins.json to {out}/")
 
@@ -515,7 +516,7 @@ def inertia_experiment(folder: Path, out: Path | None) -> None:
         if axis in res.inertia:
             runs = "  ".join(f"{v:.5f}" for v in res.inertia_per_run[axis])
             click.echo(f"  I_{axis}{axis}: runs {runs}   mean {res.inertia[axis]:.5f} kg m^2")
-    (out / "results.json").write_text(json.dumps(res.summary(), indent=2) + "\n")
+    write_text_atomic(out / "results.json", json.dumps(res.summary(), indent=2) + "\n")
     inertia_fit_figures(res.fits, out)
     if res.table_4_2:
         inertia_vs_d_figure(res.table_4_2, out / "inertia_vs_d.png")
@@ -588,7 +589,7 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
         "final_period_s": res["final_period_s"], "converged_at_s": res["converged_at_s"],
         "innovation_statistics": st,
     }  # fmt: skip
-    (out / "heave.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text_atomic(out / "heave.json", json.dumps(summary, indent=2) + "\n")
     click.echo(f"  wrote spectrum.png, heave_estimate.png, heave.json to {out}/")
 
 
@@ -933,7 +934,7 @@ def montecarlo(
             _fail(str(exc))
     wall = time.perf_counter() - started
     stats = campaign_statistics(runs)
-    (out / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
+    write_text_atomic(out / "stats.json", json.dumps(stats, indent=2) + "\n")
     write_stats_csv(stats, out / "stats.csv")
     for line in iter_table_rows(stats):
         click.echo(line)
@@ -956,7 +957,7 @@ def montecarlo(
         summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
                                          "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
         summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if not no_report:
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":

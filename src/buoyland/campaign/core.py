@@ -46,6 +46,7 @@ __all__ = [
     "build_chunk",
     "run_chunk",
     "loss_statistics",
+    "campaign_lock",
     "run_campaign",
     "campaign_statistics",
     "CRITERIA",
@@ -210,10 +211,75 @@ def run_chunk(
     return rows
 
 
-def _write_atomic(table: pa.Table, path: Path) -> None:
-    tmp = path.with_suffix(".parquet.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+#: the Parquet metadata key holding the fingerprint of the campaign a chunk belongs to
+FINGERPRINT_KEY = b"buoyland_campaign"
+
+
+def _fingerprint(spec_json: dict[str, Any]) -> str:
+    """The campaign's identity (spec and base config), as stored in each of its chunks."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(spec_json, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def _write_atomic(table: pa.Table, path: Path, fingerprint: str | None = None) -> None:
+    from .._files import replacing
+
+    if fingerprint is not None:
+        meta = dict(table.schema.metadata or {})
+        meta[FINGERPRINT_KEY] = fingerprint.encode()
+        table = table.replace_schema_metadata(meta)
+    with replacing(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def _check_chunk(path: Path, fingerprint: str) -> None:
+    """A chunk on disk must belong to this campaign (its fingerprint) and be readable."""
+    try:
+        meta = pq.read_schema(path).metadata or {}
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise ValueError(
+            f"{path}: unreadable chunk ({exc}); delete it and --resume to recompute it"
+        ) from None
+    got = meta.get(FINGERPRINT_KEY, b"").decode()
+    if got != fingerprint:
+        raise ValueError(
+            f"{path}: belongs to another campaign (fingerprint {got or 'none'}, this one "
+            f"{fingerprint}); delete it or use another --out"
+        )
+
+
+@contextlib.contextmanager
+def campaign_lock(out: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the campaign folder ``out`` (``out/.lock``) for the block; a
+    second campaign into the same folder is refused with the holder's process id and host.
+
+    Parameters
+    ----------
+    out : Path
+        The campaign folder (created if missing).
+    """
+    import fcntl
+    import socket
+
+    out.mkdir(parents=True, exist_ok=True)
+    fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.read(fd, 200).decode(errors="replace").strip() or "another process"
+        os.close(fd)
+        raise ValueError(
+            f"{out}: a campaign is writing here already ({holder}); wait for it to finish or "
+            "use another --out"
+        ) from None
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
+        yield
+    finally:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
 
 
 @contextlib.contextmanager
@@ -281,6 +347,21 @@ def run_campaign(
     spec.validate()
     base = base or Config()
     out = Path(out)
+    with campaign_lock(out):
+        return _run_campaign(spec, out, base, workers, resume, progress, scheduler)
+
+
+def _run_campaign(
+    spec: CampaignSpec,
+    out: Path,
+    base: Config,
+    workers: int,
+    resume: bool,
+    progress: Callable[[int, int], None] | None,
+    scheduler: str | None,
+) -> pa.Table:
+    from .._files import write_text_atomic
+
     chunks_dir = out / "chunks"
     spec_path = out / "campaign.json"
     spec_json = {"spec": spec.as_dict(), "config": to_dict(base)}
@@ -294,13 +375,17 @@ def run_campaign(
             f"{out}: holds a campaign already; pass --resume to complete it or use another --out"
         )
     chunks_dir.mkdir(parents=True, exist_ok=True)
-    spec_path.write_text(json.dumps(spec_json, indent=2))
-    jobs = []
+    write_text_atomic(spec_path, json.dumps(spec_json, indent=2))
+    fingerprint = _fingerprint(spec_json)
+    jobs, expected = [], []
     for controller in spec.controllers:
         for start in range(0, spec.samples, spec.chunk_size):
             idx = list(range(start, min(start + spec.chunk_size, spec.samples)))
             path = chunks_dir / f"{controller}-{start:06d}.parquet"
-            if not path.exists():
+            expected.append(path)
+            if path.exists():
+                _check_chunk(path, fingerprint)
+            else:
                 jobs.append((controller, idx, path))
     total = len(spec.controllers) * math.ceil(spec.samples / spec.chunk_size)
     done = total - len(jobs)
@@ -310,7 +395,7 @@ def run_campaign(
 
     def finished(rows: list[dict[str, Any]], path: Path) -> None:
         nonlocal done
-        _write_atomic(pa.Table.from_pylist(rows), path)
+        _write_atomic(pa.Table.from_pylist(rows), path, fingerprint)
         done += 1
         if progress:
             progress(done, total)
@@ -342,7 +427,7 @@ def run_campaign(
             futs = {pool.submit(run_chunk, sd, bd, c, idx, 1): path for c, idx, path in jobs}
             for fut in as_completed(futs):
                 finished(fut.result(), futs[fut])
-    tables = [pq.read_table(p) for p in sorted(chunks_dir.glob("*.parquet"))]
+    tables = [pq.read_table(p) for p in expected]  # this campaign's chunks, nothing else
     runs = pa.concat_tables(tables).sort_by([("controller", "ascending"), ("sample", "ascending")])
     _write_atomic(runs.drop_columns(["chunk_wall_s"]), out / "runs.parquet")
     return runs

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
+from .._files import write_text_atomic
 from .core import CRITERIA
 from .risk import LIMITS, axis_risk, empirical_radius_risk
 
@@ -42,12 +43,16 @@ CONDITION_COLUMNS = (
 
 def write_stats_csv(stats: dict[str, Any], path: Path) -> None:
     """Mean, std and fitted exceedance of each criterion per controller (Tables 8-1, 8-13)."""
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["controller", "statistic", *CRITERIA])
-        for c, st in stats.items():
-            for label in ("mean", "std", "p_exceed_fit", "p_exceed_empirical"):
-                w.writerow([c, label, *(st.get(k, {}).get(label, "") for k in CRITERIA)])
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["controller", "statistic", *CRITERIA])
+            for c, st in stats.items():
+                for label in ("mean", "std", "p_exceed_fit", "p_exceed_empirical"):
+                    w.writerow([c, label, *(st.get(k, {}).get(label, "") for k in CRITERIA)])
+
+    write_text_atomic(path, writer=write)
 
 
 def _landed(runs: pa.Table, controller: str) -> dict[str, np.ndarray]:
@@ -242,7 +247,5 @@ the loss rate, the figure a safety case can quote.</p>
 </body></html>
 """
     path = out / "report.html"
-    tmp = path.with_suffix(".html.tmp")
-    tmp.write_text(page)
-    tmp.replace(path)
+    write_text_atomic(path, page)
     return path
