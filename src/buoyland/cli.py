@@ -27,6 +27,19 @@ def _fail(message: str) -> None:
     sys.exit(2)
 
 
+def _imwrite(path: Path, bgr: np.ndarray) -> None:
+    """Write an image, or stop with exit status 2 when OpenCV could not (it returns False
+    for a folder it cannot write and raises for an extension it does not know)."""
+    import cv2
+
+    try:
+        ok = cv2.imwrite(str(path), bgr)
+    except cv2.error:
+        _fail(f"{path}: not an image file name OpenCV can write (use .png or .jpg)")
+    if not ok:
+        _fail(f"{path}: could not write the image (is the folder writable?)")
+
+
 def _parse_uncertainty(
     ctx: click.Context, param: click.Parameter, values: tuple[str, ...]
 ) -> dict[str, float]:
@@ -756,7 +769,7 @@ def vision_detect(
                 c = (int(round(res.center_px[0])), int(round(res.center_px[1])))  # type: ignore[index]
                 cv2.circle(out, c, int(round(res.diameter_px / 2)), (0, 255, 0), 2)  # type: ignore[operator]
                 cv2.drawMarker(out, c, (0, 255, 0), cv2.MARKER_CROSS, 12, 2)
-            cv2.imwrite(str(annotate / (Path(path).stem + "_annotated.png")), out)
+            _imwrite(annotate / (Path(path).stem + "_annotated.png"), out)
     if failed:
         sys.exit(2)
 
@@ -821,7 +834,7 @@ def vision_render(
     target = TargetDesign.near_far() if near_far else TargetDesign()
     img = render(n, e, height, att, Scene(target=target, glints=glints, distractor=dist, seed=seed))  # type: ignore[arg-type]
     out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    _imwrite(out, cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
     truth = true_relative_position(n, e, height, att)  # type: ignore[arg-type]
     click.echo(
         f"wrote {out}; truth (body axes): x {truth[0]:+.4f} y {truth[1]:+.4f} z {truth[2]:+.4f} m"

@@ -178,6 +178,7 @@ def run_chunk(
         mission,
         b["dt"],
         b["nsub"],
+        t_end=min(mission.t_end, base.simulation.max_time),
         estimator=b["estimator"],
         log_every=0,
     )

@@ -477,7 +477,12 @@ class Simulation(_Checked):
 
     control_rate_hz: float = num(100.0, "Hz", "controller and estimator rate")
     plant_substeps: int = num(2, "-", "RK4 plant steps per control step", Rule(ge=1, le=1000))
-    max_time: float = num(120.0, "s", "hard stop of one run")
+    max_time: float = num(
+        300.0,
+        "s",
+        "hard stop of one run: it ends at this time or at its scenario's own end, whichever "
+        "comes first (preliminary 40 s, descent 80 s, mission 300 s)",
+    )
 
 
 @dataclass(frozen=True)

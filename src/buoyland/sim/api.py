@@ -229,10 +229,11 @@ def simulate(
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     mission = None
+    drawn: dict[str, Any] = {}
     if scenario == "mission":
-        from .mission import Mission, draw_conditions
+        from .mission import Mission, drawn_conditions
 
-        cfg = draw_conditions(cfg, seed)
+        cfg, drawn = drawn_conditions(cfg, seed)
         mission = Mission(cfg)
         cfg = mission.platform_config()
         scen: Any = mission
@@ -256,7 +257,11 @@ def simulate(
         est = est or PerfectWithSensors(cfg, 1, np.array([seed]))
         mission.bind(est, 1)
     wall = time.perf_counter()
-    log = run_batch(params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, estimator=est)
+    t_end = min(scen.t_end, cfg.simulation.max_time)  # simulation.max_time: the hard stop
+    log = run_batch(
+        params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, t_end=t_end,
+        estimator=est,
+    )  # fmt: skip
     wall = time.perf_counter() - wall
     ts = _timeseries(log)
     figures = scen.summarize(ts, touchdown_criteria(log))
@@ -278,6 +283,8 @@ def simulate(
         "estimator": estimator,
         "figures": figures,
     }
+    if scenario == "mission":
+        summary["drawn_conditions"] = drawn  # what the seed drew (the config gave the rest)
     if estimator != "perfect":
         summary["estimation"] = estimation_statistics(log)
         from ..estimation.navigation import GATED
