@@ -54,3 +54,45 @@ def test_image_writes_that_fail_exit_2(tmp_path):
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(target)])
     assert r.exit_code == 2 and "could not write the image" in r.output
     assert not target.exists()
+
+
+def _no_constants(name: str) -> None:
+    raise AssertionError(f"non-JSON constant {name} in the output")
+
+
+def test_json_outputs_are_strict():
+    """NaN and infinities become null (issue 18, item 9): the statistics of a campaign in
+    which nothing touched down (radius at 1e-6 NaN) serialise to strict JSON, and so do NumPy
+    arrays and scalars."""
+    import json
+
+    import numpy as np
+    import pyarrow as pa
+
+    from buoyland._files import strict_json
+    from buoyland.campaign import campaign_statistics
+
+    rows = [{"sample": i, "controller": "ibks", "status": "flipped", "outcome": "crashed",
+             "peak_tilt_deg": 90.0, "PHITD_deg": float("nan"), "TTATD_deg": float("nan"),
+             "XTD_m": float("nan"), "YTD_m": float("nan"), "ZDTD_mps": float("nan")}
+            for i in range(3)]  # fmt: skip
+    stats = campaign_statistics(pa.Table.from_pylist(rows))
+    assert not np.isfinite(stats["ibks"]["radius_at_1e-6_m"])
+    back = json.loads(strict_json(stats), parse_constant=_no_constants)
+    assert back["ibks"]["radius_at_1e-6_m"] is None
+    assert back["ibks"]["loss"]["count"] == 3
+    assert json.loads(strict_json({"a": np.array([1.0, np.inf]), "b": np.float64("nan")})) == {
+        "a": [1.0, None],
+        "b": None,
+    }
+
+
+def test_simulate_summary_is_strict_json(tmp_path):
+    """`buoyland simulate` writes summary.json that a strict parser reads."""
+    import json
+
+    out = tmp_path / "s"
+    r = CliRunner().invoke(main, ["simulate", "--scenario", "preliminary", "--out", str(out),
+                                  "--quiet"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    json.loads((out / "summary.json").read_text(), parse_constant=_no_constants)

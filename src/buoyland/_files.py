@@ -8,12 +8,15 @@ the destination; a rename replaces a symbolic link itself, never the file it poi
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
-__all__ = ["write_text_atomic", "replacing"]
+__all__ = ["write_text_atomic", "replacing", "strict_json"]
 
 
 @contextlib.contextmanager
@@ -57,3 +60,29 @@ def write_text_atomic(
             tmp.write_text(text, encoding="utf-8")
         else:
             writer(tmp)
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if hasattr(obj, "tolist") and callable(obj.tolist):  # NumPy arrays and scalars
+        return _finite(obj.tolist())
+    return obj
+
+
+def strict_json(obj: Any, indent: int | None = 2) -> str:
+    """``obj`` as strict JSON (RFC 8259): every NaN or infinity becomes ``null`` (no value),
+    which ``json.dumps`` would write as the non-JSON ``NaN`` / ``Infinity``.
+
+    Parameters
+    ----------
+    obj : object
+        Dicts, lists, tuples, numbers (NumPy scalars too), strings, booleans, None.
+    indent : int, optional
+        Indentation; None for one line.
+    """
+    return json.dumps(_finite(obj), indent=indent, allow_nan=False)

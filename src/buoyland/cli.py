@@ -6,7 +6,6 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -16,7 +15,7 @@ import click
 import numpy as np
 
 from . import __version__
-from ._files import write_text_atomic
+from ._files import strict_json, write_text_atomic
 from .config import UNCERTAINTY_FIELDS, Config, ConfigError, dumps, load_config
 
 __all__ = ["main"]
@@ -204,7 +203,6 @@ def compare(
 
     Writes overlay.png and compare.json into the output folder.
     """
-    import json
 
     from .report.figures import overlay_figure
     from .sim.api import simulate as run
@@ -232,7 +230,7 @@ def compare(
     table = {
         c: {"outcome": r.summary["outcome"], **r.summary["figures"]} for c, r in results.items()
     }
-    write_text_atomic(out / "compare.json", json.dumps(table, indent=2) + "\n")
+    write_text_atomic(out / "compare.json", strict_json(table) + "\n")
     keys = [k for k in next(iter(table.values())) if k != "outcome"]
     click.echo(f"{'figure':32}" + "".join(f"{c:>12}" for c in names))
     click.echo(f"{'outcome':32}" + "".join(f"{table[c]['outcome']:>12}" for c in names))
@@ -272,7 +270,6 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
     broken at the plant input, and of the horizontal loops broken at the velocity measurement;
     writes bode_9_8.png (Fig. 9-16), bode_loops.png and margins.json.
     """
-    import json
 
     import numpy as np
 
@@ -344,7 +341,7 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
             f"delay margin left {md.delay_margin_s:.3f} s"
         )
     bode_figure(loops, out / "bode_loops.png", "Open loops of the linear cascaded controller")
-    write_text_atomic(out / "margins.json", json.dumps(report, indent=2, default=float) + "\n")
+    write_text_atomic(out / "margins.json", strict_json(report) + "\n")
     del np
     click.echo(f"\nwrote bode_9_8.png, bode_loops.png, margins.json to {out}/")
 
@@ -502,7 +499,6 @@ def inertia_experiment(folder: Path, out: Path | None) -> None:
     and the results per run and averaged (Tables 4-3, 4-4); writes results.json, fit_*.png
     (raw against fitted, Figs. 4-9..4-11) and inertia_vs_d.png.
     """
-    import json
 
     from .inertia import InertiaInputError, process_experiment
     from .report.figures import inertia_fit_figures, inertia_vs_d_figure
@@ -529,7 +525,7 @@ def inertia_experiment(folder: Path, out: Path | None) -> None:
         if axis in res.inertia:
             runs = "  ".join(f"{v:.5f}" for v in res.inertia_per_run[axis])
             click.echo(f"  I_{axis}{axis}: runs {runs}   mean {res.inertia[axis]:.5f} kg m^2")
-    write_text_atomic(out / "results.json", json.dumps(res.summary(), indent=2) + "\n")
+    write_text_atomic(out / "results.json", strict_json(res.summary()) + "\n")
     inertia_fit_figures(res.fits, out)
     if res.table_4_2:
         inertia_vs_d_figure(res.table_4_2, out / "inertia_vs_d.png")
@@ -563,7 +559,6 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
     writes spectrum.png (Fig. 6-1), heave_estimate.png (Figs. 6-2..6-4) and heave.json.
     """
     import dataclasses
-    import json
 
     from .estimation import HeaveSettings
     from .estimation.heave_io import HeaveInputError, estimate_record, read_heave_csv
@@ -602,7 +597,7 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
         "final_period_s": res["final_period_s"], "converged_at_s": res["converged_at_s"],
         "innovation_statistics": st,
     }  # fmt: skip
-    write_text_atomic(out / "heave.json", json.dumps(summary, indent=2) + "\n")
+    write_text_atomic(out / "heave.json", strict_json(summary) + "\n")
     click.echo(f"  wrote spectrum.png, heave_estimate.png, heave.json to {out}/")
 
 
@@ -698,7 +693,6 @@ def vision_detect(
     """Detect the red target in each image: centre and diameter (px), range and body-axis
     position (m), integrity flags. A bad file is reported and the others are processed; the
     exit status is 2 if any failed."""
-    import json
     import math
     import tomllib
 
@@ -753,7 +747,7 @@ def vision_detect(
             continue
         rec = {"file": str(path), **res.as_dict()}
         if as_json:
-            click.echo(json.dumps(rec))
+            click.echo(strict_json(rec, indent=None))
         elif res.detected:
             x, y, z = res.body_m  # type: ignore[misc]
             click.echo(
@@ -947,7 +941,7 @@ def montecarlo(
             _fail(str(exc))
     wall = time.perf_counter() - started
     stats = campaign_statistics(runs)
-    write_text_atomic(out / "stats.json", json.dumps(stats, indent=2) + "\n")
+    write_text_atomic(out / "stats.json", strict_json(stats) + "\n")
     write_stats_csv(stats, out / "stats.csv")
     for line in iter_table_rows(stats):
         click.echo(line)
@@ -970,7 +964,7 @@ def montecarlo(
         summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
                                          "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
         summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
-    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_text_atomic(out / "summary.json", strict_json(summary) + "\n")
     if not no_report:
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":

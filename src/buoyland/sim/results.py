@@ -6,13 +6,13 @@ only when complete, so an interrupted or failed run never leaves a half-written 
 
 from __future__ import annotations
 
-import json
 import shutil
 import tempfile
 from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from .._files import strict_json
 from ..config import dumps
 from ..report.figures import flight_figure
 from .api import SimulationResult
@@ -30,7 +30,7 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        (stage / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+        (stage / "summary.json").write_text(strict_json(result.summary) + "\n")
         pq.write_table(result.to_arrow(), stage / "timeseries.parquet")
         (stage / "config.toml").write_text(dumps(result.config))
         s = result.summary
