@@ -96,3 +96,45 @@ def test_simulate_summary_is_strict_json(tmp_path):
                                   "--quiet"])  # fmt: skip
     assert r.exit_code == 0, r.output
     json.loads((out / "summary.json").read_text(), parse_constant=_no_constants)
+
+
+@pytest.mark.parametrize(
+    ("toml", "message"),
+    [
+        (
+            '[[run]]\nfile = "a.csv"\naxis = "z"\nmotion = "static"\nvehicle = "false"\n',
+            "vehicle: must be a TOML bool",
+        ),
+        (
+            '[[run]]\nfile = "a.csv"\naxis = "z"\nmotion = "static"\nspeed = 3\n',
+            "unknown key 'speed'",
+        ),
+        (
+            'plate_thickness = inf\n[[run]]\nfile = "a.csv"\naxis = "z"\nmotion = "static"\n',
+            "plate_thickness: must be a finite number >= 0",
+        ),
+        (
+            'plate_mass = nan\n[[run]]\nfile = "a.csv"\naxis = "z"\nmotion = "static"\n',
+            "plate_mass: must be a finite number >= 0",
+        ),
+        ("run = 5\n", "run: must be [[run]] tables"),
+        (
+            '[[run]]\nfile = "a.csv"\naxis = "z"\namplitude_deg = 10\nfrequency_hz = inf\n',
+            "frequency_hz: must be a finite number",
+        ),
+        (
+            '[[run]]\nfile = "a.csv"\naxis = "z"\namplitude_deg = 10\nfrequency_hz = 1e300\n',
+            "0 < frequency_hz <= 50",
+        ),
+    ],
+)
+def test_inertia_runs_file_is_checked(tmp_path, toml, message):
+    """runs.toml of the inertia experiment (issue 18, item 5): `vehicle = "false"` was read as
+    true (plate runs counted as vehicle runs, I_zz 0.00481 instead of 0.0096), and unknown
+    keys, an infinite thickness, a NaN mass, `run = 5` and absurd frequencies were accepted or
+    ended in a traceback. Each is refused with the field and the rule, exit status 2."""
+    (tmp_path / "a.csv").write_text("t_s\n0\n")
+    (tmp_path / "runs.toml").write_text(toml)
+    r = CliRunner().invoke(main, ["inertia", "experiment", str(tmp_path)])
+    assert r.exit_code == 2, r.output
+    assert message in r.output and "Traceback" not in r.output

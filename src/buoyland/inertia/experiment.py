@@ -142,6 +142,35 @@ def read_log(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
+#: the highest oscillation frequency a run may state (Hz); the turn-table tests run at 0.5-3 Hz
+MAX_FREQUENCY_HZ = 50.0
+RUN_KEYS = {"file", "axis", "amplitude_deg", "frequency_hz", "vehicle", "motion"}
+
+
+def _typed(r: dict[str, Any], key: str, kind: type, default: Any, where: str) -> Any:
+    """``r[key]`` if it is of ``kind`` (TOML's own type: ``vehicle = "false"`` is a string,
+    not a boolean), ``default`` if absent (KeyError if there is none)."""
+    if key not in r:
+        if default is None:
+            raise KeyError(key)
+        return default
+    v = r[key]
+    if not isinstance(v, kind) or (kind is not bool and isinstance(v, bool)):
+        raise InertiaInputError(
+            f"{where}.{key}: must be a TOML {kind.__name__}"
+            f"{' (true or false, unquoted)' if kind is bool else ''}, got {v!r}"
+        )
+    return v
+
+
+def _number(r: dict[str, Any], key: str, where: str) -> float:
+    """A finite number (0 when absent)."""
+    v = r.get(key, 0.0)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InertiaInputError(f"{where}.{key}: must be a finite number, got {v!r}")
+    return float(v)
+
+
 def read_runs(folder: str | Path) -> tuple[list[RunSpec], dict[str, float]]:
     """Read ``runs.toml`` of an experiment folder; returns the runs and the plate settings."""
     folder = Path(folder)
@@ -156,35 +185,44 @@ def read_runs(folder: str | Path) -> tuple[list[RunSpec], dict[str, float]]:
     for key in list(data):
         if key in plate:
             v = data.pop(key)
-            if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
-                raise InertiaInputError(f"{path}: {key}: must be a number >= 0")
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < math.inf:
+                raise InertiaInputError(f"{path}: {key}: must be a finite number >= 0")
             plate[key] = float(v)
     unknown = set(data) - {"run"}
     if unknown:
         raise InertiaInputError(f"{path}: unknown key {sorted(unknown)[0]!r}")
     runs = []
-    for i, r in enumerate(data.get("run", [])):
+    runs_in = data.get("run", [])
+    if not isinstance(runs_in, list) or not all(isinstance(r, dict) for r in runs_in):
+        raise InertiaInputError(f"{path}: run: must be [[run]] tables")
+    for i, r in enumerate(runs_in):
         where = f"{path}: run[{i}]"
+        extra = set(r) - RUN_KEYS
+        if extra:
+            raise InertiaInputError(
+                f"{where}: unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(RUN_KEYS))})"
+            )
         try:
             spec = RunSpec(
-                file=str(r["file"]),
-                axis=str(r["axis"]),
-                amplitude_deg=float(r.get("amplitude_deg", 0.0)),
-                frequency_hz=float(r.get("frequency_hz", 0.0)),
-                vehicle=bool(r.get("vehicle", True)),
-                motion=str(r.get("motion", "moving")),
+                file=_typed(r, "file", str, None, where),
+                axis=_typed(r, "axis", str, None, where),
+                amplitude_deg=_number(r, "amplitude_deg", where),
+                frequency_hz=_number(r, "frequency_hz", where),
+                vehicle=_typed(r, "vehicle", bool, True, where),
+                motion=_typed(r, "motion", str, "moving", where),
             )
         except KeyError as exc:
             raise InertiaInputError(f"{where}: missing {exc.args[0]!r}") from None
-        except (TypeError, ValueError):
-            raise InertiaInputError(f"{where}: a field has the wrong type") from None
         if spec.axis not in AXIS_INDEX:
             raise InertiaInputError(f"{where}.axis: must be x, y or z, got {spec.axis!r}")
         if spec.motion not in ("moving", "static"):
             raise InertiaInputError(f"{where}.motion: must be 'moving' or 'static'")
-        if spec.motion == "moving" and not (0 < spec.amplitude_deg < 90 and spec.frequency_hz > 0):
+        if spec.motion == "moving" and not (
+            0 < spec.amplitude_deg < 90 and 0 < spec.frequency_hz <= MAX_FREQUENCY_HZ
+        ):
             raise InertiaInputError(
-                f"{where}: a moving run needs 0 < amplitude_deg < 90 and frequency_hz > 0"
+                f"{where}: a moving run needs 0 < amplitude_deg < 90 and 0 < frequency_hz <= "
+                f"{MAX_FREQUENCY_HZ:g} (a turn-table oscillates at a few hertz)"
             )
         if not (folder / spec.file).exists():
             raise InertiaInputError(f"{where}.file: {folder / spec.file} does not exist")
