@@ -138,3 +138,49 @@ def test_inertia_runs_file_is_checked(tmp_path, toml, message):
     r = CliRunner().invoke(main, ["inertia", "experiment", str(tmp_path)])
     assert r.exit_code == 2, r.output
     assert message in r.output and "Traceback" not in r.output
+
+
+def test_python_api_arguments_are_checked(tmp_path):
+    """Python API (issue 18): a bad seed, a config that is neither a Config nor a path,
+    controllers given as one string, and a negative worker count are refused naming the
+    argument; a config path is read like the command line's --config."""
+    from buoyland.campaign import CampaignSpec, run_campaign
+    from buoyland.config import ConfigError, save_config
+
+    for seed in ("a", -1, 1.5, 2**70):
+        with pytest.raises(TypeError, match="seed"):
+            buoyland.simulate(seed=seed)
+    with pytest.raises(TypeError, match="config: must be a Config"):
+        buoyland.simulate(config={})
+    path = tmp_path / "my.toml"
+    save_config(with_overrides(Config(), {"simulation.max_time": 2.0}), path)
+    assert buoyland.simulate(config=str(path)).summary["simulated_time_s"] == pytest.approx(
+        2.0, abs=0.011
+    )
+    with pytest.raises(TypeError, match="controllers: must be a tuple"):
+        CampaignSpec(controllers="bks")
+    with pytest.raises(ValueError, match="workers: must be an integer >= 1"):
+        run_campaign(CampaignSpec(samples=1, controllers=("bks",)), tmp_path / "w", workers=-4)
+    with pytest.raises(ConfigError, match="uncertainty.mass"):
+        buoyland.simulate(uncertainty={"mass": float("inf")})
+
+
+def test_bad_config_files_and_seeds_exit_2(tmp_path):
+    """Non-UTF-8 bytes in a config file, a FIFO as config, a seed beyond 32 bits and an
+    absurd control rate: exit 2 with the file or field named, no traceback, nothing run."""
+    import os
+
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"[vehicle]\nmass = 0.5 # \xff\xfe\n")
+    r = CliRunner().invoke(main, ["simulate", "--config", str(bad), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "not UTF-8" in r.output and "Traceback" not in r.output
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    r = CliRunner().invoke(main, ["config", "check", str(fifo)])
+    assert r.exit_code == 2 and "not a regular file" in r.output
+    r = CliRunner().invoke(main, ["montecarlo", "--seed", str(2**70), "--out", str(tmp_path / "m")])
+    assert r.exit_code == 2 and not (tmp_path / "m").exists()
+    rate = tmp_path / "rate.toml"
+    rate.write_text("[simulation]\ncontrol_rate_hz = 1e308\n")
+    r = CliRunner().invoke(main, ["config", "check", str(rate)])
+    assert r.exit_code == 2 and "simulation.control_rate_hz" in r.output

@@ -7,6 +7,7 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -24,6 +25,10 @@ __all__ = ["main"]
 def _fail(message: str) -> None:
     click.echo(f"buoyland: error: {message}", err=True)
     sys.exit(2)
+
+
+#: the largest seed: seeds key 64-bit counter-based streams and NumPy's SeedSequence
+MAX_SEED = 2**32 - 1
 
 
 def _imwrite(path: Path, bgr: np.ndarray) -> None:
@@ -116,7 +121,11 @@ CONTROLLER_NAMES = ["lin", "bks", "ibks", "hover"]
 )
 @config_option
 @click.option(
-    "--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the run."
+    "--seed",
+    type=click.IntRange(min=0, max=MAX_SEED),
+    default=0,
+    show_default=True,
+    help="Seed of the run.",
 )
 @uncertainty_option
 @click.option(
@@ -461,7 +470,7 @@ def inertia_design(
     default=Path("buoyland-out/inertia-experiment"),
     show_default=True,
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 @click.option(
     "--duration",
     type=click.FloatRange(min=1.0, max=600.0),
@@ -615,7 +624,7 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
     show_default=True,
     help="Peak period of the narrow-band sea (s).",
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 def heave_example(out: Path, period: float, seed: int) -> None:
     """Write a t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched) with 5 cm noise."""
     from .estimation.heave_io import write_example
@@ -801,7 +810,7 @@ def vision_detect(
 @click.option(
     "--distractor", default=None, metavar="NORTH,EAST,SIDE", help="A red square on the deck (m)."
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 def vision_render(
     out: Path,
     height: float,
@@ -849,7 +858,7 @@ def vision_render(
 @click.option(
     "--estimator", type=click.Choice(["perfect", "ekf"]), help="State knowledge. [perfect]"
 )
-@click.option("--seed", type=click.IntRange(min=0), help="Campaign seed. [0]")
+@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), help="Campaign seed. [0]")
 @click.option(
     "--sea-state",
     type=click.IntRange(0, 4),
@@ -925,6 +934,10 @@ def montecarlo(
         cfg = load_config(config_path)
     except ConfigError as exc:
         _fail(str(exc))
+    cores = os.cpu_count() or 1
+    if workers > cores and not scheduler:
+        click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
+        workers = cores
     started = time.perf_counter()
     with click.progressbar(length=1, label="chunks", show_eta=True, show_pos=True) as bar:
         state = {"last": 0}

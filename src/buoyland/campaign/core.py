@@ -346,6 +346,8 @@ def run_campaign(
         and are written here as they finish.
     """
     spec.validate()
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     base = base or Config()
     out = Path(out)
     with campaign_lock(out):

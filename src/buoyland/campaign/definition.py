@@ -162,6 +162,15 @@ class CampaignSpec:
         """Build and validate a spec; errors name ``source`` and the field."""
         return _parse(data, source)
 
+    def __post_init__(self) -> None:
+        if isinstance(self.controllers, str) or not all(
+            isinstance(c, str) for c in self.controllers
+        ):
+            raise TypeError(
+                f"controllers: must be a tuple of controller names, e.g. ('bks',), "
+                f"got {self.controllers!r}"
+            )
+
     def validate(self, source: str = "campaign") -> CampaignSpec:
         """Check every field (the same rules as the TOML file); returns self."""
         _parse(self.as_dict(), source)
@@ -217,8 +226,8 @@ def _parse(data: dict[str, Any], source: str) -> CampaignSpec:
         raise _err(source, "samples", "must be at least 1")
     if out["chunk_size"] < 1:
         raise _err(source, "chunk_size", "must be at least 1")
-    if out["seed"] < 0:
-        raise _err(source, "seed", "must not be negative")
+    if not 0 <= out["seed"] <= 2**32 - 1:
+        raise _err(source, "seed", "must be in 0..4294967295")
     if out["sea_state"] not in SEA_STATES:
         raise _err(source, "sea_state", f"must be a Beaufort level {min(SEA_STATES)}..4")
     ctrls = data.get("controllers", list(d.controllers))

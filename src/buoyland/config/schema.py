@@ -475,7 +475,9 @@ class Estimation(_Checked):
 class Simulation(_Checked):
     """Rates and steps of the closed loop."""
 
-    control_rate_hz: float = num(100.0, "Hz", "controller and estimator rate")
+    control_rate_hz: float = num(
+        100.0, "Hz", "controller and estimator rate", Rule(ge=1.0, le=10000.0)
+    )
     plant_substeps: int = num(2, "-", "RK4 plant steps per control step", Rule(ge=1, le=1000))
     max_time: float = num(
         300.0,

@@ -176,6 +176,23 @@ def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) 
     return out
 
 
+def _config_argument(config: Any) -> Config:
+    """``config`` of the Python API: a Config, a path to a TOML file, or None (defaults)."""
+    import os
+
+    if config is None:
+        return Config()
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, str | os.PathLike):
+        from ..config import load_config
+
+        return load_config(config)
+    raise TypeError(
+        f"config: must be a Config, a path to a TOML file or None, got {type(config).__name__}"
+    )
+
+
 def simulate(
     scenario: str = "preliminary",
     controller: str = "lin",
@@ -194,8 +211,9 @@ def simulate(
         ``"lin"`` (linear cascaded, Section 7-3), ``"bks"`` (backstepping, Eq. 7-72),
         ``"ibks"`` (incremental backstepping, Section 7-2) or ``"hover"`` (the real-time hover
         loop, Section 9-6).
-    config : Config, optional
-        Parameter set; defaults to the reference values.
+    config : Config or path, optional
+        Parameter set, or the path of a TOML parameter file; defaults to the reference
+        values.
     seed : int
         Seed of the run's random streams (recorded; the preliminary scenario draws none).
     uncertainty : dict, optional
@@ -217,7 +235,10 @@ def simulate(
     >>> round(r.summary["figures"]["sink_rate_mean_mps"], 2)
     0.5
     """
-    cfg = config or Config()
+    cfg = _config_argument(config)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**32:
+        raise TypeError(f"seed: must be an integer in 0..4294967295, got {seed!r}")
+    seed = int(seed)
     if uncertainty:
         unknown = set(uncertainty) - set(UNCERTAINTY_FIELDS)
         if unknown:
