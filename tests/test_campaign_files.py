@@ -92,3 +92,21 @@ def test_foreign_chunks_are_never_merged(done, tmp_path):
     with pytest.raises(ValueError, match="belongs to another campaign"):
         run_campaign(spec, out)
     assert pq.read_table(other / "runs.parquet").num_rows == 2
+
+
+def test_distributions_outside_the_physical_range_stop_before_any_flight(tmp_path):
+    """A normal wind with mean 4 and std 3 draws negative speeds: refused before the first
+    chunk with the condition, the sample and the rule (it aborted mid-run with
+    'speed_ref: must be >= 0', leaving campaign.json and chunks/)."""
+    from buoyland.campaign.definition import Distribution
+    from buoyland.config import ConfigError
+
+    spec = CampaignSpec(samples=200, controllers=("bks",), seed=1,
+                        distributions={"wind_mps": Distribution("normal", 4.0, 3.0)})  # fmt: skip
+    out = tmp_path / "wind"
+    with pytest.raises(ConfigError, match=r"distributions.wind_mps.*sample \d+.*>= 0"):
+        run_campaign(spec, out)
+    assert not out.exists()
+    args = ["montecarlo", "--samples", "1", "--uncertainty", "mass=inf"]
+    r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / "u")])
+    assert r.exit_code == 2 and "mass" in r.output and not (tmp_path / "u").exists()

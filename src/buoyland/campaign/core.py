@@ -47,6 +47,7 @@ __all__ = [
     "run_chunk",
     "loss_statistics",
     "campaign_lock",
+    "check_conditions",
     "run_campaign",
     "campaign_statistics",
     "CRITERIA",
@@ -315,6 +316,44 @@ def _dask_client(scheduler: str, workers: int) -> tuple[Any, Any]:
     return Client(scheduler), None
 
 
+def check_conditions(spec: CampaignSpec, base: Config) -> None:
+    """Draw every sample's conditions and build its parameter set before anything flies, so
+    that a distribution reaching outside the physical range (a normal wind below 0 m/s, a
+    start under the sea) is refused with the sample, the condition and the rule, and nothing
+    is written (the draws are cheap: one uniform per condition).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    base : Config
+        Base parameter set.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first sample whose conditions break a rule.
+    """
+    dists = spec.conditions()
+    fields = {"speed_ref": "wind_mps", "direction_deg": "wind_dir_deg",
+              "msl_temperature_c": "temperature_c", "amplitude": "wave_amp_m",
+              "period": "wave_period_s", "phase_deg": "wave_phase_deg"}  # fmt: skip
+    for i in range(spec.samples):
+        c = sample_conditions(spec.seed, i, dists)
+        if not c["h0_m"] > 0.0:
+            raise ConfigError(
+                "distributions.h0_m", f"sample {i} starts at {c['h0_m']:g} m: must be > 0"
+            )
+        try:
+            _sample_config(base, c, spec.uncertainty)
+        except ConfigError as exc:
+            name = next((v for k, v in fields.items() if exc.field.endswith(k)), exc.field)
+            raise ConfigError(
+                f"distributions.{name}",
+                f"sample {i} draws a value that breaks {exc.field}: {exc.message}",
+            ) from None
+
+
 def run_campaign(
     spec: CampaignSpec,
     out: str | Path,
@@ -349,6 +388,7 @@ def run_campaign(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     base = base or Config()
+    check_conditions(spec, base)
     out = Path(out)
     with campaign_lock(out):
         return _run_campaign(spec, out, base, workers, resume, progress, scheduler)
