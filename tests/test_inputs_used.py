@@ -184,3 +184,41 @@ def test_bad_config_files_and_seeds_exit_2(tmp_path):
     rate.write_text("[simulation]\ncontrol_rate_hz = 1e308\n")
     r = CliRunner().invoke(main, ["config", "check", str(rate)])
     assert r.exit_code == 2 and "simulation.control_rate_hz" in r.output
+
+
+@pytest.mark.parametrize(
+    ("transform", "message"),
+    [
+        (lambda t, z: (t, 0.0 * z + 0.3), "z_m is constant"),
+        (lambda t, z: (t, z * 1e300), "must stay within +-1000 m"),
+        (lambda t, z: (t * 1e3, z), "t_s has a median step of 100"),
+        (lambda t, z: (t * 1e6 + 1.7e15, z), "the column looks like milliseconds or micro"),
+    ],
+)
+def test_heave_records_outside_the_rules_exit_2(tmp_path, transform, message):
+    """`heave estimate` on a constant record, on values near 1e300, and on time in
+    milliseconds or epoch microseconds: exit 2 with the file and the rule (they ended in
+    ZeroDivisionError, ValueError or TypeError tracebacks, issue 18)."""
+    import numpy as np
+
+    from buoyland.estimation.heave_io import write_example
+
+    ex = write_example(tmp_path / "ex.csv")
+    t, z = np.loadtxt(ex, delimiter=",", skiprows=1, unpack=True)
+    t, z = transform(t, z)
+    bad = tmp_path / "bad.csv"
+    np.savetxt(bad, np.column_stack([t, z]), delimiter=",", header="t_s,z_m", comments="",
+               fmt=["%.3f", "%.9e"])  # fmt: skip
+    r = CliRunner().invoke(main, ["heave", "estimate", str(bad), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_float_options_refuse_nan(tmp_path):
+    """click's float ranges let NaN through (`inertia design --inertia-ub nan`, `heave
+    estimate --noise nan`): every float option now refuses a non-finite value, exit 2."""
+    for args in (["inertia", "design", "--inertia-ub", "nan"],
+                 ["heave", "estimate", "x.csv", "--noise", "nan"],
+                 ["heave", "estimate", "x.csv", "--noise", "inf"]):  # fmt: skip
+        r = CliRunner().invoke(main, args)
+        assert r.exit_code == 2 and "not a finite number" in r.output, (args, r.output)

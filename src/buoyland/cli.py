@@ -27,6 +27,19 @@ def _fail(message: str) -> None:
     sys.exit(2)
 
 
+class FiniteRange(click.FloatRange):
+    """click's FloatRange that also refuses NaN and infinities (NaN passes every range
+    comparison, so ``FloatRange`` lets it through)."""
+
+    name = "finite float"
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv
+
+
 #: the largest seed: seeds key 64-bit counter-based streams and NumPy's SeedSequence
 MAX_SEED = 2**32 - 1
 
@@ -261,7 +274,7 @@ def analysis() -> None:
 @config_option
 @click.option(
     "--camera-delay",
-    type=click.FloatRange(min=0.0, max=2.0),
+    type=FiniteRange(min=0.0, max=2.0),
     default=None,
     help="Delay (s) on the velocity measurement [default: sensors.camera_delay].",
 )
@@ -407,35 +420,35 @@ def inertia_analytic(path: Path | None) -> None:
 @click.option("--axis", type=click.Choice(["x", "y", "z"]), default="x", show_default=True)
 @click.option(
     "--inertia-ub",
-    type=click.FloatRange(min=0, min_open=True),
+    type=FiniteRange(min=0, min_open=True),
     default=0.007,
     show_default=True,
     help="Upper bound on the inertia (kg m^2).",
 )
 @click.option(
     "--d-ub",
-    type=click.FloatRange(min=0),
+    type=FiniteRange(min=0),
     default=0.03,
     show_default=True,
     help="Upper bound on the centre-of-mass height above the sensor (m).",
 )
 @click.option(
     "--weight",
-    type=click.FloatRange(min=0),
+    type=FiniteRange(min=0),
     default=(0.589 + 0.045) * 9.80665,
     show_default=True,
     help="W_T: vehicle plus top plate (N).",
 )
 @click.option(
     "--torque-max",
-    type=click.FloatRange(min=0, min_open=True),
+    type=FiniteRange(min=0, min_open=True),
     default=0.25,
     show_default=True,
     help="Sensor torque limit (N m; ATI Nano17 SI-25-0.25: 0.25).",
 )
 @click.option(
     "--safety",
-    type=click.FloatRange(min=0, max=1, min_open=True, max_open=True),
+    type=FiniteRange(min=0, max=1, min_open=True, max_open=True),
     default=0.8,
     show_default=True,
     help="Safety factor f_s (< 1).",
@@ -473,7 +486,7 @@ def inertia_design(
 @click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 @click.option(
     "--duration",
-    type=click.FloatRange(min=1.0, max=600.0),
+    type=FiniteRange(min=1.0, max=600.0),
     default=10.0,
     show_default=True,
     help="Length of each moving run (s).",
@@ -556,7 +569,7 @@ def heave() -> None:
 )
 @click.option(
     "--noise",
-    type=click.FloatRange(min=0, min_open=True),
+    type=FiniteRange(min=0, min_open=True),
     default=0.05,
     show_default=True,
     help="Measurement noise standard deviation (m) the filter assumes.",
@@ -619,7 +632,7 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
 )
 @click.option(
     "--period",
-    type=click.FloatRange(min=1, max=60),
+    type=FiniteRange(min=1, max=60),
     default=20.0,
     show_default=True,
     help="Peak period of the narrow-band sea (s).",
@@ -654,7 +667,7 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 @click.argument("images", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option(
     "--target-diameter",
-    type=click.FloatRange(min=0, min_open=True),
+    type=FiniteRange(min=0, min_open=True),
     default=0.10,
     show_default=True,
     help="Diameter of the red circle (m).",
@@ -786,7 +799,7 @@ def vision_detect(
 )
 @click.option(
     "--height",
-    type=click.FloatRange(min=0.05, max=200),
+    type=FiniteRange(min=0.05, max=200),
     default=1.0,
     show_default=True,
     help="Camera height above the deck (m).",

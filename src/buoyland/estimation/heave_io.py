@@ -17,6 +17,11 @@ from .spectrum import amplitude_spectrum, spectral_peak
 __all__ = ["HeaveInputError", "read_heave_csv", "estimate_record", "write_example"]
 
 
+#: the limits a heave record must keep: platform heights (m) and sample steps (s)
+MAX_HEAVE_M = 1000.0
+MIN_STEP_S, MAX_STEP_S = 1e-3, 10.0
+
+
 class HeaveInputError(ValueError):
     """A heave record broke a rule; the message names the file, the row and the problem."""
 
@@ -31,12 +36,16 @@ def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """
     p = Path(path)
     try:
+        if p.exists() and not p.is_file():
+            raise HeaveInputError(f"{p}: not a regular file")
         with p.open(newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
             rows = list(reader)
     except OSError as exc:
         raise HeaveInputError(f"{p}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise HeaveInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
     for col in ("t_s", "z_m"):
         if col not in header:
             raise HeaveInputError(
@@ -58,6 +67,20 @@ def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             )
     if len(t) < 64:
         raise HeaveInputError(f"{p}: {len(t)} rows; at least 64 are needed")
+    if np.abs(z).max() > MAX_HEAVE_M:
+        raise HeaveInputError(
+            f"{p}: z_m reaches {np.abs(z).max():.3g}: a platform height must stay within "
+            f"+-{MAX_HEAVE_M:g} m (is the column in metres?)"
+        )
+    if np.ptp(z) == 0.0:
+        raise HeaveInputError(f"{p}: z_m is constant: there is no heave to estimate")
+    step = float(np.median(np.diff(t)))
+    if not MIN_STEP_S <= step <= MAX_STEP_S:
+        unit = "milliseconds or microseconds" if step > MAX_STEP_S else "an unknown unit"
+        raise HeaveInputError(
+            f"{p}: t_s has a median step of {step:g}: it must be seconds, with a step of "
+            f"{MIN_STEP_S:g}..{MAX_STEP_S:g} s (the column looks like {unit})"
+        )
     dt = np.diff(t)
     if np.abs(dt / np.median(dt) - 1).max() > 0.01:
         i = int(np.argmax(np.abs(dt / np.median(dt) - 1)))
