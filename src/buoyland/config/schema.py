@@ -63,6 +63,10 @@ class ConfigError(ValueError):
         super().__init__(f"{field_path}: {message}")
 
 
+#: the magnitudes a nonzero numeric parameter may have (SI units)
+MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
+
+
 @dataclass(frozen=True)
 class Rule:
     """The admissible range of a number. ``gt``/``lt`` are exclusive, ``ge``/``le`` inclusive."""
@@ -75,6 +79,14 @@ class Rule:
     def check(self, path: str, value: float) -> None:
         if not math.isfinite(value):
             raise ConfigError(path, f"must be a finite number, got {value!r}")
+        if abs(value) > MAX_MAGNITUDE or 0.0 < abs(value) < MIN_MAGNITUDE:
+            # no quantity of this vehicle and its world comes near these in SI units; beyond
+            # them the model's powers, products and quotients overflow
+            raise ConfigError(
+                path,
+                f"must be 0 or within {MIN_MAGNITUDE:g}..{MAX_MAGNITUDE:g} in magnitude, "
+                f"got {value:g}",
+            )
         if self.gt is not None and not value > self.gt:
             raise ConfigError(path, f"must be > {self.gt:g}, got {value:g}")
         if self.ge is not None and not value >= self.ge:
