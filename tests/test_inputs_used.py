@@ -222,3 +222,21 @@ def test_float_options_refuse_nan(tmp_path):
                  ["heave", "estimate", "x.csv", "--noise", "inf"]):  # fmt: skip
         r = CliRunner().invoke(main, args)
         assert r.exit_code == 2 and "not a finite number" in r.output, (args, r.output)
+
+
+def test_outputs_are_checked_before_the_work(tmp_path):
+    """`simulate --out /proc/foo` stops before the flight (it failed after the whole
+    mission); `heave example --out newdir/x.csv` creates the folder; `--out /dev/null` is
+    refused; a failed check leaves no folder behind (issues 17 and 18)."""
+    r = CliRunner().invoke(main, ["simulate", "--out", "/proc/buoyland-x"])
+    assert r.exit_code == 2 and "cannot write there" in r.output
+    assert "simulated" not in r.output  # nothing flew
+    r = CliRunner().invoke(main, ["heave", "example", "--out", str(tmp_path / "new" / "x.csv")])
+    assert r.exit_code == 0 and (tmp_path / "new" / "x.csv").read_text().startswith("t_s,z_m")
+    r = CliRunner().invoke(main, ["heave", "example", "--out", "/dev/null"])
+    assert r.exit_code == 2 and "not a regular file" in r.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[vehicle]\nmass = -1\n")
+    out = tmp_path / "a" / "b"
+    r = CliRunner().invoke(main, ["simulate", "--config", str(bad), "--out", str(out)])
+    assert r.exit_code == 2 and not (tmp_path / "a").exists()

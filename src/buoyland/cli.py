@@ -6,6 +6,7 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -16,7 +17,7 @@ import click
 import numpy as np
 
 from . import __version__
-from ._files import strict_json, write_text_atomic
+from ._files import replacing, strict_json, write_text_atomic
 from .config import UNCERTAINTY_FIELDS, Config, ConfigError, dumps, load_config
 
 __all__ = ["main"]
@@ -42,6 +43,34 @@ class FiniteRange(click.FloatRange):
 
 #: the largest seed: seeds key 64-bit counter-based streams and NumPy's SeedSequence
 MAX_SEED = 2**32 - 1
+
+
+def _writable_folder(out: Path, option: str = "--out") -> None:
+    """Stop with exit 2, before any work, if ``out`` cannot be a folder we can write in. The
+    folders this check creates are removed again, so a run that stops later for another
+    reason leaves nothing behind."""
+    import tempfile
+
+    if out.exists() and not out.is_dir():
+        _fail(f"{option} {out}: exists and is not a folder")
+    created = [p for p in (out, *out.parents) if not p.exists()]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        _fail(f"{option} {out}: cannot write there ({exc.strerror or exc})")
+    finally:
+        for p in created:  # deepest first
+            with contextlib.suppress(OSError):
+                p.rmdir()
+
+
+def _writable_file(out: Path, option: str = "--out") -> None:
+    """Stop with exit 2, before any work, if ``out`` cannot be written as a regular file."""
+    if out.exists() and not out.is_file():
+        _fail(f"{option} {out}: exists and is not a regular file")
+    _writable_folder(out.parent if str(out.parent) else Path("."), option)
 
 
 def _imwrite(path: Path, bgr: np.ndarray) -> None:
@@ -178,6 +207,8 @@ def simulate(
 
     controller = controller or ("ibks" if scenario == "mission" else "lin")
     estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
+    out = out or Path("buoyland-out") / scenario
+    _writable_folder(out)  # before the flight, not after it
     try:
         cfg = load_config(config_path)
         result = run(
@@ -185,7 +216,6 @@ def simulate(
         )
     except ConfigError as exc:
         _fail(str(exc))
-    out = out or Path("buoyland-out") / scenario
     written = write_results(result, out)
     if not quiet:
         click.echo(format_summary(result.summary))
@@ -642,7 +672,10 @@ def heave_example(out: Path, period: float, seed: int) -> None:
     """Write a t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched) with 5 cm noise."""
     from .estimation.heave_io import write_example
 
-    write_example(out, peak_period=period, seed=seed)
+    _writable_file(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(out) as tmp:
+        write_example(tmp, peak_period=period, seed=seed)
     click.echo(f"wrote {out}")
 
 
