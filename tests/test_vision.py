@@ -249,3 +249,29 @@ def test_image_in_the_loop_camera_matches_the_measurement_model():
         out.append(s._cam_now[0].copy())
     assert out[1][3] == 1.0
     np.testing.assert_allclose(out[1][:3], out[0][:3], atol=0.02)
+
+
+def test_resized_frames_and_bad_cameras():
+    """Issue 18, item 7: a frame resized 2x read with the camera of the original size gave
+    half the range (0.744 m for 1.496 m). The detector now scales the intrinsics to the frame
+    (same aspect, within 1 %) and finds the same range to 2 %; a frame of another aspect gives
+    no detection (flag `image_size`), never a wrong position; a camera with fx = 0 or NaN, a
+    negative width or a malformed distortion is refused where it is built."""
+    det = Detector()
+    img = render(0.0, 0.0, 1.5, scene=Scene(seed=2))
+    base = det.detect(img)
+    assert base.detected
+    big = cv2.resize(img, (img.shape[1] * 2, img.shape[0] * 2), interpolation=cv2.INTER_LINEAR)
+    scaled = det.detect(big)
+    assert scaled.detected
+    assert scaled.range_m == pytest.approx(base.range_m, rel=0.02)
+    wide = cv2.resize(img, (img.shape[1] * 2, img.shape[0]))
+    other = det.detect(wide)
+    assert not other.detected and other.flags["image_size"] is False
+    cam = det.camera
+    for kwargs in ({"fx": 0.0}, {"fx": float("nan")}, {"width": -640},
+                   {"distortion": (0.1, 0.2, 0.3)}, {"cy": float("inf")}):  # fmt: skip
+        args = {"width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy,
+                "cx": cam.cx, "cy": cam.cy, **kwargs}  # fmt: skip
+        with pytest.raises(VisionInputError, match="camera"):
+            PinholeCamera(**args)

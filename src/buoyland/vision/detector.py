@@ -39,6 +39,20 @@ from .pipeline import (
 __all__ = ["TargetDesign", "Detection", "Detector", "IntegrityMonitor"]
 
 
+def _camera_for(cam: PinholeCamera, width: int, height: int) -> PinholeCamera | None:
+    """The camera of a ``width`` x ``height`` frame: ``cam`` itself at its own size; the same
+    camera with its intrinsics scaled by the resolution for a resized frame of the same
+    aspect (within 1 %); None for a frame of another aspect, whose positions would be wrong
+    (a 2x-scaled frame read with the unscaled camera gave half the range)."""
+    if (width, height) == (cam.width, cam.height):
+        return cam
+    sx, sy = width / cam.width, height / cam.height
+    if abs(sx / sy - 1.0) > 0.01:
+        return None
+    return PinholeCamera(width, height, cam.fx * sx, cam.fy * sy, (cam.cx + 0.5) * sx - 0.5,
+                         (cam.cy + 0.5) * sy - 0.5, cam.distortion)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class TargetDesign:
     """The target: a red disc of ``disc`` m, and optionally a red ring around it.
@@ -126,6 +140,10 @@ class Detector:
         """Detect the target in ``img`` (RGB uint8); ``attitude`` (rad) adds the NED relative
         position of Eq. 5-13."""
         rgb = check_image(img)
+        camera = _camera_for(self.camera, rgb.shape[1], rgb.shape[0])
+        if camera is None:  # another camera's frame: no position can be right
+            return Detection(False, flags={"blobs": 0, "area_ok": False, "round_ok": False,
+                                           "rejected": 0, "image_size": False})  # fmt: skip
         mask = red_mask(rgb, self.condition)
         big = find_blobs(mask, min_area=self.min_area)
         flags: dict[str, Any] = {
@@ -147,7 +165,7 @@ class Detector:
         flags["round_ok"] = True
         flags["roundness"] = chosen.roundness_rel
         diameter = chosen.diameter_extent if feature == "ring" else chosen.diameter_area
-        rel = relative_position(chosen.center, diameter, size, self.camera, self.mount)
+        rel = relative_position(chosen.center, diameter, size, camera, self.mount)
         ned = None
         if attitude is not None:
             ned = tuple(float(v) for v in t_nb(*attitude).T @ rel.body)

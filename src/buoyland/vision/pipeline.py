@@ -76,6 +76,28 @@ class PinholeCamera:
     cy: float
     distortion: tuple[float, ...] = ()
 
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 2:
+                raise VisionInputError(f"camera {name}: must be an integer >= 2, got {v!r}")
+        for name in ("fx", "fy"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise VisionInputError(f"camera {name}: must be a finite number > 0, got {v!r}")
+        for name in ("cx", "cy"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v)):
+                raise VisionInputError(f"camera {name}: must be a finite number, got {v!r}")
+        d = self.distortion
+        if len(d) not in (0, 4, 5, 8, 12, 14) or not all(
+            isinstance(c, int | float) and math.isfinite(c) for c in d
+        ):
+            raise VisionInputError(
+                "camera distortion: must be 4, 5, 8, 12 or 14 finite coefficients (OpenCV's "
+                f"k1, k2, p1, p2[, k3...]), got {d!r}"
+            )
+
     @classmethod
     def from_sensor(
         cls, width: int, height: int, focal_mm: float, pixel_um: float
