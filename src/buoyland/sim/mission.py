@@ -368,7 +368,6 @@ class Mission:
         self.goal = np.zeros((n, 3))  # where the references are going (NED, m)
         self.prev_pos = np.zeros((n, 3))  # last step's position estimate and NED velocity
         self.prev_vel = np.zeros((n, 3))
-        self.resets = np.zeros(n, dtype=np.int64)  # navigation resets followed
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -440,11 +439,9 @@ class Mission:
         arrived = np.hypot(xh[:, 0] - wpn, xh[:, 1] - wpe) < 1.0
         self.waypoint += search & arrived & (self.seen == 0)
         h_ref = deck + s.observation_height
-        goal_h = np.empty((self.n, 2))
-        goal_h[:, 0] = np.where(search, wpn, tgt[:, 0])
-        goal_h[:, 1] = np.where(search, wpe, tgt[:, 1])
+        self.goal[:, 0] = np.where(search, wpn, tgt[:, 0])
+        self.goal[:, 1] = np.where(search, wpe, tgt[:, 1])
         goal_z = np.where(search, -(deck + self.search_height), -h_ref)[:, None]
-        self.goal[:, :2] = goal_h
         self.goal[:, 2] = np.where(land, xh[:, 2], goal_z[:, 0])
         deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
@@ -460,7 +457,6 @@ class Mission:
             if reset.any():
                 self.ref_h[reset] += jump[reset, 0:2]
                 self.ref_z[reset, 0] += jump[reset, 2]
-                self.resets += reset
         self.prev_pos[:] = xh[:, 0:3]
         self.prev_vel[:] = vel_ned
         if not self.ref_started or t < s.settle_time:
@@ -471,7 +467,7 @@ class Mission:
             self.ref_vh[:] = 0.0
             self.ref_vz[:] = 0.0
             self.ref_started = True
-        limited_reference(self.ref_h, self.ref_vh, goal_h, s.reference_speed[0],
+        limited_reference(self.ref_h, self.ref_vh, self.goal[:, :2], s.reference_speed[0],
                           s.reference_accel[0], self.dt)  # fmt: skip
         limited_reference(self.ref_z, self.ref_vz, goal_z, s.reference_speed[1],
                           s.reference_accel[1], self.dt)  # fmt: skip
