@@ -45,15 +45,23 @@ def test_mission_keeps_the_configured_wind_and_temperature():
     assert r.config.environment.wind.speed_ref == 3.5
 
 
-def test_image_writes_that_fail_exit_2(tmp_path):
+def test_image_writes_that_fail_exit_2(tmp_path, monkeypatch):
     """`vision render` to a file name OpenCV cannot write, or into a folder where the file
-    cannot be created, exits 2 with the path named (it printed "wrote" and exited 0)."""
+    cannot be created, exits 2 with the path named (it printed "wrote" and exited 0); so
+    does an image write that OpenCV reports failed after the folder check passed (the
+    folder turned read-only, the disk filled)."""
+    import cv2
+
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(tmp_path / "f.jpgx")])
     assert r.exit_code == 2 and "f.jpgx" in r.output and "Traceback" not in r.output
     target = Path("/proc/buoyland-cannot-write.png")  # no file can be created in /proc
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(target)])
-    assert r.exit_code == 2 and "could not write the image" in r.output
+    assert r.exit_code == 2 and "cannot write there" in r.output and "wrote" not in r.output
     assert not target.exists()
+    monkeypatch.setattr(cv2, "imwrite", lambda *a, **k: False)
+    r = CliRunner().invoke(main, ["vision", "render", "--out", str(tmp_path / "f.png")])
+    assert r.exit_code == 2 and "f.png: could not write the image" in r.output
+    assert "wrote" not in r.output
 
 
 def _no_constants(name: str) -> None:

@@ -8,6 +8,7 @@ the destination; a rename replaces a symbolic link itself, never the file it poi
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import math
 import os
@@ -16,7 +17,14 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_text_atomic", "replacing", "strict_json"]
+__all__ = ["write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json"]
+
+
+@functools.cache
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @contextlib.contextmanager
@@ -31,14 +39,75 @@ def replacing(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would hide results from the group
     os.close(fd)
     try:
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename in (None, tmp):
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
         raise
+
+
+@contextlib.contextmanager
+def replacing_folder(path: str | Path) -> Iterator[Path]:
+    """A fresh temporary folder beside ``path`` to fill; it takes the place of ``path`` (and
+    of whatever was there) when the block ends without an error, and is removed otherwise,
+    so a full disk halfway through a set of figures leaves the earlier set, not half of one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The destination folder.
+    """
+    import shutil
+
+    path = Path(path)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    tmp.chmod(0o777 & ~_umask())
+    try:
+        yield tmp
+        old = None
+        if path.is_symlink() or path.is_file():
+            path.unlink()
+        elif path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+            os.replace(path, old / path.name)
+        os.replace(tmp, path)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        name = getattr(exc, "filename", None)
+        if isinstance(exc, OSError) and isinstance(name, str) and name.startswith(str(tmp)):
+            final = str(path) + name[len(str(tmp)) :]  # name the file, not its temporary copy
+            raise OSError(exc.errno, exc.strerror or str(exc), final) from exc
+        raise
+
+
+def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> None:
+    """Save a matplotlib figure as PNG through a temporary file and a rename, then close it
+    (a failed write leaves no half-written image and no open figure).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        The PNG file.
+    dpi : int
+        Resolution.
+    """
+    import matplotlib.pyplot as plt
+
+    try:
+        with replacing(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format="png")
+    finally:
+        plt.close(fig)
 
 
 def write_text_atomic(

@@ -124,7 +124,26 @@ uncertainty_option = click.option(
 )
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Commands(click.Group):
+    """The command group: an operating-system error that escapes a command (a full disk, a
+    read-only or vanished output folder) ends with its file and reason and exit status 2,
+    never a traceback. Every result file is written to a temporary name and renamed, so such
+    an error leaves the earlier file or none, never half of one."""
+
+    def invoke(self, ctx: click.Context):  # type: ignore[no-untyped-def]
+        try:
+            return super().invoke(ctx)
+        except OSError as exc:
+            import errno
+
+            if exc.errno == errno.EPIPE:  # a closed pipe (`| head`) is click's to handle
+                raise
+            where = f"{exc.filename}: " if exc.filename else ""
+            _fail(f"{where}{exc.strerror or exc}; the files written before it are whole, "
+                  "the one being written was not kept")  # fmt: skip
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="buoyland")
 def main() -> None:
     """buoyland: vision-based automatic landing of a quadrotor on a floating platform.
@@ -266,12 +285,13 @@ def compare(
             f"--controllers: unknown controller {bad[0] if bad else '(none)'}; "
             f"known: {', '.join(CONTROLLER_NAMES)}"
         )
+    out = out or Path("buoyland-out") / f"compare-{scenario}"
+    _writable_folder(out)
     try:
         cfg = load_config(config_path)
         results = {c: run(scenario, c, cfg, uncertainty=uncertainty) for c in names}
     except ConfigError as exc:
         _fail(str(exc))
-    out = out or Path("buoyland-out") / f"compare-{scenario}"
     out.mkdir(parents=True, exist_ok=True)
     eps = ", ".join(f"{k}={v:g}" for k, v in uncertainty.items())
     overlay_figure(
@@ -340,6 +360,7 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
     except ConfigError as exc:
         _fail(str(exc))
     delay = cfg.sensors.camera_delay if camera_delay is None else camera_delay
+    _writable_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     ex = section_9_8_loop()
     m98 = margins(ex)
@@ -528,6 +549,7 @@ def inertia_simulate(out: Path, seed: int, duration: float) -> None:
 
     from .inertia import TurntableSetup, simulate_experiment
 
+    _writable_folder(out)
     setup = dataclasses.replace(TurntableSetup(), duration_s=duration)
     simulate_experiment(out, setup, seed=seed)
     n = len(list(out.glob("*.csv")))
@@ -555,11 +577,13 @@ def inertia_experiment(folder: Path, out: Path | None) -> None:
     from .inertia import InertiaInputError, process_experiment
     from .report.figures import inertia_fit_figures, inertia_vs_d_figure
 
+    out = out or folder / "results"
+    if folder.is_dir():  # a missing FOLDER is the input's error, named below
+        _writable_folder(out)
     try:
         res = process_experiment(folder)
     except InertiaInputError as exc:
         _fail(str(exc))
-    out = out or folder / "results"
     out.mkdir(parents=True, exist_ok=True)
     click.echo("Sensor biases and noise from the static runs (Table 4-1):")
     for c, v in res.statistics.items():
@@ -616,6 +640,9 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
     from .estimation.heave_io import HeaveInputError, estimate_record, read_heave_csv
     from .report.figures import heave_figures
 
+    out = out or path.parent / f"{path.stem}-heave"
+    if path.is_file():  # a missing file is the input's error, named below
+        _writable_folder(out)
     try:
         t, z = read_heave_csv(path)
         res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
@@ -641,7 +668,6 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
         f"(predicted {st['predicted_std_mean'][0]:.4f}); zero-mean {st['zero_mean']}, "
         f"white {st['whiteness_fraction']:.2f} of lags, mean NIS {st['nis_mean']:.3f}"
     )
-    out = out or path.parent / f"{path.stem}-heave"
     out.mkdir(parents=True, exist_ok=True)
     heave_figures(t, z, res, out)
     summary = {
@@ -755,6 +781,7 @@ def vision_detect(
 
     from .vision import (
         CASPA_VL,
+        MAX_PIXELS,
         Detector,
         PinholeCamera,
         RedCondition,
@@ -765,6 +792,8 @@ def vision_detect(
 
     att = _triple(attitude, "--attitude")
     att_rad = tuple(math.radians(a) for a in att) if att else None
+    if annotate:
+        _writable_folder(annotate, "--annotate")
     cam = CASPA_VL
     if camera_path is not None:
         try:
@@ -794,7 +823,7 @@ def vision_detect(
         annotate.mkdir(parents=True, exist_ok=True)
     for path in images:
         try:
-            img = read_image(path)
+            img = read_image(path, max_pixels=max(MAX_PIXELS, 64 * cam.width * cam.height))
             res = det.detect(img, att_rad)  # type: ignore[arg-type]
         except VisionInputError as exc:
             failed += 1
@@ -874,6 +903,9 @@ def vision_render(
 
     from .vision import Scene, TargetDesign, render, true_relative_position
 
+    if not cv2.haveImageWriter(str(out)):
+        _fail(f"--out {out}: not an image file name OpenCV can write (use .png or .jpg)")
+    _writable_file(out)
     try:
         n, e = (float(v) for v in offset.split(","))
     except ValueError:
@@ -980,6 +1012,7 @@ def montecarlo(
         cfg = load_config(config_path)
     except ConfigError as exc:
         _fail(str(exc))
+    _writable_folder(out)
     cores = os.cpu_count() or 1
     if workers > cores and not scheduler:
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)

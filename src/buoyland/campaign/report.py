@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from .._files import write_text_atomic
+from .._files import replacing_folder, save_figure, write_text_atomic
 from .core import CRITERIA
 from .risk import LIMITS, axis_risk, empirical_radius_risk
 
@@ -82,8 +82,7 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
         ax.grid(alpha=0.3)
     fig.suptitle("Touchdown criteria (Fig. 8-1)")
     fig.tight_layout()
-    fig.savefig(out / "boxplots.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "boxplots.png")
     figs.append(("boxplots.png", "Boxplots of the touchdown criteria per controller (Fig. 8-1)"))
 
     first = [r for r in runs.to_pylist() if r["controller"] == controllers[0]]
@@ -93,8 +92,7 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
         ax.set_title(label, fontsize=9)
     fig.suptitle(f"Sampled conditions, {len(first)} samples (Figs. F-1/F-5)")
     fig.tight_layout()
-    fig.savefig(out / "conditions.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "conditions.png")
     figs.append(("conditions.png", "Histograms of the sampled conditions (Figs. F-1, F-5)"))
 
     for c in controllers:
@@ -113,8 +111,7 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
         fig.suptitle(f"{c.upper()}: empirical CDFs with fitted normals (Figs. F-2..F-7)")
         fig.tight_layout()
         name = f"ecdf_{c}.png"
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
+        save_figure(fig, out / name)
         figs.append((name, f"{c.upper()}: empirical CDFs and fitted normals (Figs. F-2..F-7)"))
 
     radius = np.linspace(0.0, 1.0, 201)
@@ -142,8 +139,7 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "risk_radius.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "risk_radius.png")
     figs.append(("risk_radius.png", "Risk against landing-area radius (Fig. 8-27)"))
     return figs
 
@@ -170,10 +166,16 @@ def write_report(
 ) -> Path:
     """Write the figures, ``stats.csv`` and ``report.html`` into ``out``; returns the HTML path."""
     out = Path(out)
-    fig_dir = out / "figures"
-    fig_dir.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     write_stats_csv(stats, out / "stats.csv")
-    figs = _figures(runs, stats, fig_dir)
+    images = []
+    with replacing_folder(out / "figures") as fig_dir:  # a failed write keeps the old set
+        for name, caption in _figures(runs, stats, fig_dir):
+            b64 = base64.b64encode((fig_dir / name).read_bytes()).decode()
+            images.append(
+                f'<figure><img src="data:image/png;base64,{b64}" alt="{html.escape(caption)}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+            )
     meta = meta or {}
     outcome_rows = []
     for c, st in stats.items():
@@ -202,13 +204,6 @@ def write_report(
         f"{'|' if k != 'ZDTD_mps' else ''}{LABELS[k]}{'|' if k != 'ZDTD_mps' else ''} > {v:g}"
         for k, v in LIMITS.items()
     )
-    images = []
-    for name, caption in figs:
-        b64 = base64.b64encode((fig_dir / name).read_bytes()).decode()
-        images.append(
-            f'<figure><img src="data:image/png;base64,{b64}" alt="{html.escape(caption)}">'
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
-        )
     meta_rows = "".join(
         f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"
         for k, v in meta.items()

@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._files import save_figure  # noqa: E402
+
 __all__ = [
     "flight_figure",
     "overlay_figure",
@@ -75,8 +77,7 @@ def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Pat
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 
@@ -119,8 +120,7 @@ def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: st
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 
@@ -163,8 +163,7 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 
@@ -217,8 +216,7 @@ def inertia_fit_figures(fits: list[dict], folder: Path, seconds: float = 5.0) ->
         )
         fig.tight_layout()
         path = folder / f"fit_{spec.axis}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        save_figure(fig, path)
         written.append(path)
     return written
 
@@ -253,8 +251,7 @@ def inertia_vs_d_figure(table: dict[str, dict[str, list[float]]], path: Path) ->
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
 
 
@@ -296,8 +293,7 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
         a.grid(True, alpha=0.3)
     fig.tight_layout()
     out.append(folder / "spectrum.png")
-    fig.savefig(out[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, out[-1])
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     axes[0].plot(t, z, color="0.6", lw=0.6, label="measured")
@@ -327,8 +323,7 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
         a.grid(True, alpha=0.3)
     fig.tight_layout()
     out.append(folder / "heave_estimate.png")
-    fig.savefig(out[-1], dpi=110)
-    plt.close(fig)
+    save_figure(fig, out[-1])
     return out
 
 
@@ -373,6 +368,5 @@ def landing_figure(
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return path
