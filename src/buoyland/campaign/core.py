@@ -24,6 +24,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -302,9 +303,38 @@ def _single_threaded_blas() -> Iterator[None]:
                 os.environ[k] = v
 
 
+def _end_with_parent(parent: int, period_s: float = 0.5) -> None:
+    """Worker initializer: end this process soon after its parent ``parent`` is gone (a
+    killed ``montecarlo`` must not leave workers flying orphaned chunks). A daemon thread
+    watches the parent id, which changes when the parent dies and the worker is adopted;
+    portable, and prompt because a kernel call returns to Python every control step."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="buoyland-parent-watch", daemon=True).start()
+
+
+def _process_pool(workers: int) -> ProcessPoolExecutor:
+    """The local worker pool: spawned (not forked: numba's threads and a forked parent do not
+    mix) processes that end with their parent."""
+    import multiprocessing as mp
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                               initializer=_end_with_parent, initargs=(os.getpid(),))  # fmt: skip
+
+
+#: seconds to reach a Dask scheduler before the campaign is refused (Dask's default is 30)
+SCHEDULER_TIMEOUT_S = 10
+
+
 def _dask_client(scheduler: str, workers: int) -> tuple[Any, Any]:
     """A Dask client for ``scheduler``: an address (``tcp://host:8786``) or ``local`` (a local
-    cluster of ``workers`` single-threaded processes, for testing)."""
+    cluster of ``workers`` single-threaded processes, for testing). An address that does not
+    answer within :data:`SCHEDULER_TIMEOUT_S` is refused with a ``ConfigError``."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -313,7 +343,16 @@ def _dask_client(scheduler: str, workers: int) -> tuple[Any, Any]:
         cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
                                dashboard_address=None)  # fmt: skip
         return Client(cluster), cluster
-    return Client(scheduler), None
+    if not isinstance(scheduler, str) or not re.fullmatch(r"(\w+://)?[\w.\-\[\]:]+:\d+", scheduler):
+        raise ConfigError(
+            "--scheduler", f"{scheduler!r} is not 'local' or an address like tcp://host:8786"
+        )
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S), None
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(
+            "--scheduler", f"cannot reach {scheduler} ({exc}); nothing was written"
+        ) from None
 
 
 def check_conditions(spec: CampaignSpec, base: Config) -> None:
@@ -390,8 +429,18 @@ def run_campaign(
     base = base or Config()
     check_conditions(spec, base)
     out = Path(out)
-    with campaign_lock(out):
-        return _run_campaign(spec, out, base, workers, resume, progress, scheduler)
+    client = cluster = None
+    if scheduler:  # reached (or refused) before anything is written
+        with _single_threaded_blas():
+            client, cluster = _dask_client(scheduler, workers)
+    try:
+        with campaign_lock(out):
+            return _run_campaign(spec, out, base, workers, resume, progress, client)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _run_campaign(
@@ -401,7 +450,7 @@ def _run_campaign(
     workers: int,
     resume: bool,
     progress: Callable[[int, int], None] | None,
-    scheduler: str | None,
+    client: Any,
 ) -> pa.Table:
     from .._files import write_text_atomic
 
@@ -443,30 +492,18 @@ def _run_campaign(
         if progress:
             progress(done, total)
 
-    if scheduler:
-        with _single_threaded_blas():
-            client, cluster = _dask_client(scheduler, workers)
-        try:
-            from distributed import as_completed as dask_completed
+    if client is not None:
+        from distributed import as_completed as dask_completed
 
-            futs = {client.submit(run_chunk, sd, bd, c, idx, 1, pure=False): path
-                    for c, idx, path in jobs}  # fmt: skip
-            for fut in dask_completed(list(futs)):
-                finished(fut.result(), futs[fut])
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        futs = {client.submit(run_chunk, sd, bd, c, idx, 1, pure=False): path
+                for c, idx, path in jobs}  # fmt: skip
+        for fut in dask_completed(list(futs)):
+            finished(fut.result(), futs[fut])
     elif workers <= 1:
         for controller, idx, path in jobs:
             finished(run_chunk(sd, bd, controller, idx), path)
     else:
-        import multiprocessing as mp
-
-        with (
-            _single_threaded_blas(),
-            ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool,
-        ):
+        with _single_threaded_blas(), _process_pool(workers) as pool:
             futs = {pool.submit(run_chunk, sd, bd, c, idx, 1): path for c, idx, path in jobs}
             for fut in as_completed(futs):
                 finished(fut.result(), futs[fut])
