@@ -23,7 +23,7 @@ from numba import njit, prange
 from .core import chi2_bounds
 from .heave import HeaveSettings, _initial_state, _omega_bounds, _spectral_omega
 
-__all__ = ["HeaveBank"]
+__all__ = ["HeaveBank", "run_record"]
 
 # constants row of the kernel
 C_DT, C_QRATE, C_QOM, C_QOFF, C_R, C_ZMAX, C_RMAX, C_OMLO, C_OMHI = range(9)
@@ -54,6 +54,20 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
             m[i, j] = -f[i, j] * dt
             m[4 + i, 4 + j] = f[j, i] * dt
         m[i, 4 + i] = q[i] * dt
+    # scaling and squaring: exp(M) = exp(M / 2^sq)^(2^sq) with the scaled norm below 0.5,
+    # so the Taylor series stays exact for long steps (sq = 0, the plain series, at 10 Hz)
+    norm = 0.0
+    for i in range(8):
+        row = 0.0
+        for j in range(8):
+            row += abs(m[i, j])
+        norm = max(norm, row)
+    sq = 0
+    while norm > 0.5:
+        norm *= 0.5
+        sq += 1
+    if sq:
+        m *= 0.5**sq
     e = np.eye(8)
     term = np.eye(8)
     nxt = np.zeros((8, 8))
@@ -66,6 +80,8 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
                 nxt[i, j] = acc / k
         term[:, :] = nxt
         e += term
+    for _ in range(sq):
+        e = e @ e
     phi = e[4:, 4:].T.copy()
     qd = phi @ e[:4, 4:].copy()
     # RK4, two sub-steps
@@ -268,3 +284,117 @@ class HeaveBank:
             "offset": self.x[:, 3] + self.offset,
             "period": 2 * np.pi / np.sqrt(om),
         }
+
+
+@njit(cache=True)
+def _record_segment(
+    z: np.ndarray,
+    offset: float,
+    x: np.ndarray,
+    p: np.ndarray,
+    c: np.ndarray,
+    out_x: np.ndarray,
+    out_p: np.ndarray,
+    out_nu: np.ndarray,
+    out_s: np.ndarray,
+) -> None:
+    """The running filter over consecutive measurements ``z`` (every sample measured):
+    predict, update, saturate, as :func:`heave_frame_batch` for one vehicle; the state, the
+    covariance diagonal, the innovation and its S after each sample go to ``out_*``."""
+    hv = np.array([1.0, 0.0, 0.0, 1.0])
+    for k in range(z.shape[0]):
+        _predict(x, p, c)
+        nu = z[k] - offset - x[0] - x[3]
+        out_s[k] = _update(x, p, hv, nu, c[C_R])
+        out_nu[k] = nu
+        _saturate(x, c)
+        out_x[k] = x
+        for i in range(4):
+            out_p[k, i] = p[i, i]
+
+
+def run_record(z: np.ndarray, dt: float, settings: HeaveSettings | None = None) -> dict:
+    """The heave estimator over a whole uniformly sampled record, compiled: the same
+    estimates, sample by sample, as feeding :meth:`.heave.HeaveEstimator.step` each sample
+    (``tests/test_estimation.py`` checks it to 1e-9), about a hundred times faster, so a
+    record of a million samples takes seconds.
+
+    Parameters
+    ----------
+    z : (n,) array
+        Measured platform heights (m), one per ``dt``.
+    dt : float
+        Sample interval (s).
+    settings : HeaveSettings, optional
+        Tuning.
+
+    Returns
+    -------
+    dict
+        ``start`` (the first sample with an estimate: the buffer is the samples before it),
+        ``initial_peak_hz``, ``offset0`` (the buffer's mean), and per estimated sample the
+        arrays ``x`` (n, 4: z, z_dot, omega, offset state), ``p_diag`` (n, 4), ``innovation``,
+        ``s`` and ``converged``.
+    """
+    st = settings or HeaveSettings()
+    z = np.ascontiguousarray(z, dtype=float)
+    n_init = 1  # the estimator starts once its buffer spans init_window (HeaveEstimator.step)
+    while n_init * dt < st.init_window and n_init < z.size:
+        n_init += 1
+    if n_init >= z.size:
+        raise ValueError(f"the record has {z.size} samples; {n_init + 1} are needed")
+    offset, peak, x, p = _initial_state(z[:n_init], dt, st)
+    lo, hi = _omega_bounds(st)
+    const = np.array([dt, st.q_rate, st.q_omega, st.q_offset, st.measurement_std**2,
+                      st.max_amplitude, st.max_rate, lo, hi])  # fmt: skip
+    m = z.size - n_init
+    out_x, out_p = np.empty((m, 4)), np.empty((m, 4))
+    out_nu, out_s = np.empty(m), np.empty(m)
+    every = 0
+    if st.spectrum_every > 0:
+        every = 1
+        while every * dt < st.spectrum_every:
+            every += 1
+    n_keep = int(round(st.max_window / dt))
+    k = 0
+    while k < m:
+        end = min(m, k + every) if every else m
+        _record_segment(z[n_init + k : n_init + end], offset, x, p, const,
+                        out_x[k:end], out_p[k:end], out_nu[k:end], out_s[k:end])  # fmt: skip
+        if every and end - k == every:  # the sliding spectral update after sample end - 1
+            j = n_init + end  # samples 0..j-1 measured so far
+            history = np.concatenate([z[:n_init], z[max(n_init, j - n_keep) : j]])
+            meas = _spectral_omega(history, x[2], dt, st)
+            if meas is not None:
+                om, r = meas
+                gain = p[:, 2] / (p[2, 2] + r)
+                x += gain * (om - x[2])
+                a = np.eye(4)
+                a[:, 2] -= gain
+                p[:, :] = a @ p @ a.T + np.outer(gain, gain) * r
+                _saturate(x, const)
+                out_x[end - 1] = x
+                out_p[end - 1] = np.diag(p)
+        k = end
+    w = st.nis_window
+    nis = out_nu**2 / out_s
+    csum = np.concatenate([[0.0], np.cumsum(nis)])
+    idx = np.arange(m)
+    mean_nis = np.where(idx >= w - 1, (csum[idx + 1] - csum[np.maximum(idx + 1 - w, 0)]) / w,
+                        np.inf)  # fmt: skip
+    om = np.maximum(out_x[:, 2], 1e-12)
+    rel = np.sqrt(np.maximum(out_p[:, 2], 0.0)) / (2 * om)
+    amplitude = np.sqrt(out_x[:, 0] ** 2 + out_x[:, 1] ** 2 / om)
+    converged = ((idx >= w - 1) & (rel < st.period_tolerance)
+                 & (mean_nis <= chi2_bounds(1, w, 0.99)[1])
+                 & (amplitude > 3.0 * st.measurement_std))  # fmt: skip
+    return {
+        "start": n_init,
+        "initial_peak_hz": peak,
+        "offset0": offset,
+        "x": out_x,
+        "p_diag": out_p,
+        "innovation": out_nu,
+        "s": out_s,
+        "converged": converged,
+    }

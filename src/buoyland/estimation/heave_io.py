@@ -3,15 +3,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .core import innovation_tests
-from .heave import HeaveEstimator, HeaveSettings, narrow_band_sea
+from .heave import HeaveSettings, narrow_band_sea
+from .heave_bank import run_record
 from .spectrum import amplitude_spectrum, spectral_peak
 
 __all__ = ["HeaveInputError", "read_heave_csv", "estimate_record", "write_example"]
@@ -20,24 +21,29 @@ __all__ = ["HeaveInputError", "read_heave_csv", "estimate_record", "write_exampl
 #: the limits a heave record must keep: platform heights (m) and sample steps (s)
 MAX_HEAVE_M = 1000.0
 MIN_STEP_S, MAX_STEP_S = 1e-3, 10.0
+#: the largest record: rows (a million take about 10 s) and file size, checked before reading
+MAX_ROWS, MAX_BYTES = 10_000_000, 1 << 30
 
 
 class HeaveInputError(ValueError):
     """A heave record broke a rule; the message names the file, the row and the problem."""
 
 
-def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a ``t_s,z_m`` record. Time must increase with a uniform step (within 1 %).
+def _read_columns(p: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The ``t_s`` and ``z_m`` columns: parsed by pyarrow (a million rows in a fraction of a
+    second); a file it refuses is read again row by row to name the row and the rule."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
 
-    Raises
-    ------
-    HeaveInputError
-        Missing columns, a non-number or NaN, non-increasing or non-uniform time, too short.
-    """
-    p = Path(path)
     try:
-        if p.exists() and not p.is_file():
-            raise HeaveInputError(f"{p}: not a regular file")
+        table = pacsv.read_csv(p, convert_options=pacsv.ConvertOptions(
+            include_columns=["t_s", "z_m"], column_types={"t_s": pa.float64(), "z_m": pa.float64()}
+        ))  # fmt: skip
+        if table.column("t_s").null_count == 0 and table.column("z_m").null_count == 0:
+            return table.column("t_s").to_numpy(), table.column("z_m").to_numpy()
+    except (pa.ArrowException, OSError, KeyError, ValueError):
+        pass
+    try:
         with p.open(newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
@@ -59,12 +65,38 @@ def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             t[i], z[i] = float(row[it]), float(row[iz])
         except (ValueError, IndexError):
             raise HeaveInputError(f"{p}: row {i + 2}: not a number") from None
-        if not (math.isfinite(t[i]) and math.isfinite(z[i])):
-            raise HeaveInputError(f"{p}: row {i + 2}: NaN or infinite value")
-        if i and t[i] <= t[i - 1]:
+    return t, z
+
+
+def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a ``t_s,z_m`` record. Time must increase with a uniform step (within 1 %).
+
+    Raises
+    ------
+    HeaveInputError
+        Missing columns, a non-number or NaN, non-increasing or non-uniform time, too short.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_file():
+        raise HeaveInputError(f"{p}: not a regular file")
+    with contextlib.suppress(OSError):
+        if p.stat().st_size > MAX_BYTES:
             raise HeaveInputError(
-                f"{p}: row {i + 2}: time does not increase ({t[i]} after {t[i - 1]})"
+                f"{p}: {p.stat().st_size / 2**20:.0f} MiB; records up to {MAX_BYTES >> 20} MiB "
+                f"({MAX_ROWS:,} rows) are read: decimate or split the record"
             )
+    t, z = _read_columns(p)
+    if len(t) > MAX_ROWS:
+        raise HeaveInputError(
+            f"{p}: {len(t):,} rows; at most {MAX_ROWS:,} are read: decimate or split the record"
+        )
+    bad = ~(np.isfinite(t) & np.isfinite(z))
+    if bad.any():
+        raise HeaveInputError(f"{p}: row {int(np.argmax(bad)) + 2}: NaN or infinite value")
+    back = np.diff(t) <= 0
+    if back.any():
+        i = int(np.argmax(back)) + 1
+        raise HeaveInputError(f"{p}: row {i + 2}: time does not increase ({t[i]} after {t[i - 1]})")
     if len(t) < 64:
         raise HeaveInputError(f"{p}: {len(t)} rows; at least 64 are needed")
     if np.abs(z).max() > MAX_HEAVE_M:
@@ -109,18 +141,22 @@ def estimate_record(
             f"the record lasts {t[-1] - t[0]:.1f} s; the estimator buffers "
             f"{settings.init_window:g} s first and needs at least {1.5 * settings.init_window:g} s"
         )
-    est = HeaveEstimator(dt, settings)
-    rows = [(ti, est.step(zi)) for ti, zi in zip(t, z, strict=True)]
-    run = [(ti, r) for ti, r in rows if r is not None]
-    keys = ("z", "z_dot", "period", "period_std", "innovation", "s", "converged", "offset")
-    hist = {k: np.array([r[k] for _, r in run]) for k in keys}
-    hist["t"] = np.array([ti for ti, _ in run])
+    rec = run_record(z, dt, settings)  # compiled; equal to HeaveEstimator.step per sample
+    x = rec["x"]
+    om = np.maximum(x[:, 2], 1e-12)
+    period = 2 * np.pi / np.sqrt(om)
+    hist = {
+        "z": x[:, 0], "z_dot": x[:, 1], "period": period,
+        "period_std": period / (2 * om) * np.sqrt(np.maximum(rec["p_diag"][:, 2], 0.0)),
+        "innovation": rec["innovation"], "s": rec["s"], "converged": rec["converged"],
+        "offset": x[:, 3] + rec["offset0"], "t": t[rec["start"] :],
+    }  # fmt: skip
     settle = hist["t"] >= hist["t"][0] + min(60.0, 0.3 * (hist["t"][-1] - hist["t"][0]))
     stats = innovation_tests(hist["innovation"][settle], hist["s"][settle])
     spec = amplitude_spectrum(z, dt, pad=True)
     return {
         "dt": dt,
-        "initial_peak_hz": est.initial_peak_hz,
+        "initial_peak_hz": rec["initial_peak_hz"],
         "spectral_peak_hz": spectral_peak(z, dt, pad=True),
         "spectrum": spec,
         "history": hist,
