@@ -30,6 +30,7 @@ from .pipeline import (
     Blob,
     PinholeCamera,
     RedCondition,
+    VisionInputError,
     check_image,
     find_blobs,
     red_mask,
@@ -60,7 +61,8 @@ class TargetDesign:
     Parameters
     ----------
     disc : float
-        Diameter of the central disc (m); the thesis's circle is 0.10 m.
+        Diameter of the central disc (m); the thesis's circle is 0.10 m; 0 for a rendered
+        scene without the target (a :class:`Detector` needs a disc).
     ring_outer, ring_inner : float
         Outer and inner diameter of the ring (m); ``ring_outer = 0`` means no ring.
     """
@@ -68,6 +70,20 @@ class TargetDesign:
     disc: float = 0.10
     ring_outer: float = 0.0
     ring_inner: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("disc", "ring_outer", "ring_inner"):
+            v = getattr(self, name)
+            ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            if not ok or v < 0:
+                raise VisionInputError(
+                    f"target {name}: must be a finite number >= 0 (m), got {v!r}"
+                )
+        if self.ring_outer and not self.disc < self.ring_inner < self.ring_outer:
+            raise VisionInputError(
+                f"target ring: needs disc < ring_inner < ring_outer, got {self.disc:g}, "
+                f"{self.ring_inner:g}, {self.ring_outer:g} m"
+            )
 
     @classmethod
     def near_far(cls) -> TargetDesign:
@@ -130,6 +146,10 @@ class Detector:
     min_area: float = 12.0
     max_roundness: float = 0.12
     mount: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not self.target.disc > 0:
+            raise VisionInputError("target disc: a detector needs a disc diameter > 0 (m)")
 
     def _round(self, b: Blob) -> bool:
         return b.roundness_rel <= self.max_roundness and not b.touches_edge

@@ -27,6 +27,8 @@ __all__ = [
     "PinholeCamera",
     "CASPA_VL",
     "check_image",
+    "MAX_PIXELS",
+    "image_size",
     "read_image",
     "red_mask",
     "find_blobs",
@@ -209,11 +211,50 @@ def check_image(img: object) -> np.ndarray:
     return np.ascontiguousarray(img[:, :, :3])
 
 
-def read_image(path: str | Path) -> np.ndarray:
-    """Read an image file as RGB uint8; :class:`VisionInputError` naming the file otherwise."""
+#: the largest image read (pixels) unless the caller says otherwise: 40 MP, an 8K frame
+MAX_PIXELS = 40_000_000
+
+
+def image_size(path: str | Path) -> tuple[int, int] | None:
+    """Width and height from the file's header, without decoding the pixels (Pillow opens
+    lazily); None for a format Pillow does not know."""
+    import warnings
+
+    from PIL import Image
+
+    bomb = Image.MAX_IMAGE_PIXELS
+    try:
+        Image.MAX_IMAGE_PIXELS = None  # only the header is read: no size is a danger here
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as im:
+                return int(im.size[0]), int(im.size[1])
+    except Exception:  # noqa: BLE001 - any unknown or damaged header: leave it to OpenCV
+        return None
+    finally:
+        Image.MAX_IMAGE_PIXELS = bomb
+
+
+def read_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
+    """Read an image file as RGB uint8; :class:`VisionInputError` naming the file otherwise.
+
+    Parameters
+    ----------
+    path : str or Path
+        The image file (any format OpenCV reads).
+    max_pixels : int
+        Larger images are refused from their header, before decoding (a 20000 x 20000 PNG
+        would need 1.2 GB decoded, several GB in OpenCV).
+    """
     p = Path(path)
     if not p.is_file():
         raise VisionInputError(f"{p}: no such file")
+    size = image_size(p)
+    if size is not None and size[0] * size[1] > max_pixels:
+        raise VisionInputError(
+            f"{p}: {size[0]} x {size[1]} pixels; at most {max_pixels:,} pixels are read "
+            "(resize the image to the camera's size)"
+        )
     data = np.fromfile(str(p), dtype=np.uint8)
     img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
     if img is None:
