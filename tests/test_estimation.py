@@ -298,3 +298,31 @@ def test_heave_bank_matches_the_single_estimator_sample_by_sample():
             flags.append((out["converged"], bool(bank.converged[0])))
     assert all(a == b for a, b in flags) and flags[-1] == (True, True)
     assert not bank.started[2]  # an inactive vehicle is left alone
+
+
+@pytest.mark.parametrize("dt", [0.1, 1.0])
+def test_compiled_record_matches_the_single_estimator_sample_by_sample(dt):
+    """`heave estimate` runs the compiled record path (issue 18: a million rows in seconds,
+    where feeding HeaveEstimator.step took minutes for 30 k). Over a 500 s Eq. 6-52 sea with
+    an offset, through the buffering, the start and 40 sliding spectral updates, its states,
+    innovations, S and convergence flags equal the single estimator's to 1e-9 (the Taylor
+    series with scaling and squaring against scipy's expm; at dt = 1 s the unscaled series
+    would be off by about 1e-2)."""
+    from buoyland.estimation.heave import HeaveEstimator, HeaveSettings, narrow_band_sea
+    from buoyland.estimation.heave_bank import run_record
+
+    t = np.arange(0.0, 500.0, dt)
+    z = narrow_band_sea(12.0, t) + 3.0 + 0.05 * np.random.default_rng(1).standard_normal(t.size)
+    st = HeaveSettings(spectrum_every=10.0)
+    single = HeaveEstimator(dt, st)
+    ref = [single.step(v) for v in z]
+    rec = run_record(z, dt, st)
+    assert ref[rec["start"] - 1] is None and ref[rec["start"]] is not None
+    run = ref[rec["start"] :]
+    want = np.array([[r["z"], r["z_dot"], r["omega"], r["offset"], r["innovation"], r["s"]]
+                     for r in run])  # fmt: skip
+    got = np.column_stack([rec["x"][:, :3], rec["x"][:, 3] + rec["offset0"],
+                           rec["innovation"], rec["s"]])  # fmt: skip
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    assert np.array_equal(rec["converged"], [r["converged"] for r in run])
+    assert rec["converged"][-1]
