@@ -61,7 +61,7 @@ def test_load_config_errors_name_the_file(tmp_path):
     bad.write_text("[vehicle\nmass = 1")
     with pytest.raises(ConfigError, match="bad.toml: not valid TOML"):
         load_config(bad)
-    with pytest.raises(ConfigError, match="cannot read config file"):
+    with pytest.raises(ConfigError, match=r"missing\.toml: no such file"):
         load_config(tmp_path / "missing.toml")
 
 

@@ -269,7 +269,7 @@ def test_cli_inertia_commands(experiment, tmp_path):
     r = CliRunner().invoke(main, ["inertia", "experiment", str(bad)])
     assert r.exit_code == 2 and "runs.toml: missing" in r.output
     r = CliRunner().invoke(main, ["inertia", "analytic", str(tmp_path / "nope.toml")])
-    assert r.exit_code == 2 and "cannot read" in r.output
+    assert r.exit_code == 2 and "nope.toml: no such file" in r.output
 
 
 # --- test-signal design ---------------------------------------------------------------------

@@ -248,3 +248,59 @@ def test_outputs_are_checked_before_the_work(tmp_path):
     out = tmp_path / "a" / "b"
     r = CliRunner().invoke(main, ["simulate", "--config", str(bad), "--out", str(out)])
     assert r.exit_code == 2 and not (tmp_path / "a").exists()
+
+
+@pytest.fixture(scope="module")
+def experiment(tmp_path_factory):
+    import dataclasses
+
+    from buoyland.inertia import TurntableSetup, simulate_experiment
+
+    d = tmp_path_factory.mktemp("exp")
+    simulate_experiment(d, dataclasses.replace(TurntableSetup(), duration_s=2.0), seed=0)
+    return d
+
+
+@pytest.mark.parametrize("kind", ["not UTF-8", "FIFO", "device"])
+@pytest.mark.parametrize(
+    "reader", ["config", "campaign", "camera", "heave csv", "inertia csv", "runs.toml", "analytic"]
+)
+def test_every_input_file_is_read_or_refused_by_name(tmp_path, experiment, reader, kind):
+    """Each file a command reads (issue 18, the tracebacks): with non-UTF-8 bytes, as a FIFO
+    (which blocked for ever) or as /dev/zero (which never ends), it is refused with the file
+    named and the rule, exit status 2, no traceback, and nothing written."""
+    import os
+    import shutil
+
+    frame = tmp_path / "f.png"
+    assert CliRunner().invoke(main, ["vision", "render", "--out", str(frame)]).exit_code == 0
+    exp = tmp_path / "exp"
+    shutil.copytree(experiment, exp)
+    target = {"config": tmp_path / "c.toml", "campaign": tmp_path / "m.toml",
+              "camera": tmp_path / "cam.toml", "heave csv": tmp_path / "h.csv",
+              "inertia csv": exp / sorted(p.name for p in exp.glob("*.csv"))[0],
+              "runs.toml": exp / "runs.toml", "analytic": tmp_path / "a.toml"}[reader]  # fmt: skip
+    if kind == "not UTF-8":
+        with target.open("ab") as fh:
+            fh.write(b"\n# \xff\xfe\n")
+        rule = "not UTF-8 text"
+    elif kind == "FIFO":
+        target.unlink(missing_ok=True)
+        os.mkfifo(target)
+        rule = "not a regular file"
+    else:
+        target.unlink(missing_ok=True)
+        target.symlink_to("/dev/zero")
+        rule = "not a regular file"
+    out = tmp_path / "out"
+    args = {"config": ["simulate", "--config", str(target), "--out", str(out)],
+            "campaign": ["montecarlo", "--campaign", str(target), "--out", str(out)],
+            "camera": ["vision", "detect", str(frame), "--camera", str(target)],
+            "heave csv": ["heave", "estimate", str(target), "--out", str(out)],
+            "inertia csv": ["inertia", "experiment", str(exp), "--out", str(out)],
+            "runs.toml": ["inertia", "experiment", str(exp), "--out", str(out)],
+            "analytic": ["inertia", "analytic", str(target)]}[reader]  # fmt: skip
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2, r.output
+    assert f"{target.name}: {rule}" in r.output and "Traceback" not in r.output
+    assert not out.exists()

@@ -17,7 +17,13 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json"]
+__all__ = [
+    "write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json",
+    "InputFileError", "read_toml", "check_input_file",
+]  # fmt: skip
+
+#: the largest parameter file read (a TOML of parameters is a few kB)
+MAX_TOML_BYTES = 16 << 20
 
 
 @functools.cache
@@ -155,3 +161,42 @@ def strict_json(obj: Any, indent: int | None = 2) -> str:
         Indentation; None for one line.
     """
     return json.dumps(_finite(obj), indent=indent, allow_nan=False)
+
+
+class InputFileError(ValueError):
+    """An input file that cannot be read as asked; ``path`` and ``message`` (the rule)."""
+
+    def __init__(self, path: str | Path, message: str) -> None:
+        super().__init__(f"{path}: {message}")
+        self.path, self.message = str(path), message
+
+
+def check_input_file(path: str | Path, max_bytes: int | None = None) -> Path:
+    """``path`` as a readable regular file (a FIFO would block for ever, ``/dev/zero`` never
+    end) of at most ``max_bytes``; :class:`InputFileError` otherwise."""
+    p = Path(path)
+    if not p.exists():
+        raise InputFileError(p, "no such file")
+    if not p.is_file():
+        raise InputFileError(p, "not a regular file")
+    if max_bytes is not None and p.stat().st_size > max_bytes:
+        raise InputFileError(
+            p, f"{p.stat().st_size / 2**20:.1f} MiB; at most {max_bytes / 2**20:g} MiB are read"
+        )
+    return p
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """A TOML input file, checked as :func:`check_input_file` and decoded as UTF-8; every
+    failure is an :class:`InputFileError` naming the file and the rule."""
+    import tomllib
+
+    p = check_input_file(path, MAX_TOML_BYTES)
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputFileError(p, f"cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputFileError(p, f"not UTF-8 text (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError(p, f"not valid TOML ({exc})") from None

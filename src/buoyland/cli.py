@@ -17,7 +17,7 @@ import click
 import numpy as np
 
 from . import __version__
-from ._files import replacing, strict_json, write_text_atomic
+from ._files import InputFileError, read_toml, replacing, strict_json, write_text_atomic
 from .config import UNCERTAINTY_FIELDS, Config, ConfigError, dumps, load_config
 
 __all__ = ["main"]
@@ -775,7 +775,6 @@ def vision_detect(
     position (m), integrity flags. A bad file is reported and the others are processed; the
     exit status is 2 if any failed."""
     import math
-    import tomllib
 
     import cv2
 
@@ -797,7 +796,7 @@ def vision_detect(
     cam = CASPA_VL
     if camera_path is not None:
         try:
-            d = tomllib.loads(camera_path.read_text())
+            d = read_toml(camera_path)
             cam = PinholeCamera(
                 int(d["width"]),
                 int(d["height"]),
@@ -807,7 +806,9 @@ def vision_detect(
                 float(d["cy"]),
                 tuple(d.get("distortion", ())),
             )
-        except (OSError, KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as exc:
+        except InputFileError as exc:
+            _fail(str(exc))
+        except (KeyError, ValueError, TypeError) as exc:
             _fail(f"{camera_path}: not a camera file (width, height, fx, fy, cx, cy): {exc}")
     target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
     det = Detector(

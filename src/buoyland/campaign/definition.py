@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -269,11 +268,11 @@ def _parse(data: dict[str, Any], source: str) -> CampaignSpec:
 
 def load_campaign(path: str | Path) -> CampaignSpec:
     """Read a campaign TOML file (docs/commands/montecarlo.md); errors name the file and field."""
+    from .._files import InputFileError, read_toml
+
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(str(path), "the campaign file does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(path), f"is not valid TOML: {exc}") from None
+        data = read_toml(path)
+    except InputFileError as exc:
+        raise ConfigError(exc.path, exc.message) from None
     return _parse(data, str(path))

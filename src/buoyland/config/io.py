@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import typing
 from pathlib import Path
 from typing import Any, TypeVar
@@ -134,19 +133,13 @@ def load_config(path: str | Path | None) -> Config:
     """
     if path is None:
         return Config()
+    from .._files import InputFileError, read_toml
+
     p = Path(path)
-    if p.exists() and not p.is_file():  # a FIFO would block for ever, /dev/zero never end
-        raise ConfigError(str(p), "not a regular file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(str(p), f"cannot read config file ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(str(p), f"not UTF-8 text (byte {exc.start})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(str(p), f"not valid TOML ({exc})") from None
+        data = read_toml(p)
+    except InputFileError as exc:
+        raise ConfigError(exc.path, exc.message) from None
     try:
         return from_dict(Config, data)
     except ConfigError as exc:

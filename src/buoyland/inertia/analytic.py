@@ -180,13 +180,13 @@ def load_components(path: str | Path) -> list[Component]:
     InertiaInputError
         Naming the file, the component and the field.
     """
+    from .._files import InputFileError, read_toml
+
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InertiaInputError(f"{p}: cannot read ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InertiaInputError(f"{p}: not valid TOML ({exc})") from None
+        data = read_toml(p)
+    except InputFileError as exc:
+        raise InertiaInputError(str(exc)) from None
     return components_from_dict(data, str(p))
 
 

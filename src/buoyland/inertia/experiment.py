@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import csv
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +44,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._files import InputFileError, check_input_file, read_toml
 from .analytic import InertiaInputError
 
 __all__ = [
@@ -103,12 +103,17 @@ def read_log(path: str | Path) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     try:
+        check_input_file(p)
         with p.open(newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
             rows = list(reader)
     except OSError as exc:
         raise InertiaInputError(f"{p}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InertiaInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    except InputFileError as exc:
+        raise InertiaInputError(str(exc)) from None
     for col in COLUMNS:
         if col not in header:
             base = col.rsplit("_", 1)[0]
@@ -175,12 +180,12 @@ def read_runs(folder: str | Path) -> tuple[list[RunSpec], dict[str, float]]:
     """Read ``runs.toml`` of an experiment folder; returns the runs and the plate settings."""
     folder = Path(folder)
     path = folder / "runs.toml"
+    if not path.exists():
+        raise InertiaInputError(f"{path}: missing (it describes each run; see the docs)")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError:
-        raise InertiaInputError(f"{path}: missing (it describes each run; see the docs)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InertiaInputError(f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(path)
+    except InputFileError as exc:
+        raise InertiaInputError(str(exc)) from None
     plate = {"plate_mass": 0.0, "plate_thickness": 0.002}
     for key in list(data):
         if key in plate:
