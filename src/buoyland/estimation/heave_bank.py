@@ -316,8 +316,8 @@ def _record_segment(
 def run_record(z: np.ndarray, dt: float, settings: HeaveSettings | None = None) -> dict:
     """The heave estimator over a whole uniformly sampled record, compiled: the same
     estimates, sample by sample, as feeding :meth:`.heave.HeaveEstimator.step` each sample
-    (``tests/test_estimation.py`` checks it to 1e-9), about a hundred times faster, so a
-    record of a million samples takes seconds.
+    (``tests/test_estimation.py`` checks it to 1e-9), about 25 times faster (5.6 us a sample,
+    ``benchmarks/bench_heave.py``), so a record of a million samples takes seconds.
 
     Parameters
     ----------
