@@ -189,9 +189,10 @@ def test_bad_config_files_and_seeds_exit_2(tmp_path):
     r = CliRunner().invoke(main, ["montecarlo", "--seed", str(2**70), "--out", str(tmp_path / "m")])
     assert r.exit_code == 2 and not (tmp_path / "m").exists()
     rate = tmp_path / "rate.toml"
-    rate.write_text("[simulation]\ncontrol_rate_hz = 1e308\n")
-    r = CliRunner().invoke(main, ["config", "check", str(rate)])
-    assert r.exit_code == 2 and "simulation.control_rate_hz" in r.output
+    for value in ("1e308", "1e-300"):  # overflowed in simulate; flew 0 s with NaN figures
+        rate.write_text(f"[simulation]\ncontrol_rate_hz = {value}\n")
+        r = CliRunner().invoke(main, ["config", "check", str(rate)])
+        assert r.exit_code == 2 and "simulation.control_rate_hz" in r.output
 
 
 @pytest.mark.parametrize(
@@ -224,10 +225,13 @@ def test_heave_records_outside_the_rules_exit_2(tmp_path, transform, message):
 
 def test_float_options_refuse_nan(tmp_path):
     """click's float ranges let NaN through (`inertia design --inertia-ub nan`, `heave
-    estimate --noise nan`): every float option now refuses a non-finite value, exit 2."""
+    estimate --noise nan`, `vision detect --target-diameter nan|inf` gave NaN positions): every
+    float option now refuses a non-finite value, exit 2."""
     for args in (["inertia", "design", "--inertia-ub", "nan"],
                  ["heave", "estimate", "x.csv", "--noise", "nan"],
-                 ["heave", "estimate", "x.csv", "--noise", "inf"]):  # fmt: skip
+                 ["heave", "estimate", "x.csv", "--noise", "inf"],
+                 ["vision", "detect", "x.png", "--target-diameter", "nan"],
+                 ["vision", "detect", "x.png", "--target-diameter", "inf"]):  # fmt: skip
         r = CliRunner().invoke(main, args)
         assert r.exit_code == 2 and "not a finite number" in r.output, (args, r.output)
 
