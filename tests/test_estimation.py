@@ -326,3 +326,36 @@ def test_compiled_record_matches_the_single_estimator_sample_by_sample(dt):
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
     assert np.array_equal(rec["converged"], [r["converged"] for r in run])
     assert rec["converged"][-1]
+
+
+@pytest.mark.parametrize("drop", [7, 3])
+def test_dropped_frames_keep_the_time_scale_of_the_period(drop):
+    """Issue 17: a frame without a measurement (`step(None)`) kept no place in the spectral
+    buffer, so the record shrank in time: on the `heave example` sea (period 20 s), dropping
+    every 7th sample read 17.3 s and every 3rd 13.5 s, both "converged". Missing frames now
+    keep their place and are interpolated for the spectrum: the period is within 2 % of the
+    estimate without drops, in the single estimator and in the mission's HeaveBank (the bank
+    also started with the step of a CSV, 0.1 s minus 6e-15, where it waited for ever)."""
+    from buoyland.estimation.heave import HeaveEstimator, HeaveSettings, narrow_band_sea
+    from buoyland.estimation.heave_bank import HeaveBank
+
+    dt = 0.09999999999999432  # the median step of `heave example`'s t_s column
+    t = np.arange(3000) * dt
+    z = narrow_band_sea(20.0, t) + 0.05 * np.random.default_rng(0).standard_normal(t.size)
+    periods = {}
+    for d in (0, drop):
+        meas = np.array([not (d and k % d == 0) for k in range(z.size)])
+        single = HeaveEstimator(dt, HeaveSettings())
+        for m, v in zip(meas, z, strict=True):
+            out = single.step(v if m else None)
+        # the bank in a loop of its own: interleaving its threaded kernel with SciPy's BLAS
+        # calls step by step costs 6 ms a call on two cores (threads spinning, issue 13)
+        bank = HeaveBank(1, dt, HeaveSettings())
+        bank.reset(np.array([True]))
+        for m, v in zip(meas, z, strict=True):
+            bank.frame(np.array([m]), np.array([v]))
+        periods[d] = (out["period"], float(bank.estimate()["period"][0]))
+        assert out["converged"] and bank.converged[0]
+    assert periods[0][0] == pytest.approx(20.0, rel=0.02)
+    assert periods[drop][0] == pytest.approx(periods[0][0], rel=0.02)
+    assert periods[drop][1] == pytest.approx(periods[0][0], rel=0.02)

@@ -123,11 +123,39 @@ def _omega_bounds(s: HeaveSettings) -> tuple[float, float]:
     return (2 * math.pi / s.max_period) ** 2, (2 * math.pi / s.min_period) ** 2
 
 
+def buffer_length(dt: float, s: HeaveSettings) -> int:
+    """Samples in the start buffer: the fewest that span ``init_window`` (``n dt >=
+    init_window``, the same float comparison as :meth:`HeaveEstimator.step`)."""
+    n = 1
+    while n * dt < s.init_window:
+        n += 1
+    return n
+
+
+#: a start buffer measured on less than this fraction of its frames is discarded and refilled
+MIN_MEASURED_FRACTION = 0.5
+
+
+def fill_gaps(x: np.ndarray) -> np.ndarray:
+    """``x`` with its missing samples (NaN, a frame without a measurement) filled by linear
+    interpolation in time (the ends by the nearest measurement), so that a spectrum of the
+    record keeps its time scale: dropping a frame must not compress the record (skipping
+    every 3rd sample read a 20 s sea as 13.5 s)."""
+    x = np.asarray(x, dtype=float)
+    ok = np.isfinite(x)
+    if ok.all() or not ok.any():
+        return x
+    i = np.arange(x.size)
+    return np.interp(i, i[ok], x[ok])
+
+
 def _initial_state(
     buffer: np.ndarray, dt: float, s: HeaveSettings
 ) -> tuple[float, float, np.ndarray, np.ndarray]:
     """Start of the filter from the buffered record (Section 6-2-4/6-2-5): the offset (the
-    buffer's mean), the spectral peak (Hz), the initial state and covariance."""
+    buffer's mean), the spectral peak (Hz), the initial state and covariance. Missing
+    samples (NaN) are filled by :func:`fill_gaps` first."""
+    buffer = fill_gaps(buffer)
     offset = float(buffer.mean())
     peak = spectral_peak(buffer, dt, pad=True, refine=s.refine_peak)
     lo, hi = _omega_bounds(s)
@@ -150,7 +178,7 @@ def _spectral_omega(
     window = min(max(s.init_window, s.spectrum_periods * period), s.max_window)
     n_keep = min(int(round(window / dt)), len(history))
     window = n_keep * dt  # while the history is shorter, use all of it
-    peak = spectral_peak(history[-n_keep:], dt, pad=True, refine=s.refine_peak)
+    peak = spectral_peak(fill_gaps(history[-n_keep:]), dt, pad=True, refine=s.refine_peak)
     om = (2 * math.pi * peak) ** 2
     lo, hi = _omega_bounds(s)
     if not lo <= om <= hi:
@@ -233,11 +261,13 @@ class HeaveEstimator:
         ``omega``, ``period`` (s), their standard deviations, ``innovation``, ``s`` and
         ``converged``.
         """
-        if self.ekf is None:
-            if z_meas is not None:
-                self.buffer.append(float(z_meas))
+        if self.ekf is None:  # a frame without a measurement keeps its place (NaN)
+            self.buffer.append(float("nan") if z_meas is None else float(z_meas))
             if len(self.buffer) * self.dt >= self.settings.init_window:
-                self._start()
+                if np.isfinite(self.buffer).mean() < MIN_MEASURED_FRACTION:
+                    self.buffer.clear()  # too little seen to start from: refill
+                else:
+                    self._start()
             return None
         e = self.ekf
         e.predict(self.dt)
@@ -246,10 +276,10 @@ class HeaveEstimator:
             rec = e.update(np.array([z_meas - self.offset]))
             nu, s_val = float(rec.innovation[0]), float(rec.s[0, 0])  # type: ignore[index]
             self.nis_history.append(nu * nu / s_val)
-            self.recent.append(float(z_meas))
-            n_keep = int(round(self.settings.max_window / self.dt))
-            if len(self.recent) > n_keep:
-                del self.recent[: len(self.recent) - n_keep]
+        self.recent.append(float("nan") if z_meas is None else float(z_meas))
+        n_keep = int(round(self.settings.max_window / self.dt))
+        if len(self.recent) > n_keep:
+            del self.recent[: len(self.recent) - n_keep]
         self._saturate()
         self._spectrum_update()
         om = max(e.x[2], 1e-12)

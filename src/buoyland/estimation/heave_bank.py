@@ -15,13 +15,18 @@ estimator sample by sample.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
 from .core import chi2_bounds
-from .heave import HeaveSettings, _initial_state, _omega_bounds, _spectral_omega
+from .heave import (
+    MIN_MEASURED_FRACTION,
+    HeaveSettings,
+    _initial_state,
+    _omega_bounds,
+    _spectral_omega,
+    buffer_length,
+)
 
 __all__ = ["HeaveBank", "run_record"]
 
@@ -170,7 +175,7 @@ class HeaveBank:
     def __init__(self, n: int, dt: float, settings: HeaveSettings | None = None) -> None:
         s = settings or HeaveSettings()
         self.n, self.dt, self.settings = n, dt, s
-        self.n_init = int(math.ceil(s.init_window / dt - 1e-9))
+        self.n_init = buffer_length(dt, s)
         self.n_keep = int(round(s.max_window / dt))
         self.active = np.zeros(n, dtype=bool)
         self.started = np.zeros(n, dtype=bool)
@@ -209,23 +214,27 @@ class HeaveBank:
         a prediction only elsewhere (the single estimator's ``step``)."""
         s = self.settings
         buffering = self.active & ~self.started
-        add = np.flatnonzero(buffering & has_meas & (self.n_buffer < self.n_init))
-        self.buffer[add, self.n_buffer[add]] = z[add]
+        add = np.flatnonzero(buffering & (self.n_buffer < self.n_init))  # NaN: no measurement
+        self.buffer[add, self.n_buffer[add]] = np.where(has_meas[add], z[add], np.nan)
         self.n_buffer[add] += 1
         running = self.active & self.started
         if running.any():
             heave_frame_batch(running, has_meas, z, self.offset, self.x, self.p, self.nis,
                               self.nis_count, self.const)  # fmt: skip
-            got = np.flatnonzero(running & has_meas)
-            self.recent[got, self.n_recent[got] % self.n_keep] = z[got]
+            got = np.flatnonzero(running)  # a frame without a measurement keeps its place
+            self.recent[got, self.n_recent[got] % self.n_keep] = np.where(has_meas[got], z[got],
+                                                                          np.nan)  # fmt: skip
             self.n_recent[got] += 1
             if s.spectrum_every > 0:
                 self.since_spectrum[running] += 1
                 due = running & (self.since_spectrum * self.dt >= s.spectrum_every)
                 for k in np.flatnonzero(due):
                     self._spectrum_update(int(k))
-        for k in np.flatnonzero(buffering & (self.n_buffer * self.dt >= s.init_window)):
-            self._start(int(k))
+        for k in np.flatnonzero(buffering & (self.n_buffer >= self.n_init)):
+            if np.isfinite(self.buffer[k]).mean() < MIN_MEASURED_FRACTION:
+                self.n_buffer[k] = 0  # too little seen to start from: refill
+            else:
+                self._start(int(k))
 
     def _start(self, k: int) -> None:
         off, peak, x0, p0 = _initial_state(self.buffer[k], self.dt, self.settings)
@@ -338,9 +347,7 @@ def run_record(z: np.ndarray, dt: float, settings: HeaveSettings | None = None) 
     """
     st = settings or HeaveSettings()
     z = np.ascontiguousarray(z, dtype=float)
-    n_init = 1  # the estimator starts once its buffer spans init_window (HeaveEstimator.step)
-    while n_init * dt < st.init_window and n_init < z.size:
-        n_init += 1
+    n_init = buffer_length(dt, st)  # the estimator starts once its buffer spans init_window
     if n_init >= z.size:
         raise ValueError(f"the record has {z.size} samples; {n_init + 1} are needed")
     offset, peak, x, p = _initial_state(z[:n_init], dt, st)
