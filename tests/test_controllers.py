@@ -223,7 +223,9 @@ def test_incremental_rejects_a_constant_disturbance_torque():
     cfg = with_overrides(Config(), {"environment.disturbance.moment_x": 0.05,
                                     "environment.disturbance.moment_y": -0.05})  # fmt: skip
     err = {
-        c: buoyland.simulate(config=cfg, controller=c).summary["figures"]["horizontal_error_max_m"]
+        c: buoyland.simulate("preliminary", config=cfg, controller=c).summary["figures"][
+            "horizontal_error_max_m"
+        ]
         for c in ("lin", "bks", "ibks")
     }
     assert err["lin"] > 0.5 and err["bks"] > 0.5
@@ -234,14 +236,16 @@ def test_incremental_rejects_a_constant_disturbance_torque():
 def test_large_inertia_mismatch_is_tolerated_by_lin_and_bks(controller):
     """Section 8-5-1: with inertia epsilon 4 the linear and backstepping controllers still
     meet the preliminary requirements (the rate loops are only slower)."""
-    f = buoyland.simulate(controller=controller, uncertainty={"inertia": 4.0}).summary["figures"]
+    f = buoyland.simulate(
+        "preliminary", controller=controller, uncertainty={"inertia": 4.0}
+    ).summary["figures"]
     assert f["horizontal_error_max_m"] < 0.05 and f["altitude_error_max_m"] < 0.1
 
 
 def test_incremental_attitude_oscillates_with_inertia_epsilon_4():
     """Fig. 8-7: with inertia epsilon 4 incremental backstepping shows growing attitude
     oscillations (here they grow until the vehicle flips; see docs/results.md)."""
-    r = buoyland.simulate(controller="ibks", uncertainty={"inertia": 4.0})
+    r = buoyland.simulate("preliminary", controller="ibks", uncertainty={"inertia": 4.0})
     ts = r.timeseries
     early = ts["t"] < 5.0
     assert np.degrees(np.abs(ts["phi"][early])).max() > 20.0
@@ -253,7 +257,9 @@ def test_incremental_attitude_oscillates_with_inertia_epsilon_4():
 def test_gyro_epsilon_100_changes_little(controller):
     """Section 8-5-1: 'for the case in which the gyro effect is 100 times stronger, the
     differences are not significant'."""
-    f = buoyland.simulate(controller=controller, uncertainty={"gyro": 100.0}).summary["figures"]
+    f = buoyland.simulate(
+        "preliminary", controller=controller, uncertainty={"gyro": 100.0}
+    ).summary["figures"]
     assert f["horizontal_error_max_m"] < 0.05 and f["altitude_error_max_m"] < 0.1
 
 
@@ -272,7 +278,7 @@ def test_every_controller_flies_the_preliminary_scenario(controller):
     cfg = Config()
     if controller == "hover":
         cfg = with_overrides(cfg, {"controller.saturation": "clip"})
-    f = buoyland.simulate(controller=controller, config=cfg).summary["figures"]
+    f = buoyland.simulate("preliminary", controller=controller, config=cfg).summary["figures"]
     assert f["horizontal_error_max_m"] < 0.05
     assert f["altitude_error_max_m"] < 0.10
     assert f["sink_rate_error_rel"] < 0.05

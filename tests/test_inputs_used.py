@@ -40,7 +40,7 @@ def test_mission_keeps_the_configured_wind_and_temperature():
     assert set(drawn) == {"waves"}
     assert new.environment.platform.waves == base_cfg.environment.platform.waves
     short = with_overrides(cfg, {"simulation.max_time": 0.5})
-    r = buoyland.simulate("mission", "lin", config=short, seed=7)
+    r = buoyland.simulate("mission", "lin", config=short, seed=7, estimator="perfect")
     assert set(r.summary["drawn_conditions"]) == {"waves"}
     assert r.config.environment.wind.speed_ref == 3.5
 
@@ -157,20 +157,20 @@ def test_python_api_arguments_are_checked(tmp_path):
 
     for seed in ("a", -1, 1.5, 2**70):
         with pytest.raises(TypeError, match="seed"):
-            buoyland.simulate(seed=seed)
+            buoyland.simulate("preliminary", seed=seed)
     with pytest.raises(TypeError, match="config: must be a Config"):
-        buoyland.simulate(config={})
+        buoyland.simulate("preliminary", config={})
     path = tmp_path / "my.toml"
     save_config(with_overrides(Config(), {"simulation.max_time": 2.0}), path)
-    assert buoyland.simulate(config=str(path)).summary["simulated_time_s"] == pytest.approx(
-        2.0, abs=0.011
-    )
+    assert buoyland.simulate("preliminary", config=str(path)).summary[
+        "simulated_time_s"
+    ] == pytest.approx(2.0, abs=0.011)
     with pytest.raises(TypeError, match="controllers: must be a tuple"):
         CampaignSpec(controllers="bks")
     with pytest.raises(ValueError, match="workers: must be an integer >= 1"):
         run_campaign(CampaignSpec(samples=1, controllers=("bks",)), tmp_path / "w", workers=-4)
     with pytest.raises(ConfigError, match="uncertainty.mass"):
-        buoyland.simulate(uncertainty={"mass": float("inf")})
+        buoyland.simulate("preliminary", uncertainty={"mass": float("inf")})
 
 
 def test_bad_config_files_and_seeds_exit_2(tmp_path):

@@ -43,8 +43,8 @@ def test_halving_the_plant_step_changes_figures_by_under_1_percent():
     by more than 1 % (figures below 1 mm are compared in absolute terms, to 1e-5 m)."""
     cfg2 = Config()
     cfg4 = with_overrides(Config(), {"simulation.plant_substeps": 4})
-    f2 = buoyland.simulate(config=cfg2).summary["figures"]
-    f4 = buoyland.simulate(config=cfg4).summary["figures"]
+    f2 = buoyland.simulate("preliminary", config=cfg2).summary["figures"]
+    f4 = buoyland.simulate("preliminary", config=cfg4).summary["figures"]
     for key in f2:
         a, b = f2[key], f4[key]
         if abs(b) < 1e-3:
@@ -103,6 +103,6 @@ def test_mass_uncertainty_gives_steady_sink_rate_error():
     """Section 8-5-1: without integral action a heavier plant (epsilon 1.25) sinks faster than
     commanded, by the thrust deficit over K_w: dw = (m - m0) g / |K_w| = 0.125 * 9.81 / 2.5
     = 0.49 m/s in the linearised loop (here 0.5 -> about 1.0 m/s, the thesis's 1.0 m/s)."""
-    r = buoyland.simulate(uncertainty={"mass": 1.25})
+    r = buoyland.simulate("preliminary", uncertainty={"mass": 1.25})
     sink = r.summary["figures"]["sink_rate_mean_mps"]
     assert sink == pytest.approx(0.5 + 0.125 * 9.80665 / 2.5, rel=0.05)

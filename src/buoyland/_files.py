@@ -19,7 +19,7 @@ from typing import Any
 
 __all__ = [
     "write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json",
-    "InputFileError", "read_toml", "check_input_file",
+    "InputFileError", "read_toml", "check_input_file", "about",
 ]  # fmt: skip
 
 #: the largest parameter file read (a TOML of parameters is a few kB)
@@ -200,3 +200,14 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise InputFileError(p, f"not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputFileError(p, f"not valid TOML ({exc})") from None
+
+
+def about() -> dict[str, str]:
+    """What every JSON result carries under ``"buoyland"``: the version that wrote it and
+    when (UTC, ISO 8601), so a result found later says where it came from."""
+    import datetime
+
+    from . import __version__
+
+    now = datetime.datetime.now(datetime.UTC).replace(microsecond=0)
+    return {"version": __version__, "written_utc": now.isoformat()}

@@ -17,7 +17,14 @@ import click
 import numpy as np
 
 from . import __version__
-from ._files import InputFileError, read_toml, replacing, strict_json, write_text_atomic
+from ._files import (
+    InputFileError,
+    about,
+    read_toml,
+    replacing,
+    strict_json,
+    write_text_atomic,
+)
 from .config import UNCERTAINTY_FIELDS, Config, ConfigError, dumps, load_config
 
 __all__ = ["main"]
@@ -144,7 +151,7 @@ class _Commands(click.Group):
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="buoyland")
+@click.version_option(__version__, "-V", "--version", prog_name="buoyland")
 def main() -> None:
     """buoyland: vision-based automatic landing of a quadrotor on a floating platform.
 
@@ -224,9 +231,7 @@ def simulate(
     from .sim.api import simulate as run
     from .sim.results import format_summary, write_results
 
-    controller = controller or ("ibks" if scenario == "mission" else "lin")
-    estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
-    out = out or Path("buoyland-out") / scenario
+    out = out or Path("buoyland-out") / scenario  # controller, estimator: simulate()'s defaults
     _writable_folder(out)  # before the flight, not after it
     try:
         cfg = load_config(config_path)
@@ -247,7 +252,8 @@ def simulate(
     type=click.Choice(["preliminary", "descent"]),
     default="preliminary",
     show_default=True,
-    help=SCENARIO_HELP,
+    help="Scenario: preliminary (Section 7-6, Fig. 7-2) or descent (Section 8-5-1). The "
+    "mission is compared over many seas by `buoyland montecarlo`.",
 )
 @click.option(
     "--controllers",
@@ -256,6 +262,21 @@ def simulate(
     help="Comma-separated controllers to compare.",
 )
 @config_option
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0, max=MAX_SEED),
+    default=0,
+    show_default=True,
+    help="Seed of the runs (the sensor noise with --estimator ekf).",
+)
+@click.option(
+    "--estimator",
+    type=click.Choice(["perfect", "ekf"]),
+    default="perfect",
+    show_default=True,
+    help="perfect = perfect state knowledge; ekf = Appendix A sensors, complementary filter "
+    "and position/velocity EKF in the loop (Section 6-3).",
+)
 @uncertainty_option
 @click.option(
     "--out",
@@ -267,12 +288,15 @@ def compare(
     scenario: str,
     controllers: str,
     config_path: Path | None,
+    seed: int,
+    estimator: str,
     uncertainty: dict[str, float],
     out: Path | None,
 ) -> None:
     """Fly one scenario with several controllers; overlay figure and a figures table.
 
-    Writes overlay.png and compare.json into the output folder.
+    Every controller flies the same scenario, seed and estimator. Writes overlay.png and
+    compare.json into the output folder.
     """
 
     from .report.figures import overlay_figure
@@ -289,7 +313,8 @@ def compare(
     _writable_folder(out)
     try:
         cfg = load_config(config_path)
-        results = {c: run(scenario, c, cfg, uncertainty=uncertainty) for c in names}
+        results = {c: run(scenario, c, cfg, seed=seed, uncertainty=uncertainty,
+                          estimator=estimator) for c in names}  # fmt: skip
     except ConfigError as exc:
         _fail(str(exc))
     out.mkdir(parents=True, exist_ok=True)
@@ -486,9 +511,9 @@ def inertia_analytic(path: Path | None) -> None:
 @click.option(
     "--weight",
     type=FiniteRange(min=0),
-    default=(0.589 + 0.045) * 9.80665,
+    default=round((0.589 + 0.045) * 9.80665, 4),
     show_default=True,
-    help="W_T: vehicle plus top plate (N).",
+    help="W_T: vehicle plus top plate (N): (0.589 + 0.045) kg x 9.80665 m/s^2.",
 )
 @click.option(
     "--torque-max",
@@ -533,6 +558,7 @@ def inertia_design(
     type=click.Path(file_okay=False, path_type=Path),
     default=Path("buoyland-out/inertia-experiment"),
     show_default=True,
+    help="Folder for the logs and runs.toml.",
 )
 @click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 @click.option(
@@ -683,8 +709,9 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
 @click.option(
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
-    default=Path("heave_example.csv"),
+    default=Path("buoyland-out/heave_example.csv"),
     show_default=True,
+    help="CSV file to write (t_s,z_m).",
 )
 @click.option(
     "--period",
@@ -695,7 +722,10 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
 )
 @click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
 def heave_example(out: Path, period: float, seed: int) -> None:
-    """Write a t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched) with 5 cm noise."""
+    """Write an example heave record to try `heave estimate` on.
+
+    A t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched to --period) with 5 cm noise.
+    """
     from .estimation.heave_io import write_example
 
     _writable_file(out)
@@ -857,8 +887,9 @@ def vision_detect(
 @click.option(
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
-    default=Path("frame.png"),
+    default=Path("buoyland-out/frame.png"),
     show_default=True,
+    help="Image file to write (.png or .jpg).",
 )
 @click.option(
     "--height",
@@ -931,22 +962,28 @@ def vision_render(
     help="Campaign TOML file (docs/commands/montecarlo.md); the options below override it.",
 )
 @click.option(
-    "--samples", type=click.IntRange(min=1), help="Sampled conditions (Section 8-1). [200]"
+    "--samples", type=click.IntRange(min=1), help="Sampled conditions (Section 8-1). [default: 200]"
 )
-@click.option("--controllers", help="Comma-separated controllers. [bks,ibks]")
+@click.option("--controllers", help="Comma-separated controllers. [default: bks,ibks]")
 @click.option(
-    "--estimator", type=click.Choice(["perfect", "ekf"]), help="State knowledge. [perfect]"
+    "--estimator",
+    type=click.Choice(["perfect", "ekf"]),
+    help="State knowledge: perfect, as the thesis's chapter 8 campaigns, or ekf (sensors and "
+    "filters in the loop, as `simulate`'s mission). [default: perfect]",
 )
-@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), help="Campaign seed. [0]")
+@click.option(
+    "--seed", type=click.IntRange(min=0, max=MAX_SEED), help="Campaign seed. [default: 0]"
+)
 @click.option(
     "--sea-state",
     type=click.IntRange(0, 4),
-    help="Beaufort preset bounding wind and heave (4: Section 8-1). [4]",
+    help="Beaufort preset bounding wind and heave (4: Section 8-1). [default: 4]",
 )
 @click.option(
     "--chunk-size",
     type=click.IntRange(min=1),
-    help="Samples per chunk (one batch of the engine; each chunk is saved when done). [50]",
+    help="Samples per chunk (one batch of the engine; each chunk is saved when done). "
+    "[default: 50]",
 )
 @click.option(
     "--workers",
@@ -966,6 +1003,7 @@ def vision_render(
     type=click.Path(file_okay=False, path_type=Path),
     default=Path("buoyland-out/montecarlo"),
     show_default=True,
+    help="Campaign folder: chunks, tables, report (resumable with --resume).",
 )
 @click.option("--resume", is_flag=True, help="Complete an interrupted campaign in --out.")
 @click.option("--no-report", is_flag=True, help="Skip the figures and report.html.")
@@ -987,12 +1025,14 @@ def montecarlo(
 ) -> None:
     """Fly the mission over sampled conditions with several controllers (chapter 8).
 
-    Every controller sees the same conditions. Writes chunks/ (one Parquet file per finished
-    chunk), runs.parquet (one row per sample and controller: conditions, seed, outcome,
-    touchdown criteria, mode times), stats.json and stats.csv (Tables 8-1..8-13: mean, std,
-    exceedance of the Section 8-6 limits, success rate with its interval, landing radius at
-    1e-6, vehicles lost and the combined risk), summary.json (per controller: success, losses
-    by kind with their 95 % interval, the combined probability of no safe landing, peak tilt),
+    Every controller sees the same conditions: Section 8-1's, in which the vehicle starts at
+    30-31 m within 2.5 m of the platform (the thesis's campaigns begin there), where
+    `simulate`'s mission starts farther off and searches first. Writes chunks/ (one Parquet file
+    per finished chunk), runs.parquet (one row per sample and controller: conditions, seed,
+    outcome, touchdown criteria, mode times), stats.json and stats.csv (Tables 8-1..8-13: mean,
+    std, exceedance of the Section 8-6 limits, success rate with its interval, landing radius at
+    1e-6, vehicles lost and the combined risk), summary.json (per controller: success, losses by
+    kind with their 95 % interval, the combined probability of no safe landing, peak tilt),
     figures/ and report.html.
     """
     from .campaign import CampaignSpec, campaign_statistics, load_campaign, run_campaign
@@ -1020,9 +1060,11 @@ def montecarlo(
         workers = cores
     started = time.perf_counter()
     with click.progressbar(length=1, label="chunks", show_eta=True, show_pos=True) as bar:
-        state = {"last": 0}
+        state = {"last": 0, "reused": -1, "total": 0}
 
         def progress(done: int, total: int) -> None:
+            if state["reused"] < 0:  # the first call: the chunks kept from an earlier run
+                state["reused"], state["total"] = done, total
             bar.length = total
             bar.update(done - state["last"])
             state["last"] = done
@@ -1034,7 +1076,8 @@ def montecarlo(
             _fail(str(exc))
     wall = time.perf_counter() - started
     stats = campaign_statistics(runs)
-    write_text_atomic(out / "stats.json", strict_json(stats) + "\n")
+    stamp = about()
+    write_text_atomic(out / "stats.json", strict_json({**stats, "buoyland": stamp}) + "\n")
     write_stats_csv(stats, out / "stats.csv")
     for line in iter_table_rows(stats):
         click.echo(line)
@@ -1057,12 +1100,15 @@ def montecarlo(
         summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
                                          "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
         summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
-    write_text_atomic(out / "summary.json", strict_json(summary) + "\n")
+    write_text_atomic(out / "summary.json", strict_json({**summary, "buoyland": stamp}) + "\n")
     if not no_report:
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
                 spec.sea_state, "uncertainty": spec.uncertainty or "none",
-                "wall time (s)": f"{wall:.1f}"}  # fmt: skip
+                "wall time of this run": f"{wall:.1f} s, {state['total'] - state['reused']} of "
+                f"{state['total']} chunks computed ({state['reused']} kept from an earlier run)",
+                "buoyland version": stamp["version"],
+                "written (UTC)": stamp["written_utc"]}  # fmt: skip
         write_report(runs, stats, out, meta)
     click.echo(
         f"{spec.samples} samples x {len(spec.controllers)} controllers in {wall:.1f} s; "

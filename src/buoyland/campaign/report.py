@@ -19,7 +19,7 @@ from .._files import replacing_folder, save_figure, write_text_atomic
 from .core import CRITERIA
 from .risk import LIMITS, axis_risk, empirical_radius_risk
 
-__all__ = ["write_report", "write_stats_csv"]
+__all__ = ["write_report", "write_stats_csv", "verdict", "upper_bound"]
 
 LABELS = {
     "PHITD_deg": "PHITD (deg)",
@@ -71,6 +71,7 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
     controllers = list(stats)
     data = {c: _landed(runs, c) for c in controllers}
     figs: list[tuple[str, str]] = []
+    plt.rcParams.update({"font.size": 11, "axes.titlesize": 11, "legend.fontsize": 9})
 
     fig, axes = plt.subplots(1, len(CRITERIA), figsize=(3.0 * len(CRITERIA), 3.6))
     for ax, key in zip(axes, CRITERIA, strict=True):
@@ -107,37 +108,50 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
             ax.set_title(LABELS[key])
             ax.grid(alpha=0.3)
         axes[0].set_ylabel("cumulative probability")
-        axes[0].legend(fontsize=7)
+        axes[0].legend(loc="upper left")
         fig.suptitle(f"{c.upper()}: empirical CDFs with fitted normals (Figs. F-2..F-7)")
         fig.tight_layout()
         name = f"ecdf_{c}.png"
         save_figure(fig, out / name)
         figs.append((name, f"{c.upper()}: empirical CDFs and fitted normals (Figs. F-2..F-7)"))
 
-    radius = np.linspace(0.0, 1.0, 201)
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    fits_all = []
-    for c in controllers:
-        fits = [(stats[c][k]["mean"], stats[c][k]["std"]) for k in ("XTD_m", "YTD_m")
-                if k in stats[c]]  # fmt: skip
-        if not fits:
-            continue
-        fits_all += fits
-        ax.semilogy(radius, np.maximum(axis_risk(radius, fits), 1e-30), label=f"{c.upper()} fit")
-        emp = empirical_radius_risk(data[c]["XTD_m"], data[c]["YTD_m"], radius)
-        ax.semilogy(radius, np.where(emp > 0, emp, np.nan), ":", label=f"{c.upper()} observed")
-    ax.axhline(1e-6, color="k", lw=0.8)
-    if fits_all:
-        from .risk import radius_at_risk
+    from .risk import radius_at_risk
 
+    limit = LIMITS["XTD_m"]
+    fits_by = {c: [(stats[c][k]["mean"], stats[c][k]["std"]) for k in ("XTD_m", "YTD_m")
+                   if k in stats[c]] for c in controllers}  # fmt: skip
+    fits_all = [f for c in controllers for f in fits_by[c]]
+    # the axis spans the curves (to a risk of 1e-12, or the widest touchdown), not a fixed
+    # metre: the radius at 1e-6 is a few centimetres where the limit is 0.52 m
+    reach = [radius_at_risk(fits_all, 1e-12)] if fits_all else []
+    reach += [float(np.max(np.hypot(d["XTD_m"], d["YTD_m"]))) for d in data.values()
+              if d["XTD_m"].size]  # fmt: skip
+    r_max = min(1.3 * max(reach), 1.2 * limit) if reach else 1.2 * limit
+    radius = np.linspace(0.0, r_max, 301)
+    fig, ax = plt.subplots(figsize=(7.0, 4.4))
+    for c in controllers:
+        if not fits_by[c]:
+            continue
+        risk = np.maximum(axis_risk(radius, fits_by[c]), 1e-30)
+        ax.semilogy(radius, risk, label=f"{c.upper()}, fitted normals")
+        emp = empirical_radius_risk(data[c]["XTD_m"], data[c]["YTD_m"], radius)
+        ax.semilogy(radius, np.where(emp > 0, emp, np.nan), ":", label=f"{c.upper()}, observed")
+    ax.axhline(1e-6, color="k", lw=0.8, label="risk 1e-6")
+    title = "Risk of landing outside the area (Fig. 8-27)"
+    if fits_all:
         r6 = radius_at_risk(fits_all, 1e-6)
-        ax.axvline(r6, color="tab:red", lw=0.8)
-        ax.set_title(f"Risk of landing outside the area; 1e-6 at R = {r6:.3f} m (Fig. 8-27)")
+        ax.axvline(r6, color="tab:red", lw=0.8, label=f"R at 1e-6 = {r6:.3f} m")
+    if limit <= r_max:
+        ax.axvline(limit, color="k", ls="--", lw=1.0, label=f"limit {limit:g} m (Section 8-6)")
+    else:
+        title += f"\nthe {limit:g} m limit (Section 8-6) lies beyond the right edge"
+    ax.set_title(title)
+    ax.set_xlim(0.0, r_max)
     ax.set_ylim(1e-12, 1.5)
     ax.set_xlabel("landing-area radius (m)")
-    ax.set_ylabel("probability")
+    ax.set_ylabel("probability of landing outside")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(loc="upper right")
     fig.tight_layout()
     save_figure(fig, out / "risk_radius.png")
     figs.append(("risk_radius.png", "Risk against landing-area radius (Fig. 8-27)"))
@@ -147,18 +161,70 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
 def _fmt(v: Any, exp: bool = False) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
-    return f"{v:.4e}" if exp else f"{v:.4f}"
+    if exp:
+        return "0" if v == 0 else f"{v:.2e}"
+    return f"{v:.4f}"
+
+
+#: the row titles of the report's tables
+ROW_TITLES = {
+    "mean": "mean",
+    "std": "standard deviation",
+    "p_exceed_fit": "probability of exceeding the limit, fitted normal (Table 8-13)",
+    "p_exceed_empirical": "observed: runs over the limit, with the one-sided 95 % upper bound",
+}
+
+
+def upper_bound(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper-Pearson upper bound of a rate observed ``k`` times in ``n``: an
+    observed 0 of 100 is not a probability of 0 but one below 3.0e-2 at 95 %."""
+    from scipy.stats import beta
+
+    if n == 0:
+        return 1.0
+    return 1.0 if k >= n else float(beta.ppf(confidence, k + 1, n - k))
+
+
+def _observed(st: dict[str, Any], key: str) -> str:
+    p, n = st.get(key, {}).get("p_exceed_empirical"), st.get("touched_down", 0)
+    if p is None or not n:
+        return "-"
+    k = int(round(p * n))
+    return f"{k} of {n} (&lt; {upper_bound(k, n):.1e})"
 
 
 def _table(stats: dict[str, Any], labels: tuple[str, ...], exp: bool = False) -> str:
     head = "".join(f"<th>{LABELS[k]}</th>" for k in CRITERIA)
     rows = []
     for label in labels:
-        rows.append(f'<tr><th colspan="{len(CRITERIA) + 1}" class="sub">{label}</th></tr>')
+        title = html.escape(ROW_TITLES.get(label, label))
+        rows.append(f'<tr><th colspan="{len(CRITERIA) + 1}" class="sub">{title}</th></tr>')
         for c, st in stats.items():
-            cells = "".join(f"<td>{_fmt(st.get(k, {}).get(label), exp)}</td>" for k in CRITERIA)
+            if label == "p_exceed_empirical":
+                cells = "".join(f"<td>{_observed(st, k)}</td>" for k in CRITERIA)
+            else:
+                cells = "".join(f"<td>{_fmt(st.get(k, {}).get(label), exp)}</td>" for k in CRITERIA)
             rows.append(f"<tr><th>{c.upper()}</th>{cells}</tr>")
     return f"<table><tr><th></th>{head}</tr>{''.join(rows)}</table>"
+
+
+def verdict(stats: dict[str, Any]) -> list[str]:
+    """One line per controller: how many missions landed safely, how many vehicles were
+    lost (with the upper 95 % bound of the loss rate) and the combined risk to quote."""
+    lines = []
+    for c, st in stats.items():
+        n = st["samples"]
+        ok = st["outcomes"].get("landed", 0)
+        lo, hi = st["success_ci95"]
+        line = f"{c.upper()}: {ok} of {n} missions landed ({100 * ok / n:.1f} %, 95 % interval "
+        line += f"{100 * lo:.1f}..{100 * hi:.1f} %)"
+        if "loss" in st:
+            ls, us = st["loss"], st["unsafe"]
+            line += (f"; {ls['count']} vehicles lost (rate below {ls['ci95'][1]:.1e} at 95 %); "
+                     f"probability of no safe landing, upper 95 %: "
+                     f"{_fmt(us['combined_upper95'], True)}")  # fmt: skip
+        lines.append(line)
+    return lines
 
 
 def write_report(
@@ -215,9 +281,11 @@ body {{ font-family: sans-serif; max-width: 1200px; margin: 2em auto; color: #22
 table {{ border-collapse: collapse; margin: 1em 0; }}
 th, td {{ border: 1px solid #bbb; padding: 3px 8px; text-align: right; }}
 th.sub {{ text-align: left; background: #eee; }}
+p.verdict {{ font-size: 1.1em; background: #f3f7ee; padding: 0.6em 1em; }}
 img {{ max-width: 100%; }} figure {{ margin: 1.5em 0; }}
 </style></head><body>
 <h1>Monte-Carlo campaign</h1>
+<p class="verdict">{"<br>".join(html.escape(v) for v in verdict(stats))}</p>
 <table>{meta_rows}</table>
 <h2>Outcomes</h2>
 <table><tr><th></th><th>samples</th><th>landed (95 % interval)</th><th>outcomes</th>
@@ -235,7 +303,9 @@ the loss rate, the figure a safety case can quote.</p>
 <p>Mean and standard deviation over the runs that touched down.</p>
 {_table(stats, ("mean", "std"))}
 <h2>Risk analysis (Section 8-6, Table 8-13)</h2>
-<p>Probability of exceeding {html.escape(limits)}: from the fitted normal and observed.</p>
+<p>Probability of exceeding {html.escape(limits)}: from the fitted normal, and observed
+over the runs that touched down, with the one-sided 95 % upper bound (Clopper-Pearson) that an
+observed count supports: 0 of 100 is a rate below 3.0e-2, not 0.</p>
 {_table(stats, ("p_exceed_fit", "p_exceed_empirical"), exp=True)}
 <h2>Figures</h2>
 {"".join(images)}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -155,6 +156,8 @@ def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) 
     if log.estimate is None:
         return out
     sel = log.t >= settle
+    if not sel.any():  # a run shorter than the settling time: no statistics, not NaN
+        return out
     truth = log.state[sel, vehicle, :12]
     est = log.estimate[sel, vehicle]
     err = est - truth
@@ -194,23 +197,26 @@ def _config_argument(config: Any) -> Config:
 
 
 def simulate(
-    scenario: str = "preliminary",
-    controller: str = "lin",
-    config: Config | None = None,
+    scenario: str = "mission",
+    controller: str | None = None,
+    config: Config | str | Path | None = None,
     seed: int = 0,
     uncertainty: dict[str, float] | None = None,
-    estimator: str = "perfect",
+    estimator: str | None = None,
 ) -> SimulationResult:
-    """Fly one vehicle through a scenario in closed loop.
+    """Fly one vehicle through a scenario in closed loop, with the defaults of ``buoyland
+    simulate``: the autoland mission with incremental backstepping and the estimators.
 
     Parameters
     ----------
     scenario : str
-        Scenario name: ``"preliminary"`` (Section 7-6) or ``"descent"`` (Section 8-5-1).
-    controller : str
+        Scenario name: ``"mission"`` (the autoland mission of chapter 2: search, tracking,
+        observation, landing, on a sea and wind drawn from Section 8-1 by ``seed``),
+        ``"preliminary"`` (Section 7-6, 16 s) or ``"descent"`` (Section 8-5-1).
+    controller : str, optional
         ``"lin"`` (linear cascaded, Section 7-3), ``"bks"`` (backstepping, Eq. 7-72),
         ``"ibks"`` (incremental backstepping, Section 7-2) or ``"hover"`` (the real-time hover
-        loop, Section 9-6).
+        loop, Section 9-6); default ``"ibks"`` for the mission, ``"lin"`` otherwise.
     config : Config or path, optional
         Parameter set, or the path of a TOML parameter file; defaults to the reference
         values.
@@ -219,9 +225,10 @@ def simulate(
     uncertainty : dict, optional
         Uncertainty multipliers by name (``mass``, ``inertia``, ``motor_torque_constant``,
         ``motor_time_constant``, ``gyro``), applied to the plant only.
-    estimator : str
+    estimator : str, optional
         ``"perfect"`` (perfect state knowledge) or ``"ekf"``: Appendix A sensors, the attitude
-        complementary filter and the position/velocity EKF in the loop (Section 6-3).
+        complementary filter and the position/velocity EKF in the loop (Section 6-3); default
+        ``"ekf"`` for the mission, ``"perfect"`` otherwise.
 
     Returns
     -------
@@ -235,6 +242,8 @@ def simulate(
     >>> round(r.summary["figures"]["sink_rate_mean_mps"], 2)
     0.5
     """
+    controller = controller or ("ibks" if scenario == "mission" else "lin")
+    estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
     cfg = _config_argument(config)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**32:
         raise TypeError(f"seed: must be an integer in 0..4294967295, got {seed!r}")

@@ -17,20 +17,28 @@ from ..config import dumps
 from ..report.figures import flight_figure
 from .api import SimulationResult
 
-__all__ = ["write_results", "format_summary"]
+__all__ = ["write_results", "format_summary", "RESULT_FILES"]
+
+#: the files a run writes into its folder
+RESULT_FILES = ("summary.json", "timeseries.parquet", "config.toml", "flight.png", "landing.png")
 
 
 def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
     """Write ``summary.json``, ``timeseries.parquet``, ``config.toml`` and ``flight.png``.
 
-    Files of the same names already in ``out`` are replaced; other files there are kept.
+    Files of the same names already in ``out`` are replaced, and the result files of an
+    earlier run that this one does not write (``landing.png`` after a run that did not touch
+    down) are removed, so the folder never mixes two runs; other files there are kept.
     Returns the written paths.
     """
+    from .._files import about
+
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        (stage / "summary.json").write_text(strict_json(result.summary) + "\n")
+        (stage / "summary.json").write_text(strict_json({**result.summary, "buoyland": about()})
+                                            + "\n")  # fmt: skip
         pq.write_table(result.to_arrow(), stage / "timeseries.parquet")
         (stage / "config.toml").write_text(dumps(result.config))
         s = result.summary
@@ -50,6 +58,9 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
             dest = out / f.name
             f.replace(dest)
             written.append(dest)
+        for name in RESULT_FILES:  # an earlier run's file this run has no value for
+            if (out / name) not in written:
+                (out / name).unlink(missing_ok=True)
         return written
     finally:
         shutil.rmtree(stage, ignore_errors=True)
