@@ -235,3 +235,39 @@ def test_report_and_cli_outputs(tmp_path):
     assert "Table 8-13" in page
     assert math.isfinite(campaign_statistics(pq.read_table(out / "runs.parquet"))["ibks"]
                          ["ZDTD_mps"]["mean"])  # fmt: skip
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_progress_counts_missions_as_they_end(tmp_path, workers):
+    """Issue 17: progress moved once per chunk. It now counts missions (a sample flown by one
+    controller) as each ends, in this process and from worker processes (through the queue
+    they get at start): a chunk of 3 missions reports more than once, the count never goes
+    back, and it ends at the total. A resumed campaign starts from the missions it kept."""
+    spec = CampaignSpec(samples=3, controllers=("bks",), chunk_size=3, seed=2)
+    calls: list[tuple[int, int]] = []
+    run_campaign(spec, tmp_path / "p", workers=workers, progress=lambda d, t: calls.append((d, t)))
+    done = [d for d, _ in calls]
+    assert calls[0] == (0, 3) and calls[-1] == (3, 3)
+    assert done == sorted(done) and len(set(done)) >= 3  # 0, some missions, all
+    calls.clear()
+    run_campaign(spec, tmp_path / "p", resume=True, progress=lambda d, t: calls.append((d, t)))
+    assert calls == [(3, 3)]
+
+
+def test_progress_lines_off_a_terminal_come_at_most_every_ten_seconds(monkeypatch, capsys):
+    """Piped to a file, the campaign printed `chunks` and then nothing until the end; now a
+    line on standard error at most every 10 s of progress, and one at the end."""
+    import buoyland.cli as cli
+
+    clock = iter([0.0, 0.0, 3.0, 9.0, 11.0, 15.0, 26.0, 27.0])
+    monkeypatch.setattr(cli.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setattr(cli.sys.stderr, "isatty", lambda: False, raising=False)
+    with cli._Progress("missions") as bar:
+        for done in (0, 10, 20, 30, 40, 50, 60):
+            bar.update(done, 60)
+    lines = capsys.readouterr().err.splitlines()
+    # the rate is measured from the first mission (10 at 3 s), not the start (the compile):
+    # at 11 s, 20 more in 8 s leave 30 for 12 s; at 26 s, 40 in 23 s leave 10 for 5.75 s
+    assert lines == ["missions 30 of 60 (50 %) after 11 s; about 12 s left",
+                     "missions 50 of 60 (83 %) after 26 s; about 6 s left",
+                     "missions 60 of 60 (100 %) after 27 s"]  # fmt: skip

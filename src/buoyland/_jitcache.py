@@ -18,7 +18,7 @@ import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["configure_cache", "prune_caches", "MARKER"]
+__all__ = ["configure_cache", "prune_caches", "cache_is_cold", "MARKER"]
 
 #: the file that marks a folder as a buoyland numba cache (its content names the tool)
 MARKER = ".buoyland-numba-cache"
@@ -84,3 +84,15 @@ def prune_caches(keep: int = 3) -> list[Path]:
         shutil.rmtree(path, ignore_errors=True)
         removed.append(path)
     return removed
+
+
+def cache_is_cold(minimum: int = 10) -> bool:
+    """Whether this version's cache holds fewer than ``minimum`` compiled kernels (a mission
+    uses about 30): the next flight compiles first."""
+    import numba.core.config as nb_config
+
+    folder = Path(nb_config.CACHE_DIR or configure_cache())
+    try:
+        return sum(1 for _ in folder.rglob("*.nbi")) < minimum
+    except OSError:
+        return True

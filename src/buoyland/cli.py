@@ -12,6 +12,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
@@ -91,6 +92,61 @@ def _imwrite(path: Path, bgr: np.ndarray) -> None:
         _fail(f"{path}: not an image file name OpenCV can write (use .png or .jpg)")
     if not ok:
         _fail(f"{path}: could not write the image (is the folder writable?)")
+
+
+class _Progress:
+    """Progress of a long run, as ``update(done, total)`` calls: a bar on a terminal; when the
+    output is a file or a pipe, a line on standard error at most every ``every_s`` seconds
+    (and at the end), so a log shows the run moving without thousands of lines."""
+
+    def __init__(self, label: str, every_s: float = 10.0) -> None:
+        self.label, self.every_s = label, every_s
+        self.tty = sys.stderr.isatty()
+        self.first, self.done, self.total = -1, 0, 0
+        self.started = self.last_line = time.perf_counter()
+        self.first_done: tuple[float, int] | None = None
+        self.bar: Any = None
+
+    def __enter__(self) -> _Progress:
+        if self.tty:
+            self.bar = click.progressbar(length=1, label=self.label, show_eta=True,
+                                         show_pos=True, file=sys.stderr)  # fmt: skip
+            self.bar.__enter__()
+        return self
+
+    def update(self, done: int, total: int) -> None:
+        if self.first < 0:  # the first call: the work kept from an earlier run
+            self.first = done
+        if self.bar is not None:
+            self.bar.length = total
+            self.bar.update(done - self.done)
+        now = time.perf_counter()
+        if self.first_done is None and done > self.first:
+            self.first_done = (now, done)  # the rate is measured from here: not the compile
+        finished = done == total and self.done != total
+        self.done, self.total = done, total
+        if not self.tty and (now - self.last_line >= self.every_s or finished):
+            self.last_line = now
+            left = ""
+            if self.first_done is not None and done > self.first_done[1] and not finished:
+                t1, d1 = self.first_done
+                left = f"; about {(total - done) * (now - t1) / (done - d1):.0f} s left"
+            click.echo(f"{self.label} {done} of {total} ({100 * done / max(total, 1):.0f} %) "
+                       f"after {now - self.started:.0f} s{left}", err=True)  # fmt: skip
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+
+def _compile_notice() -> None:
+    """Say so when the kernels must be compiled first (a fresh install or a new version):
+    tens of seconds in which nothing else would be printed."""
+    from ._jitcache import cache_is_cold
+
+    if cache_is_cold():
+        click.echo("buoyland: compiling the numba kernels for this version (once; about a "
+                   "minute on two cores, later runs start in seconds)...", err=True)  # fmt: skip
 
 
 def _parse_uncertainty(
@@ -233,6 +289,7 @@ def simulate(
 
     out = out or Path("buoyland-out") / scenario  # controller, estimator: simulate()'s defaults
     _writable_folder(out)  # before the flight, not after it
+    _compile_notice()
     try:
         cfg = load_config(config_path)
         result = run(
@@ -311,6 +368,7 @@ def compare(
         )
     out = out or Path("buoyland-out") / f"compare-{scenario}"
     _writable_folder(out)
+    _compile_notice()
     try:
         cfg = load_config(config_path)
         results = {c: run(scenario, c, cfg, seed=seed, uncertainty=uncertainty,
@@ -1059,19 +1117,11 @@ def montecarlo(
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
         workers = cores
     started = time.perf_counter()
-    with click.progressbar(length=1, label="chunks", show_eta=True, show_pos=True) as bar:
-        state = {"last": 0, "reused": -1, "total": 0}
-
-        def progress(done: int, total: int) -> None:
-            if state["reused"] < 0:  # the first call: the chunks kept from an earlier run
-                state["reused"], state["total"] = done, total
-            bar.length = total
-            bar.update(done - state["last"])
-            state["last"] = done
-
+    _compile_notice()
+    with _Progress("missions") as bar:
         try:
-            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume, progress=progress,
-                                scheduler=scheduler)  # fmt: skip
+            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume,
+                                progress=bar.update, scheduler=scheduler)  # fmt: skip
         except (ValueError, OSError) as exc:
             _fail(str(exc))
     wall = time.perf_counter() - started
@@ -1105,8 +1155,8 @@ def montecarlo(
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
                 spec.sea_state, "uncertainty": spec.uncertainty or "none",
-                "wall time of this run": f"{wall:.1f} s, {state['total'] - state['reused']} of "
-                f"{state['total']} chunks computed ({state['reused']} kept from an earlier run)",
+                "wall time of this run": f"{wall:.1f} s, {bar.total - bar.first} of "
+                f"{bar.total} missions flown ({bar.first} kept from an earlier run)",
                 "buoyland version": stamp["version"],
                 "written (UTC)": stamp["written_utc"]}  # fmt: skip
         write_report(runs, stats, out, meta)

@@ -27,7 +27,7 @@ import os
 import re
 import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
@@ -157,8 +157,17 @@ def run_chunk(
     controller: str,
     indices: list[int],
     threads: int | None = None,
+    on_end: Callable[[int], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Fly one chunk of samples with one controller; returns one row per sample."""
+    """Fly one chunk of samples with one controller; returns one row per sample.
+    ``on_end`` is called with the number of its missions that have ended, as it grows; in
+    a worker of :func:`_process_pool` it defaults to reporting to the parent's queue."""
+    if on_end is None and _PROGRESS_QUEUE is not None:
+        queue, key = _PROGRESS_QUEUE, (controller, indices[0])
+
+        def on_end(n: int) -> None:
+            queue.put((key, n))
+
     if threads:
         import numba
 
@@ -183,6 +192,7 @@ def run_chunk(
         t_end=min(mission.t_end, base.simulation.max_time),
         estimator=b["estimator"],
         log_every=0,
+        on_end=on_end,
     )
     wall = time.perf_counter() - t0
     gate = log.gate_counts  # at each vehicle's end, not after the batch's
@@ -303,12 +313,20 @@ def _single_threaded_blas() -> Iterator[None]:
                 os.environ[k] = v
 
 
-def _end_with_parent(parent: int, period_s: float = 0.5) -> None:
+#: in a worker process: the parent's queue for mission progress (set by the initializer)
+_PROGRESS_QUEUE: Any = None
+
+
+def _end_with_parent(parent: int, queue: Any = None, period_s: float = 0.5) -> None:
     """Worker initializer: end this process soon after its parent ``parent`` is gone (a
-    killed ``montecarlo`` must not leave workers flying orphaned chunks). A daemon thread
-    watches the parent id, which changes when the parent dies and the worker is adopted;
-    portable, and prompt because a kernel call returns to Python every control step."""
+    killed ``montecarlo`` must not leave workers flying orphaned chunks), and report the
+    missions that end to ``queue``. A daemon thread watches the parent id, which changes
+    when the parent dies and the worker is adopted; portable, and prompt because a kernel
+    call returns to Python every control step."""
     import threading
+
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = queue
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -318,13 +336,15 @@ def _end_with_parent(parent: int, period_s: float = 0.5) -> None:
     threading.Thread(target=watch, name="buoyland-parent-watch", daemon=True).start()
 
 
-def _process_pool(workers: int) -> ProcessPoolExecutor:
+def _process_pool(workers: int, queue: Any = None) -> ProcessPoolExecutor:
     """The local worker pool: spawned (not forked: numba's threads and a forked parent do not
-    mix) processes that end with their parent."""
+    mix) processes that end with their parent and report finished missions to ``queue`` (a
+    queue of the spawn context, handed over when each worker starts)."""
     import multiprocessing as mp
 
     return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                               initializer=_end_with_parent, initargs=(os.getpid(),))  # fmt: skip
+                               initializer=_end_with_parent,
+                               initargs=(os.getpid(), queue))  # fmt: skip
 
 
 #: seconds to reach a Dask scheduler before the campaign is refused (Dask's default is 30)
@@ -418,7 +438,10 @@ def run_campaign(
     resume : bool
         Keep the chunks already written (the spec must be the same).
     progress : callable, optional
-        Called with (chunks done, chunks total).
+        Called with (missions ended, missions in all), a mission being one sample flown by
+        one controller: as each mission ends with local workers or in this process, as each
+        chunk comes back from a Dask cluster; the missions of chunks kept by ``resume``
+        count as ended at the first call.
     scheduler : str, optional
         A Dask scheduler address, or ``local`` for a local Dask cluster; the chunks run there
         and are written here as they finish.
@@ -479,18 +502,26 @@ def _run_campaign(
                 _check_chunk(path, fingerprint)
             else:
                 jobs.append((controller, idx, path))
-    total = len(spec.controllers) * math.ceil(spec.samples / spec.chunk_size)
-    done = total - len(jobs)
-    if progress:
-        progress(done, total)
+    total = len(spec.controllers) * spec.samples
+    kept = total - sum(len(idx) for _, idx, _ in jobs)
+    ended: dict[tuple[str, int], int] = {}  # missions ended per running chunk
+
+    def report() -> None:
+        if progress:
+            progress(kept + sum(ended.values()), total)
+
+    def mission_ended(key: tuple[str, int], n: int) -> None:
+        if n > ended.get(key, 0):
+            ended[key] = n
+            report()
+
+    report()
     sd, bd = spec.as_dict(), to_dict(base)
 
     def finished(rows: list[dict[str, Any]], path: Path) -> None:
-        nonlocal done
         _write_atomic(pa.Table.from_pylist(rows), path, fingerprint)
-        done += 1
-        if progress:
-            progress(done, total)
+        ended[(rows[0]["controller"], int(rows[0]["sample"]))] = len(rows)
+        report()
 
     if client is not None:
         from distributed import as_completed as dask_completed
@@ -501,12 +532,25 @@ def _run_campaign(
             finished(fut.result(), futs[fut])
     elif workers <= 1:
         for controller, idx, path in jobs:
-            finished(run_chunk(sd, bd, controller, idx), path)
+            key = (controller, idx[0])
+            rows = run_chunk(sd, bd, controller, idx,
+                             on_end=lambda n, key=key: mission_ended(key, n))  # fmt: skip
+            finished(rows, path)
     else:
-        with _single_threaded_blas(), _process_pool(workers) as pool:
+        import multiprocessing as mp
+        import queue as queue_mod
+
+        q = mp.get_context("spawn").Queue()
+        with _single_threaded_blas(), _process_pool(workers, q) as pool:
             futs = {pool.submit(run_chunk, sd, bd, c, idx, 1): path for c, idx, path in jobs}
-            for fut in as_completed(futs):
-                finished(fut.result(), futs[fut])
+            pending = set(futs)
+            while pending:
+                done_now, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                with contextlib.suppress(queue_mod.Empty):
+                    while True:
+                        mission_ended(*q.get_nowait())
+                for fut in done_now:
+                    finished(fut.result(), futs[fut])
     tables = [pq.read_table(p) for p in expected]  # this campaign's chunks, nothing else
     runs = pa.concat_tables(tables).sort_by([("controller", "ascending"), ("sample", "ascending")])
     _write_atomic(runs.drop_columns(["chunk_wall_s"]), out / "runs.parquet")

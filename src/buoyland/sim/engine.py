@@ -14,6 +14,7 @@ work is this loop over time.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -106,6 +107,7 @@ def run_batch(
     t_end: float | None = None,
     estimator: Estimator | None = None,
     log_every: int = 1,
+    on_end: Callable[[int], None] | None = None,
 ) -> BatchLog:
     """Fly ``N`` vehicles in closed loop until ``t_end`` or until none is still flying.
 
@@ -125,6 +127,8 @@ def run_batch(
         Final time (s); defaults to ``scenario.t_end``.
     log_every : int
         Keep every ``log_every``-th control step in the log; 0 keeps no time history.
+    on_end : callable, optional
+        Called with the number of vehicles no longer flying whenever it grows (progress).
     """
     n = x0.shape[0]
     if params.shape[0] != n:
@@ -171,6 +175,7 @@ def run_batch(
     est_log = np.zeros((n_cap, n, 12)) if logs else None
 
     k = 0
+    reported = 0
     while k < steps:
         t = k * dt
         if sensing:
@@ -195,6 +200,11 @@ def run_batch(
         if gated and (~flying & ~ended).any():
             snapshot(~flying & ~ended)
             ended |= ~flying
+        if on_end is not None:
+            n_ended = n - int(np.count_nonzero(flying))
+            if n_ended > reported:
+                reported = n_ended
+                on_end(n_ended)
         if not flying.any():
             break
     if gated and not ended.all():
