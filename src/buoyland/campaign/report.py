@@ -73,7 +73,10 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
     figs: list[tuple[str, str]] = []
     plt.rcParams.update({"font.size": 11, "axes.titlesize": 11, "legend.fontsize": 9})
 
-    fig, axes = plt.subplots(1, len(CRITERIA), figsize=(3.0 * len(CRITERIA), 3.6))
+    # two rows of three panels: a row of five is shrunk to half size in the page
+    fig, grid = plt.subplots(2, 3, figsize=(11, 7))
+    grid[-1, -1].axis("off")
+    axes = grid.ravel()[: len(CRITERIA)]
     for ax, key in zip(axes, CRITERIA, strict=True):
         vals = [data[c][key] for c in controllers]
         if any(v.size for v in vals):
@@ -97,18 +100,22 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
     figs.append(("conditions.png", "Histograms of the sampled conditions (Figs. F-1, F-5)"))
 
     for c in controllers:
-        fig, axes = plt.subplots(1, len(CRITERIA), figsize=(3.0 * len(CRITERIA), 3.2))
+        fig, grid = plt.subplots(2, 3, figsize=(11, 7))
+        axes = grid.ravel()[: len(CRITERIA)]
         for ax, key in zip(axes, CRITERIA, strict=True):
             x = np.sort(data[c][key])
             if x.size >= 2:
                 ax.step(x, np.arange(1, x.size + 1) / x.size, where="post", label="empirical")
                 mu, sd = stats[c][key]["mean"], stats[c][key]["std"]
-                grid = np.linspace(x[0] - sd, x[-1] + sd, 200)
-                ax.plot(grid, norm.cdf(grid, mu, max(sd, 1e-12)), "--", label="fitted normal")
+                xs = np.linspace(x[0] - sd, x[-1] + sd, 200)
+                ax.plot(xs, norm.cdf(xs, mu, max(sd, 1e-12)), "--", label="fitted normal")
             ax.set_title(LABELS[key])
             ax.grid(alpha=0.3)
-        axes[0].set_ylabel("cumulative probability")
-        axes[0].legend(loc="upper left")
+        for ax in grid[:, 0]:
+            ax.set_ylabel("cumulative probability")
+        grid[-1, -1].axis("off")
+        handles, labels = axes[0].get_legend_handles_labels()
+        grid[-1, -1].legend(handles, labels, loc="center")
         fig.suptitle(f"{c.upper()}: empirical CDFs with fitted normals (Figs. F-2..F-7)")
         fig.tight_layout()
         name = f"ecdf_{c}.png"
@@ -129,13 +136,14 @@ def _figures(runs: pa.Table, stats: dict[str, Any], out: Path) -> list[tuple[str
     r_max = min(1.3 * max(reach), 1.2 * limit) if reach else 1.2 * limit
     radius = np.linspace(0.0, r_max, 301)
     fig, ax = plt.subplots(figsize=(7.0, 4.4))
-    for c in controllers:
+    for i, c in enumerate(controllers):
         if not fits_by[c]:
             continue
         risk = np.maximum(axis_risk(radius, fits_by[c]), 1e-30)
-        ax.semilogy(radius, risk, label=f"{c.upper()}, fitted normals")
+        ax.semilogy(radius, risk, color=f"C{i}", label=f"{c.upper()}, fitted normals")
         emp = empirical_radius_risk(data[c]["XTD_m"], data[c]["YTD_m"], radius)
-        ax.semilogy(radius, np.where(emp > 0, emp, np.nan), ":", label=f"{c.upper()}, observed")
+        ax.semilogy(radius, np.where(emp > 0, emp, np.nan), ":", color=f"C{i}",
+                    label=f"{c.upper()}, observed")  # fmt: skip
     ax.axhline(1e-6, color="k", lw=0.8, label="risk 1e-6")
     title = "Risk of landing outside the area (Fig. 8-27)"
     if fits_all:

@@ -21,8 +21,30 @@ __all__ = [
 ]
 
 
-def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Path:
-    """Position, velocity, attitude, rates and rotor thrusts against time; references dashed.
+def min_span(ax: plt.Axes, span: float) -> None:
+    """Widen the y axis of ``ax`` to at least ``span`` about its centre: a state held at a
+    constant must read as a flat line, not as 1e-15 noise autoscaled into an oscillation."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
+
+
+def _mode_marks(axes: np.ndarray, switches: list[dict] | None) -> None:
+    """A vertical line and the mode's name at each mission mode switch."""
+    for m in (switches or [])[1:]:
+        for ax in axes.ravel():
+            ax.axvline(m["t_s"], color="0.5", lw=0.7, ls="-.")
+        axes[0, 0].annotate(m["mode"], (m["t_s"], 1.0), xycoords=("data", "axes fraction"),
+                            rotation=90, va="top", ha="right", fontsize=8, color="0.3")  # fmt: skip
+
+
+def flight_figure(
+    ts: dict[str, np.ndarray], path: Path, title: str = "", switches: list[dict] | None = None
+) -> Path:
+    """Position, velocity, attitude, rates and rotor thrusts against time; references dashed,
+    mission mode switches marked; with the estimators in the loop, a panel of the estimation
+    errors (estimate minus truth) of position and velocity.
 
     Parameters
     ----------
@@ -32,9 +54,13 @@ def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Pat
         PNG file to write.
     title : str
         Figure title.
+    switches : list of dict, optional
+        The mission's mode switches (``{"t_s", "mode"}``, as in the summary's figures).
     """
     t = ts["t"]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    estimated = "x_est" in ts and np.any(np.abs(ts["x_est"] - ts["x"]) > 0)
+    rows = 4 if estimated else 3
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 3 * rows), sharex=True)
     ax = axes[0, 0]
     for name, ref, col in (("x", "x_ref", "C0"), ("y", "y_ref", "C1")):
         ax.plot(t, ts[name], col, label=name)
@@ -72,8 +98,24 @@ def flight_figure(ts: dict[str, np.ndarray], path: Path, title: str = "") -> Pat
     ax.set_ylabel("rotor thrust (N)")
     ax.set_xlabel("time (s)")
     ax.legend(loc="best", ncol=2)
-    for a in axes.ravel():
+    if estimated:
+        ax = axes[3, 0]
+        for name, col in (("x", "C0"), ("y", "C1"), ("z", "C2")):
+            ax.plot(t, ts[f"{name}_est"] - ts[name], col, lw=0.8, label=f"{name} error")
+        ax.set_ylabel("position estimate - truth (m)")
+        ax.legend(loc="best")
+        ax = axes[3, 1]
+        for name, col in (("u", "C0"), ("v", "C1"), ("w", "C2")):
+            ax.plot(t, ts[f"{name}_est"] - ts[name], col, lw=0.8, label=f"{name} error")
+        ax.set_ylabel("body velocity estimate - truth (m/s)")
+        ax.legend(loc="best")
+        for a in axes[3]:
+            a.set_xlabel("time (s)")
+    spans = (0.2, 0.2, 0.2, 2.0, 2.0, 0.2, 0.05, 0.05)
+    for a, span in zip(axes.ravel(), spans, strict=False):
+        min_span(a, span)
         a.grid(True, alpha=0.3)
+    _mode_marks(axes, switches)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
@@ -102,11 +144,13 @@ def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: st
         ("theta", "pitch (deg)", 180 / np.pi),
         ("phi", "roll (deg)", 180 / np.pi),
     )
-    for ax, (col, label, k) in zip(axes.ravel(), panels, strict=True):
+    spans = (0.2, 0.2, 0.2, 0.2, 2.0, 2.0)  # m, m, m, m/s, deg, deg
+    for ax, (col, label, k), span in zip(axes.ravel(), panels, spans, strict=True):
         for j, (name, ts) in enumerate(runs.items()):
             ax.plot(ts["t"], ts[col] * k, color=f"C{j}", lw=1.3, label=name)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
+        min_span(ax, span)
     first = next(iter(runs.values()))
     axes[0, 0].plot(first["t"], first["x_ref"], "k--", lw=0.8, label="reference")
     axes[0, 1].plot(first["t"], first["y_ref"], "k--", lw=0.8)
@@ -302,9 +346,11 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
     axes[0].legend(loc="upper right")
     axes[1].plot(h["t"], h["period"], "C0", label="estimated period")
     axes[1].fill_between(
-        h["t"], h["period"] - h["period_std"], h["period"] + h["period_std"], color="C0", alpha=0.2
-    )
-    axes[1].axhline(st.min_period, color="C3", lw=0.8)
+        h["t"], h["period"] - h["period_std"], h["period"] + h["period_std"], color="C0",
+        alpha=0.2, label="+-1 sigma",
+    )  # fmt: skip
+    axes[1].axhline(st.min_period, color="C3", lw=0.8,
+                    label=f"expected periods {st.min_period:g}..{st.max_period:g} s")  # fmt: skip
     axes[1].axhline(st.max_period, color="C3", lw=0.8)
     axes[1].set_ylabel("period (s)")
     conv = result["converged_at_s"]
@@ -312,9 +358,10 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
         axes[1].axvline(conv, color="k", ls=":", label="converged")
     axes[1].legend(loc="upper right")
     sd = np.sqrt(h["s"])
-    axes[2].plot(h["t"], h["innovation"], lw=0.6)
-    axes[2].plot(h["t"], sd, "C3", lw=0.8)
+    axes[2].plot(h["t"], h["innovation"], lw=0.6, label="innovation")
+    axes[2].plot(h["t"], sd, "C3", lw=0.8, label="+-1 sigma, predicted (sqrt S)")
     axes[2].plot(h["t"], -sd, "C3", lw=0.8)
+    axes[2].legend(loc="upper right")
     stats = result["innovation_statistics"]
     axes[2].set_title(f"innovations: mean {stats['mean'][0]:.2e} m, std {stats['std'][0]:.4f} m")
     axes[2].set_ylabel("innovation (m)")
@@ -360,7 +407,7 @@ def landing_figure(
     land = sel & (ts["z_mode"] < 0.5)
     a2.plot(t[sel], rel_sink[sel], "C0", label="relative sink rate")
     a2.plot(t[land], commanded_rel[land], "C1--", label="commanded (relative)")
-    a2.axhline(0.5, color="k", lw=0.8, ls=":")
+    a2.axhline(0.5, color="k", lw=0.8, ls=":", label="0.5 m/s: design sink rate (Section 8-3)")
     a2.axvline(touchdown_time, color="C3", ls=":")
     a2.set_ylabel("sink rate relative to the deck (m/s)")
     a2.set_xlabel("time (s)")

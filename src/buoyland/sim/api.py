@@ -13,9 +13,17 @@ import pyarrow as pa
 
 from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, with_overrides
 from ..control.registry import CONTROLLERS, make_allocation, make_controller
-from ..plant.dynamics import LANDED, SEA, STATUS_NAMES
+from ..plant.dynamics import LANDED, SEA, STATUS_NAMES, surface_below
 from ..plant.environment import density_at, platform_rate
-from ..plant.layout import P_CT, P_PLAT_E, P_PLAT_N, P_R, STATE_NAMES, pack_plant_params
+from ..plant.layout import (
+    P_CT,
+    P_PLAT_E,
+    P_PLAT_N,
+    P_R,
+    P_ROTOR_H,
+    STATE_NAMES,
+    pack_plant_params,
+)
 from ..plant.rotors import ground_effect_ratio
 from .engine import BatchLog, run_batch
 from .scenarios import get_scenario
@@ -121,7 +129,8 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
         ts[name] = fm[:, j].copy()
     for j in range(4):
         ts[f"u_m{j + 1}"] = log.motor_input[:, vehicle, j].copy()
-    # true rotor thrusts (Eq. 3-20 at the local density, times ground effect Eq. 3-28)
+    # true rotor thrusts (Eq. 3-20 at the local density, times ground effect Eq. 3-28 at the
+    # rotor plane's height over the surface below, as the plant computes it)
     p = log.params[vehicle]
     plat = log.platform[:, vehicle]
     ts["platform_height"] = plat.copy()
@@ -129,7 +138,9 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
     for i in range(len(log.t)):
         h = -s[i, 2]
         b = p[P_CT] * density_at(h, p) * math.pi * p[P_R] ** 4
-        ge = ground_effect_ratio(h - plat[i], p[P_R])
+        surface, _ = surface_below(float(log.t[i]), s[i, 0], s[i, 1], p)
+        rotor = h + p[P_ROTOR_H] * math.cos(s[i, 7]) * math.cos(s[i, 6])
+        ge = ground_effect_ratio(rotor - surface, p[P_R])
         thrust[i] = b * s[i, 12:16] ** 2 * ge
     for j in range(4):
         ts[f"F{j + 1}"] = thrust[:, j]

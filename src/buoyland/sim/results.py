@@ -46,6 +46,7 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
             result.timeseries,
             stage / "flight.png",
             title=f"{s['scenario']} scenario, {s['controller']} controller",
+            switches=s["figures"].get("mode_switches"),
         )
         td = s["figures"].get("touchdown_time_s")
         if td is not None:
