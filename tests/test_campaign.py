@@ -46,6 +46,7 @@ def serial(tmp_path_factory):
     return out, spec, run_campaign(spec, out)
 
 
+@pytest.mark.slow
 def test_campaign_rows_and_statistics(serial):
     """One row per sample and controller with conditions, outcome and criteria; Table 8-1-style
     statistics with a success rate and its interval."""
@@ -63,6 +64,7 @@ def test_campaign_rows_and_statistics(serial):
     assert pq.read_table(out / "runs.parquet").num_rows == 2
 
 
+@pytest.mark.slow
 def test_two_workers_give_identical_results(serial, tmp_path):
     """Determinism: the same campaign with 2 worker processes gives the same runs table."""
     out, spec, runs = serial
@@ -70,6 +72,7 @@ def test_two_workers_give_identical_results(serial, tmp_path):
     assert par.drop_columns(["chunk_wall_s"]).equals(runs.drop_columns(["chunk_wall_s"]))
 
 
+@pytest.mark.slow
 def test_interrupted_campaign_resumes_to_the_same_table(serial, tmp_path):
     """A campaign whose second chunk is missing (killed part-way) resumes: the finished chunk is
     kept, not recomputed, and the result equals the uninterrupted run."""
@@ -194,6 +197,7 @@ def test_landing_radius_at_1e6_is_the_thesis_0_52_m():
     assert max(exceedance("YTD_m", m, s, r) for m, s in fits) == pytest.approx(1e-6, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_chunking_does_not_change_a_sample(serial, tmp_path):
     """A sample's conditions and noise are keyed by its index: one chunk of two equals two
     chunks of one."""
@@ -204,6 +208,7 @@ def test_chunking_does_not_change_a_sample(serial, tmp_path):
     assert whole.drop_columns(["chunk_wall_s"]).equals(runs.drop_columns(["chunk_wall_s"]))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_results(serial, tmp_path):
     """The Dask executor (a local cluster of two worker processes) gives the same table."""
     pytest.importorskip("distributed")
@@ -212,6 +217,7 @@ def test_dask_local_cluster_gives_identical_results(serial, tmp_path):
     assert dk.drop_columns(["chunk_wall_s"]).equals(runs.drop_columns(["chunk_wall_s"]))
 
 
+@pytest.mark.slow
 def test_report_and_cli_outputs(tmp_path):
     """`buoyland montecarlo` writes the runs, the statistics and one HTML report with every
     figure embedded; the radius at 1e-6 is reported, and the losses with the combined risk
@@ -237,6 +243,7 @@ def test_report_and_cli_outputs(tmp_path):
                          ["ZDTD_mps"]["mean"])  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_progress_counts_missions_as_they_end(tmp_path, workers):
     """Issue 17: progress moved once per chunk. It now counts missions (a sample flown by one

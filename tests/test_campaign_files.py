@@ -22,6 +22,7 @@ def done(tmp_path_factory):
     return out, spec, run_campaign(spec, out)
 
 
+@pytest.mark.slow
 def test_a_second_campaign_into_a_folder_in_use_is_refused(done, tmp_path):
     """While one campaign holds the folder, another into it fails at once, naming the
     holder, and writes nothing; after the first ends the folder is free again."""
@@ -52,6 +53,7 @@ def test_write_replaces_a_link_and_leaves_its_target(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["stats.json"]  # no temporary left
 
 
+@pytest.mark.slow
 def test_resume_does_not_write_through_linked_outputs(done, tmp_path):
     """`montecarlo --resume` into a folder whose stats.json and stats.csv link to files
     elsewhere replaces the links and leaves the files they pointed to alone."""
@@ -71,6 +73,7 @@ def test_resume_does_not_write_through_linked_outputs(done, tmp_path):
         assert not (out / name).is_symlink()
 
 
+@pytest.mark.slow
 def test_foreign_chunks_are_never_merged(done, tmp_path):
     """An extra Parquet file in chunks/ is not part of the table; a chunk of another campaign
     in place of one of this campaign's is refused on resume, with the way out."""

@@ -73,6 +73,7 @@ def test_cli_help():
         assert opt in r.output
 
 
+@pytest.mark.slow
 def test_cli_simulate_writes_results(tmp_path):
     out = tmp_path / "run"
     r = CliRunner().invoke(

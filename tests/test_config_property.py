@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
 import tomli_w
 from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
@@ -40,6 +41,7 @@ def _no_constants(name: str) -> None:
     raise AssertionError(f"non-JSON constant {name}")
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
 @given(field=st.sampled_from(FIELDS), value=VALUES)

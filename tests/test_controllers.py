@@ -191,6 +191,7 @@ def descents():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "unc, expected",
     [
@@ -215,6 +216,7 @@ def test_sink_rate_error_without_integral_action(descents, unc, expected):
     assert abs(descents[(unc, "ibks")]["ZDTD_mps"] - 0.5) < 0.1
 
 
+@pytest.mark.slow
 def test_incremental_rejects_a_constant_disturbance_torque():
     """Section 8-5-1's claim: incremental backstepping rejects large torque disturbances.
     A constant 0.05 N m roll and pitch moment (27 % of one rotor's hover thrust at the arm):
@@ -266,6 +268,7 @@ def test_gyro_epsilon_100_changes_little(controller):
 # --- all four controllers, allocations ----------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["lin", "bks", "ibks", "hover"])
 def test_every_controller_flies_the_preliminary_scenario(controller):
     """Section 7-6: all controllers give similar responses and meet the requirements.
@@ -285,6 +288,7 @@ def test_every_controller_flies_the_preliminary_scenario(controller):
     assert f["overshoot_north_m"] < 0.2 and f["overshoot_east_m"] < 0.2
 
 
+@pytest.mark.slow
 def test_linear_allocation_matches_nonlinear_near_hover(cfg):
     """Eq. 7-116..7-124 linearise Eq. 7-110/7-111: equal at the trim, first-order close near it
     (relative difference under 1 % for a 5 % thrust and small moment change)."""

@@ -116,6 +116,7 @@ def test_iekf_with_one_iteration_equals_ekf():
     assert not np.allclose(many.x, ekf.x)  # the iterations do change a nonlinear update
 
 
+@pytest.mark.slow
 def test_nees_of_the_linear_filter_within_chi2_bounds():
     """NEES over a seeded 200-run Monte-Carlo of the Eq. 9-6 filter with a true constant
     accelerometer bias: the run-averaged NEES at the last step lies inside the 99 % chi-square
@@ -173,6 +174,7 @@ def _heave_run(z_true, dt=0.1, std=0.05, seed=0, offset=0.3):
     return est, out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_heave_filter_on_the_20_s_sea(seed):
     """Fig. 6-2's example: a 20 s peak-period sea, 5 cm noise, 0.3 m offset between the
@@ -195,6 +197,7 @@ def test_heave_filter_on_the_20_s_sea(seed):
     assert out[-1]["offset"] == pytest.approx(0.3, abs=0.05)
 
 
+@pytest.mark.slow
 def test_heave_filter_on_random_three_sine_seas():
     """Section 8-1 seas (three sinusoids, amplitude 0..1 m, period 5..15 s, random phase) in
     which one component dominates (amplitude at least 1.5 times the next): over the last 100 s
@@ -264,6 +267,7 @@ def test_heave_csv_errors_name_file_row_and_problem(tmp_path, text, message):
     assert r.exit_code == 2
 
 
+@pytest.mark.slow
 def test_cli_heave_estimate(tmp_path):
     rec = write_example(tmp_path / "sea.csv", peak_period=20.0, duration=300.0)
     r = CliRunner().invoke(main, ["heave", "estimate", str(rec), "--out", str(tmp_path / "res")])
@@ -273,6 +277,7 @@ def test_cli_heave_estimate(tmp_path):
     assert (tmp_path / "res" / "spectrum.png").exists()
 
 
+@pytest.mark.slow
 def test_heave_bank_matches_the_single_estimator_sample_by_sample():
     """The batched heave bank runs the same filter as HeaveEstimator: through the buffering,
     the start, dropped frames and the sliding spectral fusion, states agree to 1e-9 (the
@@ -300,6 +305,7 @@ def test_heave_bank_matches_the_single_estimator_sample_by_sample():
     assert not bank.started[2]  # an inactive vehicle is left alone
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dt", [0.1, 1.0])
 def test_compiled_record_matches_the_single_estimator_sample_by_sample(dt):
     """`heave estimate` runs the compiled record path (issue 18: a million rows in seconds,
@@ -328,6 +334,7 @@ def test_compiled_record_matches_the_single_estimator_sample_by_sample(dt):
     assert rec["converged"][-1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("drop", [7, 3])
 def test_dropped_frames_keep_the_time_scale_of_the_period(drop):
     """Issue 17: a frame without a measurement (`step(None)`) kept no place in the spectral

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -21,6 +22,7 @@ angle = st.floats(-math.pi, math.pi, allow_nan=False)
 pitch = st.floats(-1.4, 1.4, allow_nan=False)  # away from the Eq. 3-7 singularity at 90 deg
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(angle, pitch, angle)
 def test_t_nb_is_orthonormal_and_the_3_2_1_product(phi, theta, psi):
@@ -43,6 +45,7 @@ def test_t_nb_known_rotation():
     )
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(angle, pitch)
 def test_eq_3_6_inverts_eq_3_7(phi, theta):

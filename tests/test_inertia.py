@@ -175,6 +175,7 @@ def experiment(tmp_path_factory):
     return folder, process_experiment(folder)
 
 
+@pytest.mark.slow
 def test_virtual_experiment_recovers_inertia_and_d(experiment):
     """End to end at the Table 4-1 noise with vibration, drift and misalignment: inertia within
     2 % and d within 1 mm (the issue's requirement); z_CM = d - h_plate = 0.021 m."""
@@ -188,6 +189,7 @@ def test_virtual_experiment_recovers_inertia_and_d(experiment):
     assert res.plate_inertia["z"] == pytest.approx(truth.plate_inertia[2], rel=0.2)
 
 
+@pytest.mark.slow
 def test_table_4_2_behaviour(experiment):
     """Table 4-2: the estimates move with d (Eq. 4-26: by W_T sin(theta) / theta_ddot per metre,
     more for run 1 than run 2), and the runs agree best at the right d, 0.023 m."""
@@ -254,6 +256,7 @@ def test_non_increasing_time_and_no_static_run(experiment, tmp_path):
         process_experiment(folder)
 
 
+@pytest.mark.slow
 def test_cli_inertia_commands(experiment, tmp_path):
     r = CliRunner().invoke(main, ["inertia", "analytic"])
     assert r.exit_code == 0 and "0.004641" in r.output and "0.0210" in r.output

@@ -95,6 +95,7 @@ def test_json_outputs_are_strict():
     }
 
 
+@pytest.mark.slow
 def test_simulate_summary_is_strict_json(tmp_path):
     """`buoyland simulate` writes summary.json that a strict parser reads."""
     import json

@@ -111,6 +111,7 @@ def test_target_lost_in_observation_returns_to_search():
     assert h.mode == SEARCH
 
 
+@pytest.mark.slow
 def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
     """Observation over a still deck (omega unobservable) gives no permission to land, however
     long; over a heaving deck the estimator converges and the land mode follows."""
@@ -130,6 +131,7 @@ def test_no_permission_to_land_while_the_heave_estimator_is_unconverged():
     assert h2.m.switches[0][-1][0] > 60.0  # after the 60 s spectral buffer
 
 
+@pytest.mark.slow
 def test_observation_ends_after_max_observation_as_a_forced_landing():
     """A deck the estimator cannot fit never converges; after max_observation the vehicle
     lands on the running estimate, and the run records the landing as forced."""
@@ -142,6 +144,7 @@ def test_observation_ends_after_max_observation_as_a_forced_landing():
     assert h.t - t_obs == pytest.approx(90.0, abs=0.2)
 
 
+@pytest.mark.slow
 def test_land_modes_and_their_commands():
     """Land: inertial descent at the sink rate with K_z = 0 (Eq. 7-104/7-105), relative descent
     below the switch height with sink + platform rate (Eq. 7-107); no lost-target abort."""
@@ -171,6 +174,7 @@ def flights():
             for c in ("lin", "bks", "ibks", "hover") for e in ("perfect", "ekf")}  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["lin", "bks", "ibks", "hover"])
 @pytest.mark.parametrize("estimator", ["perfect", "ekf"])
 def test_nominal_mission_lands(flights, controller, estimator):
@@ -197,6 +201,7 @@ def test_nominal_mission_lands(flights, controller, estimator):
     ]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_relative_descent_follows_the_platform(flights):
     """Perfect state knowledge: over the last 2 s before touchdown the sink rate relative to the
     heaving deck stays within 0.2 m/s of 0.5 (Eq. 7-106/7-107)."""
@@ -210,6 +215,7 @@ def test_relative_descent_follows_the_platform(flights):
     assert np.abs(deck_rate[window]).max() > 0.05  # the deck really moves meanwhile
 
 
+@pytest.mark.slow
 def test_drifted_platform_is_found_and_landed_on():
     """The platform 2 m from its anchor (within the drift radius): the vehicle navigates to the
     anchor, finds the platform with the camera and lands on it (XTD, YTD relative to the

@@ -110,6 +110,7 @@ def ekf_runs():
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["lin", "bks", "ibks"])
 def test_controllers_fly_with_estimators_in_the_loop(ekf_runs, controller):
     """Issue requirement: backstepping and incremental backstepping fly the preliminary scenario
@@ -123,6 +124,7 @@ def test_controllers_fly_with_estimators_in_the_loop(ekf_runs, controller):
     assert f["sink_rate_error_rel"] < 0.05
 
 
+@pytest.mark.slow
 def test_position_filter_errors_and_innovations(ekf_runs):
     """Table 6-2 territory: position errors of centimetres (std under 5 cm horizontally, 1 cm
     vertically with the 1 cm barometer), velocity errors under 5 cm/s; the innovations are

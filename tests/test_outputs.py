@@ -107,6 +107,7 @@ def test_a_full_disk_keeps_whole_files_and_exits_2(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_full_disk_during_the_report_keeps_the_earlier_figures(tmp_path, monkeypatch):
     """The campaign report fills figures/ in a temporary folder that replaces the old one
     only when every figure is written: a disk that fills at the second figure leaves the
@@ -154,6 +155,7 @@ def test_result_files_keep_the_users_permissions(tmp_path):
     assert (tmp_path / "figures").stat().st_mode & 0o777 == 0o755
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, monkeypatch):
     """A scheduler that does not answer is refused after SCHEDULER_TIMEOUT_S (Dask's own
     wait is 30 s), naming --scheduler; a malformed address at once; no folder is left."""
@@ -180,6 +182,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"  # a zombie has ended; only its entry waits for the reaper
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_workers_end_when_the_parent_is_killed(tmp_path):
     """The campaign's worker pool, its parent SIGKILLed while both workers are busy: both
@@ -261,6 +264,7 @@ def test_target_design_refuses_nan_and_impossible_rings():
         Detector(target=TargetDesign(disc=0.0))
 
 
+@pytest.mark.slow
 def test_a_zero_byte_chunk_on_resume_is_named_with_the_way_to_recompute_it(tmp_path):
     from buoyland.campaign import CampaignSpec, run_campaign
 

@@ -37,6 +37,7 @@ def _worst_starts() -> list[dict[str, Distribution]]:
     return batches
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["lin", "bks", "ibks", "hover"])
 def test_worst_start_peak_tilt_under_30_deg(controller: str) -> None:
     """31 m, 2.5 m diagonal offset, worst initial yaw, estimators in the loop: the whole

@@ -101,6 +101,7 @@ def accuracy_table():
     return rows
 
 
+@pytest.mark.slow
 def test_centimetre_accuracy_below_one_metre(accuracy_table):
     """Table 5-1's finding with a 10 cm circle: centimetre accuracy below 1 m. Here range and
     horizontal errors stay under 5 mm up to 1 m and under 3 cm up to 3 m (20 px diameter, where
@@ -154,6 +155,7 @@ def test_integrity_rejects_false_blobs_and_missing_target():
     assert not det.detect(render(5.0, 5.0, 1.0, scene=Scene(seed=6))).detected  # out of view
 
 
+@pytest.mark.slow
 def test_integrity_speed_check_and_target_lost():
     """Fig. 5-2: a jump faster than the airframe can fly is rejected; N consecutive frames
     without a measurement declare the target lost (Section 2-3), and a new fix clears it."""
