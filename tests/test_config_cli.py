@@ -132,9 +132,36 @@ def test_cli_bad_config_file_exit_2(tmp_path):
 
 
 def test_cli_config_show_is_valid_toml(tmp_path):
+    """`config show` prints every value with its unit, meaning and range as a comment
+    (issue 17: it printed none) and reads back to the defaults; `--plain` prints the values
+    only."""
     r = CliRunner().invoke(main, ["config", "show"])
     assert r.exit_code == 0
     path = tmp_path / "d.toml"
     path.write_text(r.output)
     assert load_config(path) == Config()
-    assert r.output == dumps(Config())
+    assert "mass = 0.5  # kg; mass m (> 0)" in r.output.splitlines()
+    assert "[environment.wind]" in r.output
+    plain = CliRunner().invoke(main, ["config", "show", "--plain"])
+    assert plain.exit_code == 0 and plain.output == dumps(Config())
+
+
+def test_mission_thresholds_come_from_the_config(tmp_path):
+    """Issue 17: the mission thresholds could not be set from TOML. A `[mission]` section
+    sets them (the defaults are the thresholds flown so far, so every documented run is
+    unchanged), a broken one is refused by field, and campaigns take them too."""
+    from buoyland.campaign import CampaignSpec
+    from buoyland.campaign.core import build_chunk
+    from buoyland.sim.mission import Mission, MissionSettings
+
+    assert MissionSettings.from_config(Config()) == MissionSettings()
+    path = tmp_path / "m.toml"
+    path.write_text("[mission]\nsink_rate = 0.3\nacquire_frames = 8\n")
+    cfg = load_config(path)
+    m = Mission(cfg)
+    assert m.s.sink_rate == 0.3 and m.s.acquire_frames == 8 and m.s.start == (-12.0, 9.0, 20.0)
+    chunk = build_chunk(CampaignSpec(samples=1, controllers=("bks",)), cfg, "bks", [0])
+    assert chunk["mission"].s.sink_rate == 0.3 and chunk["mission"].s.start == (0.0, 0.0, 30.0)
+    path.write_text("[mission]\nacquire_frames = 0\n")
+    r = CliRunner().invoke(main, ["config", "check", str(path)])
+    assert r.exit_code == 2 and "mission.acquire_frames" in r.output

@@ -1178,9 +1178,13 @@ def config() -> None:
 
 
 @config.command("show")
-def config_show() -> None:
-    """Print the default parameter set as TOML (a starting point for --config)."""
-    click.echo(dumps(Config()), nl=False)
+@click.option("--plain", is_flag=True, help="Values only, without the comments.")
+def config_show(plain: bool) -> None:
+    """Print the default parameter set as TOML (a starting point for --config), each value
+    with its unit, meaning and admissible range as a comment."""
+    from .config.io import dumps_commented
+
+    click.echo(dumps(Config()) if plain else dumps_commented(Config()), nl=False)
 
 
 @config.command("check")

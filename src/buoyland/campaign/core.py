@@ -119,7 +119,8 @@ def build_chunk(
     conds = [sample_conditions(spec.seed, i, dists) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
     n = len(indices)
-    mission = Mission(cfgs[0], MissionSettings(start=(0.0, 0.0, 30.0), anchors=((0.0, 0.0),)))
+    mission = Mission(cfgs[0], MissionSettings.from_config(cfgs[0], start=(0.0, 0.0, 30.0),
+                                                           anchors=((0.0, 0.0),)))  # fmt: skip
     params = np.vstack([pack_plant_params(c) for c in cfgs])
     x0 = np.vstack(
         [

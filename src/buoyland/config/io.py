@@ -122,6 +122,51 @@ def dumps(cfg: Config) -> str:
     return tomli_w.dumps(to_dict(cfg))
 
 
+def dumps_commented(cfg: Config) -> str:
+    """The TOML text of a config with each section's description and each value's unit,
+    meaning and admissible range as comments (``buoyland config show``); it reads back to
+    the same config (:func:`load_config`), comments ignored."""
+    lines: list[str] = []
+
+    def value_text(v: Any) -> str:
+        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
+
+    def section(obj: Any, name: str, header: str) -> None:
+        doc = (type(obj).__doc__ or "").strip().split("\n")[0]
+        nested = []
+        if name:
+            lines.extend(["", f"# {doc}" if doc else "", header])
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                nested.append((v, f"{name}.{f.name}" if name else f.name))
+                continue
+            if isinstance(v, tuple) and v and dataclasses.is_dataclass(v[0]):
+                nested.extend((w, f"{name}.{f.name}", True) for w in v)  # type: ignore[misc]
+                continue
+            meta = f.metadata
+            note = "; ".join(x for x in (meta.get("unit", ""), meta.get("doc", "")) if x)
+            rule = meta.get("rule")
+            if rule is not None:
+                bounds = [f"{op} {getattr(rule, k):g}" for k, op in
+                          (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")) if
+                          getattr(rule, k) is not None]  # fmt: skip
+                if bounds:
+                    note += f" ({', '.join(bounds)})"
+            if "choices" in meta:
+                note += f" (one of {', '.join(meta['choices'])})"
+            text = f"{f.name} = {value_text(to_dict(v) if dataclasses.is_dataclass(v) else v)}"
+            lines.append(f"{text}  # {note}" if note else text)
+        for item in nested:
+            if len(item) == 3:
+                section(item[0], item[1], f"[[{item[1]}]]")
+            else:
+                section(item[0], item[1], f"[{item[1]}]")
+
+    section(cfg, "", "")
+    return "\n".join(line for i, line in enumerate(lines) if line or i).lstrip("\n") + "\n"
+
+
 def load_config(path: str | Path | None) -> Config:
     """Read a TOML config file; ``None`` gives the defaults.
 

@@ -28,6 +28,7 @@ from typing import Any
 
 __all__ = [
     "Rule",
+    "MissionThresholds",
     "ConfigError",
     "Vehicle",
     "Actuator",
@@ -500,6 +501,54 @@ class Simulation(_Checked):
 
 
 @dataclass(frozen=True)
+class MissionThresholds(_Checked):
+    """Thresholds of the autoland mission (chapter 2; chosen here, justified in docs/design.md)."""
+
+    drift_radius: float = num(
+        3.0, "m", "radius around its anchor within which the platform may be (search area)"
+    )
+    gps_error_window: float = num(4.0, "m", "P_e of Eq. 2-2: the GPS error the search covers")
+    observation_height: float = num(5.0, "m", "height above the mean deck for observation")
+    relative_height: float = num(
+        2.0, "m", "height above the deck below which the descent follows the deck (Eq. 7-107)"
+    )
+    sink_rate: float = num(0.5, "m/s", "design touchdown sink rate (Section 8-3)")
+    acquire_frames: int = num(
+        5, "-", "consecutive camera frames to acquire the target", Rule(ge=1, le=1000)
+    )
+    lost_frames: int = num(
+        10, "-", "consecutive frames without the target to count it lost", Rule(ge=1, le=1000)
+    )
+    converged_std: float = num(
+        0.3, "m", "horizontal standard deviation of the vision filter that counts as converged"
+    )
+    align_tolerance: float = num(
+        0.3, "m", "horizontal and vertical alignment for the observation to start"
+    )
+    max_observation: float = num(
+        120.0, "s", "longest observation: then the vehicle lands on the running heave estimate, "
+        "and the run records the landing as forced",
+    )  # fmt: skip
+    timeout: float = num(300.0, "s", "end of the mission")
+    reference_speed_horizontal: float = num(2.0, "m/s", "speed limit of the position reference")
+    reference_speed_vertical: float = num(1.5, "m/s", "vertical speed limit of the reference")
+    reference_accel_horizontal: float = num(
+        1.0, "m/s^2", "acceleration limit of the position reference"
+    )
+    reference_accel_vertical: float = num(
+        0.5, "m/s^2", "vertical acceleration limit of the position reference"
+    )
+    settle_time: float = num(
+        1.0, "s", "navigation warm-up: the references hold the estimated position until then",
+        NONNEG,
+    )  # fmt: skip
+    reset_threshold: float = num(
+        0.05, "m", "a jump of the position estimate beyond this in one step is a navigation "
+        "reset, which the references follow",
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
 class Config(_Checked):
     """The whole parameter set of one run."""
 
@@ -511,3 +560,4 @@ class Config(_Checked):
     sensors: Sensors = field(default_factory=Sensors)
     estimation: Estimation = field(default_factory=Estimation)
     simulation: Simulation = field(default_factory=Simulation)
+    mission: MissionThresholds = field(default_factory=MissionThresholds)

@@ -24,6 +24,7 @@ too (the vision filter works relative to the platform), so a drifted platform is
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -178,6 +179,20 @@ class MissionSettings:
     settle_time: float = 1.0
     reset_threshold: float = 0.05
 
+    @classmethod
+    def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
+        """The thresholds of ``cfg.mission`` (the ``[mission]`` TOML section), with the
+        geometry (anchors, drift, start) at its defaults unless given in ``overrides``."""
+        m = cfg.mission
+        values: dict[str, Any] = {
+            f.name: getattr(m, f.name)
+            for f in dataclasses.fields(m)
+            if not f.name.startswith("reference_")
+        }
+        values["reference_speed"] = (m.reference_speed_horizontal, m.reference_speed_vertical)
+        values["reference_accel"] = (m.reference_accel_horizontal, m.reference_accel_vertical)
+        return cls(**{**values, **overrides})
+
 
 class PerfectWithSensors:
     """Perfect state knowledge for the controller (with an ideal IMU), while the sensors still
@@ -290,14 +305,16 @@ class Mission:
     ----------
     cfg : Config
         Parameter set (the platform's waves and radius, the camera).
-    settings : MissionSettings
-        Thresholds and geometry.
+    settings : MissionSettings, optional
+        Thresholds and geometry; by default the thresholds of ``cfg.mission`` (the
+        ``[mission]`` section of a TOML config) and the default geometry.
     """
 
     name = "mission"
     deck_window = 50  # camera frames averaged for the deck height before the heave filter runs
 
-    def __init__(self, cfg: Config, settings: MissionSettings = MissionSettings()) -> None:
+    def __init__(self, cfg: Config, settings: MissionSettings | None = None) -> None:
+        settings = settings or MissionSettings.from_config(cfg)
         self.cfg = cfg
         self.s = settings
         self.t_end = settings.timeout
