@@ -281,3 +281,67 @@ def test_a_zero_byte_chunk_on_resume_is_named_with_the_way_to_recompute_it(tmp_p
     assert runs.num_rows == 2 and pq.read_table(chunk).num_rows == 1
     shutil.rmtree(out)
     assert np.isfinite(runs.column("ZDTD_mps").to_numpy()).all()
+
+
+@pytest.mark.slow
+def test_a_run_into_an_older_runs_folder_leaves_none_of_its_files(tmp_path):
+    """Issue 17: a run into a folder holding an older run left the old landing.png beside
+    the new results. A descent that touches down, then a preliminary run that does not, into
+    one folder: the landing figure goes, and summary.json carries the version that wrote it."""
+    import json
+
+    import buoyland
+
+    out = tmp_path / "run"
+    for scenario in ("descent", "preliminary"):
+        r = CliRunner().invoke(main, ["simulate", "--scenario", scenario, "--out", str(out),
+                                      "--quiet"])  # fmt: skip
+        assert r.exit_code == 0, r.output
+        if scenario == "descent":
+            assert (out / "landing.png").exists()
+    assert not (out / "landing.png").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "preliminary"
+    assert summary["buoyland"]["version"] == buoyland.__version__
+
+
+def test_epoch_timestamps_are_read_as_seconds(tmp_path):
+    """Issue 17: a heave CSV with epoch timestamps (1.7e9 s) ended in a TypeError from
+    np.polyfit. It is estimated like any record: an 8 s sea reads 8 s within 1 %."""
+    import json
+
+    t = 1.7e9 + np.arange(20000) * 0.02
+    z = 0.5 * np.sin(2 * np.pi * t / 8.0) + 0.05 * np.random.default_rng(0).standard_normal(t.size)
+    path = tmp_path / "epoch.csv"
+    np.savetxt(path, np.c_[t, z], delimiter=",", header="t_s,z_m", comments="", fmt="%.6f")
+    r = CliRunner().invoke(main, ["heave", "estimate", str(path), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 0, r.output
+    period = json.loads((tmp_path / "o" / "heave.json").read_text())["final_period_s"]
+    assert period == pytest.approx(8.0, rel=0.01)
+
+
+def test_a_cold_kernel_cache_is_announced(tmp_path, monkeypatch):
+    """Issue 17: the first run compiled for tens of seconds without a word. An empty cache
+    counts as cold (the commands print a notice), one holding the kernels does not."""
+    import numba.core.config as nb_config
+
+    from buoyland._jitcache import cache_is_cold
+
+    monkeypatch.setattr(nb_config, "CACHE_DIR", str(tmp_path))
+    assert cache_is_cold()
+    for i in range(12):
+        (tmp_path / f"k{i}.nbi").write_bytes(b"")
+    assert not cache_is_cold()
+
+
+def test_no_command_summary_is_cut_off():
+    """Issue 17: `buoyland heave --help` showed the `example` summary cut off ("..."). The
+    command lists of every group's help, as an 80-column terminal shows them, are whole."""
+    import click
+
+    groups = [(name, cmd) for name, cmd in main.commands.items() if isinstance(cmd, click.Group)]
+    for args in ([], *([name] for name, _ in groups)):
+        r = CliRunner().invoke(main, [*args, "--help"], terminal_width=80)
+        listing = r.output.split("Commands:", 1)[1]
+        cut = [line for line in listing.splitlines() if line.rstrip().endswith("...")]
+        assert r.exit_code == 0 and cut == [], (args, cut)

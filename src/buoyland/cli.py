@@ -303,7 +303,7 @@ def simulate(
         click.echo(f"  wrote {', '.join(p.name for p in written)} to {out}/")
 
 
-@main.command()
+@main.command(short_help="Fly one scenario with several controllers.")
 @click.option(
     "--scenario",
     type=click.Choice(["preliminary", "descent"]),
@@ -403,7 +403,7 @@ def analysis() -> None:
     """Linear analysis of the designed loops (python-control)."""
 
 
-@analysis.command("margins")
+@analysis.command("margins", short_help="Stability margins of the designed loops.")
 @config_option
 @click.option(
     "--camera-delay",
@@ -502,12 +502,12 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
     click.echo(f"\nwrote bode_9_8.png, bode_loops.png, margins.json to {out}/")
 
 
-@main.group()
+@main.group(short_help="Moments of inertia: analytic and measured.")
 def inertia() -> None:
     """Moments of inertia: analytic methods and the turn-table experiment (chapter 4)."""
 
 
-@inertia.command("analytic")
+@inertia.command("analytic", short_help="Centre of mass and inertia of an airframe.")
 @click.argument("path", required=False, type=click.Path(dir_okay=False, path_type=Path))
 def inertia_analytic(path: Path | None) -> None:
     """Centre of mass and inertia of an airframe described in PATH (TOML [[component]]
@@ -550,7 +550,7 @@ def inertia_analytic(path: Path | None) -> None:
         click.echo("  (the difference from Table 4-3 is discussed in docs/results.md)")
 
 
-@inertia.command("design")
+@inertia.command("design", short_help="Admissible turn-table amplitudes, frequencies.")
 @click.option("--axis", type=click.Choice(["x", "y", "z"]), default="x", show_default=True)
 @click.option(
     "--inertia-ub",
@@ -610,7 +610,7 @@ def inertia_design(
         )
 
 
-@inertia.command("simulate-experiment")
+@inertia.command("simulate-experiment", short_help="Write a virtual turn-table experiment.")
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -642,7 +642,7 @@ def inertia_simulate(out: Path, seed: int, duration: float) -> None:
     )
 
 
-@inertia.command("experiment")
+@inertia.command("experiment", short_help="Process a turn-table experiment folder.")
 @click.argument("folder", type=click.Path(file_okay=False, path_type=Path))
 @click.option(
     "--out",
@@ -697,7 +697,7 @@ def heave() -> None:
     """Platform heave estimation (Section 6-2) on measured records."""
 
 
-@heave.command("estimate")
+@heave.command("estimate", short_help="Estimate the heave and its period from a CSV.")
 @click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--out",
@@ -793,7 +793,7 @@ def heave_example(out: Path, period: float, seed: int) -> None:
     click.echo(f"wrote {out}")
 
 
-@main.group()
+@main.group(short_help="Red-target vision on frames, synthetic camera.")
 def vision() -> None:
     """Red-target vision (chapter 5): detection on frames and a synthetic camera."""
 
@@ -810,7 +810,7 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     return vals  # type: ignore[return-value]
 
 
-@vision.command("detect")
+@vision.command("detect", short_help="Detect the red target in images.")
 @click.argument("images", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option(
     "--target-diameter",
@@ -941,7 +941,7 @@ def vision_detect(
         sys.exit(2)
 
 
-@vision.command("render")
+@vision.command("render", short_help="Write a synthetic downward-camera frame.")
 @click.option(
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
@@ -1012,7 +1012,7 @@ def vision_render(
     )
 
 
-@main.command()
+@main.command(short_help="Fly the mission over sampled conditions.")
 @click.option(
     "--campaign",
     "campaign_path",
@@ -1177,7 +1177,7 @@ def config() -> None:
     """Show or check parameter files."""
 
 
-@config.command("show")
+@config.command("show", short_help="Print the default parameter set as TOML.")
 @click.option("--plain", is_flag=True, help="Values only, without the comments.")
 def config_show(plain: bool) -> None:
     """Print the default parameter set as TOML (a starting point for --config), each value
@@ -1187,7 +1187,7 @@ def config_show(plain: bool) -> None:
     click.echo(dumps(Config()) if plain else dumps_commented(Config()), nl=False)
 
 
-@config.command("check")
+@config.command("check", short_help="Validate a TOML parameter file.")
 @click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
 def config_check(path: Path) -> None:
     """Validate a TOML parameter file; exit status 2 and the offending field if invalid."""
