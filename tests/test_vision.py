@@ -277,3 +277,21 @@ def test_resized_frames_and_bad_cameras():
                 "cx": cam.cx, "cy": cam.cy, **kwargs}  # fmt: skip
         with pytest.raises(VisionInputError, match="camera"):
             PinholeCamera(**args)
+
+
+def test_cli_camera_file_with_a_malformed_distortion_exits_2(tmp_path):
+    """Issue 18: `vision detect --camera` with a malformed `distortion` ended in a cv2.error
+    traceback; it is refused with the file and the rule, exit 2."""
+    from click.testing import CliRunner
+
+    from buoyland.cli import main
+
+    frame = tmp_path / "f.png"
+    assert CliRunner().invoke(main, ["vision", "render", "--out", str(frame)]).exit_code == 0
+    for distortion in ("[0.1, 0.2, 0.3]", '[0.1, "a"]'):
+        cam = tmp_path / "cam.toml"
+        cam.write_text("width = 752\nheight = 480\nfx = 400\nfy = 400\ncx = 376\ncy = 240\n"
+                       f"distortion = {distortion}\n")  # fmt: skip
+        r = CliRunner().invoke(main, ["vision", "detect", str(frame), "--camera", str(cam)])
+        assert r.exit_code == 2 and "cam.toml" in r.output and "distortion" in r.output
+        assert "Traceback" not in r.output
