@@ -126,3 +126,23 @@ def test_hover_state_trims_allocation(cfg):
     nom = NominalActuator.from_config(cfg)
     assert x[12] == pytest.approx(nom.hover_speed(0.5 * 9.80665), rel=1e-12)
     assert math.isfinite(nom.steady_input(x[12]))
+
+
+def test_command_filter_states_never_go_subnormal():
+    """Issue 13: a filter state decaying towards a zero command went subnormal (about 1e-322
+    after 20 s of held yaw) and tripled the backstepping kernel's time. Below TINY (1e-200) a
+    state is zero: from 0.3 rad, 60 s of both filters at 100 Hz end exactly at 0, and never
+    pass through a subnormal; a state above TINY is left as it is."""
+    import sys
+
+    from buoyland.control.filters import TINY, first_order_step, second_order_step
+
+    x1, x2, x = 0.3, 0.0, 0.3
+    smallest = sys.float_info.min  # the smallest normal double, 2.2e-308
+    for _ in range(6000):
+        x1, x2, _ = second_order_step(x1, x2, 0.0, 30.0, 0.85, 0.01, math.inf, math.inf)
+        x, _ = first_order_step(x, 0.0, 0.05, 0.01, math.inf, math.inf)
+        for v in (x1, x2, x):
+            assert v == 0.0 or abs(v) >= smallest
+    assert x1 == 0.0 and x2 == 0.0 and x == 0.0
+    assert first_order_step(2 * TINY, 2 * TINY, 0.05, 0.01, math.inf, math.inf)[0] == 2 * TINY

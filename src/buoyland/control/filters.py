@@ -35,6 +35,18 @@ def _sat(x: float, lim: float) -> float:
     return min(max(x, -lim), lim)
 
 
+#: a filter state below this in magnitude is zero: a state that decays towards a zero command
+#: otherwise goes subnormal (about 1e-322 after 20 s of held yaw) and every operation on it
+#: takes the slow path, tripling the backstepping kernel's time (issue 13; measured in
+#: docs/design.md). No physical signal of this vehicle comes within 190 decades of it.
+TINY = 1e-200
+
+
+@njit(cache=True)
+def _flush(v: float) -> float:
+    return 0.0 if abs(v) < TINY else v
+
+
 @njit(cache=True)
 def first_order_step(
     x: float, x0: float, tau: float, dt: float, mag: float, rate: float
@@ -56,8 +68,8 @@ def first_order_step(
     """
     target = _sat(x0, mag)
     if rate == math.inf:  # linear: the exact solution of Eq. D-2 over the step
-        x = target + (x - target) * math.exp(-dt / tau)
-        return x, (target - x) / tau
+        x = _flush(target + (x - target) * math.exp(-dt / tau))
+        return x, _flush((target - x) / tau)
     n = max(1, int(math.ceil(dt / (0.1 * tau))))
     h = dt / n
     for _ in range(n):
@@ -66,7 +78,8 @@ def first_order_step(
         k3 = _sat((target - (x + 0.5 * h * k2)) / tau, rate)
         k4 = _sat((target - (x + h * k3)) / tau, rate)
         x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return x, _sat((target - x) / tau, rate)
+    x = _flush(x)
+    return x, _flush(_sat((target - x) / tau, rate))
 
 
 @njit(cache=True)
@@ -113,7 +126,8 @@ def second_order_step(
             x1 = mag if x1 > 0 else -mag
             if x1 * x2 > 0.0:
                 x2 = 0.0
-    return x1, x2, _f2(x1, x2, target, wn, zeta, rate)
+    x1, x2 = _flush(x1), _flush(x2)
+    return x1, x2, _flush(_f2(x1, x2, target, wn, zeta, rate))
 
 
 class FirstOrderFilter:
