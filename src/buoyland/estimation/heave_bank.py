@@ -159,6 +159,17 @@ def heave_frame_batch(
         _saturate(x[n], c)
 
 
+def _fuse_omega(x: np.ndarray, p: np.ndarray, om: float, r: float, const: np.ndarray) -> None:
+    """Fuse the sliding spectral peak ``om`` (variance ``r``) as a measurement of omega, in
+    place: a scalar update of state 2 in Joseph form, then the saturations."""
+    gain = p[:, 2] / (p[2, 2] + r)
+    x += gain * (om - x[2])
+    a = np.eye(4)
+    a[:, 2] -= gain
+    p[:, :] = a @ p @ a.T + np.outer(gain, gain) * r
+    _saturate(x, const)
+
+
 class HeaveBank:
     """One heave estimator per vehicle of a batch (module docstring).
 
@@ -256,15 +267,7 @@ class HeaveBank:
         meas = _spectral_omega(self.history(k), self.x[k, 2], self.dt, self.settings)
         if meas is None:
             return
-        om, r = meas
-        x, p = self.x[k], self.p[k]
-        s = p[2, 2] + r
-        gain = p[:, 2] / s
-        x += gain * (om - x[2])
-        a = np.eye(4)
-        a[:, 2] -= gain
-        self.p[k] = a @ p @ a.T + np.outer(gain, gain) * r
-        _saturate(x, self.const)
+        _fuse_omega(self.x[k], self.p[k], *meas, self.const)
 
     @property
     def converged(self) -> np.ndarray:
@@ -373,13 +376,7 @@ def run_record(z: np.ndarray, dt: float, settings: HeaveSettings | None = None) 
             history = np.concatenate([z[:n_init], z[max(n_init, j - n_keep) : j]])
             meas = _spectral_omega(history, x[2], dt, st)
             if meas is not None:
-                om, r = meas
-                gain = p[:, 2] / (p[2, 2] + r)
-                x += gain * (om - x[2])
-                a = np.eye(4)
-                a[:, 2] -= gain
-                p[:, :] = a @ p @ a.T + np.outer(gain, gain) * r
-                _saturate(x, const)
+                _fuse_omega(x, p, *meas, const)
                 out_x[end - 1] = x
                 out_p[end - 1] = np.diag(p)
         k = end
