@@ -37,7 +37,7 @@ from .pipeline import (
     relative_position,
 )
 
-__all__ = ["TargetDesign", "Detection", "Detector", "IntegrityMonitor"]
+__all__ = ["TargetDesign", "Detection", "Detector", "IntegrityMonitor", "ORDERS", "as_rgb"]
 
 
 def _camera_for(cam: PinholeCamera, width: int, height: int) -> PinholeCamera | None:
@@ -120,9 +120,37 @@ class Detection:
         }
 
 
+#: the colour orders a frame can come in: ``"rgb"`` (buoyland's images, Pillow, matplotlib)
+#: or ``"bgr"`` (OpenCV's ``imread`` and ``VideoCapture``)
+ORDERS = ("rgb", "bgr")
+#: a square's outline RMS distance from its fitted ellipse, relative to the radius (measured
+#: on rendered frames, 0.11-0.12 at 8-70 px across and 0-45 deg of turn)
+SQUARE_SHAPE_RMS = 0.11
+
+
+def as_rgb(img: np.ndarray, order: str) -> np.ndarray:
+    """``img`` in RGB order, from a frame in ``order`` (:data:`ORDERS`); checked like any
+    frame (:func:`~.pipeline.check_image`)."""
+    if order not in ORDERS:
+        raise VisionInputError(
+            f"colour order {order!r}: must be 'rgb' or 'bgr' (OpenCV's imread and "
+            "VideoCapture give 'bgr')"
+        )
+    frame = check_image(img)
+    return np.ascontiguousarray(frame[:, :, ::-1]) if order == "bgr" else frame
+
+
 @dataclass(frozen=True)
 class Detector:
     """Red-target detection and relative position, frame by frame.
+
+    A candidate blob is the target when it passes the thesis's tests (area, Eq. 5-12
+    roundness, not cut by the image edge) and two more: its outline is an ellipse (a circle
+    seen at an angle; ``shape_rms`` within ``max_shape_rms`` of the radius, or
+    ``shape_floor_px`` for small blobs), and, when the caller knows the range to expect (the
+    height above the deck), the range its size gives is within ``range_tolerance`` of it. Of
+    the candidates that pass, the most circle-like is taken (the ring before the disc for the
+    near/far target).
 
     Parameters
     ----------
@@ -138,6 +166,16 @@ class Detector:
         Roundness threshold th_R, relative to the radius.
     mount : (3, 3) array, optional
         Camera mounting rotation R^CB (Eq. 5-13).
+    max_shape_rms : float
+        Largest RMS distance of the outline from its fitted ellipse, relative to the radius.
+        Measured on rendered frames: 0.01-0.04 for the circle, 0.11-0.12 for a square at any
+        size and turn.
+    shape_floor_px : float
+        The same limit in pixels for small blobs, where pixelisation dominates (0.2-0.3 px
+        for the circle). Below about 5.5 px radius (11 px across) a square cannot be told from
+        a circle; such detections carry ``shape_resolved = False``.
+    range_tolerance : float
+        Relative tolerance of the range check against ``expected_range``.
     """
 
     target: TargetDesign = TargetDesign()
@@ -146,44 +184,118 @@ class Detector:
     min_area: float = 12.0
     max_roundness: float = 0.12
     mount: np.ndarray | None = None
+    max_shape_rms: float = 0.05
+    shape_floor_px: float = 0.6
+    range_tolerance: float = 0.35
 
     def __post_init__(self) -> None:
         if not self.target.disc > 0:
             raise VisionInputError("target disc: a detector needs a disc diameter > 0 (m)")
+        for name in ("max_shape_rms", "shape_floor_px", "range_tolerance"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise VisionInputError(f"detector {name}: must be a finite number > 0, got {v!r}")
 
     def _round(self, b: Blob) -> bool:
         return b.roundness_rel <= self.max_roundness and not b.touches_edge
 
+    def _shape_ok(self, b: Blob) -> bool:
+        return b.shape_rms <= max(self.shape_floor_px, self.max_shape_rms * b.ellipse_radius)
+
+    def _condition(self, rgb: np.ndarray) -> RedCondition:
+        """The red test for this frame: in a dark frame (low light, a closed iris) the
+        minimum red level follows the frame's brightness, since the ratio tests do not
+        depend on it (red at 25 % light is 51 grey levels, under the nominal 60)."""
+        import dataclasses
+
+        c = self.condition
+        if c.kind == "hsv":
+            return c
+        p99 = float(np.percentile(rgb[::4, ::4].max(axis=2), 99.5))
+        floor = 0.45 * p99
+        return dataclasses.replace(c, min_red=int(floor)) if floor < c.min_red else c
+
     def detect(
-        self, img: np.ndarray, attitude: tuple[float, float, float] | None = None
+        self,
+        img: np.ndarray,
+        attitude: tuple[float, float, float] | None = None,
+        *,
+        order: str = "rgb",
+        expected_range: float | None = None,
     ) -> Detection:
-        """Detect the target in ``img`` (RGB uint8); ``attitude`` (rad) adds the NED relative
-        position of Eq. 5-13."""
-        rgb = check_image(img)
+        """Detect the target in one frame.
+
+        Parameters
+        ----------
+        img : (H, W, 3) uint8 array
+            The frame.
+        attitude : (roll, pitch, yaw), optional
+            Vehicle attitude (rad); adds the NED relative position of Eq. 5-13.
+        order : {"rgb", "bgr"}
+            The frame's colour order. Frames from OpenCV (``cv2.imread``,
+            ``cv2.VideoCapture``) are ``"bgr"``; read as RGB, the red target is blue and
+            the sea's blue passes the red test.
+        expected_range : float, optional
+            The range (m) to expect, for example the height above the deck; candidates
+            whose size gives a range off by more than ``range_tolerance`` are rejected.
+        """
+        rgb = as_rgb(img, order)
         camera = _camera_for(self.camera, rgb.shape[1], rgb.shape[0])
         if camera is None:  # another camera's frame: no position can be right
             return Detection(False, flags={"blobs": 0, "area_ok": False, "round_ok": False,
                                            "rejected": 0, "image_size": False})  # fmt: skip
-        mask = red_mask(rgb, self.condition)
+        if expected_range is not None and not (math.isfinite(expected_range)
+                                               and expected_range > 0):  # fmt: skip
+            raise VisionInputError(f"expected_range: must be > 0 (m), got {expected_range!r}")
+        cond = self._condition(rgb)
+        mask = red_mask(rgb, cond)
         big = find_blobs(mask, min_area=self.min_area)
         flags: dict[str, Any] = {
-            "blobs": len(big), "area_ok": bool(big), "round_ok": False, "rejected": 0,
+            "blobs": len(big), "area_ok": bool(big), "round_ok": False, "shape_ok": False,
+            "range_ok": None, "rejected": 0,
         }  # fmt: skip
+        if cond.min_red != self.condition.min_red:
+            flags["min_red"] = cond.min_red
         t = self.target
+        f = 0.5 * (camera.fx + camera.fy)
+
+        def passing(blobs: list[Blob], size: float, ring: bool) -> list[Blob]:
+            out = []
+            for b in blobs:
+                if not self._round(b):
+                    continue
+                flags["round_ok"] = True
+                if not self._shape_ok(b):
+                    continue
+                flags["shape_ok"] = True
+                if expected_range is not None:
+                    d = b.diameter_extent if ring else b.diameter_area
+                    ok = abs(math.log(f * size / d / expected_range)) <= math.log1p(
+                        self.range_tolerance
+                    )
+                    flags["range_ok"] = bool(ok or flags["range_ok"])
+                    if not ok:
+                        continue
+                out.append(b)
+            return sorted(out, key=lambda b: b.shape_rms / max(b.ellipse_radius, 1e-9))
+
         chosen, feature, size = None, "", 0.0
         if t.ring_outer > 0:
-            rings = [b for b in big if b.filled < 0.85 and self._round(b)]
+            rings = passing([b for b in big if b.filled < 0.85], t.ring_outer, True)
             if rings:
                 chosen, feature, size = rings[0], "ring", t.ring_outer
         if chosen is None:
-            discs = [b for b in big if b.filled >= 0.85 and self._round(b)]
+            discs = passing([b for b in big if b.filled >= 0.85], t.disc, False)
             if discs:
                 chosen, feature, size = discs[0], "disc" if t.ring_outer > 0 else "circle", t.disc
         flags["rejected"] = len(big) - (1 if chosen else 0)
         if chosen is None:
             return Detection(False, flags=flags)
-        flags["round_ok"] = True
+        flags["round_ok"] = flags["shape_ok"] = True
         flags["roundness"] = chosen.roundness_rel
+        flags["shape_rms_rel"] = chosen.shape_rms / max(chosen.ellipse_radius, 1e-9)
+        # would a square of this size have failed the shape test?
+        flags["shape_resolved"] = SQUARE_SHAPE_RMS * chosen.ellipse_radius > self.shape_floor_px
         diameter = chosen.diameter_extent if feature == "ring" else chosen.diameter_area
         rel = relative_position(chosen.center, diameter, size, camera, self.mount)
         ned = None

@@ -154,7 +154,13 @@ BODY_FROM_CAMERA = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
 class Blob:
     """One blob's properties (pixels): area, outer perimeter, bounding box, centroid, and the
     derived diameter (Eq. 5-9 from the area, Eq. 5-10 from the extent), centre (Eq. 5-11) and
-    roundness score (Eq. 5-12, and normalised by the radius)."""
+    roundness score (Eq. 5-12, and normalised by the radius).
+
+    ``shape_rms`` (pixels) is the RMS distance of the outer contour from the ellipse fitted
+    to it (OpenCV's ``fitEllipse``) and ``ellipse_radius`` that ellipse's mean semi-axis: a
+    circle seen at an angle is an ellipse, and stays near 0.3 px at any size; a square's
+    corners put it at about 0.11 of the radius. Eq. 5-12 alone accepts a square turned 45 deg
+    (extent diameter side x 1.41, perimeter 4 x side: a relative score of 0.10)."""
 
     area: float
     perimeter: float
@@ -165,6 +171,8 @@ class Blob:
     centroid: tuple[float, float]
     touches_edge: bool = False
     filled: float = 1.0
+    shape_rms: float = 0.0
+    ellipse_radius: float = 0.0
 
     @property
     def diameter_area(self) -> float:
@@ -297,6 +305,25 @@ def count_blobs(mask: np.ndarray) -> int:
     return int(cv2.connectedComponents(mask, connectivity=8)[0]) - 1
 
 
+def _ellipse_fit(contour: np.ndarray | None) -> tuple[float, float]:
+    """RMS distance (pixels) of the contour points from the ellipse fitted to them, and the
+    ellipse's mean semi-axis; (inf, 0) for a contour too short or too thin to fit."""
+    if contour is None or len(contour) < 5:
+        return math.inf, 0.0
+    (ex, ey), (ax1, ax2), angle = cv2.fitEllipse(contour)
+    a, b = 0.5 * ax1, 0.5 * ax2
+    if not (a > 0.5 and b > 0.5 and math.isfinite(a) and math.isfinite(b)):
+        return math.inf, 0.0
+    pts = contour.reshape(-1, 2).astype(float)
+    th = math.radians(angle)
+    dx, dy = pts[:, 0] - ex, pts[:, 1] - ey
+    xr = math.cos(th) * dx + math.sin(th) * dy
+    yr = -math.sin(th) * dx + math.cos(th) * dy
+    r = np.sqrt((xr / a) ** 2 + (yr / b) ** 2)  # 1 on the ellipse
+    radius = 0.5 * (a + b)
+    return float(np.sqrt(np.mean(((r - 1.0) * radius) ** 2))), radius
+
+
 def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
     """Blobs of at least ``min_area`` pixels of a binary image, largest first, with their
     properties (OpenCV connected components for area, box and centroid; the outer contour for
@@ -314,8 +341,9 @@ def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
         perim = float(cv2.arcLength(outer, True)) if outer is not None else 0.0
         hull_area = float(cv2.contourArea(outer)) if outer is not None else float(area)
         edge = x == 0 or y == 0 or x + w == wid or y + h == hgt
+        rms, radius = _ellipse_fit(outer)
         blobs.append(Blob(float(area), perim, x, y, w, h, (float(cents[i][0]), float(cents[i][1])),
-                          edge, float(area) / max(hull_area, 1.0)))  # fmt: skip
+                          edge, float(area) / max(hull_area, 1.0), rms, radius))  # fmt: skip
     return sorted(blobs, key=lambda b: -b.area)
 
 

@@ -10,6 +10,7 @@ of every frame is known: the target centre relative to the camera in body axes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -42,6 +43,15 @@ class Scene:
         Number of sun-glint spots on the sea.
     distractor : tuple of float
         A red square on the deck: (north, east, side) in m; side 0 for none.
+    squares : tuple of (north, east, side, turn)
+        More red squares (m, m, m, deg).
+    discs : tuple of (north, east, diameter)
+        Other red discs (m).
+    bars : tuple of (north, east, length, width, turn)
+        Red rectangles, for example a bar or a strap (m, deg).
+    glare : float
+        Veiling glare: a bright haze over part of the frame, the fraction of white at its
+        centre (0 for none), at a place drawn from ``seed``.
     seed : int
         Seed of the noise, texture and glint positions.
     """
@@ -53,6 +63,10 @@ class Scene:
     blur: float = 0.7
     glints: int = 0
     distractor: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    squares: tuple[tuple[float, float, float, float], ...] = ()
+    discs: tuple[tuple[float, float, float], ...] = ()
+    bars: tuple[tuple[float, float, float, float, float], ...] = ()
+    glare: float = 0.0
     seed: int = 0
 
 
@@ -110,9 +124,16 @@ def render(
     red = hits & (r <= t.disc / 2)
     if t.ring_outer > 0:
         red |= hits & (r >= t.ring_inner / 2) & (r <= t.ring_outer / 2)
-    dn, de, side = scene.distractor
-    if side > 0:
-        red |= hits & (np.abs(pn - dn) <= side / 2) & (np.abs(pe - de) <= side / 2)
+    rects = [(dn, de, side, side, 0.0) for dn, de, side in (scene.distractor,) if side > 0]
+    rects += [(dn, de, side, side, turn) for dn, de, side, turn in scene.squares]
+    rects += list(scene.bars)
+    for dn, de, length, width, turn in rects:
+        c, s_ = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+        along = c * (pn - dn) + s_ * (pe - de)
+        across = -s_ * (pn - dn) + c * (pe - de)
+        red |= hits & (np.abs(along) <= length / 2) & (np.abs(across) <= width / 2)
+    for dn, de, diameter in scene.discs:
+        red |= hits & (np.hypot(pn - dn, pe - de) <= diameter / 2)
     img[red] = (205, 25, 30)
     img *= scene.light
     for _ in range(scene.glints):  # specular spots on the sea, in image space
@@ -124,6 +145,11 @@ def render(
         )
         sea = mask.astype(bool) & ~deck
         img[sea] = (255, 250, 240)
+    if scene.glare > 0:  # a veiling haze toward white, Gaussian in image space
+        gx, gy = rng.uniform(0.2, 0.8) * camera.width, rng.uniform(0.2, 0.8) * camera.height
+        sigma = 0.3 * camera.width
+        g = scene.glare * np.exp(-((u - gx) ** 2 + (v - gy) ** 2) / (2 * sigma**2))
+        img = img * (1 - g[..., None]) + 255.0 * g[..., None]
     if scene.blur > 0:
         img = cv2.GaussianBlur(img, (0, 0), scene.blur)
     if scene.noise > 0:
