@@ -21,7 +21,6 @@ from . import __version__
 from ._files import (
     InputFileError,
     about,
-    read_toml,
     replacing,
     strict_json,
     write_text_atomic,
@@ -697,7 +696,7 @@ def heave() -> None:
     """Platform heave estimation (Section 6-2) on measured records."""
 
 
-@heave.command("estimate", short_help="Estimate the heave and its period from a CSV.")
+@heave.command("estimate", short_help="Estimate the heave and its period from a CSV or a log.")
 @click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--out",
@@ -712,26 +711,86 @@ def heave() -> None:
     show_default=True,
     help="Measurement noise standard deviation (m) the filter assumes.",
 )
-def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
-    """Estimate the heave and its period from a t_s,z_m record (CSV, uniform time step).
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["auto", "csv", "ulog", "dataflash", "tlog"]),
+    default="auto",
+    show_default=True,
+    help="The file's kind; auto reads its first bytes (ULog, DataFlash) or suffix (.tlog).",
+)
+@click.option(
+    "--field",
+    default=None,
+    metavar="MESSAGE.FIELD",
+    help="The logged height: ULog vehicle_air_data.baro_alt_meter, DataFlash BARO.Alt, "
+    "tlog VFR_HUD.alt by default.",
+)
+@click.option("--time-col", default="t_s", show_default=True, help="CSV time column.")
+@click.option("--z-col", default="z_m", show_default=True, help="CSV height column.")
+@click.option(
+    "--time-unit",
+    type=click.Choice(["s", "ms", "us", "ns"]),
+    default="s",
+    show_default=True,
+    help="Unit of the CSV time column.",
+)
+@click.option(
+    "--z-unit",
+    type=click.Choice(["m", "cm", "mm", "ft"]),
+    default="m",
+    show_default=True,
+    help="Unit of the heights.",
+)
+@click.option("--z-down", is_flag=True, help="The heights grow downward (a NED z): negate them.")
+@click.option(
+    "--max-gap",
+    type=FiniteRange(min=0, min_open=True),
+    default=2.0,
+    show_default=True,
+    help="Longest gap (s) filled by interpolation when the record is resampled.",
+)
+def heave_estimate(
+    path: Path,
+    out: Path | None,
+    noise: float,
+    fmt: str,
+    field: str | None,
+    time_col: str,
+    z_col: str,
+    time_unit: str,
+    z_unit: str,
+    z_down: bool,
+    max_gap: float,
+) -> None:
+    """Estimate the heave and its period from a platform-height record: a CSV (t_s,z_m by
+    default), a PX4 ULog, an ArduPilot DataFlash .bin or a MAVLink .tlog (logs need the logs
+    extra: pip install 'buoyland[logs]').
 
-    Prints the spectral peak, the period estimate over time and the innovation statistics;
-    writes spectrum.png (Fig. 6-1), heave_estimate.png (Figs. 6-2..6-4) and heave.json.
+    An irregular record is put on a uniform grid at its median step, and what was filled is
+    reported. Prints the spectral peak, the period estimate over time and the innovation
+    statistics; writes spectrum.png (Fig. 6-1), heave_estimate.png (Figs. 6-2..6-4) and
+    heave.json.
     """
     import dataclasses
 
     from .estimation import HeaveSettings
-    from .estimation.heave_io import HeaveInputError, estimate_record, read_heave_csv
+    from .estimation.heave_io import HeaveInputError, estimate_record, read_heave_record
     from .report.figures import heave_figures
 
     out = out or path.parent / f"{path.stem}-heave"
     if path.is_file():  # a missing file is the input's error, named below
         _writable_folder(out)
     try:
-        t, z = read_heave_csv(path)
+        rec = read_heave_record(
+            path, field, fmt, time_col=time_col, z_col=z_col, time_unit=time_unit,
+            z_unit=z_unit, z_down=z_down, max_gap=max_gap,
+        )  # fmt: skip
+        t, z = rec.t, rec.z
         res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
     except HeaveInputError as exc:
         _fail(str(exc))
+    click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
     peak = res["spectral_peak_hz"]
     click.echo(f"{path}: {len(t)} samples at {1 / res['dt']:.3g} Hz over {t[-1] - t[0]:.1f} s")
     click.echo(
@@ -755,6 +814,8 @@ def heave_estimate(path: Path, out: Path | None, noise: float) -> None:
     out.mkdir(parents=True, exist_ok=True)
     heave_figures(t, z, res, out)
     summary = {
+        "source": {"file": str(path), "format": rec.format, "field": rec.field,
+                   "resampling": rec.report.as_dict()},
         "spectral_peak_hz": peak, "initial_peak_hz": res["initial_peak_hz"],
         "final_period_s": res["final_period_s"], "converged_at_s": res["converged_at_s"],
         "innovation_statistics": st,
@@ -810,8 +871,8 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     return vals  # type: ignore[return-value]
 
 
-@vision.command("detect", short_help="Detect the red target in images.")
-@click.argument("images", nargs=-1, required=True, type=click.Path(path_type=Path))
+@vision.command("detect", short_help="Detect the red target in images, videos, a camera.")
+@click.argument("sources", nargs=-1, type=click.Path(path_type=Path))
 @click.option(
     "--target-diameter",
     type=FiniteRange(min=0, min_open=True),
@@ -824,10 +885,17 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 )
 @click.option(
     "--camera",
-    "camera_path",
+    "camera_arg",
+    default=None,
+    metavar="N|FILE.toml",
+    help="A camera device number to read live, or a TOML with width, height, fx, fy, cx, cy "
+    "[, distortion] (the intrinsics); default intrinsics: CASPA VL.",
+)
+@click.option(
+    "--intrinsics",
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
-    help="TOML with width, height, fx, fy, cx, cy [, distortion]; default: CASPA VL.",
+    help="The intrinsics TOML when --camera is a device number.",
 )
 @click.option(
     "--attitude",
@@ -842,101 +910,125 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     show_default=True,
     help="Red condition of Section 5-1-2.",
 )
-@click.option("--json", "as_json", is_flag=True, help="One JSON record per image.")
+@click.option(
+    "--expected-range",
+    type=FiniteRange(min=0, min_open=True),
+    default=None,
+    help="Range to expect (m), e.g. the height above the deck: candidates of another size "
+    "are rejected. In a sequence the last accepted range is used after the first fix.",
+)
+@click.option(
+    "--fps",
+    type=FiniteRange(min=0, min_open=True, max=10000),
+    default=None,
+    help="Frame rate of a sequence of still images (gives them times) [default: none].",
+)
+@click.option(
+    "--max-frames",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Stop each video or camera after this many frames.",
+)
+@click.option("--json", "as_json", is_flag=True, help="One JSON line per frame on stdout.")
+@click.option(
+    "--jsonl",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write one JSON line per frame to this file.",
+)
 @click.option(
     "--annotate",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=click.Path(path_type=Path),
     default=None,
-    help="Folder for annotated copies of the images.",
+    help="A folder for annotated copies of the frames, or a video file (.mp4, .avi) to write.",
+)
+@click.option(
+    "--mavlink",
+    default=None,
+    metavar="URL",
+    help="Send LANDING_TARGET for each detection, e.g. udpout:127.0.0.1:14550 (needs the "
+    "logs extra: pip install 'buoyland[logs]').",
+)
+@click.option(
+    "--mavlink-frame",
+    type=click.Choice(["body", "local_ned"]),
+    default="body",
+    show_default=True,
+    help="body: MAV_FRAME_BODY_FRD (ArduPilot); local_ned: MAV_FRAME_LOCAL_NED (PX4, needs "
+    "--attitude and --position).",
+)
+@click.option(
+    "--position",
+    default=None,
+    metavar="NORTH,EAST,DOWN",
+    help="Vehicle local position (m) for --mavlink-frame local_ned.",
+)
+@click.option(
+    "--realtime", is_flag=True, help="Pace a video file at its frame rate (to feed an autopilot)."
 )
 def vision_detect(
-    images: tuple[Path, ...],
+    sources: tuple[Path, ...],
     target_diameter: float,
     near_far: bool,
-    camera_path: Path | None,
+    camera_arg: str | None,
+    intrinsics: Path | None,
     attitude: str | None,
     condition: str,
+    expected_range: float | None,
+    fps: float | None,
+    max_frames: int | None,
     as_json: bool,
+    jsonl: Path | None,
     annotate: Path | None,
+    mavlink: str | None,
+    mavlink_frame: str,
+    position: str | None,
+    realtime: bool,
 ) -> None:
-    """Detect the red target in each image: centre and diameter (px), range and body-axis
-    position (m), integrity flags. A bad file is reported and the others are processed; the
-    exit status is 2 if any failed."""
-    import math
+    """Detect the red target in each frame of SOURCES (image files, folders of images, video
+    files) or of a live camera (--camera N): centre and diameter (px), range and body-axis
+    position (m), integrity flags (Section 5-3, with the speed check and target-lost decision
+    over a timed sequence). A bad image is reported and the others are processed; the exit
+    status is 2 if any failed.
 
-    import cv2
+    Frames are handled in RGB order: OpenCV's BGR frames of files, videos and cameras are
+    converted as they are read."""
+    from .vision.stream import detect_stream
 
-    from .vision import (
-        CASPA_VL,
-        MAX_PIXELS,
-        Detector,
-        PinholeCamera,
-        RedCondition,
-        TargetDesign,
-        VisionInputError,
-        read_image,
-    )
-
-    att = _triple(attitude, "--attitude")
-    att_rad = tuple(math.radians(a) for a in att) if att else None
-    if annotate:
-        _writable_folder(annotate, "--annotate")
-    cam = CASPA_VL
-    if camera_path is not None:
-        try:
-            d = read_toml(camera_path)
-            cam = PinholeCamera(
-                int(d["width"]),
-                int(d["height"]),
-                float(d["fx"]),
-                float(d["fy"]),
-                float(d["cx"]),
-                float(d["cy"]),
-                tuple(d.get("distortion", ())),
-            )
-        except InputFileError as exc:
-            _fail(str(exc))
-        except (KeyError, ValueError, TypeError) as exc:
-            _fail(f"{camera_path}: not a camera file (width, height, fx, fy, cx, cy): {exc}")
-    target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
-    det = Detector(
-        target=target,
-        camera=cam,
-        condition=RedCondition(
-            kind=condition,
-            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0}[condition],
-        ),
-    )
-    failed = 0
-    if annotate:
-        annotate.mkdir(parents=True, exist_ok=True)
-    for path in images:
-        try:
-            img = read_image(path, max_pixels=max(MAX_PIXELS, 64 * cam.width * cam.height))
-            res = det.detect(img, att_rad)  # type: ignore[arg-type]
-        except VisionInputError as exc:
-            failed += 1
-            click.echo(f"buoyland: error: {exc}", err=True)
-            continue
-        rec = {"file": str(path), **res.as_dict()}
-        if as_json:
-            click.echo(strict_json(rec, indent=None))
-        elif res.detected:
-            x, y, z = res.body_m  # type: ignore[misc]
-            click.echo(
-                f"{path}: {res.feature} at ({res.center_px[0]:.1f}, {res.center_px[1]:.1f}) px, "  # type: ignore[index]
-                f"diameter {res.diameter_px:.1f} px, range {res.range_m:.3f} m, "
-                f"body x {x:+.3f} y {y:+.3f} m"
-            )
+    device = None
+    camera_path = intrinsics
+    if camera_arg is not None:
+        if camera_arg.strip().isdigit():
+            device = int(camera_arg)
+        elif intrinsics is not None:
+            _fail("--camera: give a device number with --intrinsics, or the intrinsics alone")
         else:
-            click.echo(f"{path}: no target ({res.flags})")
-        if annotate:
-            out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-            if res.detected:
-                c = (int(round(res.center_px[0])), int(round(res.center_px[1])))  # type: ignore[index]
-                cv2.circle(out, c, int(round(res.diameter_px / 2)), (0, 255, 0), 2)  # type: ignore[operator]
-                cv2.drawMarker(out, c, (0, 255, 0), cv2.MARKER_CROSS, 12, 2)
-            _imwrite(annotate / (Path(path).stem + "_annotated.png"), out)
+            camera_path = Path(camera_arg)
+    if not sources and device is None:
+        _fail("give SOURCES (images, folders, videos) or --camera N")
+    att = _triple(attitude, "--attitude")
+    pos = _triple(position, "--position")
+    if mavlink_frame == "local_ned" and mavlink and (att is None or pos is None):
+        _fail("--mavlink-frame local_ned: needs --attitude and --position (PX4 takes the "
+              "target as a point of its local frame)")  # fmt: skip
+    if annotate:
+        if annotate.suffix.lower() in (".mp4", ".avi", ".mkv", ".mov"):
+            _writable_file(annotate, "--annotate")
+        else:
+            _writable_folder(annotate, "--annotate")
+    if jsonl:
+        _writable_file(jsonl, "--jsonl")
+    try:
+        failed = detect_stream(
+            [*sources, *([device] if device is not None else [])],
+            camera_path=camera_path, near_far=near_far, target_diameter=target_diameter,
+            attitude_deg=att, condition=condition, expected_range=expected_range, fps=fps,
+            max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
+            mavlink=mavlink, mavlink_frame=mavlink_frame, position=pos, realtime=realtime,
+            echo=click.echo,
+        )  # fmt: skip
+    except (InputFileError, ValueError) as exc:  # VisionInputError, LogInputError included
+        _fail(str(exc))
     if failed:
         sys.exit(2)
 

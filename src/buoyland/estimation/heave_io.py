@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +17,10 @@ from .heave import HeaveSettings, narrow_band_sea
 from .heave_bank import run_record
 from .spectrum import amplitude_spectrum, spectral_peak
 
-__all__ = ["HeaveInputError", "read_heave_csv", "estimate_record", "write_example"]
+__all__ = [
+    "HeaveInputError", "HeaveRecord", "read_heave_record", "read_heave_csv", "read_columns",
+    "estimate_record", "write_example",
+]  # fmt: skip
 
 
 #: the limits a heave record must keep: platform heights (m) and sample steps (s)
@@ -29,18 +34,20 @@ class HeaveInputError(ValueError):
     """A heave record broke a rule; the message names the file, the row and the problem."""
 
 
-def _read_columns(p: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The ``t_s`` and ``z_m`` columns: parsed by pyarrow (a million rows in a fraction of a
-    second); a file it refuses is read again row by row to name the row and the rule."""
+def read_columns(p: Path, t_col: str = "t_s", z_col: str = "z_m") -> tuple[np.ndarray, np.ndarray]:
+    """Two numeric columns of a CSV by name: parsed by pyarrow (a million rows in a fraction
+    of a second); a file it refuses is read again row by row to name the row and the rule."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
+    if t_col == z_col:
+        raise HeaveInputError(f"{p}: the time and height columns are both {t_col!r}")
     try:
         table = pacsv.read_csv(p, convert_options=pacsv.ConvertOptions(
-            include_columns=["t_s", "z_m"], column_types={"t_s": pa.float64(), "z_m": pa.float64()}
+            include_columns=[t_col, z_col], column_types={t_col: pa.float64(), z_col: pa.float64()}
         ))  # fmt: skip
-        if table.column("t_s").null_count == 0 and table.column("z_m").null_count == 0:
-            return table.column("t_s").to_numpy(), table.column("z_m").to_numpy()
+        if table.column(t_col).null_count == 0 and table.column(z_col).null_count == 0:
+            return table.column(t_col).to_numpy(), table.column(z_col).to_numpy()
     except (pa.ArrowException, OSError, KeyError, ValueError):
         pass
     try:
@@ -52,12 +59,13 @@ def _read_columns(p: Path) -> tuple[np.ndarray, np.ndarray]:
         raise HeaveInputError(f"{p}: cannot read ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
         raise HeaveInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
-    for col in ("t_s", "z_m"):
+    for col in (t_col, z_col):
         if col not in header:
             raise HeaveInputError(
-                f"{p}: missing column {col!r} (expected t_s,z_m; got {','.join(header)})"
+                f"{p}: missing column {col!r} (expected {t_col},{z_col}; got {','.join(header)}"
+                "; name others with --time-col and --z-col)"
             )
-    it, iz = header.index("t_s"), header.index("z_m")
+    it, iz = header.index(t_col), header.index(z_col)
     t = np.empty(len(rows))
     z = np.empty(len(rows))
     for i, row in enumerate(rows):
@@ -68,14 +76,60 @@ def _read_columns(p: Path) -> tuple[np.ndarray, np.ndarray]:
     return t, z
 
 
-def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a ``t_s,z_m`` record. Time must increase with a uniform step (within 1 %).
+@dataclass
+class HeaveRecord:
+    """A heave record ready for the estimator: uniform times (s) and heights (m, up), with
+    where they came from and what resampling did (:class:`~buoyland.io.logs.ResampleReport`)."""
+
+    t: np.ndarray
+    z: np.ndarray
+    source: str
+    field: str
+    format: str
+    report: Any
+
+
+def read_heave_record(
+    path: str | Path,
+    field: str | None = None,
+    fmt: str = "auto",
+    time_col: str = "t_s",
+    z_col: str = "z_m",
+    time_unit: str = "s",
+    z_unit: str = "m",
+    z_down: bool = False,
+    max_gap: float = 2.0,
+) -> HeaveRecord:
+    """Read a platform-height record from a CSV or a flight log and put it on a uniform
+    time grid.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV (``t_s,z_m`` unless named otherwise), PX4 ULog, ArduPilot DataFlash or a MAVLink
+        telemetry log.
+    field : str, optional
+        ``MESSAGE.FIELD`` of a log; default :data:`~buoyland.io.logs.DEFAULT_FIELDS`.
+    fmt : str
+        ``auto``, ``csv``, ``ulog``, ``dataflash`` or ``tlog``.
+    time_col, z_col, time_unit : str
+        CSV only: the time and height columns and the time unit (``s``, ``ms``, ``us``,
+        ``ns``).
+    z_unit : str
+        Unit of the heights: ``m``, ``cm``, ``mm`` or ``ft``.
+    z_down : bool
+        The values grow downward (a NED ``z``, a depth); they are negated.
+    max_gap : float
+        The longest gap (s) filled by interpolation; a longer one is refused.
 
     Raises
     ------
     HeaveInputError
-        Missing columns, a non-number or NaN, non-increasing or non-uniform time, too short.
+        Missing columns or fields, a non-number or NaN, non-increasing time, a gap longer
+        than ``max_gap``, implausible units, too short.
     """
+    from ..io.logs import LENGTH_UNITS, LogInputError, log_format, read_series, resample_uniform
+
     p = Path(path)
     if p.exists() and not p.is_file():
         raise HeaveInputError(f"{p}: not a regular file")
@@ -85,7 +139,18 @@ def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
                 f"{p}: {p.stat().st_size / 2**20:.0f} MiB; records up to {MAX_BYTES >> 20} MiB "
                 f"({MAX_ROWS:,} rows) are read: decimate or split the record"
             )
-    t, z = _read_columns(p)
+    if z_unit not in LENGTH_UNITS:
+        raise HeaveInputError(f"z unit {z_unit!r}: must be one of {', '.join(LENGTH_UNITS)}")
+    if not (math.isfinite(max_gap) and max_gap > 0):
+        raise HeaveInputError(f"max gap {max_gap!r}: must be a finite number > 0 (s)")
+    try:
+        kind = log_format(p) if fmt == "auto" and p.is_file() else fmt
+        name = z_col if kind == "csv" else field
+        series = read_series(p, name, fmt, time_col=time_col, time_unit=time_unit)
+    except LogInputError as exc:
+        raise HeaveInputError(str(exc)) from None
+    t = series.t
+    z = series.values * LENGTH_UNITS[z_unit] * (-1.0 if z_down else 1.0)
     if len(t) > MAX_ROWS:
         raise HeaveInputError(
             f"{p}: {len(t):,} rows; at most {MAX_ROWS:,} are read: decimate or split the record"
@@ -101,25 +166,37 @@ def read_heave_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise HeaveInputError(f"{p}: {len(t)} rows; at least 64 are needed")
     if np.abs(z).max() > MAX_HEAVE_M:
         raise HeaveInputError(
-            f"{p}: z_m reaches {np.abs(z).max():.3g}: a platform height must stay within "
-            f"+-{MAX_HEAVE_M:g} m (is the column in metres?)"
+            f"{p}: {series.field} reaches {np.abs(z).max():.3g} m: a platform height must stay "
+            f"within +-{MAX_HEAVE_M:g} m (is the unit right? --z-unit)"
         )
     if np.ptp(z) == 0.0:
-        raise HeaveInputError(f"{p}: z_m is constant: there is no heave to estimate")
+        raise HeaveInputError(f"{p}: {series.field} is constant: there is no heave to estimate")
     step = float(np.median(np.diff(t)))
     if not MIN_STEP_S <= step <= MAX_STEP_S:
         unit = "milliseconds or microseconds" if step > MAX_STEP_S else "an unknown unit"
         raise HeaveInputError(
-            f"{p}: t_s has a median step of {step:g}: it must be seconds, with a step of "
-            f"{MIN_STEP_S:g}..{MAX_STEP_S:g} s (the column looks like {unit})"
+            f"{p}: {time_col if series.format == 'csv' else 'time'} has a median step of "
+            f"{step:g}: it must be seconds, with a step of {MIN_STEP_S:g}..{MAX_STEP_S:g} s "
+            f"(the column looks like {unit}; say its unit with --time-unit)"
         )
-    dt = np.diff(t)
-    if np.abs(dt / np.median(dt) - 1).max() > 0.01:
-        i = int(np.argmax(np.abs(dt / np.median(dt) - 1)))
-        raise HeaveInputError(
-            f"{p}: row {i + 3}: the time step is not uniform (resample the record)"
-        )
-    return t, z
+    try:
+        t, z, report = resample_uniform(t, z, max_gap, name=str(p))
+    except LogInputError as exc:
+        raise HeaveInputError(str(exc)) from None
+    return HeaveRecord(t, z, series.source, series.field, series.format, report)
+
+
+def read_heave_csv(path: str | Path, **options: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Times and heights of a ``t_s,z_m`` record, uniform (resampled if need be):
+    :func:`read_heave_record` without the report.
+
+    Raises
+    ------
+    HeaveInputError
+        As :func:`read_heave_record`.
+    """
+    rec = read_heave_record(path, fmt="csv", **options)
+    return rec.t, rec.z
 
 
 def estimate_record(

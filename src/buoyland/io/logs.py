@@ -1,0 +1,284 @@
+"""One field of a flight log as a time series: PX4 ULog (pyulog), ArduPilot DataFlash
+``.bin`` and MAVLink telemetry ``.tlog`` (pymavlink), and CSV with named columns and units.
+
+The readers return the samples as logged (times in seconds, values in SI units);
+:func:`resample_uniform` puts them on a uniform grid and reports what it filled, so that an
+irregular log is used rather than refused. pyulog and pymavlink come with the ``logs``
+extra (``pip install 'buoyland[logs]'``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "LogInputError",
+    "Series",
+    "ResampleReport",
+    "TIME_UNITS",
+    "LENGTH_UNITS",
+    "FORMATS",
+    "DEFAULT_FIELDS",
+    "log_format",
+    "read_series",
+    "resample_uniform",
+]
+
+#: seconds per unit of a time column
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+#: metres per unit of a length column
+LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "ft": 0.3048}
+FORMATS = ("auto", "csv", "ulog", "dataflash", "tlog")
+#: the field read when none is named: the barometric altitude of a logger riding the deck
+DEFAULT_FIELDS = {
+    "ulog": "vehicle_air_data.baro_alt_meter",
+    "dataflash": "BARO.Alt",
+    "tlog": "VFR_HUD.alt",
+    "csv": "z_m",
+}
+ULOG_MAGIC = b"ULog\x01\x12\x35"
+DATAFLASH_MAGIC = b"\xa3\x95"
+
+
+class LogInputError(ValueError):
+    """A log that cannot be read as asked; the message names the file and the rule."""
+
+
+@dataclass
+class ResampleReport:
+    """What :func:`resample_uniform` did: the grid step, the largest deviation of the
+    logged steps from it, the gaps (longer than 1.5 steps) it filled by linear
+    interpolation, and how many grid samples fell in them."""
+
+    rows: int
+    step_s: float
+    jitter: float
+    resampled: bool
+    gaps: int = 0
+    longest_gap_s: float = 0.0
+    filled: int = 0
+    gap_times_s: list[float] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "rows": self.rows, "step_s": self.step_s, "jitter": self.jitter,
+            "resampled": self.resampled, "gaps": self.gaps, "longest_gap_s": self.longest_gap_s,
+            "filled": self.filled, "gap_times_s": self.gap_times_s[:20],
+        }  # fmt: skip
+
+    def describe(self) -> str:
+        if not self.resampled:
+            return f"uniform steps of {self.step_s:g} s (within 1 %), used as logged"
+        text = (
+            f"resampled onto a uniform {self.step_s:g} s grid (logged steps deviate up to "
+            f"{100 * self.jitter:.0f} %), linear interpolation"
+        )
+        if self.gaps:
+            text += (
+                f"; {self.gaps} gap(s) filled, longest {self.longest_gap_s:.3g} s, "
+                f"{self.filled} samples ({100 * self.filled / max(self.rows, 1):.2f} %)"
+            )
+        return text
+
+
+@dataclass
+class Series:
+    """One logged field: times (s), values, and where they came from."""
+
+    t: np.ndarray
+    values: np.ndarray
+    source: str
+    field: str
+    format: str
+
+
+def log_format(path: Path) -> str:
+    """The format of ``path`` from its first bytes (ULog, DataFlash) or its suffix (.tlog),
+    else CSV."""
+    with path.open("rb") as fh:
+        head = fh.read(8)
+    if head.startswith(ULOG_MAGIC):
+        return "ulog"
+    if head.startswith(DATAFLASH_MAGIC):
+        return "dataflash"
+    if path.suffix.lower() == ".tlog":
+        return "tlog"
+    return "csv"
+
+
+def _split(field_name: str, path: Path) -> tuple[str, str]:
+    topic, dot, name = field_name.rpartition(".")
+    if not dot or not topic or not name:
+        raise LogInputError(f"{path}: field {field_name!r}: give it as MESSAGE.FIELD")
+    return topic, name
+
+
+def _need(module: str) -> Any:
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise LogInputError(
+            f"reading this log needs {module.split('.')[0]}: pip install 'buoyland[logs]'"
+        ) from None
+
+
+def _read_ulog(path: Path, field_name: str) -> tuple[np.ndarray, np.ndarray]:
+    pyulog = _need("pyulog")
+    topic, name = _split(field_name, path)
+    multi = 0
+    if topic.endswith("]") and "[" in topic:  # topic[1].field: another instance
+        topic, _, idx = topic[:-1].partition("[")
+        multi = int(idx)
+    try:
+        ulog = pyulog.ULog(str(path), message_name_filter_list=[topic])
+    except Exception as exc:  # noqa: BLE001 - pyulog raises many kinds on a damaged file
+        raise LogInputError(f"{path}: not a ULog file pyulog can read ({exc})") from None
+    for d in ulog.data_list:
+        if d.name == topic and d.multi_id == multi:
+            if name not in d.data:
+                fields = ", ".join(k for k in d.data if k != "timestamp")
+                raise LogInputError(f"{path}: topic {topic} has no field {name!r} ({fields})")
+            return d.data["timestamp"] * 1e-6, np.asarray(d.data[name], dtype=float)
+    everything = pyulog.ULog(str(path), parse_header_only=False)
+    topics = sorted({d.name for d in everything.data_list})
+    raise LogInputError(
+        f"{path}: no topic {topic!r} (instance {multi}) in the log; it has: {', '.join(topics)}"
+    )
+
+
+def _read_mavlink(path: Path, field_name: str, fmt: str) -> tuple[np.ndarray, np.ndarray]:
+    mavutil = _need("pymavlink.mavutil")
+    msg_type, name = _split(field_name, path)
+    try:
+        conn = mavutil.mavlink_connection(str(path), notimestamps=False, dialect="ardupilotmega")
+    except Exception as exc:  # noqa: BLE001 - pymavlink raises many kinds on a damaged file
+        raise LogInputError(f"{path}: not a {fmt} log pymavlink can read ({exc})") from None
+    t, v = [], []
+    seen: set[str] = set()
+    fields: list[str] = []
+    while True:
+        try:
+            msg = conn.recv_match(blocking=False)
+        except Exception as exc:  # noqa: BLE001
+            raise LogInputError(
+                f"{path}: damaged after {len(t)} {msg_type} messages ({exc})"
+            ) from None
+        if msg is None:
+            break
+        kind = msg.get_type()
+        seen.add(kind)
+        if kind != msg_type:
+            continue
+        d = msg.to_dict()
+        if name not in d:
+            fields = [k for k in d if k != "mavpackettype"]
+            break
+        if fmt == "dataflash" and "TimeUS" in d:
+            t.append(d["TimeUS"] * 1e-6)
+        else:
+            t.append(float(msg._timestamp))
+        v.append(float(d[name]))
+    if fields:
+        raise LogInputError(f"{path}: {msg_type} has no field {name!r} ({', '.join(fields)})")
+    if not t:
+        kinds = ", ".join(sorted(seen - {"FMT", "FMTU", "BAD_DATA"})) or "none"
+        raise LogInputError(f"{path}: no {msg_type} message in the log; it has: {kinds}")
+    return np.array(t), np.array(v)
+
+
+def read_series(
+    path: str | Path,
+    field_name: str | None = None,
+    fmt: str = "auto",
+    time_col: str = "t_s",
+    time_unit: str = "s",
+) -> Series:
+    """Read one field of a log.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    field_name : str, optional
+        ``MESSAGE.FIELD`` for logs (a ULog topic takes ``topic[1].field`` for its second
+        instance), the column name for CSV; default :data:`DEFAULT_FIELDS`.
+    fmt : str
+        One of :data:`FORMATS`; ``auto`` looks at the file's first bytes.
+    time_col, time_unit : str
+        CSV only: the time column and its unit (:data:`TIME_UNITS`); logs carry their own
+        (microseconds since boot, converted to seconds).
+    """
+    from .._files import InputFileError, check_input_file
+
+    p = Path(path)
+    try:
+        check_input_file(p)
+    except InputFileError as exc:
+        raise LogInputError(str(exc)) from None
+    if fmt not in FORMATS:
+        raise LogInputError(f"format {fmt!r}: must be one of {', '.join(FORMATS)}")
+    if time_unit not in TIME_UNITS:
+        raise LogInputError(f"time unit {time_unit!r}: must be one of {', '.join(TIME_UNITS)}")
+    kind = log_format(p) if fmt == "auto" else fmt
+    name = field_name or DEFAULT_FIELDS[kind]
+    if kind == "ulog":
+        t, v = _read_ulog(p, name)
+    elif kind in ("dataflash", "tlog"):
+        t, v = _read_mavlink(p, name, kind)
+    else:
+        from ..estimation.heave_io import read_columns
+
+        t, v = read_columns(p, time_col, name)
+        t = t * TIME_UNITS[time_unit]
+    return Series(np.asarray(t, float), np.asarray(v, float), str(p), name, kind)
+
+
+def resample_uniform(
+    t: np.ndarray, z: np.ndarray, max_gap: float = 2.0, name: str = "the record"
+) -> tuple[np.ndarray, np.ndarray, ResampleReport]:
+    """``(t, z)`` on a uniform grid at the median step, with a report.
+
+    A record whose steps all lie within 1 % of the median is returned as it is. Otherwise
+    the grid runs from the first time by the median step and each grid time takes the
+    linear interpolation of its neighbours; a step longer than 1.5 median steps is a gap,
+    and a gap longer than ``max_gap`` seconds is refused (a straight line across a quarter of
+    a heave period is no measurement).
+
+    Parameters
+    ----------
+    t, z : arrays
+        Increasing times (s) and values.
+    max_gap : float
+        The longest gap (s) filled.
+    name : str
+        The record's name for messages.
+    """
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    jitter = float(np.abs(dt / step - 1).max()) if dt.size else 0.0
+    if jitter <= 0.01:
+        return t, z, ResampleReport(len(t), step, jitter, False)
+    gap = dt > 1.5 * step
+    longest = float(dt[gap].max()) if gap.any() else 0.0
+    if longest > max_gap:
+        i = int(np.flatnonzero(gap & (dt == longest))[0])
+        raise LogInputError(
+            f"{name}: a gap of {longest:.3g} s after t = {t[i]:.3f} s; gaps up to {max_gap:g} s "
+            "are filled (raise the limit or cut the record there)"
+        )
+    n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+    grid = t[0] + step * np.arange(n)
+    zu = np.interp(grid, t, z)
+    filled = 0
+    for i in np.flatnonzero(gap):
+        filled += int(np.count_nonzero((grid > t[i] + 0.5 * step) & (grid < t[i + 1] - 0.5 * step)))
+    report = ResampleReport(len(t), step, jitter, True, int(gap.sum()), longest, filled,
+                            [float(t[i]) for i in np.flatnonzero(gap)])  # fmt: skip
+    return grid, zu, report
