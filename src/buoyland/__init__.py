@@ -10,6 +10,6 @@ from ._jitcache import configure_cache  # noqa: E402
 
 configure_cache()  # before any kernel is compiled
 
-from .sim.api import simulate  # noqa: E402
+from .sim.api import BatchResult, SimulationResult, simulate, simulate_batch  # noqa: E402
 
-__all__ = ["simulate", "__version__"]
+__all__ = ["simulate", "simulate_batch", "SimulationResult", "BatchResult", "__version__"]

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
+if "ipykernel" not in sys.modules:  # files from the CLI; a notebook keeps its inline backend
+    matplotlib.use("Agg")
+from typing import Any  # noqa: E402
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -40,8 +44,11 @@ def _mode_marks(axes: np.ndarray, switches: list[dict] | None) -> None:
 
 
 def flight_figure(
-    ts: dict[str, np.ndarray], path: Path, title: str = "", switches: list[dict] | None = None
-) -> Path:
+    ts: dict[str, np.ndarray],
+    path: Path | None,
+    title: str = "",
+    switches: list[dict] | None = None,
+) -> Any:
     """Position, velocity, attitude, rates and rotor thrusts against time; references dashed,
     mission mode switches marked; with the estimators in the loop, a panel of the estimation
     errors (estimate minus truth) of position and velocity.
@@ -50,8 +57,8 @@ def flight_figure(
     ----------
     ts : dict
         A time series as produced by :func:`buoyland.simulate` (columns ``t``, ``x``...).
-    path : Path
-        PNG file to write.
+    path : Path or None
+        PNG file to write (and the path is returned); None returns the Figure.
     title : str
         Figure title.
     switches : list of dict, optional
@@ -119,6 +126,8 @@ def flight_figure(
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    if path is None:
+        return fig
     save_figure(fig, path)
     return path
 

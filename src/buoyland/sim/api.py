@@ -32,7 +32,9 @@ __all__ = [
     "CONTROLLERS",
     "ESTIMATORS",
     "SimulationResult",
+    "BatchResult",
     "simulate",
+    "simulate_batch",
     "ned_velocity",
     "touchdown_criteria",
     "estimation_statistics",
@@ -63,6 +65,85 @@ class SimulationResult:
     def to_arrow(self) -> pa.Table:
         """The time series as a :class:`pyarrow.Table` (what ``timeseries.parquet`` holds)."""
         return pa.table({k: pa.array(v) for k, v in self.timeseries.items()})
+
+    def to_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame` (needs pandas: ``pip install
+        'buoyland[pandas]'``)."""
+        return _pandas().DataFrame(self.timeseries)
+
+    def plot(self) -> Any:
+        """The flight figure (Figs. 7-2, 8-2) as a matplotlib Figure, for a notebook."""
+        from ..report.figures import flight_figure
+
+        s = self.summary
+        return flight_figure(self.timeseries, None, f"{s['scenario']}, {s['controller']}",
+                             s["figures"].get("mode_switches"))  # fmt: skip
+
+    def __repr__(self) -> str:
+        s = self.summary
+        when = s.get("event_time_s")
+        at = f" at {when:.1f} s" if when is not None else ""
+        fig = s.get("figures", {})
+        zd = fig.get("ZDTD_mps")
+        td = f", ZDTD {zd:.3f} m/s" if isinstance(zd, float) else ""
+        return (
+            f"<SimulationResult {s['scenario']} {s['controller']} seed {s['seed']}: "
+            f"{s['outcome']}{at}{td}; {len(self.timeseries['t'])} samples>"
+        )
+
+
+def _pandas() -> Any:
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("to_pandas needs pandas: pip install 'buoyland[pandas]'") from None
+    return pandas
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested summary entries as one level (``figures.ZDTD_mps``); lists are left out."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        elif not isinstance(v, list | tuple):
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+class BatchResult(list):  # type: ignore[type-arg]
+    """The runs of :func:`simulate_batch`: a list of :class:`SimulationResult`, one per
+    seed, with tables for pandas."""
+
+    def summaries(self) -> list[dict[str, Any]]:
+        return [r.summary for r in self]
+
+    def to_pandas(self) -> Any:
+        """One row per vehicle: seed, outcome, times and every scalar of the summary
+        (``figures.ZDTD_mps``, ``drawn_conditions.wind_mps``...), gains left out."""
+        rows = []
+        for r in self:
+            s = {k: v for k, v in r.summary.items() if k not in ("gains", "uncertainty")}
+            rows.append(_flat(s))
+        return _pandas().DataFrame(rows)
+
+    def timeseries_pandas(self) -> Any:
+        """Every vehicle's time series in one long table, with a ``seed`` column."""
+        pd = _pandas()
+        return pd.concat(
+            [pd.DataFrame(r.timeseries).assign(seed=r.summary["seed"]) for r in self],
+            ignore_index=True,
+        )
+
+    def __repr__(self) -> str:
+        from collections import Counter
+
+        if not self:
+            return "<BatchResult: empty>"
+        s = self[0].summary
+        counts = Counter(r.summary["outcome"] for r in self)
+        outcomes = ", ".join(f"{n} {o}" for o, n in counts.items())
+        return f"<BatchResult {s['scenario']} {s['controller']}, {len(self)} vehicles: {outcomes}>"
 
 
 #: Section 8-6 limits
@@ -253,12 +334,68 @@ def simulate(
     >>> round(r.summary["figures"]["sink_rate_mean_mps"], 2)
     0.5
     """
+    return _run(scenario, controller, config, [seed], uncertainty, estimator)[0]
+
+
+def simulate_batch(
+    scenario: str = "mission",
+    controller: str | None = None,
+    seeds: Any = range(10),
+    config: Config | str | Path | None = None,
+    uncertainty: dict[str, float] | None = None,
+    estimator: str | None = None,
+) -> BatchResult:
+    """Fly one vehicle per seed, all at once in one batch of the engine: the same runs as
+    :func:`simulate` with each seed (the same streams, the same outcome), in about the time
+    of the longest.
+
+    Parameters
+    ----------
+    scenario, controller, config, uncertainty, estimator
+        As :func:`simulate`.
+    seeds : iterable of int
+        One vehicle per seed; with the mission, each seed draws its own sea, wind and
+        temperature (Section 8-1).
+
+    Returns
+    -------
+    BatchResult
+        A list of :class:`SimulationResult`, with ``to_pandas()`` (one row per vehicle) and
+        ``timeseries_pandas()`` (all time series, long form).
+
+    Examples
+    --------
+    >>> import buoyland
+    >>> runs = buoyland.simulate_batch("preliminary", "lin", seeds=[0, 1])
+    >>> len(runs)
+    2
+    """
+    seeds = list(seeds)
+    if not seeds:
+        raise ValueError("seeds: give at least one")
+    return BatchResult(_run(scenario, controller, config, seeds, uncertainty, estimator))
+
+
+def _run(
+    scenario: str,
+    controller: str | None,
+    config: Any,
+    seeds: list[Any],
+    uncertainty: dict[str, float] | None,
+    estimator: str | None,
+) -> list[SimulationResult]:
+    """The runs of :func:`simulate` and :func:`simulate_batch`: one vehicle per seed, one
+    batch. Each vehicle's noise streams are keyed by its seed alone (vehicle number 0), so a
+    vehicle of a batch flies as the same seed flown alone."""
     controller = controller or ("ibks" if scenario == "mission" else "lin")
     estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
-    cfg = _config_argument(config)
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**32:
-        raise TypeError(f"seed: must be an integer in 0..4294967295, got {seed!r}")
-    seed = int(seed)
+    base = _config_argument(config)
+    for seed in seeds:
+        ok = isinstance(seed, int | np.integer) and not isinstance(seed, bool)
+        if not ok or not 0 <= seed < 2**32:
+            raise TypeError(f"seed: must be an integer in 0..4294967295, got {seed!r}")
+    seeds = [int(s) for s in seeds]
+    n = len(seeds)
     if uncertainty:
         unknown = set(uncertainty) - set(UNCERTAINTY_FIELDS)
         if unknown:
@@ -266,37 +403,43 @@ def simulate(
                 f"uncertainty.{sorted(unknown)[0]}",
                 f"unknown uncertainty (known: {', '.join(UNCERTAINTY_FIELDS)})",
             )
-        cfg = with_overrides(cfg, {f"uncertainty.{k}": v for k, v in uncertainty.items()})
+        base = with_overrides(base, {f"uncertainty.{k}": v for k, v in uncertainty.items()})
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"unknown estimator {estimator!r}; known: {', '.join(ESTIMATORS)}")
     mission = None
-    drawn: dict[str, Any] = {}
+    drawn: list[dict[str, Any]] = [{} for _ in seeds]
     if scenario == "mission":
         from .mission import Mission, drawn_conditions
 
-        cfg, drawn = drawn_conditions(cfg, seed)
-        mission = Mission(cfg)
-        cfg = mission.platform_config()
+        cfgs = []
+        for k, seed in enumerate(seeds):
+            c, drawn[k] = drawn_conditions(base, seed)
+            cfgs.append(Mission(c).platform_config())
+        mission = Mission(drawn_conditions(base, seeds[0])[0])
         scen: Any = mission
     else:
         scen = get_scenario(scenario)
+        cfgs = [base] * n
+    cfg = cfgs[0]
     dt = 1.0 / cfg.simulation.control_rate_hz
-    params = pack_plant_params(cfg, 1)
-    ctrl = make_controller(controller, cfg, 1)
-    alloc = make_allocation(cfg, 1, controller)
-    x0 = scen.initial_states(cfg, 1)
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"unknown estimator {estimator!r}; known: {', '.join(ESTIMATORS)}")
+    params = np.vstack([pack_plant_params(c, 1) for c in cfgs])
+    ctrl = make_controller(controller, cfg, n)
+    alloc = make_allocation(cfg, n, controller)
+    # each vehicle's own trim: the rotor speed of hover depends on the drawn temperature
+    x0 = np.vstack([scen.initial_states(c, 1) for c in cfgs])
+    seed_arr, ids = np.array(seeds, dtype=np.int64), np.zeros(n, dtype=np.int64)
     est: Any = None
     if estimator == "ekf":
         from ..estimation.navigation import Navigator
 
-        est = Navigator(cfg, 1, np.array([seed]), x0)
+        est = Navigator(cfg, n, seed_arr, x0, ids=ids)
     if mission is not None:
         from .mission import PerfectWithSensors
 
-        est = est or PerfectWithSensors(cfg, 1, np.array([seed]))
-        mission.bind(est, 1)
+        est = est or PerfectWithSensors(cfg, n, seed_arr, ids=ids)
+        mission.bind(est, n)
     wall = time.perf_counter()
     t_end = min(scen.t_end, cfg.simulation.max_time)  # simulation.max_time: the hard stop
     log = run_batch(
@@ -304,36 +447,44 @@ def simulate(
         estimator=est,
     )  # fmt: skip
     wall = time.perf_counter() - wall
-    ts = _timeseries(log)
-    figures = scen.summarize(ts, touchdown_criteria(log))
-    outcome = STATUS_NAMES[int(log.status[0])]
-    if mission is not None:
-        outcome = mission_outcome(int(log.status[0]), figures)
-    summary = {
-        "scenario": scen.name,
-        "controller": controller,
-        "seed": seed,
-        "outcome": outcome,
-        "event_time_s": None if np.isnan(log.event_time[0]) else float(log.event_time[0]),
-        "simulated_time_s": float(ts["t"][-1]),
-        "control_step_s": dt,
-        "plant_step_s": dt / cfg.simulation.plant_substeps,
-        "wall_time_s": wall,
-        "uncertainty": {k: getattr(cfg.uncertainty, k) for k in UNCERTAINTY_FIELDS},
-        "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else dict(ctrl.gains),
-        "estimator": estimator,
-        "figures": figures,
-    }
-    if scenario == "mission":
-        summary["drawn_conditions"] = drawn  # what the seed drew (the config gave the rest)
-    if estimator != "perfect":
-        summary["estimation"] = estimation_statistics(log)
-        from ..estimation.navigation import GATED
-
-        g = log.gate_counts[0]  # type: ignore[index]
-        summary["estimation"]["gate"] = {
-            "rejected": {s: int(v) for s, v in zip(GATED, g[:3], strict=True)},
-            "recovered": {s: int(v) for s, v in zip(GATED, g[3:], strict=True)},
+    results = []
+    for k, seed in enumerate(seeds):
+        ts = _timeseries(log, k)
+        if n > 1 and np.isfinite(log.event_time[k]):  # the batch ran on after this one ended
+            keep = ts["t"] <= log.event_time[k] + 0.5 * dt
+            ts = {name: col[keep] for name, col in ts.items()}
+        outcome = STATUS_NAMES[int(log.status[k])]
+        if mission is not None:
+            figures = mission.summarize(ts, touchdown_criteria(log, k), k)
+            outcome = mission_outcome(int(log.status[k]), figures)
+        else:
+            figures = scen.summarize(ts, touchdown_criteria(log, k))
+        summary = {
+            "scenario": scen.name,
+            "controller": controller,
+            "seed": seed,
+            "outcome": outcome,
+            "event_time_s": None if np.isnan(log.event_time[k]) else float(log.event_time[k]),
+            "simulated_time_s": float(ts["t"][-1]),
+            "control_step_s": dt,
+            "plant_step_s": dt / cfg.simulation.plant_substeps,
+            "wall_time_s": wall,
+            "uncertainty": {u: getattr(cfg.uncertainty, u) for u in UNCERTAINTY_FIELDS},
+            "gains": ctrl.design.as_dict() if hasattr(ctrl, "design") else dict(ctrl.gains),
+            "estimator": estimator,
+            "figures": figures,
         }
-    summary["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[0]))  # type: ignore[index]
-    return SimulationResult(summary=summary, timeseries=ts, config=cfg, log=log)
+        if scenario == "mission":
+            summary["drawn_conditions"] = drawn[k]  # what the seed drew (the config the rest)
+        if estimator != "perfect":
+            summary["estimation"] = estimation_statistics(log, k)
+            from ..estimation.navigation import GATED
+
+            g = log.gate_counts[k]  # type: ignore[index]
+            summary["estimation"]["gate"] = {
+                "rejected": {s: int(v) for s, v in zip(GATED, g[:3], strict=True)},
+                "recovered": {s: int(v) for s, v in zip(GATED, g[3:], strict=True)},
+            }
+        summary["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[k]))  # type: ignore[index]
+        results.append(SimulationResult(summary=summary, timeseries=ts, config=cfgs[k], log=log))
+    return results

@@ -524,11 +524,15 @@ class Mission:
         self.step += 1
         return out
 
-    def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]:
-        """Touchdown criteria, mode switch times and the outcome against Section 8-6's limits."""
+    def summarize(
+        self, ts: dict[str, np.ndarray], event: dict[str, Any], vehicle: int = 0
+    ) -> dict[str, Any]:
+        """Touchdown criteria, mode switch times and the outcome against Section 8-6's limits,
+        of ``vehicle``."""
+        k = vehicle
         out: dict[str, Any] = dict(event)
-        out["mode_switches"] = [{"t_s": t, "mode": m} for t, m in self.switches[0]]
-        out["final_mode"] = MODES[int(self.mode[0])]
-        out["target_seen"] = bool(self.ever_seen[0])
-        out["landing_forced"] = bool(self.forced[0])
+        out["mode_switches"] = [{"t_s": t, "mode": m} for t, m in self.switches[k]]
+        out["final_mode"] = MODES[int(self.mode[k])]
+        out["target_seen"] = bool(self.ever_seen[k])
+        out["landing_forced"] = bool(self.forced[k])
         return out
