@@ -1,9 +1,18 @@
-"""Detection time per 752 x 480 frame (CASPA VL), on rendered frames. Run on demand:
+"""The detector on rendered frames (CASPA VL, 752 x 480). Run on demand:
 
-    python benchmarks/bench_vision.py [--frames 200]
+    python benchmarks/bench_vision.py [--frames 200] [--per-case 25] [--video-frames 300]
 
-Prints the median and 95th-percentile time of Detector.detect for the circle target at 0.5, 1
-and 3 m, and for the near/far target at 30 m, and the time of one rendered frame.
+Prints:
+
+* the labelled distractor set (buoyland.vision.labelled): per case, the detection rate, the
+  false positives, the detections with the range off by over 15 % and the largest range
+  error, for the detector and for the thesis's tests alone (Eq. 5-12 roundness and area, the
+  largest passing blob, no expected range: the detector before issue 16, up to the order of
+  its candidates);
+* a 30 s descent at 10 fps as PNG frames and as an MP4 (mp4v, as OpenCV writes it), and the
+  PNG frames with only 4:2:0 chroma subsampling applied: detection rate and range errors;
+* the median and 95th-percentile time of Detector.detect at 0.5, 1 and 3 m and for the
+  near/far target at 30 m, and the time of one rendered frame.
 """
 
 from __future__ import annotations
@@ -13,7 +22,88 @@ import time
 
 import numpy as np
 
-from buoyland.vision import Detector, Scene, TargetDesign, render
+from buoyland.vision import Detector, Scene, TargetDesign, render, true_relative_position
+from buoyland.vision.labelled import CASES, score
+
+
+def labelled(per_case: int) -> None:
+    thesis = Detector(max_shape_rms=1e9, shape_floor_px=1e9)  # the shape test switched off
+    print(f"labelled distractor set, {per_case} frames a case")
+    print(f"  {'case':12} {'detector':>34}   {'thesis tests alone':>34}")
+    head = "found  false+  range>15%  max range err"
+    print(f"  {'':12} {head:>34}   {head:>34}")
+    t0 = time.perf_counter()
+    new = score(per_case=per_case)
+    wall = time.perf_counter() - t0
+    old = _score_without_range(thesis, per_case)
+    for case in (*CASES, "all"):
+        cells = []
+        for r in (new[case], old[case]):
+            found = f"{r['found']}/{r['with_target']}" if r["with_target"] else "-"
+            err = f"{100 * r['range_error_max']:.1f} %" if r["range_error_max"] is not None else "-"
+            cells.append(f"{found:>7} {r['false_positive']:>6} {r['range_off']:>10} {err:>14}")
+        print(f"  {case:12} {cells[0]:>34}   {cells[1]:>34}")
+    print(f"  ({wall:.1f} s for the detector's pass, rendering included)")
+
+
+def _score_without_range(det: Detector, per_case: int) -> dict:
+    """score() with the expected range withheld, as the thesis's detector had none."""
+    import buoyland.vision.labelled as lab
+
+    class NoRange:
+        def detect(self, img, attitude=None, *, order="rgb", expected_range=None):  # noqa: ANN001
+            return det.detect(img, attitude, order=order)
+
+    return lab.score(NoRange(), per_case=per_case)  # type: ignore[arg-type]
+
+
+def video(n: int, fps: float = 10.0) -> None:
+    import math
+    import tempfile
+    from pathlib import Path
+
+    import cv2
+
+    det = Detector()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "descent.mp4"
+        w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (752, 480))
+        frames, truth = [], []
+        for i in range(n):
+            t = i / fps
+            h = 4.0 - 3.4 * t / (n / fps)
+            ne = (0.15 * math.sin(0.3 * t) * h, 0.1 * math.cos(0.2 * t) * h)
+            att = (0.05 * math.sin(0.7 * t), 0.04 * math.cos(0.5 * t), 0.3)
+            img = render(*ne, h, att, Scene(seed=i))
+            frames.append(img)
+            truth.append(true_relative_position(*ne, h, att)[2])
+            w.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        w.release()
+        cap = cv2.VideoCapture(str(path))
+        decoded = []
+        while True:
+            ok, bgr = cap.read()
+            if not ok:
+                break
+            decoded.append(bgr)
+        cap.release()
+
+    def chroma420(rgb: np.ndarray) -> np.ndarray:
+        y = cv2.cvtColor(rgb, cv2.COLOR_RGB2YCrCb)
+        small = cv2.resize(y[:, :, 1:], (376, 240), interpolation=cv2.INTER_AREA)
+        y[:, :, 1:] = cv2.resize(small, (752, 480), interpolation=cv2.INTER_LINEAR)
+        return cv2.cvtColor(y, cv2.COLOR_YCrCb2RGB)
+
+    print(f"descent 4 -> 0.6 m, {n} frames at {fps:g} fps")
+    z = np.array(truth)
+    for name, imgs, order in (("PNG (lossless)", frames, "rgb"),
+                              ("4:2:0 chroma only", [chroma420(f) for f in frames], "rgb"),
+                              ("MP4 (mp4v)", decoded, "bgr")):  # fmt: skip
+        rng = np.array([d.range_m if d.detected else np.nan
+                        for d in (det.detect(f, order=order) for f in imgs)])  # fmt: skip
+        rel = np.abs(rng / z[: len(rng)] - 1)
+        print(f"  {name:18} detected {np.isfinite(rng).sum()}/{len(imgs)}, range error mean "
+              f"{100 * np.nanmean(rel):.2f} %, max {100 * np.nanmax(rel):.2f} %")  # fmt: skip
 
 
 def main() -> None:
@@ -21,7 +111,11 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--frames", type=int, default=200)
+    ap.add_argument("--per-case", type=int, default=25)
+    ap.add_argument("--video-frames", type=int, default=300)
     args = ap.parse_args()
+    labelled(args.per_case)
+    video(args.video_frames)
     cases = [
         ("circle, 0.5 m", Detector(), render(0.02, -0.01, 0.5, scene=Scene(seed=1))),
         ("circle, 1 m, glints + distractor", Detector(),

@@ -50,3 +50,41 @@ class OpenLoop:
             if (self.status != FLYING).all():
                 break
         return self.x[0]
+
+
+def write_ulog(path, topic: str, field: str, t_s, values) -> None:
+    """A minimal PX4 ULog (file format version 1, PX4 "ULog File Format"): the header, the
+    flag bits, one format, one subscription and one data message per sample
+    (``uint64_t timestamp`` in us, ``float field``)."""
+    import struct
+
+    out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
+
+    def msg(kind: str, payload: bytes) -> None:
+        out.extend(struct.pack("<HB", len(payload), ord(kind)) + payload)
+
+    msg("B", bytes(16) + struct.pack("<3Q", 0, 0, 0))
+    msg("F", f"{topic}:uint64_t timestamp;float {field};".encode())
+    msg("A", struct.pack("<BH", 0, 0) + topic.encode())
+    for t, v in zip(t_s, values, strict=True):
+        msg("D", struct.pack("<HQf", 0, int(round(t * 1e6)), v))
+    with open(path, "wb") as fh:
+        fh.write(bytes(out))
+
+
+def write_dataflash(path, name: str, field: str, t_s, values) -> None:
+    """A minimal ArduPilot DataFlash .bin: the FMT of FMT, the FMT of ``name`` (``TimeUS``
+    uint64 in us, ``field`` float) and one message per sample."""
+    import struct
+
+    def fmt(typ: int, length: int, nm: str, form: str, cols: str) -> bytes:
+        return b"\xa3\x95\x80" + struct.pack(
+            "<BB4s16s64s", typ, length, nm.encode(), form.encode(), cols.encode()
+        )
+
+    out = bytearray(fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns"))
+    out += fmt(10, 3 + 12, name, "Qf", f"TimeUS,{field}")
+    for t, v in zip(t_s, values, strict=True):
+        out += b"\xa3\x95\x0a" + struct.pack("<Qf", int(round(t * 1e6)), v)
+    with open(path, "wb") as fh:
+        fh.write(bytes(out))

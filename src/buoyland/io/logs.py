@@ -75,7 +75,7 @@ class ResampleReport:
         if not self.resampled:
             return f"uniform steps of {self.step_s:g} s (within 1 %), used as logged"
         text = (
-            f"resampled onto a uniform {self.step_s:g} s grid (logged steps deviate up to "
+            f"resampled onto a uniform {self.step_s:.4g} s grid (logged steps deviate up to "
             f"{100 * self.jitter:.0f} %), linear interpolation"
         )
         if self.gaps:
@@ -246,7 +246,9 @@ def resample_uniform(
     """``(t, z)`` on a uniform grid at the median step, with a report.
 
     A record whose steps all lie within 1 % of the median is returned as it is. Otherwise
-    the grid runs from the first time by the median step and each grid time takes the
+    the grid runs from the first time by the mean of the regular steps (a step longer than
+    1.5 median steps is a gap; the median of jittered steps is biased) and each grid time
+    takes the
     linear interpolation of its neighbours; a step longer than 1.5 median steps is a gap,
     and a gap longer than ``max_gap`` seconds is refused (a straight line across a quarter of
     a heave period is no measurement).
@@ -266,6 +268,7 @@ def resample_uniform(
     if jitter <= 0.01:
         return t, z, ResampleReport(len(t), step, jitter, False)
     gap = dt > 1.5 * step
+    step = float(dt[~gap].mean())  # the mean of the regular steps: a jittered median is off
     longest = float(dt[gap].max()) if gap.any() else 0.0
     if longest > max_gap:
         i = int(np.flatnonzero(gap & (dt == longest))[0])

@@ -451,7 +451,7 @@ def _run(
     for k, seed in enumerate(seeds):
         ts = _timeseries(log, k)
         if n > 1 and np.isfinite(log.event_time[k]):  # the batch ran on after this one ended
-            keep = ts["t"] <= log.event_time[k] + 0.5 * dt
+            keep = ts["t"] < log.event_time[k] + dt * (1 - 1e-9)  # up to the step it ended in
             ts = {name: col[keep] for name, col in ts.items()}
         outcome = STATUS_NAMES[int(log.status[k])]
         if mission is not None:

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import numpy as np
 
 from ..frames import t_nb
@@ -211,7 +212,12 @@ class Detector:
         c = self.condition
         if c.kind == "hsv":
             return c
-        p99 = float(np.percentile(rgb[::4, ::4].max(axis=2), 99.5))
+        small = cv2.resize(rgb, (max(1, rgb.shape[1] // 4), max(1, rgb.shape[0] // 4)),
+                           interpolation=cv2.INTER_NEAREST)  # fmt: skip
+        r, g, b = cv2.split(small)
+        bright = cv2.max(cv2.max(r, g), b).ravel()  # every 16th pixel's brightest channel
+        cum = np.cumsum(np.bincount(bright, minlength=256))
+        p99 = float(np.searchsorted(cum, 0.995 * cum[-1]))  # its 99.5th percentile
         floor = 0.45 * p99
         return dataclasses.replace(c, min_red=int(floor)) if floor < c.min_red else c
 
