@@ -297,3 +297,30 @@ def test_simulate_batch_flies_each_seed_as_simulate_does():
     fig = runs[0].plot()
     assert type(fig).__name__ == "Figure" and len(fig.axes) >= 6  # 3 or 4 rows of 2
     assert repr(runs[0]).startswith("<SimulationResult mission bks seed 3: landed at")
+
+
+def test_vision_detect_sources_and_refusals(tmp_path):
+    """A folder of frames with --fps gets times and the integrity monitor; nothing to read,
+    a camera that does not open, a missing video, PX4's frame without a position and an
+    unwritable annotated video: exit 2 with the rule, no traceback."""
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i in range(3):
+        img = render(0.0, 0.01 * i, 1.5, scene=Scene(seed=i))
+        cv2.imwrite(str(folder / f"f{i}.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "20", "--json"])
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(line) for line in r.output.splitlines()]
+    assert [rec["t_s"] for rec in recs] == [0.0, 0.05, 0.1]
+    assert all(rec["accepted"] and rec["integrity"]["speed_ok"] for rec in recs)
+    for args, message in (
+        ([], "give SOURCES"),
+        (["--camera", "97"], "camera 97: cannot be opened"),
+        ([str(tmp_path / "none.mp4")], "none.mp4: no such file"),
+        ([str(folder), "--mavlink", "udpout:127.0.0.1:9", "--mavlink-frame", "local_ned"],
+         "needs --attitude and --position"),
+        ([str(folder), "--annotate", "/proc/buoyland.mp4"], "cannot write there"),
+        ([str(tmp_path)], "a folder without images"),
+    ):  # fmt: skip
+        r = CliRunner().invoke(main, ["vision", "detect", *args])
+        assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output, args
