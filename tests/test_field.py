@@ -26,6 +26,7 @@ def _sea(duration=240.0, dt=0.1, jitter=0.0, seed=0):
     return t, narrow_band_sea(PERIOD, t) + rng.normal(0, 0.02, t.size)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["ulog", "dataflash"])
 def test_a_logged_heave_reaches_the_estimator(tmp_path, kind):
     """A PX4 ULog (vehicle_air_data.baro_alt_meter, us timestamps) and an ArduPilot DataFlash
@@ -81,6 +82,7 @@ def test_log_fields_and_topics_are_named_when_missing(tmp_path):
     assert r.exit_code == 2 and "no X message" in r.output
 
 
+@pytest.mark.slow
 def test_csv_with_mapped_columns_units_and_jitter(tmp_path):
     """The issue's cases: 2 ms jitter at 50 Hz (refused with "resample the record" before) is
     resampled and reported; microsecond times with `--time-unit us`, heights in cm positive
@@ -140,6 +142,7 @@ def test_colour_order_is_explicit_and_checked():
         det.detect(bgr, order="BGR8")
 
 
+@pytest.mark.slow
 def test_the_issues_red_square_is_not_the_circle(tmp_path):
     """`vision render --height 8 --distractor 0.5,0.5,0.1` then `vision detect`: the square was
     accepted (range 6.86 m against 7.9). Now the target is taken, within 1 % in range."""
