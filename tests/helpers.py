@@ -53,9 +53,15 @@ class OpenLoop:
 
 
 def write_ulog(path, topic: str, field: str, t_s, values) -> None:
+    """A minimal PX4 ULog of one float field: :func:`write_ulog_topics` with one topic."""
+    write_ulog_topics(path, {topic: ([field], t_s, np.asarray(values)[:, None])})
+
+
+def write_ulog_topics(path, topics: dict) -> None:
     """A minimal PX4 ULog (file format version 1, PX4 "ULog File Format"): the header, the
-    flag bits, one format, one subscription and one data message per sample
-    (``uint64_t timestamp`` in us, ``float field``)."""
+    flag bits, one format and one subscription per topic, and one data message per sample,
+    in time order. ``topics`` maps a topic to ``(fields, t_s, values)``: float fields (a name
+    ``q[4]`` declares an array), times (s) and a ``(samples, floats)`` array."""
     import struct
 
     out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", 0))
@@ -64,17 +70,35 @@ def write_ulog(path, topic: str, field: str, t_s, values) -> None:
         out.extend(struct.pack("<HB", len(payload), ord(kind)) + payload)
 
     msg("B", bytes(16) + struct.pack("<3Q", 0, 0, 0))
-    msg("F", f"{topic}:uint64_t timestamp;float {field};".encode())
-    msg("A", struct.pack("<BH", 0, 0) + topic.encode())
-    for t, v in zip(t_s, values, strict=True):
-        msg("D", struct.pack("<HQf", 0, int(round(t * 1e6)), v))
+    for topic, (fields, _, _) in topics.items():
+        decl = "".join(
+            f"float[{f.split('[')[1]} {f.split('[')[0]};" if "[" in f else f"float {f};"
+            for f in fields
+        )
+        msg("F", f"{topic}:uint64_t timestamp;{decl}".encode())
+    for i, topic in enumerate(topics):
+        msg("A", struct.pack("<BH", 0, i) + topic.encode())
+    items = []
+    for i, (_, t_s, values) in enumerate(topics.values()):
+        for t, row in zip(t_s, np.asarray(values, dtype=float), strict=True):
+            us = int(round(t * 1e6))
+            items.append((us, i, struct.pack(f"<HQ{len(row)}f", i, us, *row)))
+    for _, _, payload in sorted(items, key=lambda x: (x[0], x[1])):
+        msg("D", payload)
     with open(path, "wb") as fh:
         fh.write(bytes(out))
 
 
 def write_dataflash(path, name: str, field: str, t_s, values) -> None:
-    """A minimal ArduPilot DataFlash .bin: the FMT of FMT, the FMT of ``name`` (``TimeUS``
-    uint64 in us, ``field`` float) and one message per sample."""
+    """A minimal ArduPilot DataFlash .bin of one float field: :func:`write_dataflash_messages`
+    with one message."""
+    write_dataflash_messages(path, {name: ([field], t_s, np.asarray(values)[:, None])})
+
+
+def write_dataflash_messages(path, messages: dict) -> None:
+    """A minimal ArduPilot DataFlash .bin: the FMT of FMT, one FMT per message (``TimeUS``
+    uint64 in us, then float fields) and the samples in time order. ``messages`` maps a
+    message name to ``(fields, t_s, values)``."""
     import struct
 
     def fmt(typ: int, length: int, nm: str, form: str, cols: str) -> bytes:
@@ -83,8 +107,32 @@ def write_dataflash(path, name: str, field: str, t_s, values) -> None:
         )
 
     out = bytearray(fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns"))
-    out += fmt(10, 3 + 12, name, "Qf", f"TimeUS,{field}")
-    for t, v in zip(t_s, values, strict=True):
-        out += b"\xa3\x95\x0a" + struct.pack("<Qf", int(round(t * 1e6)), v)
+    items = []
+    for k, (name, (fields, t_s, values)) in enumerate(messages.items()):
+        typ = 10 + k
+        out += fmt(typ, 3 + 8 + 4 * len(fields), name, "Q" + "f" * len(fields),
+                   ",".join(["TimeUS", *fields]))  # fmt: skip
+        for t, row in zip(t_s, np.asarray(values, dtype=float), strict=True):
+            us = int(round(t * 1e6))
+            body = struct.pack(f"<Q{len(row)}f", us, *row)
+            items.append((us, k, b"\xa3\x95" + bytes([typ]) + body))
+    for _, _, payload in sorted(items, key=lambda x: (x[0], x[1])):
+        out += payload
     with open(path, "wb") as fh:
         fh.write(bytes(out))
+
+
+def write_tlog(path, t_epoch_s, altitudes) -> None:
+    """A MAVLink telemetry log (what QGroundControl and MAVProxy record): each packet behind
+    its 8-byte big-endian time in us since the epoch; VFR_HUD messages with ``alt``."""
+    import os
+    import struct
+
+    os.environ["MAVLINK20"] = "1"
+    from pymavlink.dialects.v20 import common as mav
+
+    link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+    with open(path, "wb") as fh:
+        for t, alt in zip(t_epoch_s, altitudes, strict=True):
+            packet = mav.MAVLink_vfr_hud_message(0.0, 0.0, 0, 0, float(alt), 0.0).pack(link)
+            fh.write(struct.pack(">Q", int(round(t * 1e6))) + packet)

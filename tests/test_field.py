@@ -15,7 +15,13 @@ from buoyland.estimation.heave import narrow_band_sea
 from buoyland.estimation.heave_io import HeaveInputError, estimate_record, read_heave_record
 from buoyland.io import read_series, resample_uniform
 from buoyland.vision import Detector, Scene, VisionInputError, render, true_relative_position
-from helpers import write_dataflash, write_ulog
+from helpers import (
+    write_dataflash,
+    write_dataflash_messages,
+    write_tlog,
+    write_ulog,
+    write_ulog_topics,
+)
 
 PERIOD = 12.0  # s, the spectral peak of the test sea (narrow_band_sea, Eq. 6-52 stretched)
 
@@ -51,6 +57,17 @@ def test_a_logged_heave_reaches_the_estimator(tmp_path, kind):
     assert "resampled onto a uniform 0.1 s grid" in r.output
     summary = json.loads((tmp_path / "o" / "heave.json").read_text())
     assert summary["source"]["format"] == kind and summary["source"]["resampling"]["resampled"]
+
+
+def test_a_telemetry_log_with_epoch_times(tmp_path):
+    """A MAVLink .tlog (VFR_HUD.alt, epoch-microsecond stamps as QGroundControl records):
+    read by its suffix, times in epoch seconds, steps kept to the microsecond."""
+    t, z = _sea(duration=80.0)
+    write_tlog(tmp_path / "f.tlog", 1.7e9 + t, z)
+    s = read_series(tmp_path / "f.tlog")
+    assert s.format == "tlog" and s.field == "VFR_HUD.alt" and len(s.t) == len(t)
+    np.testing.assert_allclose(s.t - 1.7e9, t, atol=1e-6)
+    np.testing.assert_allclose(s.values, z.astype(np.float32), atol=0)
 
 
 def test_pyulog_writes_what_the_reader_reads(tmp_path):
@@ -327,3 +344,74 @@ def test_vision_detect_sources_and_refusals(tmp_path):
     ):  # fmt: skip
         r = CliRunner().invoke(main, ["vision", "detect", *args])
         assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output, args
+
+
+def _quaternion(roll, pitch, yaw):
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["ulog", "dataflash"])
+def test_vision_detect_takes_the_attitude_from_a_flight_log(tmp_path, kind):
+    """Frames of a 3 s manoeuvre (roll to 6 deg, yaw through 170..190 deg across the +-180
+    wrap) with `--log`: each frame's attitude is the log's at its time (PX4 quaternion
+    vehicle_attitude.q, or DataFlash ATT in degrees), so the NED relative position of Eq. 5-13
+    is the truth within 3 % of the height (the detection's range error at 6 deg of tilt
+    reaches 2.1 %); with `--mavlink-frame local_ned` the message is
+    the logged local position plus that offset (the target's point in PX4's local frame)."""
+    from pymavlink import mavutil
+
+    def pose(t):
+        att = (0.1 * math.sin(2.0 * t), 0.06 * math.cos(1.5 * t), math.radians(170 + 6.7 * t))
+        return (0.3 * math.sin(t), -0.2 * t, 2.5 - 0.3 * t), att  # north, east, height
+
+    log_t = 100.0 + np.arange(0.0, 3.5, 0.02)  # 50 Hz from log time 100 s
+    atts = np.array([pose(t - 100.0)[1] for t in log_t])
+    plat = np.array([5.0, -3.0, -1.2])  # the deck centre in the local frame (NED, m)
+    pos = np.array([plat + [p[0], p[1], -p[2]] for p, _ in (pose(t - 100.0) for t in log_t)])
+    path = tmp_path / ("f.ulg" if kind == "ulog" else "f.bin")
+    if kind == "ulog":
+        write_ulog_topics(path, {
+            "vehicle_attitude": (["q[4]"], log_t, np.array([_quaternion(*a) for a in atts])),
+            "vehicle_local_position": (["x", "y", "z"], log_t, pos),
+        })  # fmt: skip
+    else:
+        write_dataflash_messages(path, {
+            "ATT": (["Roll", "Pitch", "Yaw"], log_t,
+                    np.degrees(atts) * [1, 1, 0] + [0, 0, 1] * (np.degrees(atts) % 360)),
+            "XKF1": (["PN", "PE", "PD"], log_t, pos),
+        })  # fmt: skip
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    truth = []
+    for i in range(30):
+        (n, e, h), att = pose(i / 10)
+        img = render(n, e, h, att, Scene(seed=i))
+        cv2.imwrite(str(folder / f"f{i:02d}.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+        truth.append(((n, e, h), att))
+    port = _free_port()
+    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
+                                  "--log", str(path), "--log-start", "100",
+                                  "--mavlink", f"udpout:127.0.0.1:{port}",
+                                  "--mavlink-frame", "local_ned"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
+    msgs = []
+    while (m := rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)) is not None:
+        msgs.append(m)
+    rx.close()
+    assert len(recs) == 30 and len(msgs) == 30
+    for rec, ((n, e, h), att), m in zip(recs, truth, msgs, strict=True):
+        got = np.unwrap([att[2], rec["attitude_rad"][2]])
+        np.testing.assert_allclose(rec["attitude_rad"][:2], att[:2], atol=2e-3)
+        assert got[1] == pytest.approx(got[0], abs=2e-3)
+        np.testing.assert_allclose(rec["ned_m"], [-n, -e, h], atol=0.03 * h)
+        assert m.frame == 1 and m.position_valid == 1
+        np.testing.assert_allclose([m.x, m.y, m.z],
+                                   np.array(rec["position_m"]) + rec["ned_m"], atol=1e-5)
+        np.testing.assert_allclose([m.x, m.y, m.z], plat, atol=0.03 * h)  # the deck centre

@@ -966,6 +966,20 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 @click.option(
     "--realtime", is_flag=True, help="Pace a video file at its frame rate (to feed an autopilot)."
 )
+@click.option(
+    "--log",
+    "log_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="A flight log (ULog, DataFlash, tlog) giving each frame's attitude (and local "
+    "position for local_ned), instead of --attitude.",
+)
+@click.option(
+    "--log-start",
+    type=FiniteRange(),
+    default=None,
+    help="The log time (s) of the first frame [default: the log's first attitude sample].",
+)
 def vision_detect(
     sources: tuple[Path, ...],
     target_diameter: float,
@@ -984,6 +998,8 @@ def vision_detect(
     mavlink_frame: str,
     position: str | None,
     realtime: bool,
+    log_path: Path | None,
+    log_start: float | None,
 ) -> None:
     """Detect the red target in each frame of SOURCES (image files, folders of images, video
     files) or of a live camera (--camera N): centre and diameter (px), range and body-axis
@@ -1008,9 +1024,13 @@ def vision_detect(
         _fail("give SOURCES (images, folders, videos) or --camera N")
     att = _triple(attitude, "--attitude")
     pos = _triple(position, "--position")
-    if mavlink_frame == "local_ned" and mavlink and (att is None or pos is None):
-        _fail("--mavlink-frame local_ned: needs --attitude and --position (PX4 takes the "
-              "target as a point of its local frame)")  # fmt: skip
+    if log_path is not None and (att is not None or pos is not None):
+        _fail("--log gives the attitude and position of each frame: leave out --attitude and "
+              "--position")  # fmt: skip
+    unplaced = log_path is None and (att is None or pos is None)
+    if mavlink_frame == "local_ned" and mavlink and unplaced:
+        _fail("--mavlink-frame local_ned: needs --attitude and --position, or --log (PX4 "
+              "takes the target as a point of its local frame)")  # fmt: skip
     if annotate:
         if annotate.suffix.lower() in (".mp4", ".avi", ".mkv", ".mov"):
             _writable_file(annotate, "--annotate")
@@ -1025,7 +1045,7 @@ def vision_detect(
             attitude_deg=att, condition=condition, expected_range=expected_range, fps=fps,
             max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
             mavlink=mavlink, mavlink_frame=mavlink_frame, position=pos, realtime=realtime,
-            echo=click.echo,
+            log=log_path, log_start=log_start, echo=click.echo,
         )  # fmt: skip
     except (InputFileError, ValueError) as exc:  # VisionInputError, LogInputError included
         _fail(str(exc))

@@ -26,6 +26,12 @@ __all__ = [
     "DEFAULT_FIELDS",
     "log_format",
     "read_series",
+    "read_fields",
+    "read_trajectory",
+    "euler_from_quaternion",
+    "Trajectory",
+    "ATTITUDE_FIELDS",
+    "POSITION_FIELDS",
     "resample_uniform",
 ]
 
@@ -129,68 +135,188 @@ def _need(module: str) -> Any:
         ) from None
 
 
-def _read_ulog(path: Path, field_name: str) -> tuple[np.ndarray, np.ndarray]:
+def _read_ulog(path: Path, names: list[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The fields ``topic.field`` (``topic[1].field`` for another instance) of a ULog, read
+    in one pass."""
     pyulog = _need("pyulog")
-    topic, name = _split(field_name, path)
-    multi = 0
-    if topic.endswith("]") and "[" in topic:  # topic[1].field: another instance
-        topic, _, idx = topic[:-1].partition("[")
-        multi = int(idx)
+    wanted = []
+    for field_name in names:
+        topic, name = _split(field_name, path)
+        multi = 0
+        if topic.endswith("]") and "[" in topic:  # topic[1].field: another instance
+            topic, _, idx = topic[:-1].partition("[")
+            multi = int(idx)
+        wanted.append((topic, multi, name))
     try:
-        ulog = pyulog.ULog(str(path), message_name_filter_list=[topic])
+        ulog = pyulog.ULog(str(path), message_name_filter_list=sorted({w[0] for w in wanted}))
     except Exception as exc:  # noqa: BLE001 - pyulog raises many kinds on a damaged file
         raise LogInputError(f"{path}: not a ULog file pyulog can read ({exc})") from None
-    for d in ulog.data_list:
-        if d.name == topic and d.multi_id == multi:
-            if name not in d.data:
-                fields = ", ".join(k for k in d.data if k != "timestamp")
-                raise LogInputError(f"{path}: topic {topic} has no field {name!r} ({fields})")
-            return d.data["timestamp"] * 1e-6, np.asarray(d.data[name], dtype=float)
-    everything = pyulog.ULog(str(path), parse_header_only=False)
-    topics = sorted({d.name for d in everything.data_list})
-    raise LogInputError(
-        f"{path}: no topic {topic!r} (instance {multi}) in the log; it has: {', '.join(topics)}"
-    )
+    out = []
+    for topic, multi, name in wanted:
+        match = [d for d in ulog.data_list if d.name == topic and d.multi_id == multi]
+        if not match:
+            everything = pyulog.ULog(str(path))
+            topics = sorted({d.name for d in everything.data_list})
+            raise LogInputError(
+                f"{path}: no topic {topic!r} (instance {multi}) in the log; it has: "
+                f"{', '.join(topics)}"
+            )
+        d = match[0]
+        if name not in d.data:
+            fields = ", ".join(k for k in d.data if k != "timestamp")
+            raise LogInputError(f"{path}: topic {topic} has no field {name!r} ({fields})")
+        out.append((d.data["timestamp"] * 1e-6, np.asarray(d.data[name], dtype=float)))
+    return out
 
 
-def _read_mavlink(path: Path, field_name: str, fmt: str) -> tuple[np.ndarray, np.ndarray]:
+def _read_mavlink(path: Path, names: list[str], fmt: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The fields ``MESSAGE.field`` of a DataFlash or telemetry log, read in one pass; times
+    from ``TimeUS`` (DataFlash, us since boot) or the telemetry log's own stamps (s)."""
     mavutil = _need("pymavlink.mavutil")
-    msg_type, name = _split(field_name, path)
+    wanted = [_split(n, path) for n in names]
+    types = {w[0] for w in wanted}
     try:
         conn = mavutil.mavlink_connection(str(path), notimestamps=False, dialect="ardupilotmega")
     except Exception as exc:  # noqa: BLE001 - pymavlink raises many kinds on a damaged file
         raise LogInputError(f"{path}: not a {fmt} log pymavlink can read ({exc})") from None
-    t, v = [], []
+    rows: dict[str, list[tuple[float, dict[str, Any]]]] = {k: [] for k in types}
     seen: set[str] = set()
-    fields: list[str] = []
     while True:
         try:
             msg = conn.recv_match(blocking=False)
         except Exception as exc:  # noqa: BLE001
             raise LogInputError(
-                f"{path}: damaged after {len(t)} {msg_type} messages ({exc})"
+                f"{path}: damaged after {len(seen)} kinds of message ({exc})"
             ) from None
         if msg is None:
             break
         kind = msg.get_type()
         seen.add(kind)
-        if kind != msg_type:
-            continue
-        d = msg.to_dict()
-        if name not in d:
-            fields = [k for k in d if k != "mavpackettype"]
-            break
-        if fmt == "dataflash" and "TimeUS" in d:
-            t.append(d["TimeUS"] * 1e-6)
-        else:
-            t.append(float(msg._timestamp))
-        v.append(float(d[name]))
-    if fields:
-        raise LogInputError(f"{path}: {msg_type} has no field {name!r} ({', '.join(fields)})")
-    if not t:
-        kinds = ", ".join(sorted(seen - {"FMT", "FMTU", "BAD_DATA"})) or "none"
-        raise LogInputError(f"{path}: no {msg_type} message in the log; it has: {kinds}")
-    return np.array(t), np.array(v)
+        if kind in types:
+            d = msg.to_dict()
+            stamp = float(msg._timestamp)
+            rows[kind].append((d["TimeUS"] * 1e-6 if fmt == "dataflash" and "TimeUS" in d
+                               else stamp, d))  # fmt: skip
+    out = []
+    for msg_type, name in wanted:
+        got = rows[msg_type]
+        if not got:
+            kinds = ", ".join(sorted(seen - {"FMT", "FMTU", "BAD_DATA"})) or "none"
+            raise LogInputError(f"{path}: no {msg_type} message in the log; it has: {kinds}")
+        if name not in got[0][1]:
+            fields = [k for k in got[0][1] if k != "mavpackettype"]
+            raise LogInputError(f"{path}: {msg_type} has no field {name!r} ({', '.join(fields)})")
+        out.append((np.array([r[0] for r in got]), np.array([float(r[1][name]) for r in got])))
+    return out
+
+
+def read_fields(path: str | Path, names: list[str], fmt: str = "auto") -> list[Series]:
+    """Several fields of one log (ULog, DataFlash, telemetry), read in one pass, each with
+    its own times.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    names : list of str
+        ``MESSAGE.FIELD`` each.
+    fmt : str
+        ``auto``, ``ulog``, ``dataflash`` or ``tlog``.
+    """
+    from .._files import InputFileError, check_input_file
+
+    p = Path(path)
+    try:
+        check_input_file(p)
+    except InputFileError as exc:
+        raise LogInputError(str(exc)) from None
+    kind = log_format(p) if fmt == "auto" else fmt
+    if kind == "ulog":
+        got = _read_ulog(p, names)
+    elif kind in ("dataflash", "tlog"):
+        got = _read_mavlink(p, names, kind)
+    else:
+        raise LogInputError(f"{p}: not a ULog, DataFlash or telemetry log")
+    return [Series(t, v, str(p), n, kind) for (t, v), n in zip(got, names, strict=True)]
+
+
+#: attitude fields by log format: a quaternion (w, x, y, z) body to NED (PX4), or Euler
+#: angles in degrees (DataFlash ATT) or radians (MAVLink ATTITUDE)
+ATTITUDE_FIELDS = {
+    "ulog": ("vehicle_attitude.q[0]", "vehicle_attitude.q[1]", "vehicle_attitude.q[2]",
+             "vehicle_attitude.q[3]"),
+    "dataflash": ("ATT.Roll", "ATT.Pitch", "ATT.Yaw"),
+    "tlog": ("ATTITUDE.roll", "ATTITUDE.pitch", "ATTITUDE.yaw"),
+}  # fmt: skip
+#: local position fields (m, north-east-down) by log format
+POSITION_FIELDS = {
+    "ulog": ("vehicle_local_position.x", "vehicle_local_position.y", "vehicle_local_position.z"),
+    "dataflash": ("XKF1.PN", "XKF1.PE", "XKF1.PD"),
+    "tlog": ("LOCAL_POSITION_NED.x", "LOCAL_POSITION_NED.y", "LOCAL_POSITION_NED.z"),
+}
+
+
+@dataclass
+class Trajectory:
+    """Attitude (roll, pitch, yaw, rad) and optionally local position (m, NED) against time
+    (s, the log's clock), interpolated linearly (angles unwrapped first)."""
+
+    t: np.ndarray
+    attitude: np.ndarray
+    pos_t: np.ndarray | None = None
+    position: np.ndarray | None = None
+
+    def attitude_at(self, t: float) -> tuple[float, float, float] | None:
+        """The attitude at ``t``; None outside the logged span."""
+        if not self.t[0] <= t <= self.t[-1]:
+            return None
+        a = [float(np.interp(t, self.t, self.attitude[:, j])) for j in range(3)]
+        return (a[0], a[1], (a[2] + math.pi) % (2 * math.pi) - math.pi)
+
+    def position_at(self, t: float) -> tuple[float, float, float] | None:
+        """The local position at ``t``; None outside the logged span or without one."""
+        pt, pos = self.pos_t, self.position
+        if pt is None or pos is None or not pt[0] <= t <= pt[-1]:
+            return None
+        n, e, d = (float(np.interp(t, pt, pos[:, j])) for j in range(3))
+        return n, e, d
+
+
+def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (ZYX, rad) of unit quaternions ``(..., 4)`` (w, x, y, z) rotating
+    body axes to NED: the angles of :func:`buoyland.frames.t_nb`."""
+    w, x, y, z = (q[..., i] for i in range(4))
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def read_trajectory(path: str | Path, fmt: str = "auto", position: bool = False) -> Trajectory:
+    """The vehicle's attitude (and local position) from a flight log, with the fields of
+    :data:`ATTITUDE_FIELDS` and :data:`POSITION_FIELDS`."""
+    p = Path(path)
+    kind = log_format(p) if fmt == "auto" and p.is_file() else fmt
+    if kind not in ATTITUDE_FIELDS:
+        raise LogInputError(f"{p}: not a ULog, DataFlash or telemetry log (attitude needed)")
+    names = list(ATTITUDE_FIELDS[kind]) + (list(POSITION_FIELDS[kind]) if position else [])
+    got = read_fields(p, names, kind)
+    n_att = len(ATTITUDE_FIELDS[kind])
+    t = got[0].t
+    cols = np.column_stack([g.values for g in got[:n_att]])
+    if kind == "ulog":
+        att = euler_from_quaternion(cols)
+    else:
+        att = np.radians(cols) if kind == "dataflash" else cols
+    att = (att + math.pi) % (2 * math.pi) - math.pi  # ArduPilot logs yaw as 0..360 deg
+    att[:, 0], att[:, 2] = np.unwrap(att[:, 0]), np.unwrap(att[:, 2])
+    if np.any(np.diff(t) <= 0):
+        raise LogInputError(f"{p}: attitude times do not increase")
+    traj = Trajectory(t, att)
+    if position:
+        traj.pos_t = got[n_att].t
+        traj.position = np.column_stack([g.values for g in got[n_att:]])
+    return traj
 
 
 def read_series(
@@ -229,9 +355,9 @@ def read_series(
     kind = log_format(p) if fmt == "auto" else fmt
     name = field_name or DEFAULT_FIELDS[kind]
     if kind == "ulog":
-        t, v = _read_ulog(p, name)
+        ((t, v),) = _read_ulog(p, [name])
     elif kind in ("dataflash", "tlog"):
-        t, v = _read_mavlink(p, name, kind)
+        ((t, v),) = _read_mavlink(p, [name], kind)
     else:
         from ..estimation.heave_io import read_columns
 

@@ -72,6 +72,8 @@ def detect_stream(
     mavlink_frame: str = "body",
     position: tuple[float, float, float] | None = None,
     realtime: bool = False,
+    log: Path | None = None,
+    log_start: float | None = None,
     echo: Callable[..., Any] = print,
 ) -> int:
     """Run the detector over ``sources``; returns the number of frames that could not be
@@ -88,6 +90,14 @@ def detect_stream(
         ),
     )
     att = tuple(math.radians(a) for a in attitude_deg) if attitude_deg else None
+    traj = None
+    if log is not None:  # the attitude (and local position) of each frame from a flight log
+        from ..io.logs import read_trajectory
+
+        traj = read_trajectory(log, position=mavlink_frame == "local_ned" and bool(mavlink))
+        log_start = float(traj.t[0]) if log_start is None else log_start
+        echo(f"{log}: attitude over {traj.t[0]:.2f}..{traj.t[-1]:.2f} s of the log; "
+             f"frame 0 at {log_start:.2f} s", err=True)  # fmt: skip
     sender = None
     if mavlink:
         try:
@@ -129,10 +139,18 @@ def detect_stream(
             last = monitor.last
             if fr.t is not None and last is not None and fr.t - last[0] <= EXPECT_FOR_S:
                 expect = float(last[1][2])  # the last accepted range
-            res = det.detect(fr.image, att, expected_range=expect)  # type: ignore[arg-type]
+            frame_att, frame_pos = att, position
+            if traj is not None:
+                lt = (log_start or 0.0) + (fr.t or 0.0)
+                frame_att = traj.attitude_at(lt)  # type: ignore[assignment]
+                frame_pos = traj.position_at(lt) if traj.position is not None else None
+            res = det.detect(fr.image, frame_att, expected_range=expect)  # type: ignore[arg-type]
             accepted = monitor.update(fr.t, res) if fr.t is not None else None
             rec = {"source": fr.source, "frame": fr.index, "t_s": fr.t, **res.as_dict(),
                    "accepted": accepted}  # fmt: skip
+            if traj is not None:
+                rec["attitude_rad"] = frame_att
+                rec["position_m"] = frame_pos
             line = strict_json(rec, indent=None)
             done += 1
             if out is not None:
@@ -156,11 +174,12 @@ def detect_stream(
             else:
                 echo(f"{fr.source}" + (f" frame {fr.index}" if fr.t is not None else "")
                      + f": no target ({res.flags})")  # fmt: skip
-            if sender is not None and accepted in (None, True):
+            ready = mavlink_frame == "body" or (res.ned_m is not None and frame_pos is not None)
+            if sender is not None and accepted in (None, True) and ready:
                 t_us = fr.system_time_us if fr.system_time_us is not None else int(
                     round((fr.t or 0.0) * 1e6)
                 )
-                sender.send(res, t_us, position)
+                sender.send(res, t_us, frame_pos)
             if annotate is not None:
                 img = annotate_frame(fr.image, res, accepted)
                 if folder_out is not None:
