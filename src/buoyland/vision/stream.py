@@ -183,7 +183,7 @@ def detect_stream(
             if annotate is not None:
                 img = annotate_frame(fr.image, res, accepted)
                 if folder_out is not None:
-                    from ..cli import _imwrite
+                    from ..cli._common import _imwrite
 
                     stem = Path(fr.source).stem + (f"_{fr.index:05d}" if fr.t is not None else "")
                     bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)

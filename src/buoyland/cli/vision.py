@@ -1,0 +1,293 @@
+"""``buoyland vision``: red-target detection and the synthetic camera."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import click
+
+from .._files import (
+    InputFileError,
+)
+from ._common import (
+    MAX_SEED,
+    FiniteRange,
+    _fail,
+    _imwrite,
+    _writable_file,
+    _writable_folder,
+)
+from ._main import main
+
+
+@main.group(short_help="Red-target vision on frames, synthetic camera.")
+def vision() -> None:
+    """Red-target vision (chapter 5): detection on frames and a synthetic camera."""
+
+
+def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise click.BadParameter(f"{name}: {text!r} is not three comma-separated numbers") from None
+    if len(vals) != 3:
+        raise click.BadParameter(f"{name}: {text!r} needs three values")
+    return vals  # type: ignore[return-value]
+
+
+@vision.command("detect", short_help="Detect the red target in images, videos, a camera.")
+@click.argument("sources", nargs=-1, type=click.Path(path_type=Path))
+@click.option(
+    "--target-diameter",
+    type=FiniteRange(min=0, min_open=True),
+    default=0.10,
+    show_default=True,
+    help="Diameter of the red circle (m).",
+)
+@click.option(
+    "--near-far", is_flag=True, help="The ring-with-disc target (1.0 m ring, 0.6 m hole, disc)."
+)
+@click.option(
+    "--camera",
+    "camera_arg",
+    default=None,
+    metavar="N|FILE.toml",
+    help="A camera device number to read live, or a TOML with width, height, fx, fy, cx, cy "
+    "[, distortion] (the intrinsics); default intrinsics: CASPA VL.",
+)
+@click.option(
+    "--intrinsics",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="The intrinsics TOML when --camera is a device number.",
+)
+@click.option(
+    "--attitude",
+    default=None,
+    metavar="ROLL,PITCH,YAW",
+    help="Vehicle attitude (deg) for the NED compensation of Eq. 5-13.",
+)
+@click.option(
+    "--condition",
+    type=click.Choice(["ratio", "sum", "distance", "hsv"]),
+    default="ratio",
+    show_default=True,
+    help="Red condition of Section 5-1-2.",
+)
+@click.option(
+    "--expected-range",
+    type=FiniteRange(min=0, min_open=True),
+    default=None,
+    help="Range to expect (m), e.g. the height above the deck: candidates of another size "
+    "are rejected. In a sequence the last accepted range is used after the first fix.",
+)
+@click.option(
+    "--fps",
+    type=FiniteRange(min=0, min_open=True, max=10000),
+    default=None,
+    help="Frame rate of a sequence of still images (gives them times) [default: none].",
+)
+@click.option(
+    "--max-frames",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Stop each video or camera after this many frames.",
+)
+@click.option("--json", "as_json", is_flag=True, help="One JSON line per frame on stdout.")
+@click.option(
+    "--jsonl",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write one JSON line per frame to this file.",
+)
+@click.option(
+    "--annotate",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="A folder for annotated copies of the frames, or a video file (.mp4, .avi) to write.",
+)
+@click.option(
+    "--mavlink",
+    default=None,
+    metavar="URL",
+    help="Send LANDING_TARGET for each detection, e.g. udpout:127.0.0.1:14550 (needs the "
+    "logs extra: pip install 'buoyland[logs]').",
+)
+@click.option(
+    "--mavlink-frame",
+    type=click.Choice(["body", "local_ned"]),
+    default="body",
+    show_default=True,
+    help="body: MAV_FRAME_BODY_FRD (ArduPilot); local_ned: MAV_FRAME_LOCAL_NED (PX4, needs "
+    "--attitude and --position).",
+)
+@click.option(
+    "--position",
+    default=None,
+    metavar="NORTH,EAST,DOWN",
+    help="Vehicle local position (m) for --mavlink-frame local_ned.",
+)
+@click.option(
+    "--realtime", is_flag=True, help="Pace a video file at its frame rate (to feed an autopilot)."
+)
+@click.option(
+    "--log",
+    "log_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="A flight log (ULog, DataFlash, tlog) giving each frame's attitude (and local "
+    "position for local_ned), instead of --attitude.",
+)
+@click.option(
+    "--log-start",
+    type=FiniteRange(),
+    default=None,
+    help="The log time (s) of the first frame [default: the log's first attitude sample].",
+)
+def vision_detect(
+    sources: tuple[Path, ...],
+    target_diameter: float,
+    near_far: bool,
+    camera_arg: str | None,
+    intrinsics: Path | None,
+    attitude: str | None,
+    condition: str,
+    expected_range: float | None,
+    fps: float | None,
+    max_frames: int | None,
+    as_json: bool,
+    jsonl: Path | None,
+    annotate: Path | None,
+    mavlink: str | None,
+    mavlink_frame: str,
+    position: str | None,
+    realtime: bool,
+    log_path: Path | None,
+    log_start: float | None,
+) -> None:
+    """Detect the red target in each frame of SOURCES (image files, folders of images, video
+    files) or of a live camera (--camera N): centre and diameter (px), range and body-axis
+    position (m), integrity flags (Section 5-3, with the speed check and target-lost decision
+    over a timed sequence). A bad image is reported and the others are processed; the exit
+    status is 2 if any failed.
+
+    Frames are handled in RGB order: OpenCV's BGR frames of files, videos and cameras are
+    converted as they are read."""
+    from ..vision.stream import detect_stream
+
+    device = None
+    camera_path = intrinsics
+    if camera_arg is not None:
+        if camera_arg.strip().isdigit():
+            device = int(camera_arg)
+        elif intrinsics is not None:
+            _fail("--camera: give a device number with --intrinsics, or the intrinsics alone")
+        else:
+            camera_path = Path(camera_arg)
+    if not sources and device is None:
+        _fail("give SOURCES (images, folders, videos) or --camera N")
+    att = _triple(attitude, "--attitude")
+    pos = _triple(position, "--position")
+    if log_path is not None and (att is not None or pos is not None):
+        _fail("--log gives the attitude and position of each frame: leave out --attitude and "
+              "--position")  # fmt: skip
+    unplaced = log_path is None and (att is None or pos is None)
+    if mavlink_frame == "local_ned" and mavlink and unplaced:
+        _fail("--mavlink-frame local_ned: needs --attitude and --position, or --log (PX4 "
+              "takes the target as a point of its local frame)")  # fmt: skip
+    if annotate:
+        if annotate.suffix.lower() in (".mp4", ".avi", ".mkv", ".mov"):
+            _writable_file(annotate, "--annotate")
+        else:
+            _writable_folder(annotate, "--annotate")
+    if jsonl:
+        _writable_file(jsonl, "--jsonl")
+    try:
+        failed = detect_stream(
+            [*sources, *([device] if device is not None else [])],
+            camera_path=camera_path, near_far=near_far, target_diameter=target_diameter,
+            attitude_deg=att, condition=condition, expected_range=expected_range, fps=fps,
+            max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
+            mavlink=mavlink, mavlink_frame=mavlink_frame, position=pos, realtime=realtime,
+            log=log_path, log_start=log_start, echo=click.echo,
+        )  # fmt: skip
+    except (InputFileError, ValueError) as exc:  # VisionInputError, LogInputError included
+        _fail(str(exc))
+    if failed:
+        sys.exit(2)
+
+
+@vision.command("render", short_help="Write a synthetic downward-camera frame.")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("buoyland-out/frame.png"),
+    show_default=True,
+    help="Image file to write (.png or .jpg).",
+)
+@click.option(
+    "--height",
+    type=FiniteRange(min=0.05, max=200),
+    default=1.0,
+    show_default=True,
+    help="Camera height above the deck (m).",
+)
+@click.option(
+    "--offset",
+    default="0,0",
+    show_default=True,
+    metavar="NORTH,EAST",
+    help="Camera position relative to the target (m).",
+)
+@click.option(
+    "--attitude",
+    default="0,0,0",
+    show_default=True,
+    metavar="ROLL,PITCH,YAW",
+    help="Vehicle attitude (deg).",
+)
+@click.option("--near-far", is_flag=True, help="Render the ring-with-disc target.")
+@click.option("--glints", type=click.IntRange(min=0, max=50), default=0, help="Sun-glint spots.")
+@click.option(
+    "--distractor", default=None, metavar="NORTH,EAST,SIDE", help="A red square on the deck (m)."
+)
+@click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True)
+def vision_render(
+    out: Path,
+    height: float,
+    offset: str,
+    attitude: str,
+    near_far: bool,
+    glints: int,
+    distractor: str | None,
+    seed: int,
+) -> None:
+    """Write a synthetic downward-camera frame (752 x 480, CASPA VL) and print its truth."""
+
+    import cv2
+
+    from ..vision import Scene, TargetDesign, render, true_relative_position
+
+    if not cv2.haveImageWriter(str(out)):
+        _fail(f"--out {out}: not an image file name OpenCV can write (use .png or .jpg)")
+    _writable_file(out)
+    try:
+        n, e = (float(v) for v in offset.split(","))
+    except ValueError:
+        raise click.BadParameter(f"--offset: {offset!r} is not NORTH,EAST") from None
+    att = tuple(math.radians(a) for a in _triple(attitude, "--attitude"))  # type: ignore[union-attr]
+    dist = _triple(distractor, "--distractor") or (0.0, 0.0, 0.0)
+    target = TargetDesign.near_far() if near_far else TargetDesign()
+    img = render(n, e, height, att, Scene(target=target, glints=glints, distractor=dist, seed=seed))  # type: ignore[arg-type]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _imwrite(out, cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    truth = true_relative_position(n, e, height, att)  # type: ignore[arg-type]
+    click.echo(
+        f"wrote {out}; truth (body axes): x {truth[0]:+.4f} y {truth[1]:+.4f} z {truth[2]:+.4f} m"
+    )
+
+
