@@ -9,7 +9,8 @@ from numpy.testing import assert_allclose
 from buoyland.config import UNCERTAINTY_FIELDS, Config, with_overrides
 from buoyland.control.allocation import NominalActuator, NonlinearAllocation
 from buoyland.control.linear import NR, R_POS, R_ZMODE, LinearController, LinearDesign
-from buoyland.plant.layout import NX, P_IXX, P_KM, P_MASS, P_TAU, hover_state, pack_plant_params
+from buoyland.plant.environment import hover_state
+from buoyland.plant.layout import NX, P_IXX, P_KM, P_MASS, P_TAU, pack_plant_params
 from buoyland.plant.rotors import allocation_matrix
 
 

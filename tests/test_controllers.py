@@ -35,7 +35,8 @@ from buoyland.control.hover import SupervisionAllocation
 from buoyland.control.linear import NR, R_ZMODE
 from buoyland.control.registry import make_allocation
 from buoyland.plant.dynamics import step_batch
-from buoyland.plant.layout import NX, hover_state, pack_plant_params
+from buoyland.plant.environment import hover_state
+from buoyland.plant.layout import NX, pack_plant_params
 
 # --- command filters ---------------------------------------------------------------------
 

@@ -9,7 +9,8 @@ import buoyland
 from buoyland.config import Config, with_overrides
 from buoyland.estimation.core import is_psd
 from buoyland.estimation.navigation import Navigator, position_observability
-from buoyland.plant.layout import NX, hover_state, pack_plant_params
+from buoyland.plant.environment import hover_state
+from buoyland.plant.layout import NX, pack_plant_params
 from buoyland.sensors import CAM_VALID, SensorSuite, normal
 
 

@@ -10,7 +10,13 @@ from numpy.testing import assert_allclose
 from buoyland.config import Config, Platform, Vehicle, Wave, Wind, with_overrides
 from buoyland.control.allocation import NominalActuator
 from buoyland.plant.dynamics import FLYING, LANDED, SEA, clearance, derivative
-from buoyland.plant.environment import density_at, gravity, isa_density, platform_height
+from buoyland.plant.environment import (
+    density_at,
+    gravity,
+    hover_state,
+    isa_density,
+    platform_height,
+)
 from buoyland.plant.layout import (
     NX,
     P_CT,
@@ -18,7 +24,6 @@ from buoyland.plant.layout import (
     P_R,
     P_UMAX,
     X_OMEGA,
-    hover_state,
     pack_plant_params,
 )
 from buoyland.plant.rotors import ROTOR_X, ROTOR_Y, SPIN, allocation_matrix, ground_effect_ratio

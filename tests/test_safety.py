@@ -59,7 +59,8 @@ def _hover_navigator(altitude: float, seed: int) -> tuple:
     """A one-vehicle Navigator (default config) started at rest above the deck centre, with
     the arrays its ``estimate`` needs: (state, plant params, navigator, work, u_m, dt)."""
     from buoyland.estimation.navigation import Navigator
-    from buoyland.plant.layout import hover_state, pack_plant_params
+    from buoyland.plant.environment import hover_state
+    from buoyland.plant.layout import pack_plant_params
 
     cfg = Config()
     x = hover_state(cfg, 0.0, 0.0, altitude)[None, :].copy()

@@ -238,7 +238,8 @@ def test_image_in_the_loop_camera_matches_the_measurement_model():
     """sensors.camera_model = "image": the frame rendered from the true pose and run through the
     pipeline gives the relative position of the measurement model (Eq. 3-50) within 2 cm at 5 m."""
     from buoyland.config import Config, with_overrides
-    from buoyland.plant.layout import NX, hover_state, pack_plant_params
+    from buoyland.plant.environment import hover_state
+    from buoyland.plant.layout import NX, pack_plant_params
     from buoyland.sensors import SensorSuite
 
     x = hover_state(Config(), 0.4, -0.3, 5.0)[None].copy()

@@ -38,7 +38,8 @@ import pyarrow.parquet as pq
 from ..config import Config, ConfigError, Wave, from_dict, to_dict
 from ..control.registry import make_allocation, make_controller
 from ..plant.dynamics import STATUS_NAMES
-from ..plant.layout import hover_state, pack_plant_params
+from ..plant.environment import hover_state
+from ..plant.layout import pack_plant_params
 from .definition import CampaignSpec, Distribution, default_distributions
 from .risk import LIMITS, ONE_SIDED, exceedance, radius_at_risk
 

@@ -14,8 +14,15 @@ from .dynamics import (
     specific_force,
     step_batch,
 )
-from .environment import gravity, isa_density, platform_height, platform_rate, wind_ned
-from .layout import NP, NX, STATE_NAMES, hover_state, pack_plant_params
+from .environment import (
+    gravity,
+    hover_state,
+    isa_density,
+    platform_height,
+    platform_rate,
+    wind_ned,
+)
+from .layout import NP, NX, STATE_NAMES, pack_plant_params
 from .rotors import ROTOR_X, ROTOR_Y, SPIN, allocation_matrix, ground_effect_ratio
 
 __all__ = [

@@ -11,11 +11,17 @@ import math
 import numpy as np
 from numba import njit
 
+from ..config import Config
 from .layout import (
     MAX_WAVES,
+    NX,
+    P_CT,
     P_G0,
     P_LAPSE,
+    P_MASS,
     P_PLAT_H,
+    P_R,
+    P_RE,
     P_RGAS,
     P_RHO0,
     P_TISA,
@@ -26,6 +32,9 @@ from .layout import (
     P_WIND_HMIN,
     P_WIND_P,
     P_WIND_V,
+    X_OMEGA,
+    X_POS,
+    pack_plant_params,
 )
 
 __all__ = [
@@ -37,6 +46,7 @@ __all__ = [
     "density_at",
     "platform_height_p",
     "platform_rate_p",
+    "hover_state",
 ]
 
 
@@ -125,3 +135,16 @@ def platform_rate(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
     tt = t_arr[..., None, None]
     return -np.sum(amp * omega * np.sin(omega * tt + phase), axis=-1)
+
+
+def hover_state(cfg: Config, north: float, east: float, altitude: float) -> np.ndarray:
+    """A state at rest at ``altitude`` (m above MSL) with every rotor at the hover speed of
+    the *true* plant there, out of ground effect (Eq. 7-113 with b at the local density)."""
+    p = pack_plant_params(cfg, 1)[0]
+    rho = isa_density(altitude, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
+    g = gravity(altitude, p[P_G0], p[P_RE])
+    b = p[P_CT] * rho * math.pi * p[P_R] ** 4
+    x = np.zeros(NX)
+    x[X_POS : X_POS + 3] = (north, east, -altitude)
+    x[X_OMEGA : X_OMEGA + 4] = math.sqrt(p[P_MASS] * g / (4.0 * b))
+    return x

@@ -25,7 +25,6 @@ __all__ = [
     "MAX_WAVES",
     "NP",
     "pack_plant_params",
-    "hover_state",
 ]
 
 # --- state: NED position, body velocity, Euler angles 3-2-1, body rates, rotor speeds -------
@@ -122,18 +121,3 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         row[P_WAVES + 3 * i + 1] = 2.0 * math.pi / w.period
         row[P_WAVES + 3 * i + 2] = math.radians(w.phase_deg)
     return np.tile(row, (n, 1))
-
-
-def hover_state(cfg: Config, north: float, east: float, altitude: float) -> np.ndarray:
-    """A state at rest at ``altitude`` (m above MSL) with every rotor at the hover speed of
-    the *true* plant there, out of ground effect (Eq. 7-113 with b at the local density)."""
-    from .environment import gravity, isa_density
-
-    p = pack_plant_params(cfg, 1)[0]
-    rho = isa_density(altitude, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
-    g = gravity(altitude, p[P_G0], p[P_RE])
-    b = p[P_CT] * rho * math.pi * p[P_R] ** 4
-    x = np.zeros(NX)
-    x[X_POS : X_POS + 3] = (north, east, -altitude)
-    x[X_OMEGA : X_OMEGA + 4] = math.sqrt(p[P_MASS] * g / (4.0 * b))
-    return x

@@ -2,11 +2,17 @@
 
 Each control step, for the whole batch at once::
 
-    estimate  = estimator.estimate(t, truth)         # perfect knowledge passes the truth
-    reference = scenario.references(t, estimate)      # the mission / scenario logic
-    fm        = controller.command(estimate, ref)     # forces and moments
-    u_m       = allocation.motor_inputs(fm)           # motor inputs, held over the step
-    truth     = plant.step(truth, u_m)                # nsub RK4 steps, touchdown in-step
+    estimate, imu = estimator.estimate(t, truth, u_m, params, work)  # or (t, truth) alone
+    reference = scenario.references(t, estimate, out)                 # mission / scenario logic
+    fm        = controller.command(estimate, ref, dt, out, imu, u_m)  # forces and moments
+    u_m       = allocation.motor_inputs(fm, out)                      # held over the step
+    truth     = plant.step(truth, u_m)                 # nsub RK4 steps, touchdown in-step
+
+The stage contracts below are the calls the loop makes: an estimator that samples its own
+sensors (:class:`SensingEstimator`) is told the motor inputs and returns the IMU the
+controller uses; one that sees the truth alone (:class:`Estimator`) gets the ideal IMU
+computed for it when the controller ``needs_imu``. Gate counts (:class:`GatedEstimator`) and
+navigation logs (:class:`LoggingEstimator`) are kept when the estimator offers them.
 
 Every stage is a compiled or vectorised kernel over the batch axis; the only Python-level
 work is this loop over time.
@@ -16,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -27,6 +33,9 @@ from ..plant.layout import NX
 
 __all__ = [
     "Estimator",
+    "SensingEstimator",
+    "GatedEstimator",
+    "LoggingEstimator",
     "Controller",
     "Allocation",
     "Scenario",
@@ -36,17 +45,61 @@ __all__ = [
 ]
 
 
+@runtime_checkable
 class Estimator(Protocol):
-    """What the controller sees. Reads sensor data only; ``PerfectState`` passes the truth."""
+    """What the controller sees, from the truth alone; ``PerfectState`` passes the truth."""
 
     def estimate(self, t: float, truth: np.ndarray) -> np.ndarray: ...
 
 
+@runtime_checkable
+class SensingEstimator(Protocol):
+    """An estimator that samples its own ``sensors`` (the navigation filters,
+    ``PerfectWithSensors``): given the motor inputs held over the last step, the plant rows
+    and the engine's work array, it returns the estimate ``(N, >=12)`` and the IMU
+    ``(N, 6)`` the controller uses."""
+
+    sensors: Any
+
+    def estimate(
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+@runtime_checkable
+class GatedEstimator(Protocol):
+    """An estimator with an innovation gate: counts of rejected and recovered measurements
+    per vehicle and gated sensor, ``(N, 3)`` each."""
+
+    def rejections(self) -> np.ndarray: ...
+
+    def recoveries(self) -> np.ndarray: ...
+
+
+@runtime_checkable
+class LoggingEstimator(Protocol):
+    """An estimator that logs a row per vehicle each step ``(N, 6)``: innovations and their
+    predicted standard deviations."""
+
+    def log_row(self) -> np.ndarray: ...
+
+
 class Controller(Protocol):
+    """Forces and moments from estimates and references, into ``out``; ``imu`` is the
+    specific force and rates (for the incremental controllers, ``needs_imu``), ``u_prev`` the
+    motor inputs held over the last step."""
+
     name: str
+    needs_imu: bool
 
     def command(
-        self, xh: np.ndarray, ref: np.ndarray, dt: float, out: np.ndarray
+        self,
+        xh: np.ndarray,
+        ref: np.ndarray,
+        dt: float,
+        out: np.ndarray,
+        imu: np.ndarray | None = None,
+        u_prev: np.ndarray | None = None,
     ) -> np.ndarray: ...
 
 
@@ -55,10 +108,16 @@ class Allocation(Protocol):
 
 
 class Scenario(Protocol):
+    """References each step; the initial states and the summary of a run for the API."""
+
     name: str
     t_end: float
 
+    def initial_states(self, cfg: Any, n: int) -> np.ndarray: ...
+
     def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray: ...
+
+    def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]: ...
 
 
 class PerfectState:
@@ -105,7 +164,7 @@ def run_batch(
     dt: float,
     nsub: int,
     t_end: float | None = None,
-    estimator: Estimator | None = None,
+    estimator: Estimator | SensingEstimator | None = None,
     log_every: int = 1,
     on_end: Callable[[int], None] | None = None,
 ) -> BatchLog:
@@ -144,17 +203,18 @@ def run_batch(
     ref = np.zeros((n, NR))
     fm = np.zeros((n, 4))
     u_m = np.zeros((n, 4))
-    needs_imu = getattr(controller, "needs_imu", False)
+    needs_imu = controller.needs_imu
     imu = np.zeros((n, 6))
     peak = np.zeros(n)
     peak_t = np.zeros(n)
-    gated = hasattr(estimator, "rejections")
+    gated = isinstance(estimator, GatedEstimator)
     gate = np.zeros((n, 6)) if gated else None
     ended = np.zeros(n, dtype=bool)
 
     def snapshot(which: np.ndarray) -> None:
-        gate[which, :3] = estimator.rejections()[which]  # type: ignore[attr-defined,index]
-        gate[which, 3:] = estimator.recoveries()[which]  # type: ignore[attr-defined,index]
+        assert isinstance(estimator, GatedEstimator) and gate is not None
+        gate[which, :3] = estimator.rejections()[which]
+        gate[which, 3:] = estimator.recoveries()[which]
 
     logs = log_every > 0
     n_cap = steps // log_every + 2 if logs else 0
@@ -170,8 +230,9 @@ def run_batch(
         lt[used], lx[used], lr[used], lf[used], lu[used] = t, x, ref, fm, u_m
         used += 1
 
-    sensing = hasattr(estimator, "sensors")  # an estimator that samples its own sensors
-    nav_log = np.full((n_cap, n, 6), np.nan) if logs and hasattr(estimator, "log_row") else None
+    sensing = isinstance(estimator, SensingEstimator)  # it samples its own sensors
+    logging = isinstance(estimator, LoggingEstimator)
+    nav_log = np.full((n_cap, n, 6), np.nan) if logs and logging else None
     est_log = np.zeros((n_cap, n, 12)) if logs else None
 
     k = 0
@@ -179,7 +240,7 @@ def run_batch(
     while k < steps:
         t = k * dt
         if sensing:
-            xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[call-arg]
+            xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[union-attr]
         else:
             xh = estimator.estimate(t, x)
             if needs_imu:
@@ -187,7 +248,7 @@ def run_batch(
         if logs:
             est_log[used] = xh[:, :12]  # type: ignore[index]
             if nav_log is not None:
-                nav_log[used] = estimator.log_row()  # type: ignore[attr-defined]
+                nav_log[used] = estimator.log_row()  # type: ignore[union-attr]
         scenario.references(t, xh, ref)
         controller.command(xh, ref, dt, fm, imu, u_m)
         allocation.motor_inputs(fm, u_m)

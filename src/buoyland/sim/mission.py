@@ -37,7 +37,7 @@ from ..estimation.heave import HeaveSettings
 from ..estimation.heave_bank import HeaveBank
 from ..mission.search import search_altitude
 from ..plant.dynamics import ideal_imu_batch
-from ..plant.layout import hover_state
+from ..plant.environment import hover_state
 from ..sensors.models import CAM_VALID, SensorSuite
 
 __all__ = [

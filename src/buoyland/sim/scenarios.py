@@ -18,7 +18,7 @@ import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
-from ..plant.layout import hover_state
+from ..plant.environment import hover_state
 
 __all__ = ["Preliminary", "Descent", "SCENARIOS", "get_scenario"]
 
