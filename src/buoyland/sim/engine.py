@@ -26,6 +26,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from .._threads import ThreadGovernor
 from ..control.linear import NR
 from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
@@ -237,37 +238,42 @@ def run_batch(
 
     k = 0
     reported = 0
-    while k < steps:
-        t = k * dt
-        if sensing:
-            xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[union-attr]
-        else:
-            xh = estimator.estimate(t, x)
-            if needs_imu:
-                ideal_imu_batch(x, u_m, params, t, imu, work)
-        if logs:
-            est_log[used] = xh[:, :12]  # type: ignore[index]
-            if nav_log is not None:
-                nav_log[used] = estimator.log_row()  # type: ignore[union-attr]
-        scenario.references(t, xh, ref)
-        controller.command(xh, ref, dt, fm, imu, u_m)
-        allocation.motor_inputs(fm, u_m)
-        if logs and k % log_every == 0:
-            record(t)
-        step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
-        track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
-        k += 1
-        flying = status == FLYING
-        if gated and (~flying & ~ended).any():
-            snapshot(~flying & ~ended)
-            ended |= ~flying
-        if on_end is not None:
-            n_ended = n - int(np.count_nonzero(flying))
-            if n_ended > reported:
-                reported = n_ended
-                on_end(n_ended)
-        if not flying.any():
-            break
+    governor = ThreadGovernor()  # fewer threads while other processes hold cores
+    try:
+        while k < steps:
+            governor.check()
+            t = k * dt
+            if sensing:
+                xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[union-attr]
+            else:
+                xh = estimator.estimate(t, x)
+                if needs_imu:
+                    ideal_imu_batch(x, u_m, params, t, imu, work)
+            if logs:
+                est_log[used] = xh[:, :12]  # type: ignore[index]
+                if nav_log is not None:
+                    nav_log[used] = estimator.log_row()  # type: ignore[union-attr]
+            scenario.references(t, xh, ref)
+            controller.command(xh, ref, dt, fm, imu, u_m)
+            allocation.motor_inputs(fm, u_m)
+            if logs and k % log_every == 0:
+                record(t)
+            step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
+            track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
+            k += 1
+            flying = status == FLYING
+            if gated and (~flying & ~ended).any():
+                snapshot(~flying & ~ended)
+                ended |= ~flying
+            if on_end is not None:
+                n_ended = n - int(np.count_nonzero(flying))
+                if n_ended > reported:
+                    reported = n_ended
+                    on_end(n_ended)
+            if not flying.any():
+                break
+    finally:
+        governor.close()
     if gated and not ended.all():
         snapshot(~ended)
     if logs:
