@@ -27,23 +27,27 @@ from buoyland.vision.labelled import CASES, score
 
 
 def labelled(per_case: int) -> None:
+    from buoyland.vision import RedCondition
+
     thesis = Detector(max_shape_rms=1e9, shape_floor_px=1e9)  # the shape test switched off
-    print(f"labelled distractor set, {per_case} frames a case")
-    print(f"  {'case':12} {'detector':>34}   {'thesis tests alone':>34}")
-    head = "found  false+  range>15%  max range err"
-    print(f"  {'':12} {head:>34}   {head:>34}")
+    chroma = Detector(condition=RedCondition(kind="chroma", threshold=30.0))
+    print(f"labelled distractor set, {per_case} frames a case; per column: found, false "
+          "positives, range off > 15 %, largest range error of the found")  # fmt: skip
+    names = ("detector (ratio)", "detector (chroma)", "thesis tests alone")
+    print(f"  {'case':12}" + "".join(f" {n:>29}" for n in names))
     t0 = time.perf_counter()
-    new = score(per_case=per_case)
+    runs = [score(per_case=per_case)]
     wall = time.perf_counter() - t0
-    old = _score_without_range(thesis, per_case)
+    runs += [score(chroma, per_case=per_case), _score_without_range(thesis, per_case)]
     for case in (*CASES, "all"):
         cells = []
-        for r in (new[case], old[case]):
+        for run in runs:
+            r = run[case]
             found = f"{r['found']}/{r['with_target']}" if r["with_target"] else "-"
             err = f"{100 * r['range_error_max']:.1f} %" if r["range_error_max"] is not None else "-"
-            cells.append(f"{found:>7} {r['false_positive']:>6} {r['range_off']:>10} {err:>14}")
-        print(f"  {case:12} {cells[0]:>34}   {cells[1]:>34}")
-    print(f"  ({wall:.1f} s for the detector's pass, rendering included)")
+            cells.append(f"{found:>7} {r['false_positive']:>5} {r['range_off']:>5} {err:>8}")
+        print(f"  {case:12}" + "".join(f" {c:>29}" for c in cells))
+    print(f"  ({wall:.1f} s for one pass, rendering included)")
 
 
 def _score_without_range(det: Detector, per_case: int) -> dict:
@@ -64,7 +68,10 @@ def video(n: int, fps: float = 10.0) -> None:
 
     import cv2
 
-    det = Detector()
+    from buoyland.vision import RedCondition
+
+    chroma = Detector(condition=RedCondition(kind="chroma", threshold=30.0))
+    dets = (("ratio", Detector()), ("chroma", chroma))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "descent.mp4"
         w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (752, 480))
@@ -99,11 +106,13 @@ def video(n: int, fps: float = 10.0) -> None:
     for name, imgs, order in (("PNG (lossless)", frames, "rgb"),
                               ("4:2:0 chroma only", [chroma420(f) for f in frames], "rgb"),
                               ("MP4 (mp4v)", decoded, "bgr")):  # fmt: skip
-        rng = np.array([d.range_m if d.detected else np.nan
-                        for d in (det.detect(f, order=order) for f in imgs)])  # fmt: skip
-        rel = np.abs(rng / z[: len(rng)] - 1)
-        print(f"  {name:18} detected {np.isfinite(rng).sum()}/{len(imgs)}, range error mean "
-              f"{100 * np.nanmean(rel):.2f} %, max {100 * np.nanmax(rel):.2f} %")  # fmt: skip
+        for cname, det in dets:
+            rng = np.array([d.range_m if d.detected else np.nan
+                            for d in (det.detect(f, order=order) for f in imgs)])  # fmt: skip
+            rel = np.abs(rng / z[: len(rng)] - 1)
+            print(f"  {name:18} {cname:7} detected {np.isfinite(rng).sum()}/{len(imgs)}, "
+                  f"range error mean {100 * np.nanmean(rel):.2f} %, "
+                  f"max {100 * np.nanmax(rel):.2f} %")  # fmt: skip
 
 
 def main() -> None:

@@ -191,6 +191,20 @@ def test_distractor_set_rates():
         assert s[case]["range_error_max"] < 0.03, (case, s[case])
 
 
+@pytest.mark.slow
+def test_the_chroma_condition_sees_through_glare():
+    """The added `chroma` condition on the same set: veiling glare no longer lengthens the
+    range (measured 2.0 % at worst against 11.6 % with the thesis's ratio condition; 3 %
+    allowed here, the other cases' worst with either condition being 2.2 %), every case
+    found, no false positive."""
+    from buoyland.vision import RedCondition
+    from buoyland.vision.labelled import score
+
+    s = score(Detector(condition=RedCondition(kind="chroma", threshold=30.0)), per_case=12)
+    assert s["all"]["detection_rate"] == 1.0 and s["all"]["false_positive"] == 0, s["all"]
+    assert s["glare"]["range_error_max"] < 0.03, s["glare"]
+
+
 def _descent(n, fps):
     """A descent from 4 m to 0.6 m over n / fps seconds with drift and attitude motion."""
     for i in range(n):

@@ -73,7 +73,7 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 )
 @click.option(
     "--condition",
-    type=click.Choice(["ratio", "sum", "distance", "hsv"]),
+    type=click.Choice(["ratio", "sum", "distance", "hsv", "chroma"]),
     default="ratio",
     show_default=True,
     help="Red condition of Section 5-1-2.",

@@ -50,7 +50,12 @@ class RedCondition:
     ``distance``: ``sqrt((R-255)^2 + G^2 + B^2) < threshold`` (condition 1);
     ``ratio``: ``R > threshold G and R > threshold B`` (condition 2);
     ``sum``: ``R > threshold (G + B)`` (condition 3);
-    ``hsv``: hue within ``hue_width`` deg of red, saturation and value above their minima.
+    ``hsv``: hue within ``hue_width`` deg of red, saturation and value above their minima;
+    ``chroma``: the redness ``R - max(G, B)`` at least ``threshold`` finds the candidates, and
+    each is cut at ``fraction`` of its own 90th-percentile redness (half its height: the
+    blurred edge where red and background mix half and half). A white haze (veiling glare)
+    scales the redness without shifting it, so the cut follows it (not in the thesis; added
+    for glare, ``docs/commands/vision.md``).
     """
 
     kind: str = "ratio"
@@ -59,9 +64,10 @@ class RedCondition:
     hue_width: float = 12.0
     min_saturation: int = 100
     min_value: int = 60
+    fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        if self.kind not in ("distance", "ratio", "sum", "hsv"):
+        if self.kind not in ("distance", "ratio", "sum", "hsv", "chroma"):
             raise ValueError(f"unknown red condition {self.kind!r}")
 
 
@@ -284,6 +290,8 @@ def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray
         lo2 = cv2.inRange(hsv, (180 - hw, cond.min_saturation, cond.min_value), (179, 255, 255))
         return ((lo1 | lo2) > 0).astype(np.uint8)
     r, g, b = cv2.split(rgb)
+    if cond.kind == "chroma":
+        return _chroma_mask(r, g, b, cond)
     if cond.kind == "distance":
         ri, gi, bi = (c.astype(np.int32) for c in (r, g, b))
         m = (ri - 255) ** 2 + gi * gi + bi * bi < cond.threshold**2
@@ -298,6 +306,29 @@ def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray
         m &= cv2.compare(cv2.add(g, b), 255, cv2.CMP_LT)  # G + B saturated: cannot be red
     m &= cv2.compare(r, cond.min_red, cv2.CMP_GE)
     return cv2.threshold(m, 0, 1, cv2.THRESH_BINARY)[1]
+
+
+def _chroma_mask(r: np.ndarray, g: np.ndarray, b: np.ndarray, cond: RedCondition) -> np.ndarray:
+    """The ``chroma`` condition of :class:`RedCondition`: candidates by redness, each cut at a
+    fraction of its own redness within a margin around it."""
+    chroma = cv2.subtract(r, cv2.max(g, b))
+    low = max(1, int(cond.threshold))
+    cand = cv2.compare(chroma, low, cv2.CMP_GE)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(cand, connectivity=8)
+    out = np.zeros(chroma.shape, np.uint8)
+    hgt, wid = chroma.shape
+    for i in range(1, n):
+        x, y, w, h, area = (int(v) for v in stats[i])
+        if area < 4:
+            continue
+        pad = max(2, int(0.3 * max(w, h)))
+        x0, y0 = max(0, x - pad), max(0, y - pad)
+        x1, y1 = min(wid, x + w + pad), min(hgt, y + h + pad)
+        sub = chroma[y0:y1, x0:x1]
+        peak = float(np.percentile(sub[labels[y0:y1, x0:x1] == i], 90))
+        cut = max(cond.fraction * peak, 0.5 * low)
+        out[y0:y1, x0:x1] |= (sub >= cut).astype(np.uint8)
+    return out
 
 
 def count_blobs(mask: np.ndarray) -> int:

@@ -86,7 +86,8 @@ def detect_stream(
         camera=cam,
         condition=RedCondition(
             kind=condition,
-            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0}[condition],
+            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0,
+                       "chroma": 30.0}[condition],  # fmt: skip
         ),
     )
     att = tuple(math.radians(a) for a in attitude_deg) if attitude_deg else None
