@@ -76,7 +76,8 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     type=click.Choice(["ratio", "sum", "distance", "hsv", "chroma"]),
     default="ratio",
     show_default=True,
-    help="Red condition of Section 5-1-2.",
+    help="Red condition: ratio, sum, distance (Section 5-1-2), hsv, or chroma (added: for "
+    "glare on lossless frames).",
 )
 @click.option(
     "--expected-range",
