@@ -182,3 +182,36 @@ def test_camera_innovations_consistent_when_r_matches_the_camera():
     for name in ("camera_x", "camera_y", "barometer"):
         assert inn[name]["zero_mean"], name
         assert inn[name]["consistent_effective"], (name, inn[name]["nis_mean"])
+
+
+def test_sparse_covariance_propagation_is_the_dense_one():
+    """Eq. 6-60 with Phi's block structure (issue 13): over 200 random states, attitudes,
+    rates, specific forces and covariances (a random SPD P), the sparse products equal the
+    dense 9 x 9 ones bit for bit (the terms left out are exact zeros; the issue asked for
+    1e-9)."""
+    from buoyland.estimation.navigation import (
+        N_DT,
+        N_G,
+        N_QACC,
+        N_QB,
+        NNP,
+        _predict,
+        _predict_dense,
+    )
+
+    rng = np.random.default_rng(6)
+    c = np.zeros(NNP)
+    c[N_DT], c[N_G], c[N_QACC], c[N_QB] = 0.01, 9.81, 0.02, 1e-6
+    for _ in range(200):
+        x = rng.normal(0, 2, 9)
+        a = rng.normal(0, 1, (9, 9))
+        p = a @ a.T + 0.1 * np.eye(9)
+        imu = rng.normal(0, 3, 6)
+        att = rng.uniform(-0.6, 0.6, 3)
+        out = []
+        for fn in (_predict, _predict_dense):
+            xs, ps = x.copy(), p.copy()
+            fn(xs, ps, imu, att, c, np.zeros((9, 9)), np.zeros((2, 9, 9)))
+            out.append((xs, ps))
+        np.testing.assert_array_equal(out[0][0], out[1][0])
+        np.testing.assert_array_equal(out[0][1], out[1][1])

@@ -88,7 +88,105 @@ def _predict(
     f: np.ndarray,
     tmp: np.ndarray,
 ) -> None:
-    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step."""
+    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
+
+    F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
+    rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
+    the identity only. The products below visit the terms that can be nonzero, in the order
+    of the dense products of :func:`_predict_dense`; the terms left out are exact zeros, so the
+    result is the dense one bit for bit (``tests/test_navigation.py``), at about a third of
+    the multiplications (3 x 81 + 2 x 378 + ... against 3 x 729)."""
+    dt, g = c[N_DT], c[N_G]
+    phi, th, psi = att[0], att[1], att[2]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    pr, qr, rr = imu[3], imu[4], imu[5]
+    u, v, w = x[3], x[4], x[5]
+    ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
+    t = (
+        (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
+        (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
+        (-st, ct * sf, ct * cf),
+    )  # fmt: skip  T^BN
+    du = ax - g * st - qr * w + rr * v
+    dv = ay + g * ct * sf - rr * u + pr * w
+    dw = az + g * ct * cf - pr * v + qr * u
+    for i in range(3):
+        x[i] += dt * (
+            t[i][0] * (u + 0.5 * dt * du)
+            + t[i][1] * (v + 0.5 * dt * dv)
+            + t[i][2] * (w + 0.5 * dt * dw)
+        )
+    x[3] += dt * du
+    x[4] += dt * dv
+    x[5] += dt * dw
+    # F of Eq. 6-60
+    for i in range(81):
+        f[i // 9, i % 9] = 0.0
+    for i in range(3):
+        for j in range(3):
+            f[i, 3 + j] = t[i][j]
+        f[3 + i, 6 + i] = -1.0
+    f[3, 4], f[3, 5] = rr, -qr
+    f[4, 3], f[4, 5] = -rr, pr
+    f[5, 3], f[5, 4] = qr, -pr
+    # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
+    # so (F F)[i, j] sums over k = 3..5 only
+    phi_m = tmp[0]
+    for i in range(9):
+        for j in range(9):
+            acc = 0.0
+            for k in range(3, 6):
+                acc += f[i, k] * f[k, j]
+            phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
+    # P = Phi P Phi^T + Q_d; row i of Phi can be nonzero at i itself (rows 0..2 and 6..8)
+    # and at 3..8 (rows 0..5)
+    a = tmp[1]
+    for i in range(9):
+        lo = 3 if i < 6 else 9
+        for j in range(9):
+            acc = 0.0
+            if i < 3 or i >= 6:
+                acc += phi_m[i, i] * p[i, j]
+            for k in range(lo, 9):
+                acc += phi_m[i, k] * p[k, j]
+            a[i, j] = acc
+    for i in range(9):
+        for j in range(9):
+            lo = 3 if j < 6 else 9
+            acc = 0.0
+            if j < 3 or j >= 6:
+                acc += a[i, j] * phi_m[j, j]
+            for k in range(lo, 9):
+                acc += a[i, k] * phi_m[j, k]
+            p[i, j] = acc
+    q_acc = c[N_QACC] * dt
+    for i in range(3):
+        p[3 + i, 3 + i] += q_acc
+        p[i, i] += q_acc * dt * dt / 3.0
+        p[i, 3 + i] += q_acc * dt / 2.0
+        p[3 + i, i] += q_acc * dt / 2.0
+        p[6 + i, 6 + i] += c[N_QB] * dt
+    for i in range(9):
+        for j in range(i + 1, 9):
+            m = 0.5 * (p[i, j] + p[j, i])
+            p[i, j] = m
+            p[j, i] = m
+
+
+@njit(cache=True)
+def _predict_dense(
+    x: np.ndarray,
+    p: np.ndarray,
+    imu: np.ndarray,
+    att: np.ndarray,
+    c: np.ndarray,
+    f: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
+    """:func:`_predict` with dense 9 x 9 products: the reference its sparse products are
+    tested against."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
