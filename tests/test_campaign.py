@@ -3,6 +3,7 @@ statistics, risk analysis and the report."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -278,3 +279,40 @@ def test_progress_lines_off_a_terminal_come_at_most_every_ten_seconds(monkeypatc
     assert lines == ["missions 30 of 60 (50 %) after 11 s; about 12 s left",
                      "missions 50 of 60 (83 %) after 26 s; about 6 s left",
                      "missions 60 of 60 (100 %) after 27 s"]  # fmt: skip
+
+
+GOLDEN = Path(__file__).parent / "data" / "golden_runs.json"
+GOLDEN_KEYS = ("sample", "outcome", "status", "PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m",
+               "ZDTD_mps", "touchdown_time_s", "peak_tilt_deg", "landing_forced")  # fmt: skip
+
+
+def _golden_rows() -> list[dict]:
+    from buoyland.campaign.core import run_chunk
+    from buoyland.config import Config, to_dict
+
+    rows = []
+    for ctrl in ("lin", "bks", "ibks"):
+        spec = CampaignSpec(samples=3, controllers=(ctrl,), chunk_size=3, seed=8, estimator="ekf")
+        for r in run_chunk(spec.as_dict(), to_dict(Config()), ctrl, [0, 1, 2], 1):
+            rows.append({"controller": ctrl, **{k: r[k] for k in GOLDEN_KEYS}})
+    return rows
+
+
+@pytest.mark.slow
+def test_speed_work_leaves_the_runs_bit_for_bit(tmp_path):
+    """Issue 13's guard: three missions each of LIN, BKS and IBKS with the estimators in the
+    loop (Section 8-1 conditions, seed 8) give exactly the stored rows, every float to the
+    last bit. The rows were made by the code before the session's speed and refactoring work
+    (3242870) and again after it. A change that moves physics must regenerate them on
+    purpose (`python tests/test_campaign.py --golden tests/data/golden_runs.json`) and say
+    why in its commit."""
+    stored = json.loads(GOLDEN.read_text())["rows"]
+    assert json.loads(json.dumps(_golden_rows())) == stored
+
+
+if __name__ == "__main__":  # regenerate the golden rows
+    import sys
+
+    if sys.argv[1:2] == ["--golden"]:
+        doc = {"made_by": "python tests/test_campaign.py --golden", "rows": _golden_rows()}
+        Path(sys.argv[2]).write_text(json.dumps(doc, indent=1))
