@@ -22,7 +22,9 @@ def test_the_others_load_is_measured_in_cores():
 
 @pytest.mark.skipif(not MANY, reason="needs 2 numba threads")
 def test_a_busy_core_takes_a_thread_and_a_free_one_gives_it_back(monkeypatch):
-    start = numba.get_num_threads()
+    outer = numba.get_num_threads()
+    numba.set_num_threads(2)
+    start = 2
     monkeypatch.setattr(threads, "_LAST", {"threads": 0.0, "at": -1e9})
     monkeypatch.setattr(threads.os, "cpu_count", lambda: 2)
     gov = ThreadGovernor(period_s=0.0)
@@ -32,9 +34,25 @@ def test_a_busy_core_takes_a_thread_and_a_free_one_gives_it_back(monkeypatch):
     assert numba.get_num_threads() == 1 and gov.changes == 1
     monkeypatch.setattr(gov.sampler, "others", lambda: 0.1)
     gov.check()
-    assert numba.get_num_threads() == min(2, start)
+    assert numba.get_num_threads() == 2
     gov.close()
     assert numba.get_num_threads() == start
+    numba.set_num_threads(outer)
+
+
+def test_run_chunk_gives_the_callers_thread_count_back():
+    """A chunk run in this process with threads=1 (as the workers do) leaves the caller's
+    count as it was (it left every later run of a test session on one thread)."""
+    from buoyland.campaign import CampaignSpec
+    from buoyland.campaign.core import run_chunk
+    from buoyland.config import Config, to_dict
+
+    before = numba.get_num_threads()
+    spec = CampaignSpec(samples=1, controllers=("lin",), chunk_size=1, seed=1)
+    cfg = to_dict(Config())
+    cfg["simulation"]["max_time"] = 0.5  # the count is what is tested, not the flight
+    run_chunk(spec.as_dict(), cfg, "lin", [0], 1)
+    assert numba.get_num_threads() == before
 
 
 def test_buoyland_threads_fixes_the_count_or_is_refused(monkeypatch):

@@ -170,10 +170,25 @@ def run_chunk(
         def on_end(n: int) -> None:
             queue.put((key, n))
 
-    if threads:
-        import numba
+    if not threads:
+        return _run_chunk(spec_dict, base_dict, controller, indices, on_end)
+    import numba
 
-        numba.set_num_threads(threads)
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        return _run_chunk(spec_dict, base_dict, controller, indices, on_end)
+    finally:  # a caller in this process keeps its own count
+        numba.set_num_threads(before)
+
+
+def _run_chunk(
+    spec_dict: dict[str, Any],
+    base_dict: dict[str, Any],
+    controller: str,
+    indices: list[int],
+    on_end: Callable[[int], None] | None,
+) -> list[dict[str, Any]]:
     from ..sim.api import mission_outcome, touchdown_criteria
     from ..sim.engine import run_batch
     from ..sim.mission import MODES
