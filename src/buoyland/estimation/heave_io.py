@@ -146,7 +146,7 @@ def read_heave_record(
     try:
         kind = log_format(p) if fmt == "auto" and p.is_file() else fmt
         name = z_col if kind == "csv" else field
-        series = read_series(p, name, fmt, time_col=time_col, time_unit=time_unit)
+        series = read_series(p, name, kind, time_col=time_col, time_unit=time_unit)
     except LogInputError as exc:
         raise HeaveInputError(str(exc)) from None
     t = series.t

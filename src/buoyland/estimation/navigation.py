@@ -79,23 +79,10 @@ G_CAM, G_GPS, G_BARO = 0, 1, 2
 
 
 @njit(cache=True)
-def _predict(
-    x: np.ndarray,
-    p: np.ndarray,
-    imu: np.ndarray,
-    att: np.ndarray,
-    c: np.ndarray,
-    f: np.ndarray,
-    tmp: np.ndarray,
+def _propagate(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray
 ) -> None:
-    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
-
-    F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
-    rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
-    the identity only. The products below visit the terms that can be nonzero, in the order
-    of the dense products of :func:`_predict_dense`; the terms left out are exact zeros, so the
-    result is the dense one bit for bit (``tests/test_navigation.py``), at about a third of
-    the multiplications (3 x 81 + 2 x 378 + ... against 3 x 729)."""
+    """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -131,6 +118,46 @@ def _predict(
     f[3, 4], f[3, 5] = rr, -qr
     f[4, 3], f[4, 5] = -rr, pr
     f[5, 3], f[5, 4] = qr, -pr
+
+
+@njit(cache=True)
+def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
+    """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric."""
+    dt = c[N_DT]
+    q_acc = c[N_QACC] * dt
+    for i in range(3):
+        p[3 + i, 3 + i] += q_acc
+        p[i, i] += q_acc * dt * dt / 3.0
+        p[i, 3 + i] += q_acc * dt / 2.0
+        p[3 + i, i] += q_acc * dt / 2.0
+        p[6 + i, 6 + i] += c[N_QB] * dt
+    for i in range(9):
+        for j in range(i + 1, 9):
+            m = 0.5 * (p[i, j] + p[j, i])
+            p[i, j] = m
+            p[j, i] = m
+
+
+@njit(cache=True)
+def _predict(
+    x: np.ndarray,
+    p: np.ndarray,
+    imu: np.ndarray,
+    att: np.ndarray,
+    c: np.ndarray,
+    f: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
+    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
+
+    F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
+    rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
+    the identity only. The products below visit the terms that can be nonzero, in the order
+    of the dense products of :func:`_predict_dense`; the terms left out are exact zeros, so the
+    result is the dense one bit for bit (``tests/test_navigation.py``), at about a third of
+    the multiplications (3 x 81 + 2 x 378 + ... against 3 x 729)."""
+    _propagate(x, imu, att, c, f)
+    dt = c[N_DT]
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
     # so (F F)[i, j] sums over k = 3..5 only
     phi_m = tmp[0]
@@ -161,18 +188,7 @@ def _predict(
             for k in range(lo, 9):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    q_acc = c[N_QACC] * dt
-    for i in range(3):
-        p[3 + i, 3 + i] += q_acc
-        p[i, i] += q_acc * dt * dt / 3.0
-        p[i, 3 + i] += q_acc * dt / 2.0
-        p[3 + i, i] += q_acc * dt / 2.0
-        p[6 + i, 6 + i] += c[N_QB] * dt
-    for i in range(9):
-        for j in range(i + 1, 9):
-            m = 0.5 * (p[i, j] + p[j, i])
-            p[i, j] = m
-            p[j, i] = m
+    _add_process_noise(p, c)
 
 
 @njit(cache=True)
@@ -187,41 +203,8 @@ def _predict_dense(
 ) -> None:
     """:func:`_predict` with dense 9 x 9 products: the reference its sparse products are
     tested against."""
-    dt, g = c[N_DT], c[N_G]
-    phi, th, psi = att[0], att[1], att[2]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(psi), math.sin(psi)
-    pr, qr, rr = imu[3], imu[4], imu[5]
-    u, v, w = x[3], x[4], x[5]
-    ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
-    t = (
-        (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
-        (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
-        (-st, ct * sf, ct * cf),
-    )  # fmt: skip  T^BN
-    du = ax - g * st - qr * w + rr * v
-    dv = ay + g * ct * sf - rr * u + pr * w
-    dw = az + g * ct * cf - pr * v + qr * u
-    for i in range(3):
-        x[i] += dt * (
-            t[i][0] * (u + 0.5 * dt * du)
-            + t[i][1] * (v + 0.5 * dt * dv)
-            + t[i][2] * (w + 0.5 * dt * dw)
-        )
-    x[3] += dt * du
-    x[4] += dt * dv
-    x[5] += dt * dw
-    # F of Eq. 6-60
-    for i in range(81):
-        f[i // 9, i % 9] = 0.0
-    for i in range(3):
-        for j in range(3):
-            f[i, 3 + j] = t[i][j]
-        f[3 + i, 6 + i] = -1.0
-    f[3, 4], f[3, 5] = rr, -qr
-    f[4, 3], f[4, 5] = -rr, pr
-    f[5, 3], f[5, 4] = qr, -pr
+    _propagate(x, imu, att, c, f)
+    dt = c[N_DT]
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
     phi_m = tmp[0]
     for i in range(9):
@@ -244,18 +227,7 @@ def _predict_dense(
             for k in range(9):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    q_acc = c[N_QACC] * dt
-    for i in range(3):
-        p[3 + i, 3 + i] += q_acc
-        p[i, i] += q_acc * dt * dt / 3.0
-        p[i, 3 + i] += q_acc * dt / 2.0
-        p[3 + i, i] += q_acc * dt / 2.0
-        p[6 + i, 6 + i] += c[N_QB] * dt
-    for i in range(9):
-        for j in range(i + 1, 9):
-            m = 0.5 * (p[i, j] + p[j, i])
-            p[i, j] = m
-            p[j, i] = m
+    _add_process_noise(p, c)
 
 
 @njit(cache=True)

@@ -354,16 +354,13 @@ def read_series(
         raise LogInputError(f"time unit {time_unit!r}: must be one of {', '.join(TIME_UNITS)}")
     kind = log_format(p) if fmt == "auto" else fmt
     name = field_name or DEFAULT_FIELDS[kind]
-    if kind == "ulog":
-        ((t, v),) = _read_ulog(p, [name])
-    elif kind in ("dataflash", "tlog"):
-        ((t, v),) = _read_mavlink(p, [name], kind)
-    else:
-        from ..estimation.heave_io import read_columns
+    if kind != "csv":
+        return read_fields(p, [name], kind)[0]
+    from ..estimation.heave_io import read_columns
 
-        t, v = read_columns(p, time_col, name)
-        t = t * TIME_UNITS[time_unit]
-    return Series(np.asarray(t, float), np.asarray(v, float), str(p), name, kind)
+    t, v = read_columns(p, time_col, name)
+    return Series(np.asarray(t, float) * TIME_UNITS[time_unit], np.asarray(v, float), str(p),
+                  name, kind)  # fmt: skip
 
 
 def resample_uniform(

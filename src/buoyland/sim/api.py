@@ -413,11 +413,12 @@ def _run(
     if scenario == "mission":
         from .mission import Mission, drawn_conditions
 
-        cfgs = []
+        missions = []
         for k, seed in enumerate(seeds):
             c, drawn[k] = drawn_conditions(base, seed)
-            cfgs.append(Mission(c).platform_config())
-        mission = Mission(drawn_conditions(base, seeds[0])[0])
+            missions.append(Mission(c))
+        cfgs = [m.platform_config() for m in missions]
+        mission = missions[0]  # the batch's mode logic; its settings are every vehicle's
         scen: Any = mission
     else:
         scen = get_scenario(scenario)

@@ -184,14 +184,14 @@ def detect_stream(
             if annotate is not None:
                 img = annotate_frame(fr.image, res, accepted)
                 if folder_out is not None:
-                    from ..cli._common import _imwrite
-
                     stem = Path(fr.source).stem + (f"_{fr.index:05d}" if fr.t is not None else "")
                     bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-                    _imwrite(folder_out / f"{stem}_annotated.png", bgr)
+                    out_png = folder_out / f"{stem}_annotated.png"
+                    if not cv2.imwrite(str(out_png), bgr):  # the CLI turns this into exit 2
+                        raise OSError(0, "could not write the image", str(out_png))
                 else:
                     if sink is None:
-                        sink = VideoSink(annotate, fps or _rate(fr, 10.0))
+                        sink = VideoSink(annotate, fps or fr.fps or 10.0)
                     sink.write(img)
         ok = True
     except KeyboardInterrupt:
@@ -211,16 +211,3 @@ def detect_stream(
     if sender is not None:
         echo(f"sent {sender.sent} LANDING_TARGET messages to {mavlink}", err=True)
     return failed
-
-
-def _rate(fr: Any, default: float) -> float:
-    """The frame rate of a video source, for the annotated video."""
-    if fr.t is None or not str(fr.source).lower().endswith((".mp4", ".avi", ".mkv", ".mov")):
-        return default
-    cap = cv2.VideoCapture(str(fr.source))
-    try:
-        r = float(cap.get(cv2.CAP_PROP_FPS))
-    finally:
-        cap.release()
-    return r if r > 0 else default
-

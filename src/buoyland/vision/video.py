@@ -28,7 +28,8 @@ IMAGE_SUFFIXES = frozenset({".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".
 @dataclass
 class Frame:
     """One frame: where it came from, its index in that source, its time (s, or None), the
-    RGB image, and the error that kept it from being read (then ``image`` is None)."""
+    RGB image, the error that kept it from being read (then ``image`` is None), a camera
+    frame's clock (us) and a video's frame rate."""
 
     source: str
     index: int
@@ -36,6 +37,7 @@ class Frame:
     image: np.ndarray | None
     error: str | None = None
     system_time_us: int | None = None
+    fps: float | None = None  # a video's frame rate, from its file
 
 
 def _video(path: Path, max_frames: int | None) -> Iterator[Frame]:
@@ -50,7 +52,7 @@ def _video(path: Path, max_frames: int | None) -> Iterator[Frame]:
             if not ok:
                 break
             t = i / fps if fps > 0 else float(cap.get(cv2.CAP_PROP_POS_MSEC)) / 1e3
-            yield Frame(str(path), i, t, as_rgb(bgr, "bgr"))
+            yield Frame(str(path), i, t, as_rgb(bgr, "bgr"), fps=fps if fps > 0 else None)
             i += 1
         if i == 0:
             raise VisionInputError(f"{path}: a video without a frame OpenCV can decode")
