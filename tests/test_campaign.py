@@ -21,7 +21,7 @@ from buoyland.campaign import (
 from buoyland.campaign.definition import sea_state_distributions
 from buoyland.campaign.risk import exceedance, radius_at_risk
 from buoyland.cli import main
-from buoyland.config import ConfigError
+from buoyland.config import Config, ConfigError
 
 
 def test_conditions_follow_section_8_1_and_the_sample_index():
@@ -124,8 +124,33 @@ def test_sea_state_presets_bound_wind_and_heave():
     assert max(c["wave1_amp_m"] for c in draws) <= 0.2
     still = [sample_conditions(0, i, sea_state_distributions(0)) for i in range(20)]
     assert all(c["wave0_amp_m"] == 0.0 for c in still)
+    d6 = sea_state_distributions(6)  # WMO: 13.8 m/s, probable wave height 3 m
+    assert (d6["wind_mps"].b, d6["wave_amp_m"].b) == (13.8, 3.0)
     with pytest.raises(ValueError, match="sea_state"):
-        sea_state_distributions(5)
+        sea_state_distributions(7)
+
+
+def test_the_sea_world_sets_wind_turbulence_sea_and_camera_from_the_level():
+    """World ``sea`` at Beaufort 4: the wind at 10 m inside the WMO band 5.5..7.9 m/s (drawn
+    at 100 m through the 0.10 power law), Dryden turbulence, a JONSWAP sea of the
+    Pierson-Moskowitz H_s = 0.21 U19.5^2 / g for that wind, no sinusoids, camera noise."""
+    from buoyland.campaign.core import build_chunk
+    from buoyland.plant.layout import P_NWAVES, P_TURB
+    from buoyland.sensors.models import SP_CAM_S
+
+    spec = CampaignSpec(samples=8, controllers=("bks",), world="sea", sea_state=4)
+    b = build_chunk(spec, Config(), "bks", list(range(8)))
+    for c in b["conditions"]:
+        u10 = c["wind_mps"] * (10.0 / 100.0) ** 0.10
+        assert 5.5 <= u10 <= 7.9
+        u195 = c["wind_mps"] * (19.5 / 100.0) ** 0.10
+        assert c["sea_hs_m"] == pytest.approx(0.21 * u195**2 / 9.80665)
+        assert 0.7 < c["sea_hs_m"] < 1.6 and 4.2 < c["sea_tp_s"] < 6.3
+        assert all(c[f"wave{k}_amp_m"] == 0.0 for k in range(3))
+    assert (b["params"][:, P_TURB] == 1.0).all() and (b["params"][:, P_NWAVES] == 32).all()
+    assert b["estimator"].sensors.params[0, SP_CAM_S] == 0.02
+    thesis = build_chunk(CampaignSpec(samples=8, controllers=("bks",)), Config(), "bks", [0])
+    assert thesis["params"][0, P_TURB] == 0.0 and thesis["params"][0, P_NWAVES] == 3
 
 
 def test_campaign_toml_is_read_and_bad_fields_are_named(tmp_path):
@@ -144,6 +169,7 @@ def test_campaign_toml_is_read_and_bad_fields_are_named(tmp_path):
         ('controllers = ["pid"]', "controllers"),
         ('estimator = "ukf"', "estimator"),
         ("sea_state = 7", "sea_state"),
+        ('world = "mars"', "world"),
         ("[uncertainty]\nmass = -1", "uncertainty.mass"),
         ('[distributions.wind_mps]\nkind = "uniform"\nlow = 5\nhigh = 1', "wind_mps.high"),
         ('[distributions.gusts]\nkind = "fixed"\nvalue = 1', "distributions.gusts"),

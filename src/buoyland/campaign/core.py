@@ -39,8 +39,14 @@ from ..config import Config, ConfigError, Wave, from_dict, to_dict
 from ..control.registry import make_allocation, make_controller
 from ..plant.dynamics import STATUS_NAMES
 from ..plant.environment import hover_state
-from ..plant.layout import pack_plant_params
-from .definition import CampaignSpec, Distribution, default_distributions
+from ..plant.layout import P_NOISE_ID, P_NOISE_SEED, pack_plant_params
+from .definition import (
+    CampaignSpec,
+    Distribution,
+    default_distributions,
+    sea_world_config,
+    sea_world_sensors,
+)
 from .risk import LIMITS, ONE_SIDED, exceedance, radius_at_risk
 
 __all__ = [
@@ -114,11 +120,23 @@ def build_chunk(
     indices : list of int
         Sample indices of the chunk.
     """
-    from ..sim.mission import Mission, MissionSettings, PerfectWithSensors
+    from ..sim.mission import (
+        Mission,
+        MissionSettings,
+        PerfectWithCamera,
+        PerfectWithDeck,
+        PerfectWithSensors,
+    )
 
     dists = spec.conditions()
     conds = [sample_conditions(spec.seed, i, dists) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
+    if spec.world == "sea":  # wind, turbulence, sea and camera from the Beaufort level
+        base = dataclasses.replace(base, sensors=sea_world_sensors(base.sensors))
+        cfgs = [sea_world_config(c, spec.seed, i) for c, i in zip(cfgs, indices, strict=True)]
+        for c, cfg in zip(conds, cfgs, strict=True):
+            c["sea_hs_m"] = cfg.environment.sea.significant_height
+            c["sea_tp_s"] = cfg.environment.sea.peak_period
     n = len(indices)
     mission = Mission(cfgs[0], MissionSettings.from_config(cfgs[0], start=(0.0, 0.0, 30.0),
                                                            anchors=((0.0, 0.0),)))  # fmt: skip
@@ -133,10 +151,16 @@ def build_chunk(
     seeds = np.array(
         [int(np.random.SeedSequence([spec.seed, i, 7]).generate_state(1)[0]) for i in indices]
     )
+    params[:, P_NOISE_SEED] = seeds  # the turbulence's noise key: the sensors' one
+    params[:, P_NOISE_ID] = indices
     if spec.estimator == "ekf":
         from ..estimation.navigation import Navigator
 
         est: Any = Navigator(base, n, seeds, x0, ids=np.array(indices))
+    elif spec.estimator == "camera":
+        est = PerfectWithCamera(base, n, seeds, ids=np.array(indices))
+    elif spec.estimator == "deck":
+        est = PerfectWithDeck(base, n, seeds, ids=np.array(indices))
     else:
         est = PerfectWithSensors(base, n, seeds, ids=np.array(indices))
     mission.bind(est, n)

@@ -10,7 +10,11 @@ was.
 Sea-state presets bound the wind at the reference altitude and each of the three heave
 components' amplitude by the upper limits of a Beaufort level (WMO Beaufort scale: wind 0.2,
 1.5, 3.3, 5.4 and 7.9 m/s; probable wave height 0, 0.1, 0.2, 0.6 and 1 m for levels 0..4).
-Level 4 is the thesis's campaign (Section 8-1: 0..8 m/s, 0..1 m per component), the default.
+Level 4 is the thesis's campaign (Section 8-1: 0..8 m/s, 0..1 m per component), the default;
+levels 5 and 6 (10.7 and 13.8 m/s, 2 and 3 m) go beyond it.
+
+The ``sea`` world (issue 14) sets wind, turbulence, sea and camera together from the Beaufort
+level: :func:`sea_state_distributions` and :func:`sea_world_config`.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ __all__ = [
     "Distribution",
     "CONDITIONS",
     "SEA_STATES",
+    "BEAUFORT_WIND_10M",
+    "WORLDS",
+    "sea_world_config",
     "default_distributions",
     "sea_state_distributions",
     "CampaignSpec",
@@ -34,7 +41,7 @@ __all__ = [
     "ESTIMATORS",
 ]
 
-ESTIMATORS = ("perfect", "ekf")
+ESTIMATORS = ("perfect", "ekf", "camera", "deck")
 KINDS = ("uniform", "normal", "fixed")
 
 
@@ -87,14 +94,32 @@ CONDITIONS: dict[str, tuple[str, Distribution]] = {
                  Distribution("fixed", 0.0)),
 }  # fmt: skip
 
-#: Beaufort level: (upper wind speed m/s, upper heave amplitude per component m)
+#: Beaufort level: (upper wind speed m/s, upper heave amplitude per component m) of the
+#: thesis's world, the wind at its 100 m reference height
 SEA_STATES: dict[int, tuple[float, float]] = {
     0: (0.2, 0.0),
     1: (1.5, 0.1),
     2: (3.3, 0.2),
     3: (5.4, 0.6),
     4: (8.0, 1.0),  # the thesis's bounds (7.9 m/s rounded up, Section 8-1)
+    5: (10.7, 2.0),
+    6: (13.8, 3.0),
 }
+#: Beaufort level: the band of the mean wind at 10 m (m/s, WMO), for the ``sea`` world
+BEAUFORT_WIND_10M: dict[int, tuple[float, float]] = {
+    0: (0.0, 0.2),
+    1: (0.3, 1.5),
+    2: (1.6, 3.3),
+    3: (3.4, 5.4),
+    4: (5.5, 7.9),
+    5: (8.0, 10.7),
+    6: (10.8, 13.8),
+}
+#: the worlds a campaign flies in: the thesis's (Section 8-1), or a sea worth landing in
+WORLDS = ("thesis", "sea")
+#: camera noise (m, each axis) of the ``sea`` world: the EKF's assumed floor
+#: (``estimation.camera_noise_floor``), where the thesis sets none (Appendix A-1)
+SEA_CAMERA_NOISE = 0.02
 
 
 def default_distributions() -> dict[str, Distribution]:
@@ -102,12 +127,23 @@ def default_distributions() -> dict[str, Distribution]:
     return {k: d for k, (_, d) in CONDITIONS.items()}
 
 
-def sea_state_distributions(level: int) -> dict[str, Distribution]:
-    """Section 8-1 with the wind and heave amplitudes bounded by Beaufort ``level`` (0..4)."""
+def sea_state_distributions(level: int, world: str = "thesis") -> dict[str, Distribution]:
+    """Section 8-1 with the wind and heave bounded by Beaufort ``level`` (0..6).
+
+    ``thesis``: wind at 100 m from 0 to the level's upper speed, and each of the three heave
+    sinusoids up to the level's amplitude. ``sea``: the wind at 10 m inside the level's WMO
+    band (given at the 100 m reference through the power law, exponent 0.10), and no
+    sinusoids: the sea is drawn from a spectrum set by the wind (:func:`sea_world_config`)."""
     if level not in SEA_STATES:
         raise ValueError(f"sea_state: Beaufort level must be one of {sorted(SEA_STATES)}")
-    wind, amp = SEA_STATES[level]
     d = default_distributions()
+    if world == "sea":
+        lo, hi = BEAUFORT_WIND_10M[level]
+        to_ref = (100.0 / 10.0) ** 0.10
+        d["wind_mps"] = Distribution("uniform", lo * to_ref, hi * to_ref)
+        d["wave_amp_m"] = Distribution("fixed", 0.0)
+        return d
+    wind, amp = SEA_STATES[level]
     d["wind_mps"] = Distribution("uniform", 0.0, wind)
     d["wave_amp_m"] = Distribution("uniform", 0.0, amp) if amp > 0 else Distribution("fixed", 0.0)
     return d
@@ -124,7 +160,10 @@ class CampaignSpec:
     controllers : tuple of str
         Controllers compared on the same conditions.
     estimator : str
-        ``perfect`` (state knowledge) or ``ekf`` (the estimators in the loop).
+        ``perfect`` (state knowledge), ``ekf`` (the estimators in the loop), or one of two
+        readings of the thesis's perfect state kept as experiments: ``camera`` (the horizontal
+        position from the delayed camera fixes, :class:`~..sim.mission.PerfectWithCamera`),
+        ``deck`` (the deck's true height and rate too, :class:`~..sim.mission.PerfectWithDeck`).
     seed : int
         Campaign seed.
     chunk_size : int
@@ -132,9 +171,13 @@ class CampaignSpec:
     uncertainty : dict
         Plant uncertainty multipliers (``mass``, ``inertia``, ...).
     sea_state : int
-        Beaufort preset of the wind and heave bounds (4: Section 8-1).
+        Beaufort preset of the wind and heave bounds, 0..6 (4: Section 8-1).
     distributions : dict
         Per-condition overrides of the preset (:data:`CONDITIONS` names).
+    world : str
+        ``thesis`` (Section 8-1: steady wind, three heave sinusoids) or ``sea``: the wind of
+        the Beaufort level with Dryden turbulence, a JONSWAP sea of the Pierson-Moskowitz
+        height and period for that wind, and camera noise (:func:`sea_world_config`).
     """
 
     samples: int = 200
@@ -145,10 +188,11 @@ class CampaignSpec:
     uncertainty: dict[str, float] = field(default_factory=dict)
     sea_state: int = 4
     distributions: dict[str, Distribution] = field(default_factory=dict)
+    world: str = "thesis"
 
     def conditions(self) -> dict[str, Distribution]:
         """The distribution of every condition: the preset, then the overrides."""
-        return {**sea_state_distributions(self.sea_state), **self.distributions}
+        return {**sea_state_distributions(self.sea_state, self.world), **self.distributions}
 
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -228,7 +272,13 @@ def _parse(data: dict[str, Any], source: str) -> CampaignSpec:
     if not 0 <= out["seed"] <= 2**32 - 1:
         raise _err(source, "seed", "must be in 0..4294967295")
     if out["sea_state"] not in SEA_STATES:
-        raise _err(source, "sea_state", f"must be a Beaufort level {min(SEA_STATES)}..4")
+        raise _err(
+            source, "sea_state", f"must be a Beaufort level {min(SEA_STATES)}..{max(SEA_STATES)}"
+        )
+    world = data.get("world", d.world)
+    if world not in WORLDS:
+        raise _err(source, "world", f"must be one of {', '.join(WORLDS)}")
+    out["world"] = world
     ctrls = data.get("controllers", list(d.controllers))
     if isinstance(ctrls, str):
         ctrls = [c.strip() for c in ctrls.split(",") if c.strip()]
@@ -276,3 +326,32 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     except InputFileError as exc:
         raise ConfigError(exc.path, exc.message) from None
     return _parse(data, str(path))
+
+
+def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
+    """The ``sea`` world for one sample: ``cfg`` (with the sample's wind already set at the
+    100 m reference) given Dryden turbulence at the intensity of that wind, a JONSWAP sea
+    (gamma 3.3, 32 components) of the Pierson-Moskowitz significant height and peak period
+    for the wind at 19.5 m (:func:`buoyland.plant.sea.pm_sea`), its phases drawn from the
+    sample's own stream, no heave sinusoids, and camera noise :data:`SEA_CAMERA_NOISE`."""
+    import numpy as np
+
+    from ..config import Sea, Turbulence
+    from ..plant.sea import pm_sea
+
+    env = cfg.environment
+    w = env.wind
+    u195 = w.speed_ref * (19.5 / w.height_ref) ** w.exponent
+    hs, tp = pm_sea(u195)
+    sea_seed = int(np.random.SeedSequence([seed, index, 14]).generate_state(1)[0]) % 10**9
+    sea = (Sea(spectrum="jonswap", significant_height=hs, peak_period=tp, seed=sea_seed)
+           if hs > 0 else Sea())  # fmt: skip
+    plat = dataclasses.replace(env.platform, waves=())
+    env = dataclasses.replace(env, turbulence=Turbulence(model="dryden"), sea=sea, platform=plat)
+    return dataclasses.replace(cfg, environment=env, sensors=sea_world_sensors(cfg.sensors))
+
+
+def sea_world_sensors(sensors: Any) -> Any:
+    """The sensors of the ``sea`` world: the camera with :data:`SEA_CAMERA_NOISE`."""
+    cam = dataclasses.replace(sensors.camera, noise_std=SEA_CAMERA_NOISE)
+    return dataclasses.replace(sensors, camera=cam)

@@ -40,17 +40,25 @@ from ._main import main
 @click.option("--controllers", help="Comma-separated controllers. [default: bks,ibks]")
 @click.option(
     "--estimator",
-    type=click.Choice(["perfect", "ekf"]),
-    help="State knowledge: perfect, as the thesis's chapter 8 campaigns, or ekf (sensors and "
-    "filters in the loop, as `simulate`'s mission). [default: perfect]",
+    type=click.Choice(["perfect", "ekf", "camera", "deck"]),
+    help="State knowledge: perfect, as the thesis's chapter 8 campaigns; ekf (sensors and "
+    "filters in the loop, as `simulate`'s mission); two experiments on what the thesis's "
+    "perfect case means: camera (the horizontal position from the delayed camera fixes, "
+    "held) and deck (the deck's true height and rate too). [default: perfect]",
 )
 @click.option(
     "--seed", type=click.IntRange(min=0, max=MAX_SEED), help="Campaign seed. [default: 0]"
 )
 @click.option(
     "--sea-state",
-    type=click.IntRange(0, 4),
-    help="Beaufort preset bounding wind and heave (4: Section 8-1). [default: 4]",
+    type=click.IntRange(0, 6),
+    help="Beaufort preset bounding wind and heave, 0..6 (4: Section 8-1). [default: 4]",
+)
+@click.option(
+    "--world",
+    type=click.Choice(["thesis", "sea"]),
+    help="thesis: Section 8-1 (steady wind, three heave sinusoids); sea: the Beaufort level's "
+    "wind with Dryden turbulence, a JONSWAP sea for that wind, camera noise. [default: thesis]",
 )
 @click.option(
     "--chunk-size",
@@ -87,6 +95,7 @@ def montecarlo(
     estimator: str | None,
     seed: int | None,
     sea_state: int | None,
+    world: str | None,
     chunk_size: int | None,
     workers: int,
     scheduler: str | None,
@@ -116,7 +125,7 @@ def montecarlo(
         base_spec = load_campaign(campaign_path) if campaign_path else CampaignSpec()
         overrides = {
             "samples": samples, "controllers": controllers, "estimator": estimator,
-            "seed": seed, "sea_state": sea_state, "chunk_size": chunk_size,
+            "seed": seed, "sea_state": sea_state, "chunk_size": chunk_size, "world": world,
         }  # fmt: skip
         d = base_spec.as_dict()
         d.update({k: v for k, v in overrides.items() if v is not None})
@@ -169,7 +178,7 @@ def montecarlo(
     if not no_report:
         meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
                 "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
-                spec.sea_state, "uncertainty": spec.uncertainty or "none",
+                spec.sea_state, "world": spec.world, "uncertainty": spec.uncertainty or "none",
                 "wall time of this run": f"{wall:.1f} s, {bar.total - bar.first} of "
                 f"{bar.total} missions flown ({bar.first} kept from an earlier run)",
                 "buoyland version": stamp["version"],

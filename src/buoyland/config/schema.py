@@ -37,6 +37,8 @@ __all__ = [
     "Wave",
     "Platform",
     "Disturbance",
+    "Turbulence",
+    "Sea",
     "Environment",
     "Uncertainty",
     "LinearGains",
@@ -237,12 +239,69 @@ class Disturbance(_Checked):
 
 
 @dataclass(frozen=True)
+class Turbulence(_Checked):
+    """Atmospheric turbulence (not in the reference, Section 3-10-2 leaves it to further work):
+    the Dryden model of MIL-F-8785C at low altitude (:mod:`buoyland.plant.turbulence`).
+
+    The gusts act on the structural drag's airflow (Eq. 3-29) and, through a blade-element
+    inflow model, on each rotor's thrust: the vertical gust and the angular gusts, which make
+    the axial airflow differ from rotor to rotor.
+    """
+
+    model: str = field(
+        default="none",
+        metadata={
+            "choices": ("none", "dryden"),
+            "doc": "turbulence model: 'none' (the thesis) or 'dryden' (MIL-F-8785C low altitude)",
+        },
+    )
+    intensity: str = field(
+        default="wind",
+        metadata={
+            "choices": ("wind", "light", "moderate", "severe"),
+            "doc": "what sets the gust intensities: 'wind' = the wind profile's speed at 6.1 m "
+            "(20 ft); light / moderate / severe = 15 / 30 / 45 kt at 20 ft (MIL-F-8785C)",
+        },
+    )
+    min_airspeed: float = num(
+        1.0, "m/s", "least speed at which the frozen turbulence is carried past the vehicle"
+    )
+    span: float = num(
+        0.0, "m", "span b of the angular-gust filters; 0 = rotor to rotor (2 x arm)", NONNEG
+    )
+    blade_solidity: float = num(0.1, "-", "rotor solidity sigma of the inflow model", NONNEG)
+    blade_lift_slope: float = num(5.7, "1/rad", "blade lift-curve slope a of the inflow model")
+
+
+@dataclass(frozen=True)
+class Sea(_Checked):
+    """A sea drawn from a wave spectrum for the deck's heave (not in the reference, which uses
+    the sinusoids of ``platform.waves``; both may be set and add up). See
+    :mod:`buoyland.plant.sea`."""
+
+    spectrum: str = field(
+        default="none",
+        metadata={
+            "choices": ("none", "pm", "jonswap"),
+            "doc": "wave spectrum: 'none', 'pm' (Pierson-Moskowitz) or 'jonswap'",
+        },
+    )
+    significant_height: float = num(1.0, "m", "significant wave height H_s", NONNEG)
+    peak_period: float = num(5.0, "s", "spectral peak period T_p")
+    gamma: float = num(3.3, "-", "JONSWAP peak enhancement factor", Rule(ge=1, le=7))
+    components: int = num(32, "-", "sinusoids of the realisation", Rule(ge=1, le=60))
+    seed: int = num(0, "-", "seed of the phases and frequencies", Rule(ge=0, le=999_999_999))
+
+
+@dataclass(frozen=True)
 class Environment(_Checked):
-    """Atmosphere, wind, the platform and external disturbances."""
+    """Atmosphere, wind, turbulence, the platform, its sea and external disturbances."""
 
     atmosphere: Atmosphere = field(default_factory=Atmosphere)
     wind: Wind = field(default_factory=Wind)
+    turbulence: Turbulence = field(default_factory=Turbulence)
     platform: Platform = field(default_factory=Platform)
+    sea: Sea = field(default_factory=Sea)
     disturbance: Disturbance = field(default_factory=Disturbance)
 
 

@@ -6,7 +6,8 @@ via T^BN of Eq. 3-4) with:
 * per-rotor thrust F = b Omega^2, b = C_T rho A R^2 at the local density (Eq. 3-20), times the
   ground-effect ratio Eq. 3-28 at the rotor-plane height above the surface beneath;
 * rotor drag moments d Omega^2, d = C_MQ rho A R^3 (Eq. 3-24), which make the yaw moment;
-* structural drag Eq. 3-29/3-37 on the velocity relative to the air (wind Eq. 3-54);
+* structural drag Eq. 3-29/3-37 on the velocity relative to the air (wind Eq. 3-54, and the
+  gusts of :mod:`.turbulence` when it is on, which also change each rotor's thrust);
 * rotor gyro moments Eq. 3-38 (times the gyro uncertainty, Eq. 3-60);
 * motor dynamics Eq. 3-39 for each rotor with the input saturated to [0, u_max];
 * ISA density Eq. 3-51 and gravity Eq. 3-53 at the current height.
@@ -34,9 +35,12 @@ from .layout import (
     P_G0,
     P_GEAR,
     P_GSIGN,
+    P_GUST,
+    P_GUST_CHI,
     P_GYRO,
     P_IXX,
     P_IYY,
+    P_INFLOW,
     P_IZZ,
     P_JR,
     P_KM,
@@ -49,6 +53,7 @@ from .layout import (
     P_RE,
     P_ROTOR_H,
     P_TAU,
+    P_TURB,
     P_UMAX,
 )
 from .rotors import ROTOR_X, ROTOR_Y, SPIN, ground_effect_ratio
@@ -126,12 +131,24 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     mz = 0.0
     om_r = 0.0
     om_r_dot = 0.0
+    turbulent = p[P_TURB] != 0.0
+    gz = gp = gq = 0.0
+    if turbulent:  # the gust's axial airflow through the discs (buoyland.plant.turbulence)
+        gz = (cp * st * cf + sp * sf) * p[P_GUST] + (sp * st * cf - cp * sf) * p[P_GUST + 1]
+        gz += ct * cf * p[P_GUST + 2]
+        delta = p[P_GUST_CHI] - psi
+        gp = math.cos(delta) * p[P_GUST + 3] - math.sin(delta) * p[P_GUST + 4]
+        gq = math.sin(delta) * p[P_GUST + 3] + math.cos(delta) * p[P_GUST + 4]
+    inflow = p[P_INFLOW] * rho * math.pi * radius * radius
     for i in range(4):
         om = x[12 + i]
         ui = min(max(u_m[i], 0.0), umax)
         omd = -om / tau - load * om * om + ui / (km * tau)  # Eq. 3-39
         xd[12 + i] = omd
         thrust = b * om * om * ge
+        if turbulent:
+            w_i = gz + (gp * ROTOR_Y[i] - gq * ROTOR_X[i]) * arm
+            thrust += inflow * om * w_i
         fz += thrust
         mx -= ROTOR_Y[i] * arm * thrust
         my += ROTOR_X[i] * arm * thrust
@@ -143,11 +160,16 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     my += -jr * pr * om_r + p[P_MDIST + 1]
     mz += jr * om_r_dot + p[P_MDIST + 2]
 
-    # velocity relative to the air, in body axes (wind is horizontal)
+    # velocity relative to the air, in body axes (the mean wind is horizontal)
     wn, we = wind_ned(h, p)
     ur = u - (cp * ct * wn + sp * ct * we)
     vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
     wr = w - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
+    if turbulent:  # the linear gust, NED
+        gn, ge_, gd = p[P_GUST], p[P_GUST + 1], p[P_GUST + 2]
+        ur -= cp * ct * gn + sp * ct * ge_ - st * gd
+        vr -= (cp * st * sf - sp * cf) * gn + (sp * st * sf + cp * cf) * ge_ + ct * sf * gd
+        wr -= gz
     kd = 0.5 * p[P_CDAD] * rho  # Eq. 3-37
     m = p[P_MASS]
     xd[3] = rr * v - qr * w - g * st - kd * ur * abs(ur) / m

@@ -19,6 +19,7 @@ from .layout import (
     P_G0,
     P_LAPSE,
     P_MASS,
+    P_NWAVES,
     P_PLAT_H,
     P_R,
     P_RE,
@@ -90,7 +91,7 @@ def wind_ned(h: float, p: np.ndarray) -> tuple[float, float]:
 def platform_height_p(t: float, p: np.ndarray) -> float:
     """Eq. 3-55: deck height above MSL (m) at time ``t``, sum of the parameter row's waves."""
     h = p[P_PLAT_H]
-    for k in range(MAX_WAVES):
+    for k in range(int(p[P_NWAVES])):
         a = p[P_WAVES + 3 * k]
         if a != 0.0:
             h += a * math.cos(p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2])
@@ -101,7 +102,7 @@ def platform_height_p(t: float, p: np.ndarray) -> float:
 def platform_rate_p(t: float, p: np.ndarray) -> float:
     """Time derivative of Eq. 3-55 (m/s, positive up)."""
     v = 0.0
-    for k in range(MAX_WAVES):
+    for k in range(int(p[P_NWAVES])):
         a = p[P_WAVES + 3 * k]
         if a != 0.0:
             w = p[P_WAVES + 3 * k + 1]

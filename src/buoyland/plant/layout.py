@@ -40,7 +40,9 @@ STATE_NAMES = (
 )  # fmt: skip
 
 # --- parameters --------------------------------------------------------------------------
-MAX_WAVES = 8
+#: heave components a parameter row holds: the thesis's three sinusoids, or the components of a
+#: sea spectrum (:mod:`buoyland.plant.sea`)
+MAX_WAVES = 64
 (
     P_MASS, P_IXX, P_IYY, P_IZZ, P_JR, P_CDAD, P_CT, P_CMQ, P_R, P_ARM, P_GEAR, P_ROTOR_H,
     P_TAU, P_KM, P_ETA_R3_JT, P_UMAX, P_GYRO,
@@ -51,7 +53,20 @@ MAX_WAVES = 8
 ) = range(34)  # fmt: skip
 # P_GSIGN: four coefficients c_i of the gyro residual rate Omega_r = sum c_i Omega_i (Eq. 3-31)
 P_MDIST = P_GSIGN + 4  # three constant body disturbance moments (N m)
-P_WAVES = P_MDIST + 3
+# turbulence (:mod:`buoyland.plant.turbulence`): the current gust, held over a control step --
+# linear (N, E, D, m/s) and angular about the wind axes (p, q, r, rad/s), the bearing the mean
+# wind blows toward (rad), and the rotor-inflow thrust factor; then the filter's settings
+P_GUST = P_MDIST + 3
+P_GUST_CHI = P_GUST + 6
+P_INFLOW = P_GUST + 7
+P_TURB = P_GUST + 8  # 0: no turbulence, 1: Dryden
+P_TURB_W20 = P_GUST + 9  # wind at 6.1 m (20 ft) setting the intensity; < 0: from the wind profile
+P_TURB_VMIN = P_GUST + 10  # least convection speed (m/s)
+P_TURB_SPAN = P_GUST + 11  # rotor span b (m)
+P_NOISE_SEED = P_GUST + 12  # the vehicle's noise key (seed, vehicle number), as the sensors'
+P_NOISE_ID = P_GUST + 13
+P_NWAVES = P_GUST + 14  # heave components in use
+P_WAVES = P_GUST + 15
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
 NP = P_WAVES + 3 * MAX_WAVES
 
@@ -70,8 +85,6 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
     """
     v, a, env, eps = cfg.vehicle, cfg.actuator, cfg.environment, cfg.uncertainty
     atm, wind, plat = env.atmosphere, env.wind, env.platform
-    if len(plat.waves) > MAX_WAVES:
-        raise ValueError(f"at most {MAX_WAVES} platform waves are supported")
     row = np.zeros(NP)
     row[P_MASS] = v.mass * eps.mass
     row[P_IXX] = v.ixx * eps.inertia
@@ -116,8 +129,30 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
     row[P_PLAT_E] = plat.east
     row[P_PLAT_H] = plat.deck_height
     row[P_PLAT_R] = plat.radius
-    for i, w in enumerate(plat.waves):
-        row[P_WAVES + 3 * i] = w.amplitude
-        row[P_WAVES + 3 * i + 1] = 2.0 * math.pi / w.period
-        row[P_WAVES + 3 * i + 2] = math.radians(w.phase_deg)
+    waves = [(w.amplitude, 2.0 * math.pi / w.period, math.radians(w.phase_deg)) for w in plat.waves]
+    if env.sea.spectrum != "none":
+        from .sea import sea_components
+
+        waves += sea_components(env.sea)
+    if len(waves) > MAX_WAVES:
+        raise ValueError(
+            f"environment: {len(waves)} heave components (platform.waves and sea.components); "
+            f"at most {MAX_WAVES} are supported"
+        )
+    row[P_NWAVES] = len(waves)
+    for i, (a, w, ph) in enumerate(waves):
+        row[P_WAVES + 3 * i] = a
+        row[P_WAVES + 3 * i + 1] = w
+        row[P_WAVES + 3 * i + 2] = ph
+    turb = env.turbulence
+    if turb.model != "none":
+        from .turbulence import INTENSITY_W20, inflow_factor
+
+        row[P_TURB] = 1.0
+        row[P_TURB_W20] = INTENSITY_W20.get(turb.intensity, -1.0)
+        row[P_TURB_VMIN] = turb.min_airspeed
+        row[P_TURB_SPAN] = turb.span if turb.span > 0 else 2.0 * v.arm_length
+        row[P_INFLOW] = inflow_factor(turb.blade_solidity, turb.blade_lift_slope,
+                                      v.thrust_coefficient, v.rotor_radius)  # fmt: skip
+        row[P_GUST_CHI] = math.radians(wind.direction_deg) + math.pi
     return np.tile(row, (n, 1))

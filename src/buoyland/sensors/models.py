@@ -21,8 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange, uint64
+from numba import njit, prange
 
+from .._random import normal
 from ..config import Config
 from ..plant.dynamics import specific_force_into
 from ..plant.environment import platform_height_p
@@ -45,28 +46,6 @@ NS = 24
 #: stream numbers of each sensor channel
 STREAMS = {"acc": 0, "gyro": 3, "mag": 6, "baro": 7, "cam": 8, "gps": 11}
 CAM_VALID = 3  # column of the camera output holding the validity flag
-
-
-@njit(cache=True)
-def _splitmix(z: np.uint64) -> np.uint64:
-    z = (z + uint64(0x9E3779B97F4A7C15)) & uint64(0xFFFFFFFFFFFFFFFF)
-    z = ((z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)) & uint64(0xFFFFFFFFFFFFFFFF)
-    z = ((z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)) & uint64(0xFFFFFFFFFFFFFFFF)
-    return z ^ (z >> uint64(31))
-
-
-@njit(cache=True)
-def normal(seed: int, vehicle: int, stream: int, counter: int) -> float:
-    """A standard normal variate for (seed, vehicle, stream, counter): splitmix64 hashing of
-    the key and Box-Muller. Deterministic and independent of evaluation order."""
-    key = _splitmix(uint64(seed))
-    key = _splitmix(key ^ uint64(vehicle) * uint64(0xD1B54A32D192ED03))
-    key = _splitmix(key ^ uint64(stream) * uint64(0x8CB92BA72F3D8DD7))
-    a = _splitmix(key ^ uint64(2 * counter))
-    b = _splitmix(key ^ uint64(2 * counter + 1))
-    u1 = (float(a >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
-    u2 = float(b >> uint64(11)) * (1.0 / 9007199254740992.0)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
 def sensor_row(cfg: Config) -> np.ndarray:

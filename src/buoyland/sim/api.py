@@ -17,6 +17,8 @@ from ..plant.dynamics import LANDED, SEA, STATUS_NAMES, surface_below
 from ..plant.environment import density_at, platform_rate
 from ..plant.layout import (
     P_CT,
+    P_NOISE_ID,
+    P_NOISE_SEED,
     P_PLAT_E,
     P_PLAT_N,
     P_R,
@@ -431,6 +433,8 @@ def _run(
     # each vehicle's own trim: the rotor speed of hover depends on the drawn temperature
     x0 = np.vstack([scen.initial_states(c, 1) for c in cfgs])
     seed_arr, ids = np.array(seeds, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    params[:, P_NOISE_SEED] = seed_arr  # the turbulence's noise key: the sensors' one
+    params[:, P_NOISE_ID] = ids
     est: Any = None
     if estimator == "ekf":
         from ..estimation.navigation import Navigator

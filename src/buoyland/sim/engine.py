@@ -6,6 +6,7 @@ Each control step, for the whole batch at once::
     reference = scenario.references(t, estimate, out)                 # mission / scenario logic
     fm        = controller.command(estimate, ref, dt, out, imu, u_m)  # forces and moments
     u_m       = allocation.motor_inputs(fm, out)                      # held over the step
+    gusts     = turbulence.step(truth, params)         # Dryden filters, when configured
     truth     = plant.step(truth, u_m)                 # nsub RK4 steps, touchdown in-step
 
 The stage contracts below are the calls the loop makes: an estimator that samples its own
@@ -30,7 +31,8 @@ from .._threads import ThreadGovernor
 from ..control.linear import NR
 from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
-from ..plant.layout import NX
+from ..plant.layout import NX, P_TURB
+from ..plant.turbulence import NT, gust_step
 
 __all__ = [
     "Estimator",
@@ -193,6 +195,10 @@ def run_batch(
     n = x0.shape[0]
     if params.shape[0] != n:
         raise ValueError("params and x0 must have one row per vehicle")
+    turbulent = bool(np.any(params[:, P_TURB] != 0.0))
+    if turbulent:  # the gust columns change each step: the caller's rows stay as they were
+        params = np.array(params, dtype=float, copy=True)
+    turb_state = np.zeros((n, NT))
     estimator = estimator or PerfectState()
     t_end = scenario.t_end if t_end is None else t_end
     steps = int(round(t_end / dt))
@@ -258,6 +264,8 @@ def run_batch(
             allocation.motor_inputs(fm, u_m)
             if logs and k % log_every == 0:
                 record(t)
+            if turbulent:
+                gust_step(x, params, turb_state, k, dt)
             step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
             track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
             k += 1

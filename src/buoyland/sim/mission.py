@@ -38,6 +38,7 @@ from ..estimation.heave_bank import HeaveBank
 from ..mission.search import search_altitude
 from ..plant.dynamics import ideal_imu_batch
 from ..plant.environment import hover_state
+from ..plant.layout import P_PLAT_E, P_PLAT_N
 from ..sensors.models import CAM_VALID, SensorSuite
 
 __all__ = [
@@ -45,6 +46,8 @@ __all__ = [
     "MissionSettings",
     "Mission",
     "PerfectWithSensors",
+    "PerfectWithCamera",
+    "PerfectWithDeck",
     "draw_conditions",
     "drawn_conditions",
     "limited_reference",
@@ -225,6 +228,78 @@ class PerfectWithSensors:
         ideal_imu_batch(truth, u_m, params, t, self._imu, work)
         self.step_index += 1
         return truth[:, :12], self._imu
+
+
+class PerfectWithDeck(PerfectWithSensors):
+    """Perfect state knowledge that includes the deck: the relative descent (Eq. 7-107)
+    follows the true deck height and rate instead of the heave estimator's (which still runs
+    and still gives the permission to land). A reading of the thesis's "perfect state
+    knowledge", kept to test what drives its touchdown scatter (docs/results.md)."""
+
+    def estimate(
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample the sensors; the truth, and the true deck for the mission."""
+        from ..plant.environment import platform_height, platform_rate
+
+        self.deck_truth = (platform_height(t, params), platform_rate(t, params))
+        return super().estimate(t, truth, u_m, params, work)
+
+
+class PerfectWithCamera(PerfectWithSensors):
+    """Perfect state knowledge except the horizontal position, which comes from the camera as
+    it would without a filter: the platform's position minus the latest valid fix rotated to
+    NED, held between fixes (delayed ``camera_delay``, every ``camera_every`` steps). Before
+    the first fix (search) the position is the truth. This is a reading of the thesis's
+    "perfect state knowledge" (which it does not define), kept to test what drives its
+    touchdown scatter (docs/results.md).
+
+    Parameters
+    ----------
+    cfg, n, seeds, ids
+        As :class:`PerfectWithSensors`.
+    attitude : str
+        ``valid``: the fix is rotated with the attitude of its time of validity (an exact
+        camera gives the true position of that time); ``current``: with the attitude of the
+        step it arrives at, as the mission forms its deck measurement.
+    """
+
+    def __init__(
+        self,
+        cfg: Config,
+        n: int,
+        seeds: np.ndarray,
+        ids: np.ndarray | None = None,
+        attitude: str = "valid",
+    ) -> None:
+        if attitude not in ("valid", "current"):
+            raise ValueError(f"attitude: must be 'valid' or 'current', got {attitude!r}")
+        super().__init__(cfg, n, seeds, ids)
+        self.attitude = attitude
+        self._est = np.zeros((n, 12))
+        self._pos = np.full((n, 2), np.nan)  # position from the latest fix (NED, m)
+        self._ring = np.zeros((self.sensors.camera_delay + 1, n, 9))  # states of recent steps
+
+    def estimate(
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample the sensors; the truth with the camera's horizontal position."""
+        step = self.step_index
+        xh, imu = super().estimate(t, truth, u_m, params, work)
+        sen = self.sensors
+        ring = self._ring
+        ring[step % len(ring)] = truth[:, :9]
+        self._est[:] = xh
+        if sen.camera_valid_step >= 0:
+            fix = sen.camera[:, CAM_VALID] > 0.5
+            if fix.any():
+                pose = ring[sen.camera_valid_step % len(ring)] if self.attitude == "valid" else truth
+                r_n = _relative_ned(pose, sen.camera)
+                plat = params[:, [P_PLAT_N, P_PLAT_E]]
+                self._pos[fix] = plat[fix] - r_n[fix, :2]
+        held = ~np.isnan(self._pos[:, 0])
+        self._est[held, 0:2] = self._pos[held]
+        return self._est, imu
 
 
 def _relative_ned(x: np.ndarray, cam: np.ndarray) -> np.ndarray:
@@ -462,6 +537,9 @@ class Mission:
         self.goal[:, 2] = np.where(land, xh[:, 2], goal_z[:, 0])
         deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
+        truth = getattr(self.estimator, "deck_truth", None)
+        if truth is not None:  # PerfectWithDeck: the deck is known too
+            deck_now, z_dot = truth
         sink = np.where(
             mode == LAND_INERTIAL,
             s.sink_rate,  # Eq. 7-105
