@@ -133,9 +133,10 @@ def test_sea_state_presets_bound_wind_and_heave():
 def test_the_sea_world_sets_wind_turbulence_sea_and_camera_from_the_level():
     """World ``sea`` at Beaufort 4: the wind at 10 m inside the WMO band 5.5..7.9 m/s (drawn
     at 100 m through the 0.10 power law), Dryden turbulence, a JONSWAP sea of the
-    Pierson-Moskowitz H_s = 0.21 U19.5^2 / g for that wind, no sinusoids, camera noise."""
+    Pierson-Moskowitz H_s = 0.21 U19.5^2 / g for that wind, no sinusoids, a moving deck,
+    landing-gear feet, camera noise."""
     from buoyland.campaign.core import build_chunk
-    from buoyland.plant.layout import P_NWAVES, P_TURB
+    from buoyland.plant.layout import P_CONTACT, P_DECK_TILT, P_NWAVES, P_TURB
     from buoyland.sensors.models import SP_CAM_S
 
     spec = CampaignSpec(samples=8, controllers=("bks",), world="sea", sea_state=4)
@@ -148,6 +149,7 @@ def test_the_sea_world_sets_wind_turbulence_sea_and_camera_from_the_level():
         assert 0.7 < c["sea_hs_m"] < 1.6 and 4.2 < c["sea_tp_s"] < 6.3
         assert all(c[f"wave{k}_amp_m"] == 0.0 for k in range(3))
     assert (b["params"][:, P_TURB] == 1.0).all() and (b["params"][:, P_NWAVES] == 32).all()
+    assert (b["params"][:, P_DECK_TILT] == 1.0).all() and (b["params"][:, P_CONTACT] == 1.0).all()
     assert b["estimator"].sensors.params[0, SP_CAM_S] == 0.02
     thesis = build_chunk(CampaignSpec(samples=8, controllers=("bks",)), Config(), "bks", [0])
     assert thesis["params"][0, P_TURB] == 0.0 and thesis["params"][0, P_NWAVES] == 3

@@ -17,6 +17,7 @@ from buoyland.plant.layout import (
     NX,
     P_GUST,
     P_INFLOW,
+    P_LIFT,
     P_MASS,
     P_NOISE_ID,
     P_NOISE_SEED,
@@ -217,3 +218,189 @@ def test_bad_world_options_name_their_field() -> None:
         from_dict(Config, {"environment": {"turbulence": {"model": "gusty"}}})
     with pytest.raises(ConfigError, match="environment.sea.components"):
         from_dict(Config, {"environment": {"sea": {"components": 0}}})
+
+
+# --- the moving deck -----------------------------------------------------------------------
+
+
+def _deck_config(waves: tuple, tn: float = 1.5, zeta: float = 0.15, direction: float = 30.0,
+                 gear: str = "point", **gear_kw) -> Config:  # fmt: skip
+    from buoyland.config import DeckMotion, LandingGear, Wave
+
+    cfg = Config()
+    plat = dataclasses.replace(
+        cfg.environment.platform,
+        deck_height=0.5,
+        waves=tuple(Wave(amplitude=a, period=t, phase_deg=ph) for a, t, ph in waves),
+        motion=DeckMotion(model="slope", wave_direction_deg=direction, natural_period=tn,
+                          damping=zeta),
+    )  # fmt: skip
+    veh = dataclasses.replace(cfg.vehicle, landing_gear=LandingGear(model=gear, **gear_kw))
+    return dataclasses.replace(
+        cfg, vehicle=veh, environment=dataclasses.replace(cfg.environment, platform=plat)
+    )
+
+
+@pytest.mark.parametrize("period", [3.0, 6.0, 12.0])
+def test_deck_roll_and_pitch_follow_the_response_model(period: float) -> None:
+    """One sinusoid of 0.4 m from 30 deg: the deck's slope, measured from the surface heights
+    20 cm either side of its centre, is a sinusoid of amplitude a k |H(w)| (k = w^2/g) lagging
+    the wave slope by arg H, H = 1 / (1 - r^2 + 2 j zeta r), along the travel (210 deg); fitted
+    amplitude within 0.5 %, phase within 0.5 deg (the plane is exact; the fit is least
+    squares over 20 periods at 50 samples each)."""
+    from buoyland.plant.environment import surface_below
+
+    cfg = _deck_config(((0.4, period, 40.0),))
+    p = pack_plant_params(cfg)[0]
+    w = 2 * math.pi / period
+    t = np.linspace(0.0, 20 * period, 1000, endpoint=False)
+    d = 0.2
+    gn = np.array([(surface_below(tt, d, 0.0, p)[0] - surface_below(tt, -d, 0.0, p)[0]) / (2 * d)
+                   for tt in t])  # fmt: skip
+    ge = np.array([(surface_below(tt, 0.0, d, p)[0] - surface_below(tt, 0.0, -d, p)[0]) / (2 * d)
+                   for tt in t])  # fmt: skip
+    beta = math.radians(210.0)
+    along = gn * math.cos(beta) + ge * math.sin(beta)
+    across = -gn * math.sin(beta) + ge * math.cos(beta)
+    assert np.max(np.abs(across)) < 1e-12  # long-crested: no slope across the travel
+    # least squares: along = A sin(w t + phase0) + B cos(w t + phase0)
+    base = w * t + math.radians(40.0)
+    m = np.column_stack([np.sin(base), np.cos(base)])
+    (sa, ca), *_ = np.linalg.lstsq(m, along, rcond=None)
+    r = w / (2 * math.pi / 1.5)
+    h = 1.0 / complex(1 - r * r, 2 * 0.15 * r)
+    assert math.hypot(sa, ca) == pytest.approx(0.4 * w * w / 9.80665 * abs(h), rel=0.005)
+    lag = -math.atan2(ca, sa)  # along = |.| sin(base - lag)
+    assert math.degrees(lag) == pytest.approx(math.degrees(-np.angle(h)), abs=0.5)
+
+
+def _drop(cfg: Config, v0: float, dt: float, nsub: int, t_end: float, x0=None):
+    """Drop the vehicle level, motors off, from 1 mm above a still deck at ``v0`` down."""
+    from buoyland.plant.dynamics import CONTACT, FLYING, step_batch
+
+    p = pack_plant_params(cfg)
+    x = np.zeros((1, NX)) if x0 is None else x0.copy()
+    if x0 is None:
+        x[0, 2] = -(0.5 + cfg.vehicle.gear_height + 1e-3)
+        x[0, 5] = v0
+    status = np.zeros(1, dtype=np.int64)
+    ev_t, ev_x = np.full(1, np.nan), np.full((1, NX), np.nan)
+    work = np.zeros((1, 6, NX))
+    u = np.zeros((1, 4))
+    t, ts, zs, ws = 0.0, [], [], []
+    while t < t_end and status[0] in (FLYING, CONTACT):
+        step_batch(x, u, p, t, dt, nsub, status, ev_t, ev_x, work)
+        t += dt
+        ts.append(t)
+        zs.append(x[0, 2])
+        ws.append(x[0, 5])
+    return np.array(ts), np.array(zs), np.array(ws), status[0], ev_t[0], p[0], ev_x[0]
+
+
+def _kelvin_voigt(v0: float, c: float, k: float = 800.0, m: float = 0.5 / 4):
+    """The penetration d(t) and its rate of one foot carrying a quarter of the mass on a
+    spring-damper with gravity, m d'' = m g - k d - c d', from d = 0, d' = v0 (valid while the
+    force k d + c d' is positive)."""
+    g = 9.80665
+    wn = math.sqrt(k / m)
+    zeta = c / (2 * math.sqrt(k * m))
+    wd = wn * math.sqrt(1 - zeta**2)
+    ds = m * g / k
+    a_, b_ = -ds, (v0 - zeta * wn * ds) / wd
+
+    def d(t: float) -> float:
+        return ds + math.exp(-zeta * wn * t) * (a_ * math.cos(wd * t) + b_ * math.sin(wd * t))
+
+    def dd(t: float) -> float:
+        e = math.exp(-zeta * wn * t)
+        return e * ((-zeta * wn * a_ + wd * b_) * math.cos(wd * t)
+                    + (-zeta * wn * b_ - wd * a_) * math.sin(wd * t))  # fmt: skip
+
+    return d, dd, wd, ds
+
+
+@pytest.mark.parametrize("damping", [10.0, 1.0])
+def test_a_foot_dropped_at_half_a_metre_per_second_bounces_as_the_spring_damper_predicts(
+    damping: float,
+) -> None:
+    """Four feet meeting a still deck at 0.5 m/s, the vehicle level and its motors off: each
+    carries a quarter of the mass on k = 800 N/m and the damping c, so its penetration obeys
+    the spring-damper with gravity (:func:`_kelvin_voigt`) from d = 0, d' = 0.5 m/s while the
+    force k d + c d' stays positive. The plant, at a 0.1 ms step, against the analytic:
+
+    * c = 10 N s/m (the default, damping ratio 0.5): deepest penetration and its time within
+      1 %; the force never falls to zero, so the feet never leave the deck and settle at the
+      static deflection m g / 4k = 1.53 mm (within 2 % after 0.3 s);
+    * c = 1 N s/m (ratio 0.05): the feet leave the deck when the force reaches zero, at the
+      analytic time and speed within 1 %."""
+    from scipy.optimize import brentq
+
+    cfg = _deck_config((), gear="feet", damping=damping)
+    k, c = 800.0, damping
+    ts, zs, ws, status, t_ev, p, x_ev = _drop(cfg, 0.5, 1e-4, 1, 0.3)
+    # the feet start 1 mm up: they meet the deck at sqrt(0.5^2 + 2 g 1 mm) = 0.519 m/s
+    assert x_ev[5] == pytest.approx(math.sqrt(0.25 + 2 * 9.80665e-3), rel=1e-3)
+    d, dd, wd, ds = _kelvin_voigt(x_ev[5], c)
+    depth = zs + 0.5 + cfg.vehicle.gear_height  # the feet's penetration (deck at 0.5 m)
+    tc = ts - t_ev
+    t_max = brentq(dd, 1e-4, math.pi / wd)
+    assert depth[tc >= 0].max() == pytest.approx(d(t_max), rel=0.01)
+    assert tc[np.argmax(depth)] == pytest.approx(t_max, rel=0.01)
+    grid = np.linspace(1e-4, 2 * math.pi / wd, 4000)
+    force = np.array([k * d(t) + c * dd(t) for t in grid])
+    if damping == 10.0:
+        assert force.min() > 0  # no separation in the analytic model either
+        assert depth[-1] == pytest.approx(ds, rel=0.02)
+        assert p[P_LIFT] <= 0.0  # no foot ever rose above the deck
+        return
+    first = np.flatnonzero(force <= 0)[0]
+    t_sep = brentq(lambda t: k * d(t) + c * dd(t), grid[first - 1], grid[first])
+    leave = np.flatnonzero((tc > t_max) & (depth * k + c * ws <= 0))[0]
+    assert tc[leave] == pytest.approx(t_sep, rel=0.01)
+    assert ws[leave] == pytest.approx(dd(t_sep), rel=0.01)
+
+
+def test_bounce_and_landing_are_told_apart_at_the_mission_step() -> None:
+    """At the missions' step (10 ms, two RK4 steps): the 0.5 m/s drop on the default feet
+    ends landed; a 3 m/s drop on lightly damped feet (c = 1 N s/m) throws the vehicle well
+    over the 5 cm bounce height, and ends bounced."""
+    from buoyland.plant.dynamics import BOUNCED, LANDED
+
+    *_, status, _, _, _ = _drop(_deck_config((), gear="feet"), 0.5, 0.01, 2, 3.0)
+    assert status == LANDED
+    *_, status, _, p, _ = _drop(_deck_config((), gear="feet", damping=1.0), 3.0, 0.01, 2, 3.0)
+    assert status == BOUNCED and p[P_LIFT] > 0.2
+
+
+def test_the_mission_step_resolves_the_contact():
+    """At the missions' 5 ms RK4 step the same drop reaches the same depth within 3 %."""
+    cfg = _deck_config((), gear="feet")
+    fine = _drop(cfg, 0.5, 1e-4, 1, 0.1)
+    coarse = _drop(cfg, 0.5, 0.01, 2, 0.1)
+    gear = cfg.vehicle.gear_height
+    assert (coarse[1] + 0.5 + gear).max() == pytest.approx((fine[1] + 0.5 + gear).max(), rel=0.03)
+
+
+def test_touching_down_near_the_edge_at_speed_slides_off_and_tipping_is_seen():
+    """2 m/s sideways 15 cm inside the deck edge: friction (mu 0.5, about 4.9 m/s^2) cannot stop
+    it within the 0.41 m it would need, and it slides off. Rolled 40 deg onto one foot it
+    rights itself (the centre of mass is inboard of the foot: the gear tips only past
+    atan(0.15 / 0.1) = 56 deg), unless it comes down rolling at 12 rad/s, which carries it over
+    the foot onto its side (tilt past 60 deg)."""
+    from buoyland.plant.dynamics import LANDED, SLID, TIPPED
+
+    cfg = _deck_config((), gear="feet")
+    x = np.zeros((1, NX))
+    x[0, 0] = 0.85
+    x[0, 2] = -(0.5 + cfg.vehicle.gear_height + 1e-3)
+    x[0, 3], x[0, 5] = 2.0, 0.3
+    *_, status, _, _, _ = _drop(cfg, 0.0, 0.01, 2, 3.0, x0=x)
+    assert status == SLID
+    for rate, expect in ((0.0, LANDED), (12.0, TIPPED)):
+        x = np.zeros((1, NX))
+        x[0, 6] = math.radians(40.0)
+        # the lowest foot (rotor 3, +y) 1 mm above the deck
+        x[0, 2] = -(0.5 + 0.1 * math.cos(x[0, 6]) + 0.15 * math.sin(x[0, 6]) + 1e-3)
+        x[0, 5], x[0, 9] = 0.3, rate
+        *_, status, _, _, _ = _drop(cfg, 0.0, 0.01, 2, 3.0, x0=x)
+        assert status == expect, rate

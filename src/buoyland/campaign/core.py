@@ -37,9 +37,9 @@ import pyarrow.parquet as pq
 
 from ..config import Config, ConfigError, Wave, from_dict, to_dict
 from ..control.registry import make_allocation, make_controller
-from ..plant.dynamics import STATUS_NAMES
+from ..plant.dynamics import SEA, STATUS_NAMES
 from ..plant.environment import hover_state
-from ..plant.layout import P_NOISE_ID, P_NOISE_SEED, pack_plant_params
+from ..plant.layout import P_DECK_TILT, P_NOISE_ID, P_NOISE_SEED, pack_plant_params
 from .definition import (
     CampaignSpec,
     Distribution,
@@ -62,6 +62,9 @@ __all__ = [
 ]
 
 CRITERIA = ("PHITD_deg", "TTATD_deg", "XTD_m", "YTD_m", "ZDTD_mps")
+#: the touchdown relative to a rolling and pitching deck (kept beside the thesis's criteria)
+DECK_CRITERIA = ("PHITD_rel_deg", "TTATD_rel_deg", "ZDTD_rel_mps", "tilt_from_deck_deg",
+                 "deck_roll_deg", "deck_pitch_deg")  # fmt: skip
 
 
 def sample_conditions(
@@ -246,9 +249,12 @@ def _run_chunk(
         row: dict[str, Any] = {"sample": i, "controller": controller, "seed": spec.seed, **conds[k]}
         row["status"] = STATUS_NAMES[status]
         row["landing_forced"] = bool(mission.forced[k])
-        row["outcome"] = mission_outcome(status, fig) if crit or status not in (1, 2) else "sea"
+        row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))
+        if b["params"][k, P_DECK_TILT] != 0.0:  # a moving deck: the criteria relative to it
+            for key in DECK_CRITERIA:
+                row[key] = float(crit.get(key, math.nan))
         times = {m: t for t, m in mission.switches[k]}
         for m in MODES:
             row[f"t_{m}_s"] = float(times.get(m, math.nan))
@@ -628,7 +634,7 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
         for r in rows:
             outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
         stats["outcomes"] = outcomes
-        for key in CRITERIA:
+        for key in (*CRITERIA, *(k for k in DECK_CRITERIA if k in LIMITS and k in rows[0])):
             x = np.array([r[key] for r in landed])
             if x.size < 2:
                 continue
@@ -645,15 +651,17 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
 
 
 #: how a run that did not touch down on the deck lost the vehicle, by its plant status
-LOSS_KINDS = {"flipped": "flip", "diverged": "divergence", "sea": "sea", "flying": "time-out"}
+LOSS_KINDS = {"flipped": "flip", "diverged": "divergence", "sea": "sea", "flying": "time-out",
+              "slid off": "slid off"}  # fmt: skip
 
 
 def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[str, Any]:
     """The losses of one controller's runs and the combined risk (issue 12).
 
     * ``loss``: the runs that never touched down on the deck, by kind (flip, divergence, sea,
-      time-out: still flying at the end), with the observed rate and its Wilson 95 % interval
-      (0 of 2000 still leaves 1.9e-3 as the upper bound: the campaign size is the limit).
+      time-out: still flying at the end; with landing-gear contact also slid off the deck),
+      with the observed rate and its Wilson 95 % interval (0 of 2000 still leaves 1.9e-3 as
+      the upper bound: the campaign size is the limit).
     * ``unsafe``: the probability that a mission does not end in a safe landing (inside the
       landing area, under the angle and sink-rate limits, not lost): ``observed`` counts every
       run whose outcome is not ``landed``; ``combined`` is ``P_loss + (1 - P_loss) P_any``

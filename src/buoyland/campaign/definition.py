@@ -177,7 +177,8 @@ class CampaignSpec:
     world : str
         ``thesis`` (Section 8-1: steady wind, three heave sinusoids) or ``sea``: the wind of
         the Beaufort level with Dryden turbulence, a JONSWAP sea of the Pierson-Moskowitz
-        height and period for that wind, and camera noise (:func:`sea_world_config`).
+        height and period for that wind, a rolling and pitching deck, landing-gear contact
+        and camera noise (:func:`sea_world_config`).
     """
 
     samples: int = 200
@@ -333,10 +334,13 @@ def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
     100 m reference) given Dryden turbulence at the intensity of that wind, a JONSWAP sea
     (gamma 3.3, 32 components) of the Pierson-Moskowitz significant height and peak period
     for the wind at 19.5 m (:func:`buoyland.plant.sea.pm_sea`), its phases drawn from the
-    sample's own stream, no heave sinusoids, and camera noise :data:`SEA_CAMERA_NOISE`."""
+    sample's own stream, coming from the wind's direction, no heave sinusoids; the deck
+    rolling and pitching with the wave slope (:class:`~buoyland.config.DeckMotion`), the
+    vehicle on four feet (:class:`~buoyland.config.LandingGear`), and camera noise
+    :data:`SEA_CAMERA_NOISE`."""
     import numpy as np
 
-    from ..config import Sea, Turbulence
+    from ..config import DeckMotion, LandingGear, Sea, Turbulence
     from ..plant.sea import pm_sea
 
     env = cfg.environment
@@ -346,9 +350,13 @@ def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
     sea_seed = int(np.random.SeedSequence([seed, index, 14]).generate_state(1)[0]) % 10**9
     sea = (Sea(spectrum="jonswap", significant_height=hs, peak_period=tp, seed=sea_seed)
            if hs > 0 else Sea())  # fmt: skip
-    plat = dataclasses.replace(env.platform, waves=())
+    # the waves come from where the wind does; the deck rolls and pitches with their slope
+    motion = DeckMotion(model="slope", wave_direction_deg=w.direction_deg)
+    plat = dataclasses.replace(env.platform, waves=(), motion=motion)
     env = dataclasses.replace(env, turbulence=Turbulence(model="dryden"), sea=sea, platform=plat)
-    return dataclasses.replace(cfg, environment=env, sensors=sea_world_sensors(cfg.sensors))
+    veh = dataclasses.replace(cfg.vehicle, landing_gear=LandingGear(model="feet"))
+    return dataclasses.replace(cfg, environment=env, vehicle=veh,
+                               sensors=sea_world_sensors(cfg.sensors))  # fmt: skip
 
 
 def sea_world_sensors(sensors: Any) -> Any:

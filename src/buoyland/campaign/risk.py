@@ -21,8 +21,10 @@ from scipy.stats import norm
 __all__ = ["LIMITS", "exceedance", "axis_risk", "radius_at_risk", "empirical_radius_risk"]
 
 #: Section 8-6 thresholds
-LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.52, "ZDTD_mps": 2.0}
-ONE_SIDED = {"ZDTD_mps"}
+LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.52, "ZDTD_mps": 2.0,
+          # relative to a moving deck (issue 14): the same limits
+          "PHITD_rel_deg": 10.0, "TTATD_rel_deg": 10.0, "ZDTD_rel_mps": 2.0}  # fmt: skip
+ONE_SIDED = {"ZDTD_mps", "ZDTD_rel_mps"}
 
 
 def exceedance(key: str, mean: float, std: float, limit: float | None = None) -> float:

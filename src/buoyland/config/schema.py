@@ -31,6 +31,8 @@ __all__ = [
     "MissionThresholds",
     "ConfigError",
     "Vehicle",
+    "LandingGear",
+    "DeckMotion",
     "Actuator",
     "Atmosphere",
     "Wind",
@@ -131,6 +133,31 @@ class _Checked:
 
 
 @dataclass(frozen=True)
+class LandingGear(_Checked):
+    """Touchdown contact (not in the reference, where touchdown is the underside crossing the
+    deck and ends the run). ``feet``: four feet under the rotor arms meet the deck with a
+    spring-damper normal force and regularised Coulomb friction; the motors are cut at the
+    first contact and the run goes on for ``settle_time`` to see whether the vehicle stays,
+    bounces, tips over or slides off (:mod:`buoyland.plant.contact`)."""
+
+    model: str = field(
+        default="point",
+        metadata={
+            "choices": ("point", "feet"),
+            "doc": "touchdown: 'point' (the thesis: the underside crossing ends the run) or "
+            "'feet' (four feet in contact with the deck)",
+        },
+    )
+    stiffness: float = num(800.0, "N/m", "normal stiffness of each foot (1.5 mm under weight)")
+    damping: float = num(10.0, "N s/m", "normal damping of each foot (ratio 0.5 at a quarter mass)")
+    friction: float = num(0.5, "-", "foot-deck friction coefficient", NONNEG)
+    settle_time: float = num(2.0, "s", "contact phase judged for its outcome", Rule(gt=0, le=30))
+    foot_radius: float = num(
+        0.0, "m", "feet distance from the centre, under the rotor arms; 0 = the arm length", NONNEG
+    )
+
+
+@dataclass(frozen=True)
 class Vehicle(_Checked):
     """Quadrotor airframe and rotors (Table A-1). Rotor layout: see :mod:`buoyland.plant.rotors`."""
 
@@ -164,6 +191,7 @@ class Vehicle(_Checked):
         "height of the rotor plane above the centre of mass (not in the reference)",
         Rule(),
     )
+    landing_gear: LandingGear = field(default_factory=LandingGear)
 
 
 @dataclass(frozen=True)
@@ -219,14 +247,39 @@ class Wave(_Checked):
 
 
 @dataclass(frozen=True)
+class DeckMotion(_Checked):
+    """How the deck moves besides its heave (not in the reference, whose deck only heaves):
+    ``slope`` rolls and pitches it with the slope of a long-crested sea through a buoy's
+    second-order response (:func:`buoyland.plant.environment.deck_slope_p`). The defaults are
+    a small discus buoy, about 2 m across: it follows the wave slope at wave periods well
+    above its own pitch period (chosen here: 1.5 s, damping 0.15; NDBC's 3 m discus buoys are
+    treated as slope followers the same way, Steele, Teng and Wang 1992)."""
+
+    model: str = field(
+        default="heave",
+        metadata={
+            "choices": ("heave", "slope"),
+            "doc": "deck motion: 'heave' (the thesis) or 'slope' (also rolls and pitches)",
+        },
+    )
+    wave_direction_deg: float = num(
+        0.0, "deg", "direction the waves come FROM, clockwise from North", Rule(ge=-360, le=360)
+    )
+    natural_period: float = num(1.5, "s", "the buoy's natural roll/pitch period")
+    damping: float = num(0.15, "-", "the buoy's roll/pitch damping ratio", Rule(gt=0, le=2))
+
+
+@dataclass(frozen=True)
 class Platform(_Checked):
-    """Anchored floating platform: heave only (Eq. 3-55), no horizontal motion, no tilt."""
+    """Anchored floating platform: heave (Eq. 3-55, and ``environment.sea``), no horizontal
+    motion; roll and pitch only with ``motion.model = 'slope'``."""
 
     north: float = num(0.0, "m", "platform centre, North coordinate", Rule())
     east: float = num(0.0, "m", "platform centre, East coordinate", Rule())
     deck_height: float = num(0.0, "m", "mean deck height above MSL", Rule())
     radius: float = num(1.0, "m", "deck radius; outside it the vehicle is over the sea")
     waves: tuple[Wave, ...] = ()
+    motion: DeckMotion = field(default_factory=DeckMotion)
 
 
 @dataclass(frozen=True)

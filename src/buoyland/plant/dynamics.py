@@ -24,12 +24,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .environment import density_at, gravity, platform_height_p, wind_ned
+from .contact import contact_wrench, feet_clearance, judge_contact
+from .environment import density_at, gravity, surface_below, wind_ned
 from .layout import (
     NX,
     P_ARM,
     P_CDAD,
     P_CMQ,
+    P_CONTACT,
     P_CT,
     P_ETA_R3_JT,
     P_G0,
@@ -38,17 +40,15 @@ from .layout import (
     P_GUST,
     P_GUST_CHI,
     P_GYRO,
+    P_INFLOW,
     P_IXX,
     P_IYY,
-    P_INFLOW,
     P_IZZ,
     P_JR,
     P_KM,
+    P_LIFT,
     P_MASS,
     P_MDIST,
-    P_PLAT_E,
-    P_PLAT_N,
-    P_PLAT_R,
     P_R,
     P_RE,
     P_ROTOR_H,
@@ -64,6 +64,11 @@ __all__ = [
     "SEA",
     "FLIPPED",
     "DIVERGED",
+    "CONTACT",
+    "BOUNCED",
+    "TIPPED",
+    "SLID",
+    "ON_DECK",
     "STATUS_NAMES",
     "track_peak_tilt",
     "derivative",
@@ -75,26 +80,26 @@ __all__ = [
 ]
 
 FLYING, LANDED, SEA, FLIPPED, DIVERGED = 0, 1, 2, 3, 4
-STATUS_NAMES = ("flying", "landed", "sea", "flipped", "diverged")
+# with landing-gear feet (buoyland.plant.contact): in contact with the deck, then its outcome
+CONTACT, BOUNCED, TIPPED, SLID = 5, 6, 7, 8
+STATUS_NAMES = (
+    "flying", "landed", "sea", "flipped", "diverged", "contact", "bounced", "tipped over",
+    "slid off",
+)  # fmt: skip
+#: the statuses of a vehicle that has touched the deck (its touchdown state is the event's)
+ON_DECK = (LANDED, CONTACT, BOUNCED, TIPPED, SLID)
 #: attitude beyond which a vehicle is recorded as flipped (the Euler model is singular at 90 deg)
 FLIP_LIMIT = math.radians(85.0)
-
-
-@njit(cache=True)
-def surface_below(t: float, north: float, east: float, p: np.ndarray) -> tuple[float, bool]:
-    """Height above MSL of the surface under (north, east): the deck, or the sea at MSL."""
-    dn = north - p[P_PLAT_N]
-    de = east - p[P_PLAT_E]
-    if dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]:
-        return platform_height_p(t, p), True
-    return 0.0, False
 
 
 @njit(cache=True)
 def clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
     """Height (m) of the vehicle's underside above the surface beneath, and whether that
     surface is the deck. The underside is the body point ``gear_height`` below the centre of
-    mass along body z."""
+    mass along body z; with landing-gear feet, the lowest foot
+    (:func:`buoyland.plant.contact.feet_clearance`)."""
+    if p[P_CONTACT] != 0.0:
+        return feet_clearance(x, t, p)
     hs, over_deck = surface_below(t, x[0], x[1], p)
     h_under = -x[2] - p[P_GEAR] * math.cos(x[6]) * math.cos(x[7])
     return h_under - hs, over_deck
@@ -184,6 +189,15 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     xd[7] = qr * cf - rr * sf
     xd[8] = (qr * sf + rr * cf) / ct
 
+    if p[P_CONTACT] != 0.0:  # the landing-gear feet on the deck
+        cw = np.empty(6)
+        if contact_wrench(x, t, p, cw):
+            xd[3] += cw[0] / m
+            xd[4] += cw[1] / m
+            xd[5] += cw[2] / m
+            mx += cw[3]
+            my += cw[4]
+            mz += cw[5]
     ixx, iyy, izz = p[P_IXX], p[P_IYY], p[P_IZZ]
     xd[9] = ((iyy - izz) * qr * rr + mx) / ixx
     xd[10] = ((izz - ixx) * rr * pr + my) / iyy
@@ -307,6 +321,9 @@ def step_one(
             _, over_deck = clearance(xn, t + h * hi, p)
             x[:] = xn
             event_x[:] = xn
+            if over_deck and p[P_CONTACT] != 0.0:
+                p[P_LIFT] = 0.0
+                return CONTACT, t + h * hi
             return (LANDED if over_deck else SEA), t + h * hi
         x[:] = xn
         t += h
@@ -314,6 +331,30 @@ def step_one(
             event_x[:] = x
             return FLIPPED, t
     return FLYING, t
+
+
+@njit(cache=True)
+def contact_phase(
+    x: np.ndarray, p: np.ndarray, t0: float, dt: float, nsub: int, work: np.ndarray,
+    t_event: float,
+) -> int:  # fmt: skip
+    """Advance a vehicle on its feet by ``dt``, motors cut, and judge it
+    (:func:`buoyland.plant.contact.judge_contact`); returns its status (CONTACT while
+    undecided)."""
+    h = dt / nsub
+    t = t0
+    xn = work[5]
+    off = np.zeros(4)
+    for _s in range(nsub):
+        rk4(x, off, p, t, h, work, xn)
+        if not _finite(xn):
+            return DIVERGED
+        x[:] = xn
+        t += h
+        code = judge_contact(x, t, t_event, p)
+        if code != 0:
+            return code
+    return CONTACT
 
 
 @njit(cache=True)
@@ -358,11 +399,15 @@ def step_batch(
         RK4 steps per control step.
     status, event_t, event_x : arrays
         Per-vehicle outcome code, time of the event (touchdown, flip, divergence) and the
-        state at that instant; vehicles whose status is not FLYING are left untouched.
+        state at that instant; vehicles in CONTACT go on through :func:`contact_phase`, the
+        others that are not FLYING are left untouched.
     work : (N, 6, NX) array
         Scratch space.
     """
     for n in prange(x.shape[0]):
+        if status[n] == CONTACT:
+            status[n] = contact_phase(x[n], params[n], t0, dt, nsub, work[n], event_t[n])
+            continue
         if status[n] != FLYING:
             continue
         code, te = step_one(x[n], u_m[n], params[n], t0, dt, nsub, work[n], event_x[n])

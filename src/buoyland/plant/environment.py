@@ -16,17 +16,24 @@ from .layout import (
     MAX_WAVES,
     NX,
     P_CT,
+    P_DECK_TILT,
+    P_DECK_WN,
+    P_DECK_ZETA,
     P_G0,
     P_LAPSE,
     P_MASS,
     P_NWAVES,
+    P_PLAT_E,
     P_PLAT_H,
+    P_PLAT_N,
+    P_PLAT_R,
     P_R,
     P_RE,
     P_RGAS,
     P_RHO0,
     P_TISA,
     P_TMSL,
+    P_WAVE_DIR,
     P_WAVES,
     P_WIND_DIR,
     P_WIND_H,
@@ -38,7 +45,12 @@ from .layout import (
     pack_plant_params,
 )
 
+#: gravity of the deep-water dispersion relation k = w^2 / g (m/s^2)
+G_WAVE = 9.80665
+
 __all__ = [
+    "deck_slope_p",
+    "surface_below",
     "isa_density",
     "gravity",
     "wind_ned",
@@ -108,6 +120,51 @@ def platform_rate_p(t: float, p: np.ndarray) -> float:
             w = p[P_WAVES + 3 * k + 1]
             v -= a * w * math.sin(w * t + p[P_WAVES + 3 * k + 2])
     return v
+
+
+@njit(cache=True)
+def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """The deck's slope (dh/dN, dh/dE, -) and its rate (1/s) at time ``t``: zero unless the
+    deck follows the waves (``P_DECK_TILT``).
+
+    Each heave component is a long-crested deep-water wave travelling toward ``P_WAVE_DIR``,
+    ``a cos(w t - k s + phase)`` with ``k = w^2 / g`` along the travel ``s``: at the deck
+    centre its elevation is the heave term of Eq. 3-55 and its slope ``a k sin(w t + phase)``.
+    The buoy follows that slope through ``H(w) = 1 / (1 - r^2 + 2 j zeta r)``, ``r = w / w_n``
+    (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`)."""
+    if p[P_DECK_TILT] == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    wn, zeta = p[P_DECK_WN], p[P_DECK_ZETA]
+    slope = 0.0
+    rate = 0.0
+    for k in range(int(p[P_NWAVES])):
+        a = p[P_WAVES + 3 * k]
+        if a == 0.0:
+            continue
+        w = p[P_WAVES + 3 * k + 1]
+        r = w / wn
+        re, im = 1.0 - r * r, 2.0 * zeta * r
+        gain = a * (w * w / G_WAVE) / math.sqrt(re * re + im * im)
+        arg = w * t + p[P_WAVES + 3 * k + 2] - math.atan2(im, re)
+        slope += gain * math.sin(arg)
+        rate += gain * w * math.cos(arg)
+    cb, sb = math.cos(p[P_WAVE_DIR]), math.sin(p[P_WAVE_DIR])
+    return slope * cb, slope * sb, rate * cb, rate * sb
+
+
+@njit(cache=True)
+def surface_below(t: float, north: float, east: float, p: np.ndarray) -> tuple[float, bool]:
+    """Height above MSL of the surface under (north, east): the deck (a plane through its
+    heaving centre, tilted when it follows the waves), or the sea at MSL."""
+    dn = north - p[P_PLAT_N]
+    de = east - p[P_PLAT_E]
+    if dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]:
+        h = platform_height_p(t, p)
+        if p[P_DECK_TILT] != 0.0:
+            gn, ge, _, _ = deck_slope_p(t, p)
+            h += gn * dn + ge * de
+        return h, True
+    return 0.0, False
 
 
 @njit(cache=True)

@@ -65,8 +65,25 @@ P_TURB_VMIN = P_GUST + 10  # least convection speed (m/s)
 P_TURB_SPAN = P_GUST + 11  # rotor span b (m)
 P_NOISE_SEED = P_GUST + 12  # the vehicle's noise key (seed, vehicle number), as the sensors'
 P_NOISE_ID = P_GUST + 13
-P_NWAVES = P_GUST + 14  # heave components in use
-P_WAVES = P_GUST + 15
+# deck motion (:func:`buoyland.plant.environment.deck_slope_p`): 1 when the deck rolls and
+# pitches with the wave slope, the bearing the waves travel toward (rad), the buoy's natural
+# frequency (rad/s) and damping ratio
+P_DECK_TILT = P_GUST + 14
+P_WAVE_DIR = P_GUST + 15
+P_DECK_WN = P_GUST + 16
+P_DECK_ZETA = P_GUST + 17
+# touchdown contact (:mod:`buoyland.plant.contact`): 1 when the feet meet the deck, their
+# stiffness (N/m per foot), damping (N s/m), friction coefficient, the time the contact phase
+# lasts before the outcome is judged (s); then the phase's bookkeeping for each vehicle
+P_CONTACT = P_GUST + 18
+P_FOOT_K = P_GUST + 19
+P_FOOT_C = P_GUST + 20
+P_FOOT_MU = P_GUST + 21
+P_SETTLE = P_GUST + 22
+P_FOOT_R = P_GUST + 23  # feet radius from the centre, under the rotor arms (m)
+P_LIFT = P_GUST + 24  # highest lowest-foot clearance since the first contact (m)
+P_NWAVES = P_GUST + 25  # heave components in use
+P_WAVES = P_GUST + 26
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
 NP = P_WAVES + 3 * MAX_WAVES
 
@@ -144,6 +161,20 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         row[P_WAVES + 3 * i] = a
         row[P_WAVES + 3 * i + 1] = w
         row[P_WAVES + 3 * i + 2] = ph
+    motion = plat.motion
+    if motion.model == "slope":
+        row[P_DECK_TILT] = 1.0
+        row[P_WAVE_DIR] = math.radians(motion.wave_direction_deg) + math.pi  # from -> toward
+        row[P_DECK_WN] = 2.0 * math.pi / motion.natural_period
+        row[P_DECK_ZETA] = motion.damping
+    gear = v.landing_gear
+    if gear.model == "feet":
+        row[P_CONTACT] = 1.0
+        row[P_FOOT_K] = gear.stiffness
+        row[P_FOOT_C] = gear.damping
+        row[P_FOOT_MU] = gear.friction
+        row[P_SETTLE] = gear.settle_time
+        row[P_FOOT_R] = gear.foot_radius if gear.foot_radius > 0 else v.arm_length
     turb = env.turbulence
     if turb.model != "none":
         from .turbulence import INTENSITY_W20, inflow_factor

@@ -9,10 +9,10 @@ Spectra (one-sided, m^2 s/rad, DNV-RP-C205 (2010) Section 3.5.5, with ``w_p = 2 
 
 A realisation is a sum of ``components`` sinusoids over 0.5..3 w_p (which holds 98-99 % of
 the variance of either spectrum): the band is cut into equal bins, each component's
-frequency is drawn uniformly inside its bin (so the record does not repeat), its amplitude is
-``sqrt(2 m_k)`` with ``m_k`` the spectrum's variance in the bin, and its phase uniform. The deck follows the sea surface: a small buoy's
-heave response is about one at wave periods well above its own heave period (about 1 s for a
-discus of 1 m radius).
+frequency is drawn uniformly inside its bin (so the record does not repeat), its amplitude
+is ``sqrt(2 m_k)`` with ``m_k`` the spectrum's variance in the bin, and its phase uniform.
+The deck follows the sea surface: a small buoy's heave response is about one at wave periods
+well above its own heave period (about 1 s for a discus of 1 m radius).
 
 For a fully developed sea in a wind ``U`` at 19.5 m, :func:`pm_sea` gives the
 Pierson-Moskowitz relations ``H_s = 0.21 U^2 / g`` and ``w_p = 0.877 g / U`` (Pierson and

@@ -13,10 +13,20 @@ import pyarrow as pa
 
 from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, with_overrides
 from ..control.registry import CONTROLLERS, make_allocation, make_controller
-from ..plant.dynamics import LANDED, SEA, STATUS_NAMES, surface_below
+from ..plant.dynamics import (
+    BOUNCED,
+    LANDED,
+    ON_DECK,
+    SEA,
+    SLID,
+    STATUS_NAMES,
+    TIPPED,
+    surface_below,
+)
 from ..plant.environment import density_at, platform_rate
 from ..plant.layout import (
     P_CT,
+    P_DECK_TILT,
     P_NOISE_ID,
     P_NOISE_SEED,
     P_PLAT_E,
@@ -153,7 +163,11 @@ RISK_LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.5
 
 
 def mission_outcome(status: int, figures: dict[str, Any]) -> str:
-    """landed, outside the landing area, tipped, too fast, sea, crashed or timed out/lost."""
+    """landed, outside the landing area, tipped, too fast, sea, crashed or timed out/lost;
+    with landing-gear contact also bounced, tipped over and slid off (what the contact phase
+    ended in, before the Section 8-6 limits are applied)."""
+    if status in (BOUNCED, TIPPED, SLID):
+        return STATUS_NAMES[status]
     if status == LANDED:
         if abs(figures["PHITD_deg"]) > 10 or abs(figures["TTATD_deg"]) > 10:
             return "tipped"
@@ -177,20 +191,44 @@ def touchdown_criteria(log: BatchLog, vehicle: int = 0) -> dict[str, Any]:
     """Section 8-2 criteria at the touchdown instant: PHITD, TTATD (deg), XTD, YTD (m, platform
     frame: from the deck centre, North and East axes since the deck does not rotate) and ZDTD
     (relative sink rate, m/s, positive when closing). Empty when there was no touchdown."""
-    if int(log.status[vehicle]) not in (LANDED, SEA):
+    if int(log.status[vehicle]) not in (*ON_DECK, SEA):
         return {}
     xe = log.event_state[vehicle]
     te = float(log.event_time[vehicle])
     p = log.params[vehicle]
     vd = float(ned_velocity(xe)[2])
     plat_rate = float(platform_rate(te, log.params[vehicle : vehicle + 1])[0])
-    return {
+    out = {
         "PHITD_deg": float(np.degrees(xe[6])),
         "TTATD_deg": float(np.degrees(xe[7])),
         "XTD_m": float(xe[0] - p[P_PLAT_N]),
         "YTD_m": float(xe[1] - p[P_PLAT_E]),
         "ZDTD_mps": vd + plat_rate,
         "touchdown_time_s": te,
+    }
+    if p[P_DECK_TILT] != 0.0:  # relative to the moving deck (issue 14), beside the thesis's
+        out.update(deck_relative_criteria(xe, te, p))
+    return out
+
+
+def deck_relative_criteria(xe: np.ndarray, te: float, p: np.ndarray) -> dict[str, float]:
+    """Touchdown relative to a rolling and pitching deck: the vehicle's roll and pitch less
+    the deck's in the vehicle's heading frame, its tilt from the deck's normal (deg), and the
+    sink rate relative to the deck point below the centre of mass (m/s, closing positive:
+    heave plus the tilt rates times the offset)."""
+    from ..plant.contact import deck_tilt
+    from ..plant.environment import deck_slope_p, platform_rate_p
+
+    roll_d, pitch_d, tilt = deck_tilt(xe, te, p)
+    _, _, gn_dot, ge_dot = deck_slope_p(te, p)
+    up = platform_rate_p(te, p) + gn_dot * (xe[0] - p[P_PLAT_N]) + ge_dot * (xe[1] - p[P_PLAT_E])
+    return {
+        "PHITD_rel_deg": float(np.degrees(xe[6] - roll_d)),
+        "TTATD_rel_deg": float(np.degrees(xe[7] - pitch_d)),
+        "tilt_from_deck_deg": float(np.degrees(tilt)),
+        "deck_roll_deg": float(np.degrees(roll_d)),
+        "deck_pitch_deg": float(np.degrees(pitch_d)),
+        "ZDTD_rel_mps": float(ned_velocity(xe)[2] + up),
     }
 
 

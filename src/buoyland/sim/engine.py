@@ -29,9 +29,9 @@ import numpy as np
 
 from .._threads import ThreadGovernor
 from ..control.linear import NR
-from ..plant.dynamics import FLYING, ideal_imu_batch, step_batch, track_peak_tilt
+from ..plant.dynamics import CONTACT, FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
-from ..plant.layout import NX, P_TURB
+from ..plant.layout import NX, P_CONTACT, P_TURB
 from ..plant.turbulence import NT, gust_step
 
 __all__ = [
@@ -196,7 +196,8 @@ def run_batch(
     if params.shape[0] != n:
         raise ValueError("params and x0 must have one row per vehicle")
     turbulent = bool(np.any(params[:, P_TURB] != 0.0))
-    if turbulent:  # the gust columns change each step: the caller's rows stay as they were
+    if turbulent or np.any(params[:, P_CONTACT] != 0.0):
+        # the gust and contact columns change during the run: the caller's rows stay as given
         params = np.array(params, dtype=float, copy=True)
     turb_state = np.zeros((n, NT))
     estimator = estimator or PerfectState()
@@ -269,7 +270,7 @@ def run_batch(
             step_batch(x, u_m, params, t, dt, nsub, status, event_t, event_x, work)
             track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
             k += 1
-            flying = status == FLYING
+            flying = (status == FLYING) | (status == CONTACT)  # a vehicle on its feet goes on
             if gated and (~flying & ~ended).any():
                 snapshot(~flying & ~ended)
                 ended |= ~flying

@@ -293,7 +293,9 @@ class PerfectWithCamera(PerfectWithSensors):
         if sen.camera_valid_step >= 0:
             fix = sen.camera[:, CAM_VALID] > 0.5
             if fix.any():
-                pose = ring[sen.camera_valid_step % len(ring)] if self.attitude == "valid" else truth
+                pose = (
+                    ring[sen.camera_valid_step % len(ring)] if self.attitude == "valid" else truth
+                )
                 r_n = _relative_ned(pose, sen.camera)
                 plat = params[:, [P_PLAT_N, P_PLAT_E]]
                 self._pos[fix] = plat[fix] - r_n[fix, :2]
