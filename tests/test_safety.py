@@ -208,7 +208,7 @@ def test_loss_statistics_count_every_lost_vehicle() -> None:
     st = campaign_statistics(pa.Table.from_pylist(rows))["bks"]
     loss = st["loss"]
     assert loss["count"] == 5
-    assert loss["by_kind"] == {"flip": 3, "divergence": 0, "sea": 1, "time-out": 1}
+    assert loss["by_kind"] == {"flip": 3, "divergence": 0, "sea": 1, "time-out": 1, "slid off": 0}
     assert loss["rate"] == pytest.approx(0.05)
     # Wilson interval of 5 of 100 at z = 1.96
     z, p, n = 1.96, 0.05, 100

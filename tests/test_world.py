@@ -404,3 +404,98 @@ def test_touching_down_near_the_edge_at_speed_slides_off_and_tipping_is_seen():
         x[0, 5], x[0, 9] = 0.3, rate
         *_, status, _, _, _ = _drop(cfg, 0.0, 0.01, 2, 3.0, x0=x)
         assert status == expect, rate
+
+
+# --- sensors with their faults ------------------------------------------------------------
+
+
+def _faulty(**faults) -> Config:
+    from buoyland.config import SensorFaults
+
+    cfg = Config()
+    quiet = dataclasses.replace(
+        cfg.sensors,
+        accelerometer=dataclasses.replace(cfg.sensors.accelerometer, bias=0.0, noise_std=0.0),
+        gyroscope=dataclasses.replace(cfg.sensors.gyroscope, bias=0.0, noise_std=0.0),
+        magnetometer=dataclasses.replace(cfg.sensors.magnetometer, noise_std=0.0),
+        barometer=dataclasses.replace(cfg.sensors.barometer, noise_std=0.0),
+        faults=SensorFaults(**faults),
+    )
+    return dataclasses.replace(cfg, sensors=quiet)
+
+
+def _measure(cfg: Config, x: np.ndarray, steps: int = 1, params=None):
+    from buoyland.sensors.models import SensorSuite
+
+    n = x.shape[0]
+    suite = SensorSuite(cfg, n, np.arange(n) + 5)
+    params = pack_plant_params(cfg, n) if params is None else params
+    u = np.tile(_hover_inputs(cfg), (n, 1))
+    work = np.zeros((n, 6, NX))
+    for k in range(steps):
+        suite.measure(x, u, params, 0.01 * k, k, work)
+    return suite
+
+
+def _hover_inputs(cfg: Config) -> np.ndarray:
+    from buoyland.plant.layout import P_ETA_R3_JT, P_KM, P_TAU, steady_input
+
+    p = pack_plant_params(cfg)[0]
+    om = hover_state(cfg, 0, 0, 20.0)[12]
+    d = cfg.vehicle.moment_coefficient * 1.225 * math.pi * cfg.vehicle.rotor_radius**5
+    return np.full(4, steady_input(om, p[P_KM], p[P_TAU], d, p[P_ETA_R3_JT]))
+
+
+def test_imu_bias_random_walk_grows_as_sigma_sqrt_t() -> None:
+    """After 10 s of 100 Hz steps each bias's walk has variance sigma^2 t over 400 vehicles
+    (the estimate's standard error is 7 %: sqrt(2/400); 25 % bounds are 3.5 of them)."""
+    cfg = _faulty(accelerometer_bias_walk=0.002, gyroscope_bias_walk=1e-4)
+    x = np.tile(hover_state(cfg, 0, 0, 20.0), (400, 1))
+    suite = _measure(cfg, x, steps=1000)
+    assert np.var(suite.walk[:, :3]) == pytest.approx(0.002**2 * 10.0, rel=0.25)
+    assert np.var(suite.walk[:, 3:]) == pytest.approx(1e-4**2 * 10.0, rel=0.25)
+
+
+def test_scale_factor_and_misalignment_act_on_the_true_specific_force() -> None:
+    """A vehicle at rest in hover reads A = (I + diag(sf) + [m]x) (0, 0, -g_eff): the z axis
+    by (1 + sf_z), x and y by the misalignment's cross terms, each vehicle its own draws."""
+    from buoyland.sensors.models import SP_MIS, SP_SF
+
+    clean = _measure(_faulty(), np.tile(hover_state(Config(), 0, 0, 20.0), (3, 1)))
+    cfg = _faulty(scale_factor_std=0.01, misalignment_std=0.005)
+    suite = _measure(cfg, np.tile(hover_state(cfg, 0, 0, 20.0), (3, 1)))
+    fz = clean.imu[:, 2]
+    sf, m = suite.params[:, SP_SF : SP_SF + 3], suite.params[:, SP_MIS : SP_MIS + 3]
+    np.testing.assert_allclose(suite.imu[:, 2], (1 + sf[:, 2]) * fz, rtol=1e-9)
+    np.testing.assert_allclose(suite.imu[:, 0], m[:, 1] * fz, rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(suite.imu[:, 1], -m[:, 0] * fz, rtol=1e-6, atol=1e-12)
+    assert len({round(v, 12) for v in sf[:, 2]}) == 3
+
+
+def test_barometer_reads_low_in_ground_effect_and_in_wind() -> None:
+    """Hovering with its underside 2 cm over a still deck the baro reads low by
+    C (GE - 1) v_h^2 / 2g (Eq. 3-28's thrust excess at the rotor plane, v_h^2 = m g /
+    (8 rho pi R^2)); in a 6 m/s wind by C_w V^2 / 2g; the magnetometer by D e^(-h/2 m) over
+    the deck."""
+    from buoyland.plant.rotors import ground_effect_ratio
+
+    cfg = _faulty(baro_ground_effect=0.5, magnetometer_disturbance=0.02)
+    x = hover_state(cfg, 0, 0, 0.02 + cfg.vehicle.gear_height)[None, :]
+    suite = _measure(cfg, x)
+    p = pack_plant_params(cfg)[0]
+    h = -x[0, 2]
+    rho = density_at(h, p)
+    vh2 = 0.5 * 9.80665 / (8 * rho * math.pi * 0.1**2)
+    ge = ground_effect_ratio(h + cfg.vehicle.rotor_plane_height, 0.1)
+    assert ge > 1.02
+    assert suite.baro[0] - h == pytest.approx(-0.5 * (ge - 1) * vh2 / (2 * 9.80665), rel=1e-6)
+    assert suite.mag[0] == pytest.approx(0.02 * math.exp(-h / 2.0), rel=1e-9)
+    wind_cfg = _faulty(baro_wind_coefficient=0.1)
+    wind = dataclasses.replace(wind_cfg.environment.wind, speed_ref=6.0, height_ref=20.0,
+                               exponent=0.0)  # fmt: skip
+    wind_cfg = dataclasses.replace(
+        wind_cfg, environment=dataclasses.replace(wind_cfg.environment, wind=wind)
+    )
+    x = hover_state(wind_cfg, 0, 0, 20.0)[None, :]
+    suite = _measure(wind_cfg, x)
+    assert suite.baro[0] - 20.0 == pytest.approx(-0.1 * 36 / (2 * 9.80665), rel=1e-9)

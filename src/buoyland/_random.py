@@ -2,8 +2,9 @@
 counter in any order, so a result does not depend on how a campaign is split into batches,
 threads or processes.
 
-Stream numbers in use: 0-14 the sensors (:data:`buoyland.sensors.models.STREAMS`, GPS errors
-14-16), 40-45 the turbulence filters (:mod:`buoyland.plant.turbulence`).
+Stream numbers in use: 0-16 the sensors (:data:`buoyland.sensors.models.STREAMS`, GPS errors
+14-16), 20-37 the sensor faults (bias walks, scale factors, misalignments), 40-45 the
+turbulence filters (:mod:`buoyland.plant.turbulence`).
 """
 
 from __future__ import annotations

@@ -52,6 +52,7 @@ __all__ = [
     "Controller",
     "SensorSpec",
     "Sensors",
+    "SensorFaults",
     "Estimation",
     "Simulation",
     "Config",
@@ -533,6 +534,40 @@ def _spec(bias: float, noise: float, rate: float) -> Any:
 
 
 @dataclass(frozen=True)
+class SensorFaults(_Checked):
+    """Sensor errors beyond Appendix A-1's constant bias and white noise (not in the reference;
+    all off by default; :mod:`buoyland.sensors.models`)."""
+
+    accelerometer_bias_walk: float = num(
+        0.0, "m/s^2/sqrt(s)", "random walk of each accelerometer bias", NONNEG
+    )
+    gyroscope_bias_walk: float = num(0.0, "rad/s/sqrt(s)", "random walk of each gyro bias", NONNEG)
+    scale_factor_std: float = num(
+        0.0, "-", "spread of each IMU axis's scale-factor error, drawn per vehicle", NONNEG
+    )
+    misalignment_std: float = num(
+        0.0, "rad", "spread of each IMU triad's misalignment angles, drawn per vehicle", NONNEG
+    )
+    baro_ground_effect: float = num(
+        0.0,
+        "-",
+        "barometer error near the surface: the height reads low by this times the ground-effect "
+        "thrust excess (Eq. 3-28) times the rotor downwash head v_h^2 / 2g",
+        NONNEG,
+    )
+    baro_wind_coefficient: float = num(
+        0.0,
+        "-",
+        "static-pressure error over the dynamic pressure of the airflow (ArduPilot's BARO_WCF_): "
+        "the height reads low by this times V^2 / 2g",
+        Rule(ge=-1, le=1),
+    )
+    magnetometer_disturbance: float = num(
+        0.0, "rad", "heading error at the deck from its steel, fading over 2 m of height", Rule()
+    )
+
+
+@dataclass(frozen=True)
 class Sensors(_Checked):
     """Sensor errors of Appendix A-1, in SI units (deg/s and deg converted to rad)."""
 
@@ -553,6 +588,7 @@ class Sensors(_Checked):
     imu_lever_z: float = num(0.0, "m", "IMU position from the centre of mass, body z (D_z)", Rule())
     gps_noise_std: float = num(0.5, "m", "GPS white noise per axis (not in the reference)", NONNEG)
     gps_bias_std: float = num(1.5, "m", "spread of the constant GPS error per vehicle", NONNEG)
+    faults: SensorFaults = field(default_factory=SensorFaults)
     camera_model: str = field(
         default="model",
         metadata={

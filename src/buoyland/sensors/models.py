@@ -11,6 +11,13 @@
   angles), every ``camera_every`` control steps (10 Hz), delivered ``camera_delay`` steps
   later (0.1 s), with optional bias and noise.
 
+Faults beyond Appendix A-1 (:class:`buoyland.config.SensorFaults`, all off by default): random
+walks of the IMU biases, per-vehicle scale-factor errors and misalignments of each triad
+(``(I + diag(sf) + [m]x)``), a barometer that reads low near the surface (the rotor downwash's
+pressure in ground effect) and in an airflow (a static-pressure error proportional to the
+dynamic pressure, as ArduPilot's ``BARO1_WCF_*`` compensation models it), and a heading error
+near the deck's steel.
+
 Randomness: every draw is a counter-based normal variate keyed by (seed, vehicle, stream,
 step), so each sensor of each vehicle has its own stream and the result does not depend on how
 a campaign is split into batches or threads (:func:`normal`).
@@ -26,8 +33,18 @@ from numba import njit, prange
 from .._random import normal
 from ..config import Config
 from ..plant.dynamics import specific_force_into
-from ..plant.environment import platform_height_p
-from ..plant.layout import P_PLAT_E, P_PLAT_N
+from ..plant.environment import density_at, platform_height_p, surface_below, wind_ned
+from ..plant.layout import (
+    P_G0,
+    P_GUST,
+    P_MASS,
+    P_PLAT_E,
+    P_PLAT_N,
+    P_R,
+    P_ROTOR_H,
+    P_TURB,
+)
+from ..plant.rotors import ground_effect_ratio
 
 __all__ = [
     "normal",
@@ -42,7 +59,15 @@ __all__ = [
 # sensor parameter row
 SP_ACC_B, SP_ACC_S, SP_GYR_B, SP_GYR_S, SP_MAG_S, SP_BARO_B, SP_BARO_S = 0, 3, 4, 7, 8, 9, 10
 SP_CAM_B, SP_CAM_S, SP_LEVER, SP_FOVX, SP_FOVY, SP_GPS_B, SP_GPS_S = 11, 14, 15, 18, 19, 20, 23
-NS = 24
+# the faults of SensorFaults: a flag, the bias walks, the step (s), the per-vehicle scale
+# factors and misalignments (accelerometers then gyros: 3 + 3 each), the barometer's
+# ground-effect and wind coefficients, the magnetometer's disturbance at the deck
+SP_FAULTS, SP_ACC_RW, SP_GYR_RW, SP_DT = 24, 25, 26, 27
+SP_SF, SP_MIS = 28, 34
+SP_BARO_GE, SP_BARO_WIND, SP_MAG_DIST = 40, 41, 42
+NS = 43
+#: the fault streams: bias walks (6), then the per-vehicle scale factors and misalignments (12)
+WALK_STREAM, DRAW_STREAM = 20, 26
 #: stream numbers of each sensor channel
 STREAMS = {"acc": 0, "gyro": 3, "mag": 6, "baro": 7, "cam": 8, "gps": 11}
 CAM_VALID = 3  # column of the camera output holding the validity flag
@@ -65,7 +90,79 @@ def sensor_row(cfg: Config) -> np.ndarray:
     row[SP_FOVX] = math.radians(s.camera_fov_x_deg) / 2
     row[SP_FOVY] = math.radians(s.camera_fov_y_deg) / 2
     row[SP_GPS_S] = s.gps_noise_std
+    f = s.faults
+    row[SP_ACC_RW] = f.accelerometer_bias_walk
+    row[SP_GYR_RW] = f.gyroscope_bias_walk
+    row[SP_DT] = 1.0 / cfg.simulation.control_rate_hz
+    row[SP_BARO_GE] = f.baro_ground_effect
+    row[SP_BARO_WIND] = f.baro_wind_coefficient
+    row[SP_MAG_DIST] = f.magnetometer_disturbance
+    on = (f.accelerometer_bias_walk, f.gyroscope_bias_walk, f.scale_factor_std,
+          f.misalignment_std, f.baro_ground_effect, f.baro_wind_coefficient,
+          f.magnetometer_disturbance)  # fmt: skip
+    row[SP_FAULTS] = 1.0 if any(v != 0.0 for v in on) else 0.0
     return row
+
+
+@njit(cache=True)
+def _faulty_imu(
+    s: np.ndarray, c: np.ndarray, p: np.ndarray, t: float, imu: np.ndarray, walk: np.ndarray,
+    seed: int, vid: int, step: int,
+) -> None:  # fmt: skip
+    """The IMU's scale factors and misalignment (``(I + diag(sf) + [m]x)`` on the specific
+    force in ``imu[:3]`` and on the body rates, written to ``imu[3:]``), plus the biases'
+    random walks, advanced one step."""
+    f = np.empty(3)
+    for k in range(2):
+        if k == 0:
+            f[0], f[1], f[2] = imu[0], imu[1], imu[2]
+        else:
+            f[0], f[1], f[2] = s[9], s[10], s[11]
+        sf = c[SP_SF + 3 * k : SP_SF + 3 * k + 3]
+        m = c[SP_MIS + 3 * k : SP_MIS + 3 * k + 3]
+        # (I + [m]x) f = f + m x f
+        imu[3 * k] = (1.0 + sf[0]) * f[0] + m[1] * f[2] - m[2] * f[1]
+        imu[3 * k + 1] = (1.0 + sf[1]) * f[1] + m[2] * f[0] - m[0] * f[2]
+        imu[3 * k + 2] = (1.0 + sf[2]) * f[2] + m[0] * f[1] - m[1] * f[0]
+    root_dt = math.sqrt(c[SP_DT])
+    for i in range(6):
+        sigma = c[SP_ACC_RW] if i < 3 else c[SP_GYR_RW]
+        if sigma != 0.0:
+            walk[i] += sigma * root_dt * normal(seed, vid, WALK_STREAM + i, step)
+        imu[i] += walk[i]
+
+
+@njit(cache=True)
+def _mag_baro_errors(s: np.ndarray, c: np.ndarray, p: np.ndarray, t: float) -> tuple[float, float]:
+    """The heading error near the deck (rad) and the barometer's error (m): the pressure rise
+    of the rotor downwash in ground effect and the airflow's dynamic pressure, both reading
+    the height low (:class:`buoyland.config.SensorFaults`)."""
+    h = -s[2]
+    surface, over_deck = surface_below(t, s[0], s[1], p)
+    above = max(h - surface, 0.0)
+    d_mag = c[SP_MAG_DIST] * math.exp(-above / 2.0) if over_deck else 0.0
+    d_baro = 0.0
+    g = p[P_G0]
+    if c[SP_BARO_GE] != 0.0:
+        rho = density_at(h, p)
+        radius = p[P_R]
+        vh2 = p[P_MASS] * g / (8.0 * rho * math.pi * radius * radius)  # (T / 2 rho A), T = mg/4
+        ge = ground_effect_ratio(above + p[P_ROTOR_H], radius)
+        d_baro -= c[SP_BARO_GE] * (ge - 1.0) * vh2 / (2.0 * g)
+    if c[SP_BARO_WIND] != 0.0:
+        cf, sf = math.cos(s[6]), math.sin(s[6])
+        ct, st = math.cos(s[7]), math.sin(s[7])
+        cp, sp = math.cos(s[8]), math.sin(s[8])
+        u, v, w = s[3], s[4], s[5]
+        vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+        ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+        vd = -st * u + ct * sf * v + ct * cf * w
+        wn, we = wind_ned(h, p)
+        if p[P_TURB] != 0.0:
+            wn, we = wn + p[P_GUST], we + p[P_GUST + 1]
+            vd -= p[P_GUST + 2]
+        d_baro -= c[SP_BARO_WIND] * ((vn - wn) ** 2 + (ve - we) ** 2 + vd * vd) / (2.0 * g)
+    return d_mag, d_baro
 
 
 @njit(parallel=True, cache=True)
@@ -85,13 +182,15 @@ def measure_batch(
     gps: np.ndarray,
     cam: np.ndarray,
     work: np.ndarray,
+    walk: np.ndarray,
 ) -> None:
     """Every sensor of every vehicle at control step ``step`` (time ``t``).
 
     Writes ``imu`` (N, 6) [A_x, A_y, A_z, p, q, r], ``mag`` (N,) yaw, ``baro`` (N,) height,
     ``gps`` (N, 3) NED position and, when ``camera_sample``, ``cam`` (N, 4) [x, y, z, valid]:
     the target relative to the camera in body axes, valid only inside the field of view.
-    ``work`` is (N, 6, NX) scratch.
+    ``work`` is (N, 6, NX) scratch; ``walk`` (N, 6) the IMU biases' random walks, advanced
+    when the faults are on (:func:`_faulty_imu`).
     """
     for n in prange(x.shape[0]):
         s = x[n]
@@ -109,13 +208,20 @@ def measure_batch(
             imu[n, 0] += q * (p * dy - q * dx) - r * (r * dx - p * dz) + qd * dz - rd * dy
             imu[n, 1] += r * (q * dz - r * dy) - p * (p * dy - q * dx) + rd * dx - pd * dz
             imu[n, 2] += p * (r * dx - p * dz) - q * (q * dz - r * dy) + pd * dy - qd * dx
+        if c[SP_FAULTS] != 0.0:
+            _faulty_imu(s, c, params[n], t, imu[n], walk[n], seed, vid, step)
         for i in range(3):  # Eq. 3-44, 3-46
             imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal(seed, vid, 0 + i, base + i)
+            rate = s[9 + i] if c[SP_FAULTS] == 0.0 else imu[n, 3 + i]
             imu[n, 3 + i] = (
-                s[9 + i] + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, vid, 3 + i, base + i)
+                rate + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, vid, 3 + i, base + i)
             )
         mag[n] = s[8] + c[SP_MAG_S] * normal(seed, vid, 6, base)  # Eq. 3-48
         baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, vid, 7, base)  # Eq. 3-49
+        if c[SP_FAULTS] != 0.0:
+            dm, db = _mag_baro_errors(s, c, params[n], t)
+            mag[n] += dm
+            baro[n] += db
         for i in range(3):
             bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
             gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, vid, 11 + i, base)
@@ -173,11 +279,21 @@ class SensorSuite:
         self.seeds = np.asarray(seeds, dtype=np.int64)
         self.ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
         # a constant GPS error per vehicle (metre level), from its own stream
+        faults = cfg.sensors.faults
         for k in range(n):
             for i in range(3):
                 self.params[k, SP_GPS_B + i] = cfg.sensors.gps_bias_std * normal(
                     int(self.seeds[k]), int(self.ids[k]), 14 + i, 0
                 )
+            for j in range(6):  # the IMU's scale factors and misalignments, per vehicle
+                key = (int(self.seeds[k]), int(self.ids[k]))
+                self.params[k, SP_SF + j] = faults.scale_factor_std * normal(
+                    *key, DRAW_STREAM + j, 0
+                )
+                self.params[k, SP_MIS + j] = faults.misalignment_std * normal(
+                    *key, DRAW_STREAM + 6 + j, 0
+                )
+        self.walk = np.zeros((n, 6))  # the IMU biases' random walks
         self.camera_every = max(1, int(round(1.0 / (cfg.sensors.camera.rate_hz * dt))))
         self.camera_delay = int(round(cfg.sensors.camera_delay / dt))
         self.imu = np.zeros((n, 6))
@@ -212,7 +328,8 @@ class SensorSuite:
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
-                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work)  # fmt: skip
+                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
+                      self.walk)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
         if self.camera_delay == 0:
