@@ -499,3 +499,24 @@ def test_barometer_reads_low_in_ground_effect_and_in_wind() -> None:
     x = hover_state(wind_cfg, 0, 0, 20.0)[None, :]
     suite = _measure(wind_cfg, x)
     assert suite.baro[0] - 20.0 == pytest.approx(-0.1 * 36 / (2 * 9.80665), rel=1e-9)
+
+
+def test_the_deck_never_rises_above_its_bound() -> None:
+    """``P_DECK_TOP`` bounds the deck everywhere (the contact sums are skipped above it): a
+    Beaufort 4 sea with the resonant deck motion over 30 min, sampled across the deck."""
+    from buoyland.config import DeckMotion
+    from buoyland.plant.environment import surface_below
+    from buoyland.plant.layout import P_DECK_TOP
+
+    cfg = Config()
+    plat = dataclasses.replace(cfg.environment.platform, motion=DeckMotion(model="slope"))
+    env = dataclasses.replace(cfg.environment, platform=plat,
+                              sea=Sea(spectrum="jonswap", significant_height=1.5, seed=2))  # fmt: skip
+    p = pack_plant_params(dataclasses.replace(cfg, environment=env))[0]
+    rng = np.random.default_rng(0)
+    worst = max(
+        surface_below(t, *(0.99 * rng.uniform(-0.7, 0.7, 2)), p)[0]
+        for t in np.arange(0.0, 1800.0, 0.05)
+    )
+    assert worst <= p[P_DECK_TOP]
+    assert worst > 0.3 * p[P_DECK_TOP]  # 32 crests at once: loose, not vacuous

@@ -28,6 +28,7 @@ from numba import njit
 
 from .environment import deck_slope_p, platform_rate_p, surface_below
 from .layout import (
+    P_DECK_TOP,
     P_FOOT_C,
     P_FOOT_K,
     P_FOOT_MU,
@@ -45,6 +46,7 @@ __all__ = [
     "V_EPS",
     "TIP_LIMIT",
     "BOUNCE_HEIGHT",
+    "out_of_reach",
     "feet_clearance",
     "contact_wrench",
     "deck_tilt",
@@ -70,16 +72,29 @@ def _foot(x: np.ndarray, i: int, p: np.ndarray) -> tuple[float, float, float, fl
 
 
 @njit(cache=True)
+def out_of_reach(x: np.ndarray, p: np.ndarray) -> float:
+    """How far (m) the feet are at least above anything they could touch: the centre of
+    mass's height less the feet's reach less the deck's highest point (``P_DECK_TOP``);
+    positive means no foot can touch, so the contact sums can be skipped exactly."""
+    reach = math.sqrt(p[P_FOOT_R] * p[P_FOOT_R] + p[P_GEAR] * p[P_GEAR])
+    return -x[2] - reach - max(p[P_DECK_TOP], 0.0)
+
+
+@njit(cache=True)
 def feet_clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
-    """Height (m) of the lowest foot above the surface beneath it, and whether the centre of
-    mass is over the deck."""
+    """Height (m) of the lowest foot above the surface beneath it (a lower bound while out of
+    reach, :func:`out_of_reach`), and whether the centre of mass is over the deck."""
+    dn, de = x[0] - p[P_PLAT_N], x[1] - p[P_PLAT_E]
+    over = dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]
+    far = out_of_reach(x, p)
+    if far > 0.0:
+        return far, over
     low = math.inf
     for i in range(4):
         _, _, _, rn, re, rd = _foot(x, i, p)
         hs, _ = surface_below(t, rn, re, p)
         low = min(low, -rd - hs)
-    dn, de = x[0] - p[P_PLAT_N], x[1] - p[P_PLAT_E]
-    return low, dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]
+    return low, over
 
 
 @njit(cache=True)
@@ -88,6 +103,8 @@ def contact_wrench(x: np.ndarray, t: float, p: np.ndarray, out: np.ndarray) -> b
     of mass (N m) into ``out[3:6]``; returns whether any foot touches (module docstring)."""
     for j in range(6):
         out[j] = 0.0
+    if out_of_reach(x, p) > 0.0:
+        return False
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
     cp, sp = math.cos(x[8]), math.sin(x[8])

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact import contact_wrench, feet_clearance, judge_contact
+from .contact import contact_wrench, feet_clearance, judge_contact, out_of_reach
 from .environment import density_at, gravity, surface_below, wind_ned
 from .layout import (
     NX,
@@ -189,7 +189,7 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     xd[7] = qr * cf - rr * sf
     xd[8] = (qr * sf + rr * cf) / ct
 
-    if p[P_CONTACT] != 0.0:  # the landing-gear feet on the deck
+    if p[P_CONTACT] != 0.0 and out_of_reach(x, p) <= 0.0:  # the landing-gear feet on the deck
         cw = np.empty(6)
         if contact_wrench(x, t, p, cw):
             xd[3] += cw[0] / m

@@ -82,8 +82,10 @@ P_FOOT_MU = P_GUST + 21
 P_SETTLE = P_GUST + 22
 P_FOOT_R = P_GUST + 23  # feet radius from the centre, under the rotor arms (m)
 P_LIFT = P_GUST + 24  # highest lowest-foot clearance since the first contact (m)
-P_NWAVES = P_GUST + 25  # heave components in use
-P_WAVES = P_GUST + 26
+P_DECK_TOP = P_GUST + 25  # the highest the deck can reach anywhere (m above MSL): no foot
+# can touch while the centre of mass is higher than this plus the feet's reach
+P_NWAVES = P_GUST + 26  # heave components in use
+P_WAVES = P_GUST + 27
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
 NP = P_WAVES + 3 * MAX_WAVES
 
@@ -167,6 +169,16 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         row[P_WAVE_DIR] = math.radians(motion.wave_direction_deg) + math.pi  # from -> toward
         row[P_DECK_WN] = 2.0 * math.pi / motion.natural_period
         row[P_DECK_ZETA] = motion.damping
+    # the deck's highest point: every heave component at its crest and every slope term at
+    # its largest (a k |H(w)|, buoyland.plant.environment.deck_slope_p) across the radius
+    top = plat.deck_height + sum(abs(a) for a, _, _ in waves)
+    if motion.model == "slope":
+        wn, z = 2.0 * math.pi / motion.natural_period, motion.damping
+        top += plat.radius * sum(
+            abs(a) * w * w / 9.80665 / math.hypot(1.0 - (w / wn) ** 2, 2.0 * z * w / wn)
+            for a, w, _ in waves
+        )
+    row[P_DECK_TOP] = top
     gear = v.landing_gear
     if gear.model == "feet":
         row[P_CONTACT] = 1.0
