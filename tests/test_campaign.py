@@ -151,6 +151,8 @@ def test_the_sea_world_sets_wind_turbulence_sea_and_camera_from_the_level():
     assert (b["params"][:, P_TURB] == 1.0).all() and (b["params"][:, P_NWAVES] == 32).all()
     assert (b["params"][:, P_DECK_TILT] == 1.0).all() and (b["params"][:, P_CONTACT] == 1.0).all()
     assert b["estimator"].sensors.params[0, SP_CAM_S] == 0.02
+    delays = b["estimator"].sensors.delays
+    assert delays.min() >= 6 and delays.max() <= 20 and len(set(delays)) > 2
     thesis = build_chunk(CampaignSpec(samples=8, controllers=("bks",)), Config(), "bks", [0])
     assert thesis["params"][0, P_TURB] == 0.0 and thesis["params"][0, P_NWAVES] == 3
 

@@ -510,8 +510,8 @@ def test_the_deck_never_rises_above_its_bound() -> None:
 
     cfg = Config()
     plat = dataclasses.replace(cfg.environment.platform, motion=DeckMotion(model="slope"))
-    env = dataclasses.replace(cfg.environment, platform=plat,
-                              sea=Sea(spectrum="jonswap", significant_height=1.5, seed=2))  # fmt: skip
+    sea = Sea(spectrum="jonswap", significant_height=1.5, seed=2)
+    env = dataclasses.replace(cfg.environment, platform=plat, sea=sea)
     p = pack_plant_params(dataclasses.replace(cfg, environment=env))[0]
     rng = np.random.default_rng(0)
     worst = max(
@@ -520,3 +520,40 @@ def test_the_deck_never_rises_above_its_bound() -> None:
     )
     assert worst <= p[P_DECK_TOP]
     assert worst > 0.3 * p[P_DECK_TOP]  # 32 crests at once: loose, not vacuous
+
+
+def test_camera_delays_drawn_per_vehicle_deliver_the_frame_of_their_own_time() -> None:
+    """Drawn delays (0.06..0.2 s, the thesis's range, Section 9-3): each vehicle's delay is its
+    own (keyed by its seed and number, so a batch of 1 draws the same), every vehicle gets its
+    frames on the batch's 10 Hz frame steps, each frame taken its own delay earlier: a vehicle
+    moving North at 1 m/s sees the deck centre where it was then."""
+    from buoyland.sensors.models import CAM_VALID, SensorSuite
+
+    cfg = Config()
+    sensors = dataclasses.replace(cfg.sensors, camera_delay=0.06, camera_delay_max=0.2,
+                                  gps_bias_std=0.0)  # fmt: skip
+    cfg = dataclasses.replace(cfg, sensors=sensors)
+    n = 8
+    suite = SensorSuite(cfg, n, np.arange(n) + 3)
+    assert suite.delays.min() >= 6 and suite.delays.max() <= 20
+    assert len(set(suite.delays)) > 3
+    alone = SensorSuite(cfg, 1, np.array([3 + 5]), ids=np.array([5]))
+    assert alone.delays[0] == suite.delays[5]
+    params = pack_plant_params(cfg, n)
+    work = np.zeros((n, 6, NX))
+    x = np.tile(hover_state(cfg, 0.0, 0.0, 5.0), (n, 1))
+    arrivals = 0
+    for k in range(120):
+        x[:, 0] = 0.01 * k  # 1 m/s North
+        suite.measure(x, np.zeros((n, 4)), params, 0.01 * k, k, work)
+        if suite.camera_valid_step < 0:
+            continue
+        arrivals += 1
+        assert (k - 6) % 10 == 0  # the batch's frame steps
+        taken = suite.camera_valid_steps
+        np.testing.assert_array_equal(taken, np.where(k >= suite.delays, k - suite.delays, -1))
+        seen = suite.camera[:, CAM_VALID] > 0.5
+        assert seen.sum() == (taken >= 0).sum()
+        np.testing.assert_allclose(suite.camera[seen, 0], -0.01 * taken[seen], atol=1e-12)
+    # frame steps 6, 16, ..., 116; the first delivers only a vehicle whose delay is 6 steps
+    assert arrivals == (12 if suite.delays.min() == 6 else 11)

@@ -120,6 +120,9 @@ WORLDS = ("thesis", "sea")
 #: camera noise (m, each axis) of the ``sea`` world: the EKF's assumed floor
 #: (``estimation.camera_noise_floor``), where the thesis sets none (Appendix A-1)
 SEA_CAMERA_NOISE = 0.02
+#: the camera delay of the ``sea`` world, drawn per vehicle: "about 0.06 to 0.2 seconds"
+#: (Section 9-3)
+SEA_CAMERA_DELAY = (0.06, 0.2)
 
 
 def default_distributions() -> dict[str, Distribution]:
@@ -336,8 +339,8 @@ def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
     for the wind at 19.5 m (:func:`buoyland.plant.sea.pm_sea`), its phases drawn from the
     sample's own stream, coming from the wind's direction, no heave sinusoids; the deck
     rolling and pitching with the wave slope (:class:`~buoyland.config.DeckMotion`), the
-    vehicle on four feet (:class:`~buoyland.config.LandingGear`), and camera noise
-    :data:`SEA_CAMERA_NOISE`."""
+    vehicle on four feet (:class:`~buoyland.config.LandingGear`), camera noise
+    :data:`SEA_CAMERA_NOISE` and a camera delay drawn per vehicle (:data:`SEA_CAMERA_DELAY`)."""
     import numpy as np
 
     from ..config import DeckMotion, LandingGear, Sea, Turbulence
@@ -360,6 +363,8 @@ def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
 
 
 def sea_world_sensors(sensors: Any) -> Any:
-    """The sensors of the ``sea`` world: the camera with :data:`SEA_CAMERA_NOISE`."""
+    """The sensors of the ``sea`` world: the camera with :data:`SEA_CAMERA_NOISE` and each
+    vehicle's delay drawn from :data:`SEA_CAMERA_DELAY` (the thesis's 0.06-0.2 s)."""
     cam = dataclasses.replace(sensors.camera, noise_std=SEA_CAMERA_NOISE)
-    return dataclasses.replace(sensors, camera=cam)
+    lo, hi = SEA_CAMERA_DELAY
+    return dataclasses.replace(sensors, camera=cam, camera_delay=lo, camera_delay_max=hi)

@@ -577,6 +577,13 @@ class Sensors(_Checked):
     barometer: SensorSpec = _spec(0.0, 0.01, 100.0)
     camera: SensorSpec = _spec(0.0, 0.0, 10.0)
     camera_delay: float = num(0.1, "s", "camera measurement delay", NONNEG)
+    camera_delay_max: float = num(
+        0.0,
+        "s",
+        "longest camera delay: above camera_delay, each vehicle's delay is drawn uniformly "
+        "between the two (the thesis's 0.06-0.2 s, Section 9-3); 0 = fixed",
+        NONNEG,
+    )
     camera_fov_x_deg: float = num(
         60.0, "deg", "camera field of view about body x", Rule(gt=0, lt=180)
     )

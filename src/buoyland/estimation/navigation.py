@@ -323,7 +323,7 @@ def navigate_batch(
     mag: np.ndarray,
     baro: np.ndarray,
     cam: np.ndarray,
-    cam_step: int,
+    cam_steps: np.ndarray,
     step: int,
     gps: np.ndarray,
     gps_sample: bool,
@@ -333,7 +333,8 @@ def navigate_batch(
     """One step of the position EKF and the attitude filter for each vehicle (module doc).
 
     ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps, ``cam`` the camera
-    measurement delivered now and valid at ``cam_step`` (-1: none), ``gps`` (N, 3) the GPS
+    measurement delivered now and valid at each vehicle's ``cam_steps`` (-1: none), ``gps``
+    (N, 3) the GPS
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
     ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
     is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
@@ -375,6 +376,7 @@ def navigate_batch(
                 h[H_GINF], h[H_GINF + 1] = gx * gx, gy * gy
         _stored_updates(x, p, h, c)
         st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
+        cam_step = cam_steps[n]
         if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
             hj = hist[n, cam_step % L]
             xj = hj[H_X : H_X + 9].copy()
@@ -495,7 +497,7 @@ class Navigator:
         )
         self.state[:, O_P : O_P + 81] = p0.ravel()
         self.state[:, O_FIX : O_FIX + 3] = np.nan
-        self.history = np.zeros((n, self.sensors.camera_delay + 2, NH))
+        self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
         self.xh = np.zeros((n, 12))
         self.work = np.zeros((n, 3, 9, 9))
         self.step_index = 0
@@ -510,7 +512,7 @@ class Navigator:
         sen.measure(truth, u_m, params, t, k, work)
         navigate_batch(
             self.state, self.history, self.params, sen.imu, sen.mag, sen.baro, sen.camera,
-            sen.camera_valid_step, k, sen.gps, k % self.gps_every == 0, self.xh, self.work,
+            sen.camera_valid_steps, k, sen.gps, k % self.gps_every == 0, self.xh, self.work,
         )  # fmt: skip
         self.step_index += 1
         return self.xh, sen.imu

@@ -68,6 +68,7 @@ SP_BARO_GE, SP_BARO_WIND, SP_MAG_DIST = 40, 41, 42
 NS = 43
 #: the fault streams: bias walks (6), then the per-vehicle scale factors and misalignments (12)
 WALK_STREAM, DRAW_STREAM = 20, 26
+DELAY_STREAM = 38  # the drawn camera delay
 #: stream numbers of each sensor channel
 STREAMS = {"acc": 0, "gyro": 3, "mag": 6, "baro": 7, "cam": 8, "gps": 11}
 CAM_VALID = 3  # column of the camera output holding the validity flag
@@ -296,6 +297,24 @@ class SensorSuite:
         self.walk = np.zeros((n, 6))  # the IMU biases' random walks
         self.camera_every = max(1, int(round(1.0 / (cfg.sensors.camera.rate_hz * dt))))
         self.camera_delay = int(round(cfg.sensors.camera_delay / dt))
+        # each vehicle's delay (steps): fixed, or drawn uniformly up to camera_delay_max
+        self.delays = np.full(n, self.camera_delay, dtype=np.int64)
+        longest = cfg.sensors.camera_delay_max
+        self.drawn_delays = longest > cfg.sensors.camera_delay
+        if self.drawn_delays:
+            if cfg.sensors.camera_model == "image":
+                raise ValueError(
+                    "sensors.camera_delay_max: drawn delays need camera_model = 'model' "
+                    "(the image camera renders only on the batch's frame steps)"
+                )
+            for k in range(n):
+                z = normal(int(self.seeds[k]), int(self.ids[k]), DELAY_STREAM, 0)
+                u = 0.5 * math.erfc(-z / math.sqrt(2.0))
+                lo, hi = cfg.sensors.camera_delay, longest
+                self.delays[k] = int(round((lo + u * (hi - lo)) / dt))
+        depth = int(self.delays.max()) + 1
+        self._ring = np.zeros((depth, n, 4))  # drawn delays: every step's camera sample
+        self.camera_valid_steps = np.full(n, -1, dtype=np.int64)  # per vehicle
         self.imu = np.zeros((n, 6))
         self.mag = np.zeros(n)
         self.baro = np.zeros(n)
@@ -324,7 +343,15 @@ class SensorSuite:
         step: int,
         work: np.ndarray,
     ) -> None:
-        """Sample every sensor at ``step``; the camera output is the one due now (delayed)."""
+        """Sample every sensor at ``step``; the camera output is the one due now (delayed).
+
+        ``camera_valid_step`` is the step the frames delivered now were taken at (-1: none
+        arrive), ``camera_valid_steps`` the same per vehicle: with drawn delays every
+        vehicle's frames arrive on the batch's frame steps, each taken its own delay
+        earlier (the camera is sampled every step and kept ``max delay`` steps)."""
+        if self.drawn_delays:
+            self._measure_drawn(x, u_m, params, t, step, work)
+            return
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
@@ -332,6 +359,34 @@ class SensorSuite:
                       self.walk)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
+        self._fixed_delay(step, sample)
+        self.camera_valid_steps[:] = self.camera_valid_step
+
+    def _measure_drawn(
+        self, x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t: float, step: int,
+        work: np.ndarray,
+    ) -> None:  # fmt: skip
+        self._cam_now[:, CAM_VALID] = 0.0
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, True,
+                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
+                      self.walk)  # fmt: skip
+        depth = self._ring.shape[0]
+        self._ring[step % depth] = self._cam_now
+        arrive = step >= self.camera_delay and (step - self.camera_delay) % self.camera_every == 0
+        if not arrive:
+            self.camera[:] = 0.0
+            self.camera_valid_step = -1
+            self.camera_valid_steps[:] = -1
+            return
+        taken = step - self.delays
+        ok = taken >= 0
+        rows = np.arange(self.camera.shape[0])
+        self.camera[:] = self._ring[np.maximum(taken, 0) % depth, rows]
+        self.camera[~ok] = 0.0
+        self.camera_valid_steps[:] = np.where(ok, taken, -1)
+        self.camera_valid_step = int(taken[ok].min()) if ok.any() else -1
+
+    def _fixed_delay(self, step: int, sample: bool) -> None:
         if self.camera_delay == 0:
             self.camera[:] = self._cam_now if sample else 0.0
             self.camera_valid_step = step if sample else -1

@@ -278,7 +278,7 @@ class PerfectWithCamera(PerfectWithSensors):
         self.attitude = attitude
         self._est = np.zeros((n, 12))
         self._pos = np.full((n, 2), np.nan)  # position from the latest fix (NED, m)
-        self._ring = np.zeros((self.sensors.camera_delay + 1, n, 9))  # states of recent steps
+        self._ring = np.zeros((int(self.sensors.delays.max()) + 1, n, 9))  # recent states
 
     def estimate(
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
@@ -293,9 +293,9 @@ class PerfectWithCamera(PerfectWithSensors):
         if sen.camera_valid_step >= 0:
             fix = sen.camera[:, CAM_VALID] > 0.5
             if fix.any():
-                pose = (
-                    ring[sen.camera_valid_step % len(ring)] if self.attitude == "valid" else truth
-                )
+                taken = sen.camera_valid_steps % len(ring)
+                rows = np.arange(truth.shape[0])
+                pose = ring[taken, rows] if self.attitude == "valid" else truth
                 r_n = _relative_ned(pose, sen.camera)
                 plat = params[:, [P_PLAT_N, P_PLAT_E]]
                 self._pos[fix] = plat[fix] - r_n[fix, :2]
