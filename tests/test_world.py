@@ -557,3 +557,33 @@ def test_camera_delays_drawn_per_vehicle_deliver_the_frame_of_their_own_time() -
         np.testing.assert_allclose(suite.camera[seen, 0], -0.01 * taken[seen], atol=1e-12)
     # frame steps 6, 16, ..., 116; the first delivers only a vehicle whose delay is 6 steps
     assert arrivals == (12 if suite.delays.min() == 6 else 11)
+
+
+@pytest.mark.parametrize("mode, error", [("arrival", 0.3), ("validity", 0.0)])
+def test_the_deck_measurement_at_the_time_of_validity_during_a_fast_climb(mode, error) -> None:
+    """Climbing at 3 m/s over a still deck (at MSL) with the camera 0.1 s late and the sensors
+    noiseless: formed with the barometer of the step the fix arrives at (the thesis's mission),
+    the deck reads 3 x 0.1 = 0.3 m high; with that of the step the image was taken at, the
+    deck's true height (issue 15)."""
+    from buoyland.config import MissionThresholds
+    from buoyland.sim.mission import Mission, MissionSettings, PerfectWithSensors
+
+    cfg = _faulty()
+    cfg = dataclasses.replace(cfg, mission=MissionThresholds(deck_measurement=mode))
+    mission = Mission(cfg, MissionSettings.from_config(cfg, start=(0.0, 0.0, 10.0),
+                                                       anchors=((0.0, 0.0),)))  # fmt: skip
+    est = PerfectWithSensors(cfg, 1, np.array([1]))
+    mission.bind(est, 1)
+    params = pack_plant_params(cfg)
+    x = hover_state(cfg, 0.0, 0.0, 6.0)[None, :]
+    x[0, 5] = -3.0  # body w: up at 3 m/s (level)
+    out = np.zeros((1, 8))
+    work = np.zeros((1, 6, NX))
+    for k in range(60):
+        t = 0.01 * k
+        x[0, 2] = -(6.0 + 3.0 * t)
+        xh, _ = est.estimate(t, x, np.zeros((1, 4)), params, work)
+        mission.references(t, xh, out)
+    frames = mission.deck_buf[0, : mission.deck_n[0]]
+    assert frames.size == 5  # fixes taken at 0, 0.1, .., 0.4 s arrive by 0.59 s
+    np.testing.assert_allclose(frames, error, atol=1e-9)

@@ -17,7 +17,7 @@ import pyarrow as pa
 
 from .._files import replacing_folder, save_figure, write_text_atomic
 from .core import CRITERIA
-from .risk import LIMITS, axis_risk, empirical_radius_risk
+from .risk import LIMITS, ONE_SIDED, axis_risk, empirical_radius_risk
 
 __all__ = ["write_report", "write_stats_csv", "verdict", "upper_bound"]
 
@@ -27,6 +27,10 @@ LABELS = {
     "XTD_m": "XTD (m)",
     "YTD_m": "YTD (m)",
     "ZDTD_mps": "ZDTD (m/s)",
+    # relative to a moving deck (the sea world)
+    "PHITD_rel_deg": "PHITD rel. deck (deg)",
+    "TTATD_rel_deg": "TTATD rel. deck (deg)",
+    "ZDTD_rel_mps": "ZDTD rel. deck (m/s)",
 }
 CONDITION_COLUMNS = (
     ("x0_m", "initial North offset (m)"),
@@ -202,16 +206,19 @@ def _observed(st: dict[str, Any], key: str) -> str:
 
 
 def _table(stats: dict[str, Any], labels: tuple[str, ...], exp: bool = False) -> str:
-    head = "".join(f"<th>{LABELS[k]}</th>" for k in CRITERIA)
+    # the thesis's criteria, and those relative to a moving deck when the campaign has them
+    keys = [*CRITERIA, *(k for k in LABELS if k not in CRITERIA
+                         and any(k in st for st in stats.values()))]  # fmt: skip
+    head = "".join(f"<th>{LABELS[k]}</th>" for k in keys)
     rows = []
     for label in labels:
         title = html.escape(ROW_TITLES.get(label, label))
-        rows.append(f'<tr><th colspan="{len(CRITERIA) + 1}" class="sub">{title}</th></tr>')
+        rows.append(f'<tr><th colspan="{len(keys) + 1}" class="sub">{title}</th></tr>')
         for c, st in stats.items():
             if label == "p_exceed_empirical":
-                cells = "".join(f"<td>{_observed(st, k)}</td>" for k in CRITERIA)
+                cells = "".join(f"<td>{_observed(st, k)}</td>" for k in keys)
             else:
-                cells = "".join(f"<td>{_fmt(st.get(k, {}).get(label), exp)}</td>" for k in CRITERIA)
+                cells = "".join(f"<td>{_fmt(st.get(k, {}).get(label), exp)}</td>" for k in keys)
             rows.append(f"<tr><th>{c.upper()}</th>{cells}</tr>")
     return f"<table><tr><th></th>{head}</tr>{''.join(rows)}</table>"
 
@@ -275,8 +282,9 @@ def write_report(
             f"<td>{_fmt(st.get('peak_tilt_deg', {}).get('max'))}</td></tr>"
         )
     limits = ", ".join(
-        f"{'|' if k != 'ZDTD_mps' else ''}{LABELS[k]}{'|' if k != 'ZDTD_mps' else ''} > {v:g}"
+        f"{'' if k in ONE_SIDED else '|'}{LABELS[k]}{'' if k in ONE_SIDED else '|'} > {v:g}"
         for k, v in LIMITS.items()
+        if k in CRITERIA
     )
     meta_rows = "".join(
         f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(str(v))}</td></tr>"

@@ -701,6 +701,15 @@ class MissionThresholds(_Checked):
         0.05, "m", "a jump of the position estimate beyond this in one step is a navigation "
         "reset, which the references follow",
     )  # fmt: skip
+    deck_measurement: str = field(
+        default="arrival",
+        metadata={
+            "choices": ("arrival", "validity"),
+            "doc": "the deck height measured from a camera fix (Eq. 6-45): 'arrival' = the "
+            "barometer and attitude of the step the fix arrives at (as the thesis's mission "
+            "forms it); 'validity' = those of the step the image was taken at",
+        },
+    )
 
 
 @dataclass(frozen=True)

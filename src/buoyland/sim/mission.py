@@ -161,6 +161,11 @@ class MissionSettings:
         A jump of the position estimate larger than this in one step (m, beyond what its
         velocity explains) is a navigation reset, like the GPS-to-camera handover: the
         references move with it, so that the jump is not a step in the position error.
+    deck_measurement : str
+        ``arrival``: a camera fix's deck height is the barometer less the fix rotated with the
+        attitude estimate, both of the step it arrives at (the thesis's Eq. 6-45 as its
+        mission uses it: a climb of v m/s biases it by v times the delay); ``validity``: both
+        of the step the image was taken at.
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -181,6 +186,7 @@ class MissionSettings:
     reference_accel: tuple[float, float] = (1.0, 0.5)
     settle_time: float = 1.0
     reset_threshold: float = 0.05
+    deck_measurement: str = "arrival"
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -462,6 +468,9 @@ class Mission:
         self.goal = np.zeros((n, 3))  # where the references are going (NED, m)
         self.prev_pos = np.zeros((n, 3))  # last step's position estimate and NED velocity
         self.prev_vel = np.zeros((n, 3))
+        # deck_measurement = 'validity': each recent step's barometer (column 0) and attitude
+        # estimate (columns 6..8, as the plant layout), kept for the camera's delay
+        self.recent: np.ndarray | None = None
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -499,6 +508,13 @@ class Mission:
     def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray:
         s = self.s
         sen = self.estimator.sensors
+        if s.deck_measurement == "validity":  # this step's barometer and attitude estimate
+            if self.recent is None:
+                depth = int(getattr(sen, "delays", np.zeros(1, dtype=np.int64)).max()) + 1
+                self.recent = np.zeros((depth, self.n, 9))
+            row = self.recent[self.step % self.recent.shape[0]]
+            row[:, 0] = sen.baro
+            row[:, 6:9] = xh[:, 6:9]
         frame = sen.camera_valid_step >= 0
         an, ae = self.anchor
         out[:, R_PSI] = 0.0
@@ -507,8 +523,14 @@ class Mission:
             self.seen = np.where(visible, self.seen + 1, 0)
             self.missing = np.where(visible, 0, self.missing + 1)
             self.ever_seen |= visible
-            r_n = _relative_ned(xh, sen.camera)
-            deck_meas = sen.baro - r_n[:, 2]  # Eq. 6-45's measurement
+            if s.deck_measurement == "validity":  # the barometer and attitude of the image
+                taken = sen.camera_valid_steps % self.recent.shape[0]
+                then = self.recent[taken, np.arange(self.n)]
+                r_n = _relative_ned(then, sen.camera)
+                deck_meas = then[:, 0] - r_n[:, 2]
+            else:
+                r_n = _relative_ned(xh, sen.camera)
+                deck_meas = sen.baro - r_n[:, 2]  # Eq. 6-45's measurement
             vis = np.flatnonzero(visible)
             self.deck_buf[vis, self.deck_n[vis] % self.deck_window] = deck_meas[vis]
             self.deck_n[vis] += 1
