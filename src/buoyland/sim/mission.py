@@ -165,7 +165,8 @@ class MissionSettings:
         ``arrival``: a camera fix's deck height is the barometer less the fix rotated with the
         attitude estimate, both of the step it arrives at (the thesis's Eq. 6-45 as its
         mission uses it: a climb of v m/s biases it by v times the delay); ``validity``: both
-        of the step the image was taken at.
+        of the step the image was taken at, and the heave estimate, which is then of that
+        time, carried to the current step along the filter's oscillator.
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -459,6 +460,8 @@ class Mission:
         self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
+        self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
+        self.heave_omega2 = np.ones(n)  # and the filter's squared frequency then
         # the rate- and acceleration-limited position references (NED) and their velocities
         self.ref_h = np.zeros((n, 2))
         self.ref_vh = np.zeros((n, 2))
@@ -542,6 +545,9 @@ class Mission:
                 self.heave_last[run, 0] = est["z"][run]
                 self.heave_last[run, 1] = est["z_dot"][run]
                 self.heave_last[run, 2] = est["offset"][run]
+                if s.deck_measurement == "validity":  # the estimate's time and frequency
+                    self.heave_taken[run] = sen.camera_valid_steps[run]
+                    self.heave_omega2[run] = est["omega"][run]
         n_deck = np.minimum(self.deck_n, self.deck_window)
         deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1), 0.0)
         mode = self.mode.copy()  # the rules act on the mode at the start of the step
@@ -559,8 +565,16 @@ class Mission:
         self.goal[:, 1] = np.where(search, wpe, tgt[:, 1])
         goal_z = np.where(search, -(deck + self.search_height), -h_ref)[:, None]
         self.goal[:, 2] = np.where(land, xh[:, 2], goal_z[:, 0])
-        deck_now = np.where(self.heave_valid, self.heave_last[:, 0] + self.heave_last[:, 2], deck)
-        z_dot = np.where(self.heave_valid, self.heave_last[:, 1], 0.0)
+        z_est, z_dot_est = self.heave_last[:, 0], self.heave_last[:, 1]
+        if s.deck_measurement == "validity":
+            # the estimate is of the time its image was taken: carried to now along the
+            # filter's own oscillator (Section 6-2's model), for the delay and the frame hold
+            lag = (self.step - self.heave_taken) * self.dt
+            w = np.sqrt(np.maximum(self.heave_omega2, 1e-12))
+            c, sn = np.cos(w * lag), np.sin(w * lag)
+            z_est, z_dot_est = z_est * c + z_dot_est / w * sn, z_dot_est * c - z_est * w * sn
+        deck_now = np.where(self.heave_valid, z_est + self.heave_last[:, 2], deck)
+        z_dot = np.where(self.heave_valid, z_dot_est, 0.0)
         truth = getattr(self.estimator, "deck_truth", None)
         if truth is not None:  # PerfectWithDeck: the deck is known too
             deck_now, z_dot = truth
