@@ -587,3 +587,34 @@ def test_the_deck_measurement_at_the_time_of_validity_during_a_fast_climb(mode, 
     frames = mission.deck_buf[0, : mission.deck_n[0]]
     assert frames.size == 5  # fixes taken at 0, 0.1, .., 0.4 s arrive by 0.59 s
     np.testing.assert_allclose(frames, error, atol=1e-9)
+
+
+def test_the_validity_heave_estimate_is_carried_to_now_along_its_oscillator() -> None:
+    """In the relative descent the sink command is 0.5 m/s less the deck rate (Eq. 7-107).
+    With ``validity`` the heave estimate (z = 0.2 m, z_dot = 0.1 m/s, w = 1 rad/s) of an image
+    taken 0.5 s ago is carried to now: z_dot cos(0.5) - z w sin(0.5) = -0.0081 m/s, so the
+    command is 0.5081 m/s; ``arrival`` uses the estimate as it stands, 0.4 m/s."""
+    from buoyland.config import MissionThresholds
+    from buoyland.control.linear import R_VFF
+    from buoyland.sim.mission import LAND_RELATIVE, Mission, MissionSettings
+
+    class _Stub:
+        sensors = type("S", (), {"camera": np.zeros((1, 4)), "camera_valid_step": -1,
+                                 "baro": np.zeros(1)})()  # fmt: skip
+
+    carried = 0.1 * math.cos(0.5) - 0.2 * math.sin(0.5)
+    for mode, expect in (("arrival", 0.4), ("validity", 0.5 - carried)):
+        cfg = dataclasses.replace(Config(), mission=MissionThresholds(deck_measurement=mode))
+        m = Mission(cfg, MissionSettings.from_config(cfg, start=(0.0, 0.0, 10.0),
+                                                     anchors=((0.0, 0.0),)))  # fmt: skip
+        m.bind(_Stub(), 1)
+        m.mode[:] = LAND_RELATIVE
+        m.heave_valid[:] = True
+        m.heave_last[0] = (0.2, 0.1, 0.0)
+        m.heave_taken[:] = 0
+        m.heave_omega2[:] = 1.0
+        m.step = 50
+        out = np.zeros((1, 8))
+        x = hover_state(cfg, 0.0, 0.0, 1.5)[None, :12]
+        m.references(0.5, x, out)
+        assert out[0, R_VFF + 2] == pytest.approx(expect, rel=1e-12), mode
