@@ -50,6 +50,7 @@ G_WAVE = 9.80665
 
 __all__ = [
     "deck_slope_p",
+    "ned_velocity_p",
     "surface_below",
     "isa_density",
     "gravity",
@@ -120,6 +121,19 @@ def platform_rate_p(t: float, p: np.ndarray) -> float:
             w = p[P_WAVES + 3 * k + 1]
             v -= a * w * math.sin(w * t + p[P_WAVES + 3 * k + 2])
     return v
+
+
+@njit(cache=True)
+def ned_velocity_p(x: np.ndarray) -> tuple[float, float, float]:
+    """The NED velocity (m/s) of plant state ``x``: its body velocity through T^BN (Eq. 3-4)."""
+    cf, sf = math.cos(x[6]), math.sin(x[6])
+    ct, st = math.cos(x[7]), math.sin(x[7])
+    cp, sp = math.cos(x[8]), math.sin(x[8])
+    u, v, w = x[3], x[4], x[5]
+    vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+    ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+    vd = -st * u + ct * sf * v + ct * cf * w
+    return vn, ve, vd
 
 
 @njit(cache=True)

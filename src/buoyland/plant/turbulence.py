@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._random import normal
-from .environment import wind_ned
+from .environment import ned_velocity_p, wind_ned
 from .layout import (
     P_GUST,
     P_GUST_CHI,
@@ -176,13 +176,7 @@ def gust_step(x: np.ndarray, params: np.ndarray, state: np.ndarray, step: int, d
                 w20 = p[P_WIND_V] * (max(6.096, p[P_WIND_HMIN]) / p[P_WIND_H]) ** p[P_WIND_P]
         sig_u, sig_w, len_u, len_w = dryden_scales(h, w20)
         # convection speed: the vehicle's speed relative to the mean wind (NED)
-        cf, sf = math.cos(s[6]), math.sin(s[6])
-        ct, st = math.cos(s[7]), math.sin(s[7])
-        cp, sp = math.cos(s[8]), math.sin(s[8])
-        u, v, w = s[3], s[4], s[5]
-        vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-        ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-        vd = -st * u + ct * sf * v + ct * cf * w
+        vn, ve, vd = ned_velocity_p(s)
         wn, we = wind_ned(h, p)
         vc = max(math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + vd * vd), p[P_TURB_VMIN])
         seed, vid = int(p[P_NOISE_SEED]), int(p[P_NOISE_ID])

@@ -33,7 +33,13 @@ from numba import njit, prange
 from .._random import normal
 from ..config import Config
 from ..plant.dynamics import specific_force_into
-from ..plant.environment import density_at, platform_height_p, surface_below, wind_ned
+from ..plant.environment import (
+    density_at,
+    ned_velocity_p,
+    platform_height_p,
+    surface_below,
+    wind_ned,
+)
 from ..plant.layout import (
     P_G0,
     P_GUST,
@@ -151,13 +157,7 @@ def _mag_baro_errors(s: np.ndarray, c: np.ndarray, p: np.ndarray, t: float) -> t
         ge = ground_effect_ratio(above + p[P_ROTOR_H], radius)
         d_baro -= c[SP_BARO_GE] * (ge - 1.0) * vh2 / (2.0 * g)
     if c[SP_BARO_WIND] != 0.0:
-        cf, sf = math.cos(s[6]), math.sin(s[6])
-        ct, st = math.cos(s[7]), math.sin(s[7])
-        cp, sp = math.cos(s[8]), math.sin(s[8])
-        u, v, w = s[3], s[4], s[5]
-        vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-        ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-        vd = -st * u + ct * sf * v + ct * cf * w
+        vn, ve, vd = ned_velocity_p(s)
         wn, we = wind_ned(h, p)
         if p[P_TURB] != 0.0:
             wn, we = wn + p[P_GUST], we + p[P_GUST + 1]
