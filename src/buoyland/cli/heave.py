@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -19,6 +21,58 @@ from ._common import (
     _writable_folder,
 )
 from ._main import main
+
+
+def _record_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    """The options that say how to read a platform-height record (shared by the commands)."""
+    for option in reversed(_RECORD_OPTIONS):
+        f = option(f)
+    return f
+
+
+_RECORD_OPTIONS = [
+    click.option(
+        "--format",
+        "fmt",
+        type=click.Choice(["auto", "csv", "ulog", "dataflash", "tlog"]),
+        default="auto",
+        show_default=True,
+        help="The file's kind; auto reads its first bytes (ULog, DataFlash) or suffix (.tlog).",
+    ),
+    click.option(
+        "--field",
+        default=None,
+        metavar="MESSAGE.FIELD",
+        help="The logged height: ULog vehicle_air_data.baro_alt_meter, DataFlash BARO.Alt, "
+        "tlog VFR_HUD.alt by default.",
+    ),
+    click.option("--time-col", default="t_s", show_default=True, help="CSV time column."),
+    click.option("--z-col", default="z_m", show_default=True, help="CSV height column."),
+    click.option(
+        "--time-unit",
+        type=click.Choice(["s", "ms", "us", "ns"]),
+        default="s",
+        show_default=True,
+        help="Unit of the CSV time column.",
+    ),
+    click.option(
+        "--z-unit",
+        type=click.Choice(["m", "cm", "mm", "ft"]),
+        default="m",
+        show_default=True,
+        help="Unit of the heights.",
+    ),
+    click.option(
+        "--z-down", is_flag=True, help="The heights grow downward (a NED z): negate them."
+    ),
+    click.option(
+        "--max-gap",
+        type=FiniteRange(min=0, min_open=True),
+        default=2.0,
+        show_default=True,
+        help="Longest gap (s) filled by interpolation when the record is resampled.",
+    ),
+]
 
 
 @main.group()
@@ -41,45 +95,7 @@ def heave() -> None:
     show_default=True,
     help="Measurement noise standard deviation (m) the filter assumes.",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["auto", "csv", "ulog", "dataflash", "tlog"]),
-    default="auto",
-    show_default=True,
-    help="The file's kind; auto reads its first bytes (ULog, DataFlash) or suffix (.tlog).",
-)
-@click.option(
-    "--field",
-    default=None,
-    metavar="MESSAGE.FIELD",
-    help="The logged height: ULog vehicle_air_data.baro_alt_meter, DataFlash BARO.Alt, "
-    "tlog VFR_HUD.alt by default.",
-)
-@click.option("--time-col", default="t_s", show_default=True, help="CSV time column.")
-@click.option("--z-col", default="z_m", show_default=True, help="CSV height column.")
-@click.option(
-    "--time-unit",
-    type=click.Choice(["s", "ms", "us", "ns"]),
-    default="s",
-    show_default=True,
-    help="Unit of the CSV time column.",
-)
-@click.option(
-    "--z-unit",
-    type=click.Choice(["m", "cm", "mm", "ft"]),
-    default="m",
-    show_default=True,
-    help="Unit of the heights.",
-)
-@click.option("--z-down", is_flag=True, help="The heights grow downward (a NED z): negate them.")
-@click.option(
-    "--max-gap",
-    type=FiniteRange(min=0, min_open=True),
-    default=2.0,
-    show_default=True,
-    help="Longest gap (s) filled by interpolation when the record is resampled.",
-)
+@_record_options
 def heave_estimate(
     path: Path,
     out: Path | None,
@@ -152,6 +168,207 @@ def heave_estimate(
     }  # fmt: skip
     write_text_atomic(out / "heave.json", strict_json(summary) + "\n")
     click.echo(f"  wrote spectrum.png, heave_estimate.png, heave.json to {out}/")
+
+
+@heave.command("predict", short_help="Predict the deck's height and rate, and its lulls.")
+@click.argument("path", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--horizon",
+    type=FiniteRange(min=0.5, max=30),
+    default=5.0,
+    show_default=True,
+    help="Forecast horizon (s).",
+)
+@click.option(
+    "--ahead",
+    type=FiniteRange(min=0.1, max=10),
+    default=2.0,
+    show_default=True,
+    help="Lead (s) at which the predictions over the record are scored.",
+)
+@click.option(
+    "--memory",
+    type=FiniteRange(min=0.5, max=20),
+    default=4.0,
+    show_default=True,
+    help="The AR model's memory (s): its order at 10 Hz.",
+)
+@click.option(
+    "--window",
+    type=FiniteRange(min=20, max=3600),
+    default=120.0,
+    show_default=True,
+    help="Record (s) the model is fitted on, refitted every 10 s.",
+)
+@click.option(
+    "--rate-limit",
+    type=FiniteRange(min=0, min_open=True),
+    default=0.3,
+    show_default=True,
+    help="Deck rate (m/s) a quiescent window stays under.",
+)
+@click.option(
+    "--accel-limit",
+    type=FiniteRange(min=0, min_open=True),
+    default=1.0,
+    show_default=True,
+    help="Deck acceleration (m/s^2) a quiescent window stays under.",
+)
+@click.option(
+    "--probability",
+    type=FiniteRange(min=0.5, max=0.9999),
+    default=0.9,
+    show_default=True,
+    help="Probability with which both stay under their limits.",
+)
+@click.option(
+    "--noise",
+    type=FiniteRange(min=0, min_open=True),
+    default=0.05,
+    show_default=True,
+    help="Measurement noise (m) the Section 6-2 filter assumes (for its comparison).",
+)
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Folder for deck_prediction.png and prediction.json [default: next to the file].",
+)
+@_record_options
+def heave_predict(
+    path: Path,
+    horizon: float,
+    ahead: float,
+    memory: float,
+    window: float,
+    rate_limit: float,
+    accel_limit: float,
+    probability: float,
+    noise: float,
+    out: Path | None,
+    fmt: str,
+    field: str | None,
+    time_col: str,
+    z_col: str,
+    time_unit: str,
+    z_unit: str,
+    z_down: bool,
+    max_gap: float,
+) -> None:
+    """Predict the deck's height and rate over the next --horizon seconds from a recorded
+    heave series (the inputs of `heave estimate`), with their 95 % bands, and find the
+    quiescent windows: where the rate and the acceleration stay under their limits with
+    --probability (docs/commands/heave.md).
+
+    The predictor is an autoregressive model fitted on the last --window seconds at 10 Hz.
+    Over the record it is scored --ahead seconds ahead against the record itself, beside
+    persistence (the current value held) and the Section 6-2 single-component filter's own
+    oscillator. Writes deck_prediction.png and prediction.json.
+    """
+    import dataclasses
+
+    import numpy as np
+    from scipy.signal import decimate, savgol_filter
+
+    from ..estimation import HeaveSettings
+    from ..estimation.deck_predict import (
+        fit_ar,
+        forecast,
+        oscillator_forecasts,
+        quiescent_windows,
+        rolling_forecasts,
+    )
+    from ..estimation.heave_io import HeaveInputError, estimate_record, read_heave_record
+    from ..report.figures import deck_prediction_figure
+
+    out = out or path.parent / f"{path.stem}-predict"
+    if path.is_file():
+        _writable_folder(out)
+    try:
+        rec = read_heave_record(
+            path, field, fmt, time_col=time_col, z_col=z_col, time_unit=time_unit,
+            z_unit=z_unit, z_down=z_down, max_gap=max_gap,
+        )  # fmt: skip
+    except HeaveInputError as exc:
+        _fail(str(exc))
+    t, z = rec.t, rec.z
+    dt = float(t[1] - t[0])
+    factor = max(1, int(round(0.1 / dt)))  # the predictor works at about 10 Hz
+    if factor > 1:
+        z = decimate(z, factor, zero_phase=True)
+        t = t[::factor][: len(z)]
+        dt *= factor
+    order = max(2, int(round(memory / dt)))
+    if t[-1] - t[0] < window + ahead + 1.0:
+        _fail(
+            f"{path}: the record lasts {t[-1] - t[0]:.1f} s; prediction needs --window "
+            f"{window:g} s plus --ahead {ahead:g} s"
+        )
+    if window / dt <= 3 * order:
+        _fail(f"--window {window:g} s: must hold more than three times --memory {memory:g} s")
+    rolling = rolling_forecasts(z, dt, ahead, window, order)
+    k = rolling["index"]
+    n_ahead = int(round(ahead / dt))
+    win = max(5, int(round(1.0 / dt)) | 1)  # a 1 s Savitzky-Golay window for the record's rate
+    rate = savgol_filter(z, win, 3, deriv=1, delta=dt)
+    truth_z, truth_v = z[k + n_ahead], rate[k + n_ahead]
+    res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
+    start = len(t) - len(res["history"]["t"])
+    osc_z, osc_v = oscillator_forecasts(res["history"], start, k, ahead)
+    scored = np.isfinite(osc_z)
+
+    def rms(e: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(e[scored] ** 2)))
+
+    table = {
+        "ar": (rms(rolling["z"] - truth_z), rms(rolling["z_dot"] - truth_v)),
+        "single_component": (rms(osc_z - truth_z), rms(osc_v - truth_v)),
+        "persistence": (rms(z[k] - truth_z), rms(rate[k] - truth_v)),
+    }
+    coverage = float(np.mean(np.abs(rolling["z"] - truth_z)[scored]
+                             < 1.96 * rolling["z_std"][scored]))  # fmt: skip
+    model = fit_ar(z[-int(round(window / dt)) :], order)
+    final = forecast(z, dt, horizon, *model)
+    windows = quiescent_windows(final, rate_limit, accel_limit, probability)
+    click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
+    click.echo(
+        f"  AR({order}) at {1 / dt:.3g} Hz on the last {window:g} s; scored {ahead:g} s ahead "
+        f"at {int(scored.sum())} instants (rate of the record: 1 s Savitzky-Golay)"
+    )
+    click.echo(f"  {'RMS error':26}{'height (m)':>12}{'rate (m/s)':>12}")
+    for name, label in (("ar", "AR model"), ("single_component", "Section 6-2 filter"),
+                        ("persistence", "persistence")):  # fmt: skip
+        ez, ev = table[name]
+        click.echo(f"  {label:26}{ez:12.3f}{ev:12.3f}")
+    click.echo(f"  the AR model's 95 % height band held {100 * coverage:.1f} % of the time")
+    click.echo(f"  forecast from t = {t[-1]:.1f} s over {horizon:g} s:")
+    for i in np.linspace(0, len(final.t) - 1, 6).astype(int):
+        click.echo(
+            f"    +{final.t[i]:4.1f} s: height {final.z[i]:+.3f} +- {1.96 * final.z_std[i]:.3f} m,"
+            f" rate {final.z_dot[i]:+.3f} +- {1.96 * final.z_dot_std[i]:.3f} m/s"
+        )
+    if windows:
+        spans = ", ".join(f"+{a:.1f}..+{b:.1f} s" for a, b in windows)
+        click.echo(f"  quiescent windows (|rate| < {rate_limit:g} m/s, |accel| < {accel_limit:g}"
+                   f" m/s^2 with {probability:g}): {spans}")  # fmt: skip
+    else:
+        click.echo(f"  no quiescent window within {horizon:g} s at probability {probability:g}")
+    out.mkdir(parents=True, exist_ok=True)
+    deck_prediction_figure(t, z, rolling, ahead, final, windows, out / "deck_prediction.png")
+    summary = {
+        "source": {"file": str(path), "format": rec.format, "field": rec.field},
+        "model": {"order": order, "rate_hz": 1 / dt, "window_s": window},
+        "scored_ahead_s": ahead,
+        "rms_error": {k_: {"height_m": v[0], "rate_mps": v[1]} for k_, v in table.items()},
+        "band95_coverage": coverage,
+        "forecast": {"t_s": final.t, "z_m": final.z, "z_std_m": final.z_std,
+                     "z_dot_mps": final.z_dot, "z_dot_std_mps": final.z_dot_std},
+        "quiescent_windows_s": windows,
+        "limits": {"rate_mps": rate_limit, "accel_mps2": accel_limit,
+                   "probability": probability},
+    }  # fmt: skip
+    write_text_atomic(out / "prediction.json", strict_json(summary) + "\n")
+    click.echo(f"  wrote deck_prediction.png, prediction.json to {out}/")
 
 
 @heave.command("example")

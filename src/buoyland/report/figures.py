@@ -426,3 +426,62 @@ def landing_figure(
     fig.tight_layout()
     save_figure(fig, path)
     return path
+
+
+def deck_prediction_figure(
+    t: np.ndarray,
+    z: np.ndarray,
+    rolling: dict[str, Any],
+    ahead: float,
+    final: Any,
+    windows: list[tuple[float, float]],
+    path: Path,
+) -> Path:
+    """``heave predict``'s figure: the record's last two minutes with the predictions made
+    ``ahead`` s earlier and their 95 % bands (top), and the forecast from the record's end,
+    height and rate with their bands and the quiescent windows shaded (bottom).
+
+    Parameters
+    ----------
+    t, z : arrays
+        The record (s, m).
+    rolling : dict
+        :func:`buoyland.estimation.deck_predict.rolling_forecasts` (``index`` into ``t``).
+    ahead : float
+        Its prediction lead (s).
+    final : DeckForecast
+        The forecast from the end of the record.
+    windows : list of (start, end)
+        The quiescent windows of ``final`` (s after the end).
+    path : Path
+        The PNG to write.
+    """
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7))
+    tk = t[rolling["index"]] + ahead
+    a1.plot(t, z, lw=0.6, color="0.5", label="record")
+    a1.plot(tk, rolling["z"], lw=0.9, color="C0", label=f"predicted {ahead:g} s earlier")
+    band = 1.96 * rolling["z_std"]
+    a1.fill_between(tk, rolling["z"] - band, rolling["z"] + band, color="C0", alpha=0.2, lw=0,
+                    label="95 % band")  # fmt: skip
+    a1.set_xlim(max(t[0], t[-1] - 120.0), t[-1])  # the last two minutes
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel("deck height (m)")
+    a1.legend(loc="upper right", fontsize=8)
+    tf = t[-1] + final.t
+    a2.plot(tf, final.z, color="C0", label="height (m)")
+    a2.fill_between(tf, final.z - 1.96 * final.z_std, final.z + 1.96 * final.z_std,
+                    color="C0", alpha=0.2, lw=0)  # fmt: skip
+    a2.plot(tf, final.z_dot, color="C1", label="rate (m/s)")
+    band = 1.96 * final.z_dot_std
+    a2.fill_between(tf, final.z_dot - band, final.z_dot + band, color="C1", alpha=0.2, lw=0)
+    for k, (s0, s1) in enumerate(windows):
+        a2.axvspan(t[-1] + s0, t[-1] + s1, color="C2", alpha=0.2,
+                   label="quiescent" if k == 0 else None)  # fmt: skip
+    a2.axhline(0.0, color="0.7", lw=0.5)
+    a2.set_xlabel("time (s)")
+    a2.set_title("forecast from the end of the record")
+    a2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,116 @@
+"""Deck-motion prediction and quiescent windows (issue 15): the AR predictor against its
+definition, and on a sea the Section 6-2 filter was not tuned on."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from buoyland.cli import main
+from buoyland.config import Sea
+from buoyland.estimation.deck_predict import (
+    DeckForecast,
+    fit_ar,
+    forecast,
+    inside_probability,
+    oscillator_forecasts,
+    psi_weights,
+    quiescent_windows,
+    rolling_forecasts,
+)
+from buoyland.plant.sea import sea_components
+
+
+def test_ar1_forecast_and_its_variance_follow_the_definition() -> None:
+    """AR(1), a = 0.9: the h-step forecast is 0.9^h z_now and its error variance
+    sigma^2 (1 - 0.81^h) / (1 - 0.81); the fit recovers a within 0.01 on 20 000 samples."""
+    np.testing.assert_allclose(psi_weights(np.array([0.9]), 5), 0.9 ** np.arange(5))
+    rng = np.random.default_rng(3)
+    z = np.zeros(20000)
+    for k in range(1, z.size):
+        z[k] = 0.9 * z[k - 1] + rng.normal(0, 0.1)
+    a, s2, mean = fit_ar(z, 1)
+    assert a[0] == pytest.approx(0.9, abs=0.01)
+    assert s2 == pytest.approx(0.01, rel=0.05)
+    fc = forecast(z, 0.1, 1.0, np.array([0.9]), 0.01, 0.0)
+    h = np.arange(1, 11)
+    np.testing.assert_allclose(fc.z, 0.9**h * z[-1], rtol=1e-12)
+    np.testing.assert_allclose(fc.z_std**2, 0.01 * (1 - 0.81**h) / (1 - 0.81), rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def jonswap_record() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    comps = sea_components(Sea(spectrum="jonswap", significant_height=1.0, peak_period=6.0,
+                               seed=5))  # fmt: skip
+    t = np.arange(0.0, 900.0, 0.1)
+    zt = sum(a * np.cos(w * t + p) for a, w, p in comps)
+    vt = sum(-a * w * np.sin(w * t + p) for a, w, p in comps)
+    z = zt + np.random.default_rng(1).normal(0.0, 0.02, t.size)
+    return t, z, zt, vt
+
+
+def test_two_seconds_ahead_on_a_jonswap_sea(jonswap_record) -> None:
+    """A JONSWAP sea (H_s 1 m, T_p 6 s, 32 components; the single-component filter was tuned on
+    none like it), 2 cm noise, 15 min at 10 Hz; predictions 2 s ahead, scored against the true
+    deck. AR(40) on 120 s: height RMS 0.12 m against 0.23 m for the Section 6-2 filter's own
+    oscillator and 0.44 m for persistence; rate 0.23 m/s against 0.29 and 0.55 (measured;
+    asserted with margins). Its 95 % band holds 94-97 % of the time."""
+    from buoyland.estimation import HeaveSettings
+    from buoyland.estimation.heave_io import estimate_record
+
+    t, z, zt, vt = jonswap_record
+    r = rolling_forecasts(z, 0.1, 2.0, 120.0, 40)
+    k, later = r["index"], r["index"] + 20
+    res = estimate_record(t, z, HeaveSettings(measurement_std=0.02))
+    start = len(t) - len(res["history"]["t"])
+    oz, ov = oscillator_forecasts(res["history"], start, k, 2.0)
+
+    def rms(e):
+        return math.sqrt(float(np.mean(e**2)))
+
+    ar_z, ar_v = rms(r["z"] - zt[later]), rms(r["z_dot"] - vt[later])
+    one_z, one_v = rms(oz - zt[later]), rms(ov - vt[later])
+    keep_z, keep_v = rms(z[k] - zt[later]), rms(vt[k] - vt[later])
+    assert ar_z < 0.6 * one_z and ar_z < 0.35 * keep_z
+    assert ar_v < 0.9 * one_v and ar_v < 0.5 * keep_v
+    coverage = np.mean(np.abs(r["z"] - zt[later]) < 1.96 * r["z_std"])
+    assert 0.92 <= coverage <= 0.99
+
+
+def test_quiescent_windows_are_where_rate_and_acceleration_are_surely_small() -> None:
+    t = np.arange(1, 51) * 0.1
+    rate = np.where((t > 1.0) & (t < 2.0), 0.05, 0.6)
+    fc = DeckForecast(t=t, z=np.zeros_like(t), z_std=np.ones_like(t), z_dot=rate,
+                      z_dot_std=np.full_like(t, 0.05), z_ddot=np.zeros_like(t),
+                      z_ddot_std=np.full_like(t, 0.1))  # fmt: skip
+    wins = quiescent_windows(fc, rate_limit=0.3, accel_limit=1.0, probability=0.9)
+    assert len(wins) == 1
+    assert wins[0][0] == pytest.approx(1.05) and wins[0][1] == pytest.approx(1.95)
+    assert inside_probability(np.array([0.0]), np.array([1.0]), 1.96)[0] == pytest.approx(
+        0.95, abs=1e-3
+    )
+    assert quiescent_windows(fc, 0.3, 1.0, 0.9, min_length=1.5) == []
+
+
+def test_heave_predict_cli(jonswap_record, tmp_path) -> None:
+    t, z, *_ = jonswap_record
+    csv = tmp_path / "sea.csv"
+    np.savetxt(csv, np.column_stack([t, z]), delimiter=",", header="t_s,z_m", comments="")
+    out = tmp_path / "pred"
+    r = CliRunner().invoke(main, ["heave", "predict", str(csv), "--horizon", "5", "--noise",
+                                  "0.02", "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "AR model" in r.output and "persistence" in r.output and "forecast from" in r.output
+    assert (out / "deck_prediction.png").stat().st_size > 0
+    assert (out / "prediction.json").stat().st_size > 0
+    bad = CliRunner().invoke(main, ["heave", "predict", str(csv), "--horizon", "0"])
+    assert bad.exit_code == 2 and "--horizon" in bad.output
+    short = tmp_path / "short.csv"
+    np.savetxt(short, np.column_stack([t[:600], z[:600]]), delimiter=",", header="t_s,z_m",
+               comments="")  # fmt: skip
+    r = CliRunner().invoke(main, ["heave", "predict", str(short), "--out", str(tmp_path / "s")])
+    assert r.exit_code == 2 and "--window" in r.output
+    assert not (tmp_path / "s").exists()
