@@ -701,6 +701,16 @@ class MissionThresholds(_Checked):
         0.05, "m", "a jump of the position estimate beyond this in one step is a navigation "
         "reset, which the references follow",
     )  # fmt: skip
+    heave_model: str = field(
+        default="oscillator",
+        metadata={
+            "choices": ("oscillator", "ar"),
+            "doc": "what gives the relative descent its deck height and rate: 'oscillator' = "
+            "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
+            "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
+            "that, and the permission to land when the filter converges or the model is ready",
+        },
+    )
     deck_measurement: str = field(
         default="arrival",
         metadata={

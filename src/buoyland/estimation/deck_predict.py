@@ -29,6 +29,7 @@ __all__ = [
     "quiescent_windows",
     "rolling_forecasts",
     "oscillator_forecasts",
+    "ArDeckBank",
 ]
 
 
@@ -190,3 +191,93 @@ def oscillator_forecasts(
     zp = np.where(ok, z * c + zd / w * s + off, np.nan)
     vp = np.where(ok, zd * c - z * w * s, np.nan)
     return zp, vp
+
+
+class ArDeckBank:
+    """AR deck models in the loop, one per vehicle (the mission's ``heave_model = "ar"``).
+
+    Each frame the vehicles that are ``active`` add their deck measurement (or hold the last
+    one when the frame has none) to a ring of the last ``window`` s; once ``min_time`` s are
+    in, each vehicle's AR(``order``) model is refitted every ``refit`` s on its ring, and every
+    frame gives the deck height one frame ahead of the last measurement (its forecast) and the
+    rate there as the central difference of two forecasts (the one made a frame earlier for
+    this frame and the two-frame-ahead one), so no raw, noisy sample enters the rate.
+
+    Parameters
+    ----------
+    n : int
+        Vehicles.
+    dt : float
+        Frame interval (s).
+    window, min_time, refit : float
+        Ring length, data before the first fit and refit interval (s).
+    order : int
+        AR order (frames).
+    """
+
+    def __init__(self, n: int, dt: float = 0.1, window: float = 60.0, order: int = 30,
+                 min_time: float = 30.0, refit: float = 5.0) -> None:  # fmt: skip
+        self.dt = dt
+        self.size = int(round(window / dt))
+        self.order = order
+        self.min_frames = max(int(round(min_time / dt)), 3 * order + 1)
+        self.refit_frames = max(1, int(round(refit / dt)))
+        self.ring = np.zeros((n, self.size))
+        self.count = np.zeros(n, dtype=np.int64)
+        self.fitted_at = np.full(n, -(10**9), dtype=np.int64)
+        self.coef = np.zeros((n, order))
+        self.mean = np.zeros(n)
+        self.fit_ok = np.zeros(n, dtype=bool)
+        self.prev_f1 = np.full(n, np.nan)
+        self.rate_ok = np.zeros(n, dtype=bool)  # a forecast of this frame was made at the last
+        self.z = np.zeros(n)
+        self.z_dot = np.zeros(n)
+
+    @property
+    def ready(self) -> np.ndarray:
+        """The vehicles whose model gives an estimate this frame."""
+        return self.fit_ok & self.rate_ok
+
+    def reset(self, which: np.ndarray) -> None:
+        """Forget the vehicles ``which`` (a new observation)."""
+        self.count[which] = 0
+        self.fitted_at[which] = -(10**9)
+        self.fit_ok[which] = False
+        self.prev_f1[which] = np.nan
+        self.rate_ok[which] = False
+
+    def _ordered(self, k: int, length: int) -> np.ndarray:
+        c = int(self.count[k])
+        idx = (np.arange(c - length, c)) % self.size
+        return self.ring[k, idx]
+
+    def frame(self, active: np.ndarray, has_meas: np.ndarray, z: np.ndarray) -> None:
+        """One camera frame for the ``active`` vehicles, measured where ``has_meas``."""
+        act = np.flatnonzero(active)
+        if act.size == 0:
+            return
+        last = self.ring[act, (self.count[act] - 1) % self.size]
+        value = np.where(has_meas[act] | (self.count[act] == 0), z[act], last)
+        self.ring[act, self.count[act] % self.size] = value
+        self.count[act] += 1
+        for k in act[(self.count[act] >= self.min_frames)
+                     & (self.count[act] - self.fitted_at[act] >= self.refit_frames)]:  # fmt: skip
+            length = min(int(self.count[k]), self.size)
+            a, _, mean = fit_ar(self._ordered(int(k), length), self.order)
+            self.coef[k], self.mean[k] = a, mean
+            self.fitted_at[k] = self.count[k]
+            self.fit_ok[k] = True
+        fit = act[self.fit_ok[act]]
+        if fit.size == 0:
+            return
+        p = self.order
+        hist = np.stack([self._ordered(int(k), p) for k in fit]) - self.mean[fit, None]
+        path = np.concatenate([hist, np.zeros((fit.size, 2))], axis=1)
+        for j in range(2):  # forecasts one and two frames ahead
+            path[:, p + j] = np.einsum("ij,ij->i", self.coef[fit], path[:, p + j - 1 :: -1][:, :p])
+        f1, f2 = path[:, p] + self.mean[fit], path[:, p + 1] + self.mean[fit]
+        prev = self.prev_f1[fit]
+        self.z[fit] = f1
+        self.rate_ok[fit] = np.isfinite(prev)
+        self.z_dot[fit] = np.where(self.rate_ok[fit], (f2 - prev) / (2 * self.dt), 0.0)
+        self.prev_f1[fit] = f1

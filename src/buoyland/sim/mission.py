@@ -33,6 +33,7 @@ import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
+from ..estimation.deck_predict import ArDeckBank
 from ..estimation.heave import HeaveSettings
 from ..estimation.heave_bank import HeaveBank
 from ..mission.search import search_altitude
@@ -167,6 +168,12 @@ class MissionSettings:
         mission uses it: a climb of v m/s biases it by v times the delay); ``validity``: both
         of the step the image was taken at, and the heave estimate, which is then of that
         time, carried to the current step along the filter's oscillator.
+    heave_model : str
+        ``oscillator``: the relative descent follows the Section 6-2 filter; ``ar``: an AR
+        model of the deck identified online (:class:`~..estimation.deck_predict.ArDeckBank`)
+        once it has 30 s of measurements, the filter before that; the permission to land is
+        then the filter's convergence or the AR model's readiness, whichever comes first (a
+        landing is forced only when neither came within ``max_observation``).
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -188,6 +195,7 @@ class MissionSettings:
     settle_time: float = 1.0
     reset_threshold: float = 0.05
     deck_measurement: str = "arrival"
+    heave_model: str = "oscillator"
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -458,6 +466,7 @@ class Mission:
             # perfect knowledge includes the platform's position: its anchor plus its drift
             self.target += np.asarray(self.s.drift, dtype=float)
         self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
+        self.ar = ArDeckBank(n, 0.1, order=40) if self.s.heave_model == "ar" else None
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -488,6 +497,8 @@ class Mission:
         if mode == SEARCH:
             self.seen[idx] = 0
             self.heave.stop(which)
+            if self.ar is not None:
+                self.ar.reset(which)
             self.heave_valid[idx] = False
             self.deck_n[idx] = 0
             self.deck_buf[idx] = 0.0  # slots beyond deck_n must read zero (the mean below)
@@ -537,6 +548,8 @@ class Mission:
             vis = np.flatnonzero(visible)
             self.deck_buf[vis, self.deck_n[vis] % self.deck_window] = deck_meas[vis]
             self.deck_n[vis] += 1
+            if self.ar is not None:
+                self.ar.frame(self.heave.active, visible, deck_meas)
             if self.heave.active.any():
                 self.heave.frame(visible, deck_meas)
                 est = self.heave.estimate()
@@ -575,6 +588,10 @@ class Mission:
             z_est, z_dot_est = z_est * c + z_dot_est / w * sn, z_dot_est * c - z_est * w * sn
         deck_now = np.where(self.heave_valid, z_est + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, z_dot_est, 0.0)
+        if self.ar is not None:  # the AR model, once it has its data
+            ready = self.ar.ready
+            deck_now = np.where(ready, self.ar.z, deck_now)
+            z_dot = np.where(ready, self.ar.z_dot, z_dot)
         truth = getattr(self.estimator, "deck_truth", None)
         if truth is not None:  # PerfectWithDeck: the deck is known too
             deck_now, z_dot = truth
@@ -625,11 +642,15 @@ class Mission:
             aligned &= np.abs(-xh[:, 2] - h_ref) < s.align_tolerance
             if aligned.any():
                 self.heave.reset(aligned)
+                if self.ar is not None:
+                    self.ar.reset(aligned)
                 self.heave_valid[aligned] = False
                 self.t_observe[aligned] = t
                 self._switch(aligned, OBSERVATION, t)
             observing = (mode == OBSERVATION) & ~lost
             converged = self.heave.converged
+            if self.ar is not None:  # the AR model's own readiness gives the permission too
+                converged = converged | self.ar.ready
             late = observing & ~converged & self.heave.started
             late &= t - self.t_observe >= s.max_observation
             self.forced |= late
