@@ -52,6 +52,7 @@ def jonswap_record() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return t, z, zt, vt
 
 
+@pytest.mark.slow
 def test_two_seconds_ahead_on_a_jonswap_sea(jonswap_record) -> None:
     """A JONSWAP sea (H_s 1 m, T_p 6 s, 32 components; the single-component filter was tuned on
     none like it), 2 cm noise, 15 min at 10 Hz; predictions 2 s ahead, scored against the true
@@ -95,6 +96,7 @@ def test_quiescent_windows_are_where_rate_and_acceleration_are_surely_small() ->
     assert quiescent_windows(fc, 0.3, 1.0, 0.9, min_length=1.5) == []
 
 
+@pytest.mark.slow
 def test_heave_predict_cli(jonswap_record, tmp_path) -> None:
     t, z, *_ = jonswap_record
     csv = tmp_path / "sea.csv"

@@ -86,6 +86,7 @@ def test_dryden_scales_follow_mil_f_8785c() -> None:
     assert INTENSITY_W20["moderate"] == pytest.approx(30 * 0.514444)
 
 
+@pytest.mark.slow
 def test_dryden_variances_within_10_percent(dryden_run) -> None:
     """Each linear component's variance over 100 vehicles x 200 s against sigma^2 of the
     model (the estimate's standard error is about 3 % for L_u / V = 8 s: 2T/R per vehicle)."""
@@ -102,6 +103,7 @@ def test_dryden_variances_within_10_percent(dryden_run) -> None:
     assert np.var(p) == pytest.approx(var_p, rel=0.10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("comp, col", [("u", 0), ("v", 1), ("w", 2)])
 def test_dryden_spectra_within_10_percent(dryden_run, comp: str, col: int) -> None:
     """Welch spectra of the samples, averaged over 100 vehicles, against the MIL-F-8785C
