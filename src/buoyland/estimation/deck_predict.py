@@ -29,6 +29,7 @@ __all__ = [
     "quiescent_windows",
     "rolling_forecasts",
     "oscillator_forecasts",
+    "carry_oscillator",
     "ArDeckBank",
 ]
 
@@ -185,12 +186,18 @@ def oscillator_forecasts(
     j = np.asarray(index) - start
     ok = j >= 0
     jj = np.clip(j, 0, len(history["z"]) - 1)
-    z, zd, off = history["z"][jj], history["z_dot"][jj], history["offset"][jj]
     w = 2 * np.pi / history["period"][jj]
-    c, s = np.cos(w * ahead), np.sin(w * ahead)
-    zp = np.where(ok, z * c + zd / w * s + off, np.nan)
-    vp = np.where(ok, zd * c - z * w * s, np.nan)
-    return zp, vp
+    z, zd = carry_oscillator(history["z"][jj], history["z_dot"][jj], w, ahead)
+    return np.where(ok, z + history["offset"][jj], np.nan), np.where(ok, zd, np.nan)
+
+
+def carry_oscillator(
+    z: np.ndarray, z_dot: np.ndarray, omega: np.ndarray, lag: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Section 6-2 oscillator's state (height about its offset, rate) carried ``lag`` s
+    on at angular frequency ``omega``: ``z cos(w h) + z_dot / w sin(w h)`` and its rate."""
+    c, s = np.cos(omega * lag), np.sin(omega * lag)
+    return z * c + z_dot / omega * s, z_dot * c - z * omega * s
 
 
 class ArDeckBank:

@@ -98,13 +98,14 @@ def feet_clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]
 
 
 @njit(cache=True)
-def contact_wrench(x: np.ndarray, t: float, p: np.ndarray, out: np.ndarray) -> bool:
-    """The feet's contact force (body axes, N) into ``out[0:3]`` and moment about the centre
-    of mass (N m) into ``out[3:6]``; returns whether any foot touches (module docstring)."""
-    for j in range(6):
-        out[j] = 0.0
+def contact_wrench(
+    x: np.ndarray, t: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """The feet's contact force (body axes, N) and moment about the centre of mass (N m),
+    ``(fx, fy, fz, mx, my, mz)``; all zero when no foot touches (module docstring)."""
+    fx = fy = fz = mx = my = mz = 0.0
     if out_of_reach(x, p) > 0.0:
-        return False
+        return fx, fy, fz, mx, my, mz
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
     cp, sp = math.cos(x[8]), math.sin(x[8])
@@ -113,7 +114,6 @@ def contact_wrench(x: np.ndarray, t: float, p: np.ndarray, out: np.ndarray) -> b
     r20, r21, r22 = -st, ct * sf, ct * cf
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
-    touching = False
     for i in range(4):
         bx, by, bz, rn, re, rd = _foot(x, i, p)
         hs, over_deck = surface_below(t, rn, re, p)
@@ -138,20 +138,19 @@ def contact_wrench(x: np.ndarray, t: float, p: np.ndarray, out: np.ndarray) -> b
         fn = p[P_FOOT_K] * depth / norm - p[P_FOOT_C] * v_norm
         if fn <= 0.0:
             continue
-        touching = True
         tn, te, td = vn - v_norm * nn, ve - v_norm * ne, vd - v_norm * nd
         k_t = -p[P_FOOT_MU] * fn / math.sqrt(tn * tn + te * te + td * td + V_EPS * V_EPS)
         fxn, fxe, fxd = fn * nn + k_t * tn, fn * ne + k_t * te, fn * nd + k_t * td
         fbx = r00 * fxn + r10 * fxe + r20 * fxd
         fby = r01 * fxn + r11 * fxe + r21 * fxd
         fbz = r02 * fxn + r12 * fxe + r22 * fxd
-        out[0] += fbx
-        out[1] += fby
-        out[2] += fbz
-        out[3] += by * fbz - bz * fby
-        out[4] += bz * fbx - bx * fbz
-        out[5] += bx * fby - by * fbx
-    return touching
+        fx += fbx
+        fy += fby
+        fz += fbz
+        mx += by * fbz - bz * fby
+        my += bz * fbx - bx * fbz
+        mz += bx * fby - by * fbx
+    return fx, fy, fz, mx, my, mz
 
 
 @njit(cache=True)

@@ -144,7 +144,7 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
         delta = p[P_GUST_CHI] - psi
         gp = math.cos(delta) * p[P_GUST + 3] - math.sin(delta) * p[P_GUST + 4]
         gq = math.sin(delta) * p[P_GUST + 3] + math.cos(delta) * p[P_GUST + 4]
-    inflow = p[P_INFLOW] * rho * math.pi * radius * radius
+    inflow = p[P_INFLOW] * rho * math.pi * radius * radius if turbulent else 0.0
     for i in range(4):
         om = x[12 + i]
         ui = min(max(u_m[i], 0.0), umax)
@@ -190,14 +190,13 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     xd[8] = (qr * sf + rr * cf) / ct
 
     if p[P_CONTACT] != 0.0 and out_of_reach(x, p) <= 0.0:  # the landing-gear feet on the deck
-        cw = np.empty(6)
-        if contact_wrench(x, t, p, cw):
-            xd[3] += cw[0] / m
-            xd[4] += cw[1] / m
-            xd[5] += cw[2] / m
-            mx += cw[3]
-            my += cw[4]
-            mz += cw[5]
+        cfx, cfy, cfz, cmx, cmy, cmz = contact_wrench(x, t, p)
+        xd[3] += cfx / m
+        xd[4] += cfy / m
+        xd[5] += cfz / m
+        mx += cmx
+        my += cmy
+        mz += cmz
     ixx, iyy, izz = p[P_IXX], p[P_IYY], p[P_IZZ]
     xd[9] = ((iyy - izz) * qr * rr + mx) / ixx
     xd[10] = ((izz - ixx) * rr * pr + my) / iyy

@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from ..config import Sea
+
 __all__ = ["spectrum", "sea_components", "pm_sea", "significant_height", "BAND"]
 
 #: the band of the realisation, in multiples of the peak frequency
@@ -51,20 +53,20 @@ def spectrum(omega: np.ndarray, hs: float, tp: float, kind: str = "jonswap",
     return (1.0 - 0.287 * math.log(gamma)) * s * peak
 
 
-def sea_components(sea: object) -> list[tuple[float, float, float]]:
+def sea_components(sea: Sea) -> list[tuple[float, float, float]]:
     """``(amplitude m, angular frequency rad/s, phase rad)`` of each component of the
     realisation of a :class:`~buoyland.config.Sea` (module docstring)."""
-    n = int(sea.components)  # type: ignore[attr-defined]
-    wp = 2.0 * math.pi / sea.peak_period  # type: ignore[attr-defined]
+    n = int(sea.components)
+    wp = 2.0 * math.pi / sea.peak_period
     lo, hi = BAND[0] * wp, BAND[1] * wp
     dw = (hi - lo) / n
-    rng = np.random.default_rng(np.random.SeedSequence([int(sea.seed), 14]))  # type: ignore[attr-defined]
+    rng = np.random.default_rng(np.random.SeedSequence([int(sea.seed), 14]))
     om = lo + dw * (np.arange(n) + rng.uniform(size=n))
     phase = rng.uniform(0.0, 2.0 * math.pi, size=n)
     # each bin's variance, integrated (Simpson, 16 panels): the realisation keeps the spectrum's
     # variance in every bin wherever its frequency falls
     grid = lo + dw * (np.arange(n)[:, None] + np.linspace(0.0, 1.0, 17)[None, :])
-    s = spectrum(grid, sea.significant_height, sea.peak_period, sea.spectrum, sea.gamma)  # type: ignore[attr-defined]
+    s = spectrum(grid, sea.significant_height, sea.peak_period, sea.spectrum, sea.gamma)
     weights = np.array([1.0] + [4.0, 2.0] * 7 + [4.0, 1.0]) / 48.0
     amp = np.sqrt(2.0 * dw * (s @ weights))
     return [(float(a), float(w), float(p)) for a, w, p in zip(amp, om, phase, strict=True)]

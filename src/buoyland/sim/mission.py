@@ -33,7 +33,7 @@ import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
-from ..estimation.deck_predict import ArDeckBank
+from ..estimation.deck_predict import ArDeckBank, carry_oscillator
 from ..estimation.heave import HeaveSettings
 from ..estimation.heave_bank import HeaveBank
 from ..mission.search import search_altitude
@@ -584,8 +584,7 @@ class Mission:
             # filter's own oscillator (Section 6-2's model), for the delay and the frame hold
             lag = (self.step - self.heave_taken) * self.dt
             w = np.sqrt(np.maximum(self.heave_omega2, 1e-12))
-            c, sn = np.cos(w * lag), np.sin(w * lag)
-            z_est, z_dot_est = z_est * c + z_dot_est / w * sn, z_dot_est * c - z_est * w * sn
+            z_est, z_dot_est = carry_oscillator(z_est, z_dot_est, w, lag)
         deck_now = np.where(self.heave_valid, z_est + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, z_dot_est, 0.0)
         if self.ar is not None:  # the AR model, once it has its data
