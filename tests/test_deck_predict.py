@@ -3,6 +3,7 @@ definition, and on a sea the Section 6-2 filter was not tuned on."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -108,6 +109,17 @@ def test_heave_predict_cli(jonswap_record, tmp_path) -> None:
     assert "AR model" in r.output and "persistence" in r.output and "forecast from" in r.output
     assert (out / "deck_prediction.png").stat().st_size > 0
     assert (out / "prediction.json").stat().st_size > 0
+    # the component filter's forecast and windows: its rows and its name in the summary
+    out2 = tmp_path / "pred2"
+    r = CliRunner().invoke(main, ["heave", "predict", str(csv), "--noise", "0.02", "--model",
+                                  "components", "--out", str(out2)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "component filter" in r.output and "(components)" in r.output
+    summary = json.loads((out2 / "prediction.json").read_text())
+    assert summary["model"]["forecast"] == "components"
+    assert set(summary["rms_error"]) == {"components", "ar", "single_component", "persistence"}
+    assert summary["rms_error"]["components"]["rate_mps"] < summary["rms_error"][
+        "persistence"]["rate_mps"]  # fmt: skip
     bad = CliRunner().invoke(main, ["heave", "predict", str(csv), "--horizon", "0"])
     assert bad.exit_code == 2 and "--horizon" in bad.output
     short = tmp_path / "short.csv"
@@ -146,3 +158,109 @@ def test_the_in_loop_ar_bank_tracks_a_three_component_sea() -> None:
     assert math.sqrt(np.mean(np.square(ez))) < 0.03
     bank.reset(np.array([True, False]))
     assert not bank.ready.any() and bank.count[0] == 0
+
+
+def test_each_component_of_the_deck_filter_is_stationary_at_its_variance() -> None:
+    """The component model's exact discretisation (Van Loan): the discrete Lyapunov solution
+    of one frame's ``F`` and ``Q`` is the stationary covariance of the damped oscillator,
+    ``sigma2`` for the height and ``omega_n^2 sigma2`` for the rate (to 1e-9 relative: the
+    matrix exponential's rounding), and the transition over one frame matches the continuous
+    model's eigenvalues ``-alpha +- i omega``."""
+    from scipy.linalg import solve_discrete_lyapunov
+
+    from buoyland.estimation.deck_kalman import component_matrices
+
+    omega, alpha, sigma2 = np.array([0.9, 0.5]), np.array([0.05, 0.2]), np.array([0.3, 0.04])
+    f, q, rows = component_matrices(omega, alpha, sigma2, 0.1, 0.0)
+    for i in range(2):
+        j = 1 + 2 * i
+        fi, qi = f[j : j + 2, j : j + 2], q[j : j + 2, j : j + 2]
+        p = solve_discrete_lyapunov(fi, qi)
+        wn2 = omega[i] ** 2 + alpha[i] ** 2
+        np.testing.assert_allclose(np.diag(p), [sigma2[i], wn2 * sigma2[i]], rtol=1e-9)
+        assert abs(p[0, 1]) < 1e-9 * sigma2[i]
+        ev = np.log(np.linalg.eigvals(fi)) / 0.1
+        np.testing.assert_allclose(sorted(ev.imag), [-omega[i], omega[i]], rtol=1e-9)
+        np.testing.assert_allclose(ev.real, [-alpha[i]] * 2, rtol=1e-9)
+        # height, rate and acceleration rows: c, c' and c'' = -omega_n^2 c - 2 alpha c'
+        np.testing.assert_allclose(rows[:, j : j + 2], [[1, 0], [0, 1], [-wn2, -2 * alpha[i]]])
+    assert f[0, 0] == 1.0 and not f[5:, 5:].any()  # the offset held, unused slots inert
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_component_filter_is_consistent_on_a_sea_it_was_not_tuned_on(seed: int) -> None:
+    """The component Kalman filter (``heave_model = "components"``) on a JONSWAP sea of
+    T_p 7 s (its damping was chosen on T_p 6 s), H_s 1 m, 2 cm white noise, 300 s at 10 Hz:
+    ready after 30 s; then the mean NEES of height and rate one frame ahead (2 degrees of
+    freedom) is 1.7-2.3 on four seeds and the mean NIS 0.96-1.06 (measured); asserted within
+    1.0..3.0 and 0.85..1.15 (the spread between realisations, and the NIS's own sampling
+    error of about 0.03 for 2700 correlated frames, widened about three times). Its rate
+    error is 0.073-0.079 m/s RMS against the AR bank's 0.096-0.101 (measured); asserted at
+    least 10 % below the AR's."""
+    from buoyland.config.schema import Sea
+    from buoyland.estimation.deck_kalman import SpectralDeckBank
+    from buoyland.estimation.deck_predict import ArDeckBank
+    from buoyland.plant.sea import sea_components
+
+    comps = sea_components(Sea(spectrum="jonswap", significant_height=1.0, peak_period=7.0,
+                               seed=seed))  # fmt: skip
+    t = np.arange(0.0, 300.0, 0.1)
+    zt = sum(a * np.cos(w * t + ph) for a, w, ph in comps)
+    vt = sum(-a * w * np.sin(w * t + ph) for a, w, ph in comps)
+    meas = zt + np.random.default_rng(seed).normal(0.0, 0.02, t.size)
+    bank, ar = SpectralDeckBank(1, 0.1, noise_std=0.02), ArDeckBank(1, 0.1, order=40)
+    on = np.array([True])
+    nees, nis, ev, ea = [], [], [], []
+    for k in range(t.size - 1):
+        bank.frame(on, on, meas[k : k + 1])
+        ar.frame(on, on, meas[k : k + 1])
+        assert bank.ready[0] == (k >= 299)
+        if bank.ready[0]:
+            ez, ez_dot = bank.z[0] - zt[k + 1], bank.z_dot[0] - vt[k + 1]
+            nees.append((ez / bank.z_std[0]) ** 2 + (ez_dot / bank.z_dot_std[0]) ** 2)
+            nis.append(bank.nu[0] ** 2 / bank.s[0])
+            ev.append(ez_dot)
+            ea.append(ar.z_dot[0] - vt[k + 1])
+    assert 1.0 < np.mean(nees) < 3.0
+    assert 0.85 < np.nanmean(nis) < 1.15
+    assert math.sqrt(np.mean(np.square(ev))) < 0.9 * math.sqrt(np.mean(np.square(ea)))
+    mean, std = bank.estimate(0)
+    fmean, fstd = bank.forecast(0, 20)
+    assert fstd.shape == (20, 3) and np.all(np.diff(fstd[:, 0]) > -1e-12)  # bands widen
+    assert np.all(std > 0) and np.all(np.isfinite(fmean))
+
+
+def test_the_quiescent_probability_finds_the_lull_of_a_wave_group() -> None:
+    """A wave group (0.5 m at 8 s and 0.5 m at 9 s: a 72 s beat), 2 cm noise, fed frame by
+    frame to the component filter; every 0.5 s from 30 s to 194 s, the probability that the
+    deck's rate stays under 0.3 m/s and its acceleration under 0.3 m/s^2 from 3 to 5 s ahead
+    (:meth:`SpectralDeckBank.quiescent_probability`) against what the true deck then does.
+    Measured: 0.57 on average over the 122 windows that are truly quiescent, 0.16 over the 206
+    that are not; 0.72 for the window at the group's node (rate 0.05 m/s, acceleration
+    0.06 m/s^2 at most), 0.09 at its antinode (0.74 m/s). Asserted: the truly quiescent
+    windows score at least twice the others on average, the node over 0.5, the antinode
+    under 0.2 (the margins leave room for the noise realisation)."""
+    from buoyland.estimation.deck_kalman import SpectralDeckBank
+
+    w1, w2 = 2 * np.pi / 8, 2 * np.pi / 9
+    t = np.arange(0.0, 200.0, 0.1)
+    vt = -0.5 * w1 * np.sin(w1 * t) - 0.5 * w2 * np.sin(w2 * t + 1.0)
+    at = -0.5 * w1**2 * np.cos(w1 * t) - 0.5 * w2**2 * np.cos(w2 * t + 1.0)
+    meas = 0.5 * np.cos(w1 * t) + 0.5 * np.cos(w2 * t + 1.0)
+    meas += np.random.default_rng(0).normal(0.0, 0.02, t.size)
+    bank = SpectralDeckBank(1, 0.1, noise_std=0.02)
+    on = np.array([True])
+    p, quiet, worst = [], [], []
+    for k in range(t.size - 60):
+        bank.frame(on, on, meas[k : k + 1])
+        if bank.ready[0] and k % 5 == 0:
+            p.append(bank.quiescent_probability(0, 3.0, 5.0, 0.3, 0.3))
+            win = slice(k + 31, k + 51)  # 3..5 s after the frame's successor
+            quiet.append(bool((np.abs(vt[win]) < 0.3).all() and (np.abs(at[win]) < 0.3).all()))
+            worst.append(np.abs(vt[win]).max() + np.abs(at[win]).max())
+    p_, quiet_ = np.array(p), np.array(quiet)
+    assert quiet_.sum() > 50 and (~quiet_).sum() > 50
+    assert p_[quiet_].mean() > 2.0 * p_[~quiet_].mean()
+    assert p_[int(np.argmin(worst))] > 0.5
+    assert p_[int(np.argmax(worst))] < 0.2
