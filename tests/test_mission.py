@@ -262,3 +262,60 @@ def test_search_flies_a_coverage_spiral_while_nothing_is_in_view():
     assert radii[-1] > radii[1] > 0  # spiralling outwards
     assert h.m.goal[0, 2] == pytest.approx(-h.m.search_height)  # over a deck at 0 m
     assert h.m.search_height == pytest.approx(sum(search_altitude(4.0, 4.0, 60.0)))
+
+
+def _group_deck(t: float) -> tuple[float, float]:
+    """A wave group: 0.5 m at 8 s and 0.5 m at 9 s (a 72 s beat), its height and rate."""
+    w1, w2 = 2 * math.pi / 8, 2 * math.pi / 9
+    z = 0.5 * math.cos(w1 * t) + 0.5 * math.cos(w2 * t + 1.0)
+    return z, -0.5 * w1 * math.sin(w1 * t) - 0.5 * w2 * math.sin(w2 * t + 1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate, accel, kind", [(0.3, 0.5, "quiescent"), (0.01, 0.01, "best")])
+def test_the_lull_rule_holds_over_the_deck_until_it_predicts_a_lull(rate, accel, kind) -> None:
+    """``landing_rule = "lull"`` (issue 15): at relative_height the vehicle holds, its sink
+    command following the deck (``-z_dot + 0.5 (height - 2 m)``), until the component filter
+    predicts the deck's rate and acceleration inside the limits with 0.8 over the touchdown
+    window; then the relative descent of Eq. 7-107 (``sink - z_dot``). On the wave group with
+    0.3 m/s and 0.5 m/s^2 it commits on a predicted lull (the probability recorded is at
+    least 0.8, and the true deck rate there is under 0.5 m/s); with limits of 0.01 no lull
+    comes, and after ``lull_wait`` (20 s here) it takes the best window, recorded as such."""
+    h = Harness(acquire_frames=2, heave_model="components", landing_rule="lull",
+                lull_rate_limit=rate, lull_accel_limit=accel, lull_wait=20.0)  # fmt: skip
+    _to_observation(h)
+    while h.mode == OBSERVATION and h.t < 120.0:
+        h.frame(True, deck=_group_deck(h.t)[0], altitude=5.0)
+    assert h.mode == LAND_INERTIAL and not h.m.forced[0]  # the component filter's readiness
+    deck = _group_deck(h.t)[0]
+    h.frame(True, deck=deck, altitude=deck + 1.9)
+    assert h.mode == LAND_RELATIVE
+    t_hold, held = h.t, 0
+    while not h.m.committed[0] and h.t < t_hold + 60.0:
+        deck, rate = _group_deck(h.t)
+        h.frame(True, deck=deck, altitude=deck + 2.0)
+        if not h.m.committed[0]:
+            z_dot = h.m.ar.z_dot[0]
+            height = 2.0 - (h.m.ar.z[0] - deck)
+            assert h.out[0, R_VFF + 2] == pytest.approx(-z_dot + 0.5 * (height - 2.0), abs=1e-9)
+            held += 1
+    assert h.m.committed[0] and held > 0
+    summary = h.m.summarize({}, {}, 0)
+    assert summary["landing_window"] == kind
+    assert summary["lull_hold_s"] == pytest.approx(h.m.t_commit[0] - h.m.t_hold[0])
+    if kind == "quiescent":
+        assert summary["lull_probability"] >= 0.8
+        assert abs(_group_deck(h.t)[1]) < 0.5
+    else:
+        assert summary["lull_hold_s"] >= 20.0 - 0.1
+    h.frame(True, deck=deck, altitude=deck + 2.0)  # committed: the relative descent
+    assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - h.m.ar.z_dot[0], abs=1e-9)
+
+
+def test_the_lull_rule_needs_the_component_filter() -> None:
+    """A lull needs forecast bands: with any other heave model the config is refused, naming
+    the field and the rule."""
+    from buoyland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="mission.landing_rule.*components"):
+        from_dict(Config, {"mission": {"landing_rule": "lull"}})

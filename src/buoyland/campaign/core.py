@@ -249,6 +249,12 @@ def _run_chunk(
         row: dict[str, Any] = {"sample": i, "controller": controller, "seed": spec.seed, **conds[k]}
         row["status"] = STATUS_NAMES[status]
         row["landing_forced"] = bool(mission.forced[k])
+        if mission.s.landing_rule == "lull":  # how the final descent was chosen
+            from ..sim.mission import LULL_KINDS
+
+            row["landing_window"] = LULL_KINDS[int(mission.lull_kind[k])]
+            row["lull_probability"] = float(mission.lull_p[k])
+            row["lull_hold_s"] = float(mission.lull_hold(k) or math.nan)
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))

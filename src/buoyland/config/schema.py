@@ -704,11 +704,13 @@ class MissionThresholds(_Checked):
     heave_model: str = field(
         default="oscillator",
         metadata={
-            "choices": ("oscillator", "ar"),
+            "choices": ("oscillator", "ar", "components"),
             "doc": "what gives the relative descent its deck height and rate: 'oscillator' = "
             "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
             "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
-            "that, and the permission to land when the filter converges or the model is ready",
+            "that, and the permission to land when the filter converges or the model is "
+            "ready; 'components' = the same with a Kalman filter of up to six wave components "
+            "identified on that record (estimation/deck_kalman.py), its covariance consistent",
         },
     )
     deck_measurement: str = field(
@@ -720,6 +722,43 @@ class MissionThresholds(_Checked):
             "forms it); 'validity' = those of the step the image was taken at",
         },
     )
+    landing_rule: str = field(
+        default="permission",
+        metadata={
+            "choices": ("permission", "lull"),
+            "doc": "when the final descent starts: 'permission' = at relative_height over the "
+            "deck, at once (the thesis); 'lull' = the vehicle holds there, following the deck, "
+            "until the component filter predicts a quiescent period for its touchdown "
+            "(needs heave_model = 'components'; docs/design.md)",
+        },
+    )
+    lull_rate_limit: float = num(
+        0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)
+    )
+    lull_accel_limit: float = num(
+        0.5, "m/s^2", "deck acceleration a quiescent period stays under", Rule(gt=0, le=50)
+    )
+    lull_probability: float = num(
+        0.8, "-", "probability with which the deck must stay inside both limits over the "
+        "touchdown window", Rule(gt=0, lt=1),
+    )  # fmt: skip
+    lull_window: float = num(
+        1.0, "s", "half-width of the touchdown window around the predicted touchdown",
+        Rule(gt=0, le=10),
+    )  # fmt: skip
+    lull_wait: float = num(
+        30.0, "s", "longest hold for a quiescent period; then the best predicted window is "
+        "taken, and the run records it", Rule(gt=0, le=600),
+    )  # fmt: skip
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.landing_rule == "lull" and self.heave_model != "components":
+            raise ConfigError(
+                "mission.landing_rule",
+                "'lull' needs heave_model = 'components' (its forecast has the bands the "
+                f"decision weighs), got heave_model = {self.heave_model!r}",
+            )
 
 
 @dataclass(frozen=True)

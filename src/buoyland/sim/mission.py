@@ -33,6 +33,7 @@ import numpy as np
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
+from ..estimation.deck_kalman import SpectralDeckBank
 from ..estimation.deck_predict import ArDeckBank, carry_oscillator
 from ..estimation.heave import HeaveSettings
 from ..estimation.heave_bank import HeaveBank
@@ -111,6 +112,11 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
 
 MODES = ("search", "tracking", "observation", "land_inertial", "land_relative")
 SEARCH, TRACKING, OBSERVATION, LAND_INERTIAL, LAND_RELATIVE = range(5)
+#: landing_rule 'lull': how the final descent was chosen (none: touchdown during the hold)
+LULL_KINDS = ("none", "quiescent", "best")
+LULL_QUIESCENT, LULL_BEST = 1, 2
+#: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
+LULL_HOLD_GAIN = 0.5
 
 
 @dataclass(frozen=True)
@@ -173,7 +179,20 @@ class MissionSettings:
         model of the deck identified online (:class:`~..estimation.deck_predict.ArDeckBank`)
         once it has 30 s of measurements, the filter before that; the permission to land is
         then the filter's convergence or the AR model's readiness, whichever comes first (a
-        landing is forced only when neither came within ``max_observation``).
+        landing is forced only when neither came within ``max_observation``); ``components``:
+        the same with the Kalman filter of wave components
+        (:class:`~..estimation.deck_kalman.SpectralDeckBank`) in place of the AR model.
+    landing_rule : str
+        ``permission``: the final descent starts at ``relative_height`` at once (the thesis);
+        ``lull``: the vehicle holds at ``relative_height`` over the deck, following it, until
+        the component filter's forecast keeps the deck's rate under ``lull_rate_limit`` and its
+        acceleration under ``lull_accel_limit``, both with ``lull_probability``, over the
+        touchdown window (the predicted touchdown ``+- lull_window``); after ``lull_wait`` s it
+        takes the best window (the first frame whose probability is at least the best seen so
+        far, at most ``lull_wait`` later), and the run records which it was.
+    lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
+        The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
+        half-width (s) and the longest hold (s).
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -196,6 +215,12 @@ class MissionSettings:
     reset_threshold: float = 0.05
     deck_measurement: str = "arrival"
     heave_model: str = "oscillator"
+    landing_rule: str = "permission"
+    lull_rate_limit: float = 0.3
+    lull_accel_limit: float = 0.5
+    lull_probability: float = 0.8
+    lull_window: float = 1.0
+    lull_wait: float = 30.0
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -458,6 +483,15 @@ class Mission:
         self.ever_seen = np.zeros(n, dtype=bool)
         self.forced = np.zeros(n, dtype=bool)  # landed after max_observation, unconverged
         self.t_observe = np.zeros(n)
+        # landing_rule = 'lull': the hold at relative_height, its start, the decision taken
+        # (0 none yet, LULL_QUIESCENT, LULL_BEST), its probability and the best seen
+        self.committed = np.zeros(n, dtype=bool)
+        self.t_hold = np.full(n, np.nan)
+        self.lull_kind = np.zeros(n, dtype=np.int64)
+        self.lull_p = np.full(n, np.nan)
+        self.lull_best = np.zeros(n)
+        self.t_best = np.full(n, np.nan)
+        self.t_commit = np.full(n, np.nan)
         self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
         self.deck_buf = np.zeros((n, self.deck_window))
         self.deck_n = np.zeros(n, dtype=np.int64)
@@ -466,7 +500,16 @@ class Mission:
             # perfect knowledge includes the platform's position: its anchor plus its drift
             self.target += np.asarray(self.s.drift, dtype=float)
         self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
-        self.ar = ArDeckBank(n, 0.1, order=40) if self.s.heave_model == "ar" else None
+        # the deck model of the relative descent beside the thesis's filter (heave_model)
+        self.ar: ArDeckBank | SpectralDeckBank | None = None
+        if self.s.heave_model == "ar":
+            self.ar = ArDeckBank(n, 0.1, order=40)
+        elif self.s.heave_model == "components":
+            # its white measurement noise: the barometer's and the camera's; the attitude
+            # error is slow, a bias the offset takes (the Section 6-2 filter lumps it in)
+            sn = self.cfg.sensors
+            white = math.hypot(sn.barometer.noise_std, sn.camera.noise_std)
+            self.ar = SpectralDeckBank(n, 0.1, noise_std=max(white, 0.005))
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -587,7 +630,7 @@ class Mission:
             z_est, z_dot_est = carry_oscillator(z_est, z_dot_est, w, lag)
         deck_now = np.where(self.heave_valid, z_est + self.heave_last[:, 2], deck)
         z_dot = np.where(self.heave_valid, z_dot_est, 0.0)
-        if self.ar is not None:  # the AR model, once it has its data
+        if self.ar is not None:  # the AR or component model, once it has its data
             ready = self.ar.ready
             deck_now = np.where(ready, self.ar.z, deck_now)
             z_dot = np.where(ready, self.ar.z_dot, z_dot)
@@ -599,6 +642,14 @@ class Mission:
             s.sink_rate,  # Eq. 7-105
             np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0),
         )
+        if s.landing_rule == "lull":
+            holding = (mode == LAND_RELATIVE) & ~self.committed
+            if holding.any():  # follow the deck at relative_height until the lull
+                height = -xh[:, 2] - deck_now
+                hold = -z_dot + LULL_HOLD_GAIN * (height - s.relative_height)
+                sink = np.where(holding, hold, sink)
+                if frame:
+                    self._decide_lull(holding, height, t)
         vel_ned = _relative_ned(xh, xh[:, 3:6])
         if self.ref_started:
             jump = xh[:, 0:3] - (self.prev_pos + self.prev_vel * self.dt)
@@ -648,7 +699,7 @@ class Mission:
                 self._switch(aligned, OBSERVATION, t)
             observing = (mode == OBSERVATION) & ~lost
             converged = self.heave.converged
-            if self.ar is not None:  # the AR model's own readiness gives the permission too
+            if self.ar is not None:  # the model's own readiness gives the permission too
                 converged = converged | self.ar.ready
             late = observing & ~converged & self.heave.started
             late &= t - self.t_observe >= s.max_observation
@@ -659,6 +710,42 @@ class Mission:
             self._switch((mode == LAND_INERTIAL) & (height < s.relative_height), LAND_RELATIVE, t)
         self.step += 1
         return out
+
+    def _decide_lull(self, holding: np.ndarray, height: np.ndarray, t: float) -> None:
+        """The quiescent-period decision for the vehicles ``holding`` (landing_rule 'lull')."""
+        s, bank = self.s, self.ar
+        assert isinstance(bank, SpectralDeckBank)
+        self.t_hold = np.where(holding & np.isnan(self.t_hold), t, self.t_hold)
+        for k in np.flatnonzero(holding & bank.ready):
+            p = self.lull_probability(int(k), float(height[k]))
+            waited = t - self.t_hold[k]
+            if p > self.lull_best[k]:
+                self.lull_best[k], self.t_best[k] = p, t
+            if p >= s.lull_probability:
+                kind = LULL_QUIESCENT
+            elif waited >= s.lull_wait and (p >= self.lull_best[k] or waited >= 2 * s.lull_wait):
+                kind = LULL_BEST  # no quiescent period came: the best window seen recurs
+            else:
+                continue
+            self.committed[k] = True
+            self.lull_kind[k], self.lull_p[k], self.t_commit[k] = kind, p, t
+
+    def lull_probability(self, k: int, height: float) -> float:
+        """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
+        (:meth:`~..estimation.deck_kalman.SpectralDeckBank.quiescent_probability`), the
+        touchdown predicted ``height / sink_rate`` after now."""
+        s = self.s
+        assert isinstance(self.ar, SpectralDeckBank)
+        t_td = max(height, 0.0) / s.sink_rate
+        return self.ar.quiescent_probability(k, t_td - s.lull_window, t_td + s.lull_window,
+                                             s.lull_rate_limit, s.lull_accel_limit)  # fmt: skip
+
+    def lull_hold(self, k: int) -> float | None:
+        """How long vehicle ``k`` held for its lull (s; None if it never held)."""
+        if np.isnan(self.t_hold[k]):
+            return None
+        end = self.t_commit[k]
+        return None if np.isnan(end) else float(end - self.t_hold[k])
 
     def summarize(
         self, ts: dict[str, np.ndarray], event: dict[str, Any], vehicle: int = 0
@@ -671,4 +758,8 @@ class Mission:
         out["final_mode"] = MODES[int(self.mode[k])]
         out["target_seen"] = bool(self.ever_seen[k])
         out["landing_forced"] = bool(self.forced[k])
+        if self.s.landing_rule == "lull":
+            out["landing_window"] = LULL_KINDS[int(self.lull_kind[k])]
+            out["lull_probability"] = None if np.isnan(self.lull_p[k]) else float(self.lull_p[k])
+            out["lull_hold_s"] = self.lull_hold(k)
         return out
