@@ -226,7 +226,16 @@ def heave_estimate(
     type=FiniteRange(min=0, min_open=True),
     default=0.05,
     show_default=True,
-    help="Measurement noise (m) the Section 6-2 filter assumes (for its comparison).",
+    help="Measurement noise (m) the component filter and the Section 6-2 filter assume.",
+)
+@click.option(
+    "--model",
+    type=click.Choice(["ar", "components"]),
+    default="ar",
+    show_default=True,
+    help="What gives the forecast from the record's end and its windows: the AR model (the "
+    "better forecast 2 s ahead) or the Kalman filter of wave components (its acceleration "
+    "band has no noise floor, so windows are found on noisy records).",
 )
 @click.option(
     "--out",
@@ -245,6 +254,7 @@ def heave_predict(
     accel_limit: float,
     probability: float,
     noise: float,
+    model: str,
     out: Path | None,
     fmt: str,
     field: str | None,
@@ -260,10 +270,12 @@ def heave_predict(
     quiescent windows: where the rate and the acceleration stay under their limits with
     --probability (docs/commands/heave.md).
 
-    The predictor is an autoregressive model fitted on the last --window seconds at 10 Hz.
-    Over the record it is scored --ahead seconds ahead against the record itself, beside
-    persistence (the current value held) and the Section 6-2 single-component filter's own
-    oscillator. Writes deck_prediction.png and prediction.json.
+    Two predictors: an autoregressive model fitted on the last --window seconds at 10 Hz
+    (--model ar, the default), and a Kalman filter of up to six wave components identified on
+    the last 60 s (--model components). Over the record both are scored --ahead seconds
+    ahead against the record itself, beside persistence (the current value held) and the
+    Section 6-2 single-component filter's own oscillator. Writes deck_prediction.png and
+    prediction.json.
     """
     import dataclasses
 
@@ -271,6 +283,7 @@ def heave_predict(
     from scipy.signal import decimate, savgol_filter
 
     from ..estimation import HeaveSettings
+    from ..estimation.deck_kalman import record_forecasts
     from ..estimation.deck_predict import (
         fit_ar,
         forecast,
@@ -320,15 +333,31 @@ def heave_predict(
     def rms(e: np.ndarray) -> float:
         return float(np.sqrt(np.mean(e[scored] ** 2)))
 
+    kf_rolling, kf_final = record_forecasts(z, dt, noise, ahead, horizon)
+    at = {int(i): j for j, i in enumerate(kf_rolling["index"])}  # the filter's instants
+    kf_on = np.array([int(i) in at for i in k], dtype=bool)
+    scored &= kf_on
+    take = [at[int(i)] for i in k[kf_on]]
+    kf_z, kf_v, kf_std = (np.full(len(k), np.nan) for _ in range(3))
+    kf_z[kf_on] = kf_rolling["z"][take]
+    kf_v[kf_on] = kf_rolling["z_dot"][take]
+    kf_std[kf_on] = kf_rolling["z_std"][take]
+    if not scored.any():
+        _fail(f"{path}: no instant where every predictor runs; a longer record is needed")
     table = {
+        "components": (rms(kf_z - truth_z), rms(kf_v - truth_v)),
         "ar": (rms(rolling["z"] - truth_z), rms(rolling["z_dot"] - truth_v)),
         "single_component": (rms(osc_z - truth_z), rms(osc_v - truth_v)),
         "persistence": (rms(z[k] - truth_z), rms(rate[k] - truth_v)),
     }
     coverage = float(np.mean(np.abs(rolling["z"] - truth_z)[scored]
                              < 1.96 * rolling["z_std"][scored]))  # fmt: skip
-    model = fit_ar(z[-int(round(window / dt)) :], order)
-    final = forecast(z, dt, horizon, *model)
+    kf_coverage = float(np.mean(np.abs(kf_z - truth_z)[scored] < 1.96 * kf_std[scored]))
+    final = forecast(z, dt, horizon, *fit_ar(z[-int(round(window / dt)) :], order))
+    if model == "components":
+        if kf_final is None:
+            _fail(f"{path}: the component filter identified no wave component in the record")
+        final = kf_final
     windows = quiescent_windows(final, rate_limit, accel_limit, probability)
     click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
     click.echo(
@@ -336,12 +365,14 @@ def heave_predict(
         f"at {int(scored.sum())} instants (rate of the record: 1 s Savitzky-Golay)"
     )
     click.echo(f"  {'RMS error':26}{'height (m)':>12}{'rate (m/s)':>12}")
-    for name, label in (("ar", "AR model"), ("single_component", "Section 6-2 filter"),
+    for name, label in (("components", "component filter"), ("ar", "AR model"),
+                        ("single_component", "Section 6-2 filter"),
                         ("persistence", "persistence")):  # fmt: skip
         ez, ev = table[name]
         click.echo(f"  {label:26}{ez:12.3f}{ev:12.3f}")
-    click.echo(f"  the AR model's 95 % height band held {100 * coverage:.1f} % of the time")
-    click.echo(f"  forecast from t = {t[-1]:.1f} s over {horizon:g} s:")
+    click.echo(f"  95 % height band held: component filter {100 * kf_coverage:.1f} %, AR model "
+               f"{100 * coverage:.1f} % of the time")  # fmt: skip
+    click.echo(f"  forecast from t = {t[-1]:.1f} s over {horizon:g} s ({model}):")
     for i in np.linspace(0, len(final.t) - 1, 6).astype(int):
         click.echo(
             f"    +{final.t[i]:4.1f} s: height {final.z[i]:+.3f} +- {1.96 * final.z_std[i]:.3f} m,"
@@ -354,13 +385,14 @@ def heave_predict(
     else:
         click.echo(f"  no quiescent window within {horizon:g} s at probability {probability:g}")
     out.mkdir(parents=True, exist_ok=True)
-    deck_prediction_figure(t, z, rolling, ahead, final, windows, out / "deck_prediction.png")
+    shown = kf_rolling if model == "components" else rolling
+    deck_prediction_figure(t, z, shown, ahead, final, windows, out / "deck_prediction.png")
     summary = {
         "source": {"file": str(path), "format": rec.format, "field": rec.field},
-        "model": {"order": order, "rate_hz": 1 / dt, "window_s": window},
+        "model": {"forecast": model, "order": order, "rate_hz": 1 / dt, "window_s": window},
         "scored_ahead_s": ahead,
         "rms_error": {k_: {"height_m": v[0], "rate_mps": v[1]} for k_, v in table.items()},
-        "band95_coverage": coverage,
+        "band95_coverage": {"components": kf_coverage, "ar": coverage},
         "forecast": {"t_s": final.t, "z_m": final.z, "z_std_m": final.z_std,
                      "z_dot_mps": final.z_dot, "z_dot_std_mps": final.z_dot_std},
         "quiescent_windows_s": windows,

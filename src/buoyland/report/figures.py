@@ -446,7 +446,8 @@ def deck_prediction_figure(
     t, z : arrays
         The record (s, m).
     rolling : dict
-        :func:`buoyland.estimation.deck_predict.rolling_forecasts` (``index`` into ``t``).
+        :func:`buoyland.estimation.deck_predict.rolling_forecasts` or
+        :func:`buoyland.estimation.deck_kalman.record_forecasts` (``index`` into ``t``).
     ahead : float
         Its prediction lead (s).
     final : DeckForecast
