@@ -1,0 +1,233 @@
+"""Consistency of the filters in the loop (issue 15): NEES and NIS over many missions.
+
+Flies ``--samples`` missions (Section 8-1's start and seas, or the Beaufort 4 sea world with
+``--world sea``) with the estimators in the loop and records, every control step, the
+navigation EKF's a-priori error against the truth normalised by its covariance (NEES of
+position and body velocity, 6 degrees of freedom) and its innovations (NIS of camera x, y and
+barometer); and every camera frame, the heave filters' NEES of deck height and rate (2 degrees
+of freedom) and their NIS: the thesis's Section 6-2 filter and the component Kalman filter of
+``heave_model = "components"``.
+
+For ``N`` runs the mean of ``N`` draws of a chi-square of ``d`` degrees of freedom lies within
+``[chi2(0.025, N d), chi2(0.975, N d)] / N`` 95 % of the time (Bar-Shalom's test): the script
+prints each statistic's mean over the runs and instants of a phase, the bounds, and the
+fraction of instants whose mean over the runs falls inside them.
+
+    python benchmarks/consistency.py --samples 200 [--world sea] [--config FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+from scipy.stats import chi2
+
+from buoyland.config import load_config
+from buoyland.config.io import with_overrides
+from buoyland.estimation import navigation as nav
+from buoyland.plant.environment import platform_height, platform_rate
+from buoyland.plant.layout import P_PLAT_H
+from buoyland.sim import api
+from buoyland.sim import mission as msn
+
+
+class Recorder:
+    """What one campaign leaves: per step the EKF's NEES and NIS, per frame the heave's."""
+
+    def __init__(self) -> None:
+        self.nav: list[tuple] = []
+        self.heave: list[tuple] = []
+        self.params: np.ndarray | None = None
+        self.mission: msn.Mission | None = None
+
+
+REC = Recorder()
+BARO_BIAS = [0.0]
+
+
+def _quad(e: np.ndarray, p: np.ndarray) -> np.ndarray:
+    return np.einsum("ni,ni->n", e, np.linalg.solve(p, e[..., None])[..., 0])
+
+
+class RecordingNavigator(nav.Navigator):
+    """The EKF, its a-priori NEES recorded before each step (the state held is the prediction
+    for this step's time, the truth is this step's)."""
+
+    def estimate(self, t, truth, u_m, params, work):  # type: ignore[no-untyped-def]
+        x = self.state[:, nav.O_X : nav.O_X + 6]
+        p = self.state[:, nav.O_P : nav.O_P + 81].reshape(-1, 9, 9)[:, :6, :6]
+        e = x - truth[:, 0:6]
+        nees = (_quad(e, p), _quad(e[:, :3], p[:, :3, :3]), _quad(e[:, 3:], p[:, 3:, 3:]))
+        out = super().estimate(t, truth, u_m, params, work)
+        row = self.log_row()  # this step's innovations (NaN where no fix)
+        nis_cam = row[:, 0] ** 2 / row[:, 3] + row[:, 1] ** 2 / row[:, 4]
+        nis_baro = row[:, 2] ** 2 / row[:, 5]
+        if t > 0 and REC.mission is not None:
+            REC.nav.append((t, REC.mission.mode.copy(), *nees, nis_cam, nis_baro))
+        return out
+
+
+_references = msn.Mission.references
+
+
+def _recording_references(self, t, xh, out):  # type: ignore[no-untyped-def]
+    REC.mission = self
+    r = _references(self, t, xh, out)
+    sen = self.estimator.sensors
+    if sen.camera_valid_step < 0 or REC.params is None:
+        return r
+    n = self.n
+    par = REC.params
+    tv = sen.camera_valid_steps * self.dt  # the image's time: the deck the frame measured
+    idx = np.arange(n)
+    zt = platform_height(tv, par)[idx, idx] - par[:, P_PLAT_H]
+    vt = platform_rate(tv, par)[idx, idx]
+    hb = self.heave
+    run = hb.active & hb.started
+    z_osc = hb.x[:, 0] + hb.x[:, 3] + hb.offset  # the filter's height, its offset included
+    e = np.stack([z_osc - (zt + par[:, P_PLAT_H]) - BARO_BIAS[0], hb.x[:, 1] - vt], axis=1)
+    # the height's variance is that of the oscillation and the offset together
+    hz = np.array([1.0, 0.0, 0.0, 1.0])
+    p = np.empty((n, 2, 2))
+    p[:, 0, 0] = np.einsum("i,nij,j->n", hz, hb.p, hz)
+    p[:, 0, 1] = p[:, 1, 0] = hb.p[:, 1, 0] + hb.p[:, 1, 3]
+    p[:, 1, 1] = hb.p[:, 1, 1]
+    nees_osc = np.where(run, _quad(e, np.where(run[:, None, None], p, np.eye(2))), np.nan)
+    nis_osc = hb.nis[idx, (hb.nis_count - 1) % hb.nis.shape[1]]
+    kf = self.ar if isinstance(self.ar, msn.SpectralDeckBank) else None
+    if kf is not None:  # its estimate is of the next frame (one frame after the image)
+        zt1 = platform_height(tv + 0.1, par)[idx, idx]
+        vt1 = platform_rate(tv + 0.1, par)[idx, idx]
+        # the deck as measured: the barometer reads its bias above the truth (Eq. 3-49)
+        ek = np.stack([kf.z - zt1 - BARO_BIAS[0], kf.z_dot - vt1], axis=1)
+        sz = np.stack([kf.z_std, kf.z_dot_std], axis=1)
+        nees_kf = np.where(kf.ready, np.sum((ek / np.maximum(sz, 1e-12)) ** 2, axis=1), np.nan)
+        nis_kf = np.where(kf.ready, kf.nu**2 / kf.s, np.nan)
+    else:
+        nees_kf = nis_kf = np.full(n, np.nan)
+    REC.heave.append((t, nees_osc, np.where(run, nis_osc, np.nan), nees_kf, nis_kf))
+    return r
+
+
+def _bounds(dof: int, runs: int) -> tuple[float, float]:
+    return chi2.ppf(0.025, dof * runs) / runs, chi2.ppf(0.975, dof * runs) / runs
+
+
+def _report(name: str, values: np.ndarray, dof: int) -> None:
+    """Mean over runs and instants, and the fraction of instants whose run-mean is inside
+    the bounds (instants with at least 10 runs)."""
+    counts = np.sum(np.isfinite(values), axis=1)
+    use = counts >= 10
+    if not use.any():
+        print(f"  {name:34s} no data")
+        return
+    means = np.nanmean(values[use], axis=1)
+    runs = int(np.median(counts[use]))
+    lo, hi = _bounds(dof, runs)
+    inside = np.mean([_bounds(dof, int(c))[0] <= m <= _bounds(dof, int(c))[1]
+                      for m, c in zip(means[::10], counts[use][::10], strict=True)])  # fmt: skip
+    print(f"  {name:34s} mean {np.nanmean(values[use]):6.3f} (d = {dof}; {runs} runs: "
+          f"{lo:.2f}..{hi:.2f}), instants inside {100 * inside:5.1f} %")  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--controller", default="ibks")
+    ap.add_argument(
+        "--jonswap",
+        default=None,
+        metavar="HS,TP",
+        help="a JONSWAP sea of this H_s (m) and T_p (s), 32 components, a new "
+        "realisation per mission, instead of Section 8-1's three sinusoids",
+    )
+    ap.add_argument("--config", default=None)
+    ap.add_argument("--seed", type=int, default=1000)
+    ap.add_argument(
+        "--heave-model",
+        default="components",
+        choices=("components", "oscillator"),
+        help="oscillator: the thesis's filter alone gives the permission, so its "
+        "statistics cover the whole observation",
+    )
+    args = ap.parse_args()
+    cfg = load_config(args.config) if args.config else None
+    if cfg is None:
+        from buoyland.config import Config
+
+        cfg = Config()
+    cfg = with_overrides(cfg, {"mission.heave_model": args.heave_model})
+    world = "Section 8-1 seas"
+    if args.jonswap:
+        hs, tp = (float(v) for v in args.jonswap.split(","))
+        world = f"JONSWAP H_s {hs:g} m, T_p {tp:g} s"
+    if args.jonswap:  # one silent wave: the mission then draws no sinusoids of its own
+        from buoyland.config import Sea, Wave
+
+        plat = dataclasses.replace(cfg.environment.platform, waves=(Wave(amplitude=0.0),))
+        env = dataclasses.replace(cfg.environment, platform=plat,
+                                  sea=Sea(spectrum="jonswap", significant_height=hs,
+                                          peak_period=tp))  # fmt: skip
+        cfg = dataclasses.replace(cfg, environment=env)
+        drawn = msn.drawn_conditions
+
+        def own_sea(c, seed):  # type: ignore[no-untyped-def]
+            sea = dataclasses.replace(c.environment.sea, seed=seed % 10**9)
+            c = dataclasses.replace(c, environment=dataclasses.replace(c.environment, sea=sea))
+            return drawn(c, seed)
+
+        msn.drawn_conditions = own_sea  # each mission its own realisation
+    BARO_BIAS[0] = cfg.sensors.barometer.bias
+    nav.Navigator = RecordingNavigator  # type: ignore[misc]
+    msn.Mission.references = _recording_references  # type: ignore[method-assign]
+    run_batch = api.run_batch
+
+    def recording_run_batch(params, *a, **k):  # type: ignore[no-untyped-def]
+        REC.params = params
+        return run_batch(params, *a, **k)
+
+    api.run_batch = recording_run_batch  # type: ignore[assignment]
+    wall, cpu = time.perf_counter(), time.process_time()
+    seeds = list(range(args.seed, args.seed + args.samples))
+    res = api.simulate_batch("mission", controller=args.controller, seeds=seeds,
+                             estimator="ekf", config=cfg)  # fmt: skip
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    ended = np.array([r.summary["event_time_s"] or np.inf for r in res])
+    print(f"{args.samples} missions ({args.controller}, {world}, EKF, heave model "
+          f"{args.heave_model}) in {wall:.1f} s wall, {cpu:.1f} s CPU")  # fmt: skip
+    names = ("t", "mode", "nees6", "nees_pos", "nees_vel", "nis_cam", "nis_baro")
+    cols = {k: np.array([r[i] for r in REC.nav]) for i, k in enumerate(names)}
+    alive = cols["t"][:, None] < ended[None, :]
+    mode = cols["mode"]
+    phases = (
+        ("tracking", mode == msn.TRACKING),
+        ("observation", mode == msn.OBSERVATION),
+        ("landing", mode >= msn.LAND_INERTIAL),
+        ("search (GPS)", mode == msn.SEARCH),
+    )
+    print("navigation EKF (a priori, per control step):")
+    for phase, sel in phases:
+        m = sel & alive
+        print(f" {phase}")
+        _report("NEES position+velocity", np.where(m, cols["nees6"], np.nan), 6)
+        _report("NEES position", np.where(m, cols["nees_pos"], np.nan), 3)
+        _report("NEES velocity", np.where(m, cols["nees_vel"], np.nan), 3)
+        _report("NIS camera x-y", np.where(m, cols["nis_cam"], np.nan), 2)
+        _report("NIS barometer", np.where(m, cols["nis_baro"], np.nan), 1)
+    th = np.array([r[0] for r in REC.heave])
+    alive_h = th[:, None] < ended[None, :]
+    names = ("nees_osc", "nis_osc", "nees_kf", "nis_kf")
+    h = {k: np.where(alive_h, np.array([r[i + 1] for r in REC.heave]), np.nan)
+         for i, k in enumerate(names)}  # fmt: skip
+    print("heave filters (per camera frame, once running):")
+    _report("Section 6-2 filter NEES z, z_dot", h["nees_osc"], 2)
+    _report("Section 6-2 filter NIS", h["nis_osc"], 1)
+    _report("component filter NEES z, z_dot", h["nees_kf"], 2)
+    _report("component filter NIS", h["nis_kf"], 1)
+
+
+if __name__ == "__main__":
+    main()
