@@ -127,15 +127,19 @@ def backstepping_batch(
     u_prev: np.ndarray,
     dt: float,
     out: np.ndarray,
+    active: np.ndarray,
 ) -> None:
     """Eq. 7-72 (and, where ``B_INCR`` is set, Eq. 7-83/7-87) for each vehicle.
 
     ``xh``: state estimates (plant layout); ``imu``: ``[A_x, A_y, A_z, p, q, r]`` measured;
     ``ref``: reference rows (:mod:`.linear` layout); ``bp``/``bs``: parameter and state rows;
-    ``u_prev``: motor inputs commanded over the last step. Writes ``[M_x, M_y, M_z, F_z]``.
+    ``u_prev``: motor inputs commanded over the last step. Writes ``[M_x, M_y, M_z, F_z]``
+    for the vehicles where ``active`` (the others' rows and states are left as they are).
     """
     inf = math.inf
     for n in prange(xh.shape[0]):
+        if not active[n]:
+            continue
         s = xh[n]
         c = bp[n]
         st_ = bs[n]
@@ -348,11 +352,11 @@ class BacksteppingController(BatchController):
             "K_p": row[B_KR], "K_q": row[B_KR + 1], "K_r": row[B_KR + 2],
         }  # fmt: skip
 
-    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
+    def _command(self, xh, ref, dt, out, imu, u_prev, active) -> None:  # type: ignore[no-untyped-def]
         n = xh.shape[0]
         imu = np.zeros((n, 6)) if imu is None else imu
         u_prev = np.zeros((n, 4)) if u_prev is None else u_prev
-        backstepping_batch(xh, imu, ref, self.params, self.state, u_prev, dt, out)
+        backstepping_batch(xh, imu, ref, self.params, self.state, u_prev, dt, out, active)
 
 
 class IncrementalBacksteppingController(BacksteppingController):

@@ -14,7 +14,7 @@ class BatchController:
     """Base of the controllers: ``command`` checks the batch and calls ``_command``.
 
     Subclasses set ``name``, ``needs_imu`` and ``params`` (one row per vehicle) and implement
-    ``_command(xh, ref, dt, out, imu, u_prev)``.
+    ``_command(xh, ref, dt, out, imu, u_prev, active)``.
     """
 
     name = ""
@@ -29,6 +29,7 @@ class BatchController:
         out: np.ndarray,
         imu: np.ndarray | None = None,
         u_prev: np.ndarray | None = None,
+        active: np.ndarray | None = None,
     ) -> np.ndarray:
         """Forces and moments ``[M_x, M_y, M_z, F_z]`` for state estimates ``xh``.
 
@@ -46,9 +47,14 @@ class BatchController:
             Measured specific force and body rates (the incremental law needs them).
         u_prev : (N, 4) array, optional
             Motor inputs commanded over the last step (the incremental law needs them).
+        active : (N,) bool array, optional
+            The vehicles still flying (default: all); the others' rows of ``out`` and their
+            controller states are left as they are (an ended vehicle costs nothing).
         """
         _check_batch(xh, self.params)
-        self._command(xh, ref, dt, out, imu, u_prev)
+        if active is None:
+            active = np.ones(xh.shape[0], dtype=bool)
+        self._command(xh, ref, dt, out, imu, u_prev, active)
         return out
 
     def _command(
@@ -59,5 +65,6 @@ class BatchController:
         out: np.ndarray,
         imu: np.ndarray | None,
         u_prev: np.ndarray | None,
+        active: np.ndarray,
     ) -> None:
         raise NotImplementedError

@@ -69,11 +69,15 @@ def _clip(a: float, lim: float) -> float:
 
 @njit(parallel=True, cache=True)
 def hover_loop_batch(
-    xh: np.ndarray, ref: np.ndarray, hp: np.ndarray, hs: np.ndarray, dt: float, out: np.ndarray
-) -> None:
-    """Eq. 9-7..9-10 for each vehicle; writes ``[M_x, M_y, M_z, F_z]`` (physical commands)."""
+    xh: np.ndarray, ref: np.ndarray, hp: np.ndarray, hs: np.ndarray, dt: float, out: np.ndarray,
+    active: np.ndarray,
+) -> None:  # fmt: skip
+    """Eq. 9-7..9-10 for each vehicle where ``active``; writes ``[M_x, M_y, M_z, F_z]``
+    (physical commands)."""
     inf = math.inf
     for n in prange(xh.shape[0]):
+        if not active[n]:
+            continue
         s, r, c, st = xh[n], ref[n], hp[n], hs[n]
         phi, th, psi = s[6], s[7], s[8]
         cf, sf = math.cos(phi), math.sin(phi)
@@ -235,8 +239,8 @@ class HoverLoopController(BatchController):
         )  # fmt: skip
         self.gains = dict(zip(names, row[: len(names)].tolist(), strict=True))
 
-    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
-        hover_loop_batch(xh, ref, self.params, self.state, dt, out)
+    def _command(self, xh, ref, dt, out, imu, u_prev, active) -> None:  # type: ignore[no-untyped-def]
+        hover_loop_batch(xh, ref, self.params, self.state, dt, out, active)
 
 
 class SupervisionAllocation:

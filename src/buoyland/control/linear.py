@@ -103,13 +103,17 @@ def _loop(
 
 @njit(parallel=True, cache=True)
 def linear_control_batch(
-    xh: np.ndarray, ref: np.ndarray, cp: np.ndarray, integ: np.ndarray, dt: float, out: np.ndarray
-) -> None:
-    """Eq. 7-97..7-100 for each vehicle; writes ``[M_x, M_y, M_z, F_z]`` rows into ``out``.
+    xh: np.ndarray, ref: np.ndarray, cp: np.ndarray, integ: np.ndarray, dt: float, out: np.ndarray,
+    active: np.ndarray,
+) -> None:  # fmt: skip
+    """Eq. 7-97..7-100 for each vehicle where ``active``; writes ``[M_x, M_y, M_z, F_z]`` rows
+    into ``out``.
 
     ``xh`` rows hold the estimated (or true) state in the plant layout (first 12 entries).
     """
     for n in prange(xh.shape[0]):
+        if not active[n]:
+            continue
         s = xh[n]
         c = cp[n]
         r = ref[n]
@@ -182,5 +186,5 @@ class LinearController(BatchController):
 
     needs_imu = False
 
-    def _command(self, xh, ref, dt, out, imu, u_prev) -> None:  # type: ignore[no-untyped-def]
-        linear_control_batch(xh, ref, self.params, self.integrators, dt, out)
+    def _command(self, xh, ref, dt, out, imu, u_prev, active) -> None:  # type: ignore[no-untyped-def]
+        linear_control_batch(xh, ref, self.params, self.integrators, dt, out, active)

@@ -329,8 +329,10 @@ def navigate_batch(
     gps_sample: bool,
     xh: np.ndarray,
     work: np.ndarray,
+    active: np.ndarray,
 ) -> None:
-    """One step of the position EKF and the attitude filter for each vehicle (module doc).
+    """One step of the position EKF and the attitude filter for each vehicle where
+    ``active`` (module doc); the others are left as they are.
 
     ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps, ``cam`` the camera
     measurement delivered now and valid at each vehicle's ``cam_steps`` (-1: none), ``gps``
@@ -342,6 +344,8 @@ def navigate_batch(
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
+        if not active[n]:
+            continue
         c = npar[n]
         st = ns[n]
         att = st[O_ATT : O_ATT + 3]
@@ -503,16 +507,20 @@ class Navigator:
         self.step_index = 0
 
     def estimate(
-        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Sample the sensors on the true state and run the filters; returns the estimate
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Sample the sensors on the true state and run the filters of the vehicles where
+        ``active`` (default: all; the others' estimates are held); returns the estimate
         (N, 12, plant layout) and the measured IMU (N, 6)."""
         k = self.step_index
         sen = self.sensors
-        sen.measure(truth, u_m, params, t, k, work)
+        active = sen._all if active is None else active
+        sen.measure(truth, u_m, params, t, k, work, active)
         navigate_batch(
             self.state, self.history, self.params, sen.imu, sen.mag, sen.baro, sen.camera,
             sen.camera_valid_steps, k, sen.gps, k % self.gps_every == 0, self.xh, self.work,
+            active,
         )  # fmt: skip
         self.step_index += 1
         return self.xh, sen.imu

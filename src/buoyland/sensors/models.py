@@ -184,8 +184,10 @@ def measure_batch(
     cam: np.ndarray,
     work: np.ndarray,
     walk: np.ndarray,
+    active: np.ndarray,
 ) -> None:
-    """Every sensor of every vehicle at control step ``step`` (time ``t``).
+    """Every sensor of every vehicle where ``active`` at control step ``step`` (time ``t``);
+    the others' outputs are left as they are (an ended vehicle costs nothing).
 
     Writes ``imu`` (N, 6) [A_x, A_y, A_z, p, q, r], ``mag`` (N,) yaw, ``baro`` (N,) height,
     ``gps`` (N, 3) NED position and, when ``camera_sample``, ``cam`` (N, 4) [x, y, z, valid]:
@@ -194,6 +196,8 @@ def measure_batch(
     when the faults are on (:func:`_faulty_imu`).
     """
     for n in prange(x.shape[0]):
+        if not active[n]:
+            continue
         s = x[n]
         c = sp[n]
         seed = seeds[n]
@@ -318,6 +322,7 @@ class SensorSuite:
         self.imu = np.zeros((n, 6))
         self.mag = np.zeros(n)
         self.baro = np.zeros(n)
+        self._all = np.ones(n, dtype=bool)  # every vehicle measured (no mask given)
         self.gps = np.zeros((n, 3))
         self._cam_now = np.zeros((n, 4))
         self._line = np.zeros((max(1, self.camera_delay), n, 4))
@@ -342,21 +347,24 @@ class SensorSuite:
         t: float,
         step: int,
         work: np.ndarray,
+        active: np.ndarray | None = None,
     ) -> None:
-        """Sample every sensor at ``step``; the camera output is the one due now (delayed).
+        """Sample every sensor at ``step`` of the vehicles where ``active`` (default: all);
+        the camera output is the one due now (delayed).
 
         ``camera_valid_step`` is the step the frames delivered now were taken at (-1: none
         arrive), ``camera_valid_steps`` the same per vehicle: with drawn delays every
         vehicle's frames arrive on the batch's frame steps, each taken its own delay
         earlier (the camera is sampled every step and kept ``max delay`` steps)."""
+        active = self._all if active is None else active
         if self.drawn_delays:
-            self._measure_drawn(x, u_m, params, t, step, work)
+            self._measure_drawn(x, u_m, params, t, step, work, active)
             return
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
                       self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
-                      self.walk)  # fmt: skip
+                      self.walk, active)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
         self._fixed_delay(step, sample)
@@ -364,12 +372,12 @@ class SensorSuite:
 
     def _measure_drawn(
         self, x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t: float, step: int,
-        work: np.ndarray,
+        work: np.ndarray, active: np.ndarray,
     ) -> None:  # fmt: skip
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, True,
                       self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
-                      self.walk)  # fmt: skip
+                      self.walk, active)  # fmt: skip
         depth = self._ring.shape[0]
         self._ring[step % depth] = self._cam_now
         arrive = step >= self.camera_delay and (step - self.camera_delay) % self.camera_every == 0

@@ -58,15 +58,17 @@ class Estimator(Protocol):
 @runtime_checkable
 class SensingEstimator(Protocol):
     """An estimator that samples its own ``sensors`` (the navigation filters,
-    ``PerfectWithSensors``): given the motor inputs held over the last step, the plant rows
-    and the engine's work array, it returns the estimate ``(N, >=12)`` and the IMU
-    ``(N, 6)`` the controller uses."""
+    ``PerfectWithSensors``): given the motor inputs held over the last step, the plant rows,
+    the engine's work array and the vehicles still flying (``active``; the others need not be
+    sensed or filtered), it returns the estimate ``(N, >=12)`` and the IMU ``(N, 6)`` the
+    controller uses."""
 
     sensors: Any
 
     def estimate(
-        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]: ...
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]: ...  # fmt: skip
 
 
 @runtime_checkable
@@ -90,7 +92,8 @@ class LoggingEstimator(Protocol):
 class Controller(Protocol):
     """Forces and moments from estimates and references, into ``out``; ``imu`` is the
     specific force and rates (for the incremental controllers, ``needs_imu``), ``u_prev`` the
-    motor inputs held over the last step."""
+    motor inputs held over the last step, ``active`` the vehicles still flying (the others'
+    rows need not be computed)."""
 
     name: str
     needs_imu: bool
@@ -103,6 +106,7 @@ class Controller(Protocol):
         out: np.ndarray,
         imu: np.ndarray | None = None,
         u_prev: np.ndarray | None = None,
+        active: np.ndarray | None = None,
     ) -> np.ndarray: ...
 
 
@@ -218,6 +222,7 @@ def run_batch(
     gated = isinstance(estimator, GatedEstimator)
     gate = np.zeros((n, 6)) if gated else None
     ended = np.zeros(n, dtype=bool)
+    alive = np.ones(n, dtype=bool)  # the vehicles the stages still compute for
 
     def snapshot(which: np.ndarray) -> None:
         assert isinstance(estimator, GatedEstimator) and gate is not None
@@ -250,8 +255,9 @@ def run_batch(
         while k < steps:
             governor.check()
             t = k * dt
-            if sensing:
-                xh, imu = estimator.estimate(t, x, u_m, params, work)  # type: ignore[union-attr]
+            if sensing:  # ended vehicles are neither sensed nor filtered
+                est_s: Any = estimator
+                xh, imu = est_s.estimate(t, x, u_m, params, work, alive)
             else:
                 xh = estimator.estimate(t, x)
                 if needs_imu:
@@ -261,7 +267,7 @@ def run_batch(
                 if nav_log is not None:
                     nav_log[used] = estimator.log_row()  # type: ignore[union-attr]
             scenario.references(t, xh, ref)
-            controller.command(xh, ref, dt, fm, imu, u_m)
+            controller.command(xh, ref, dt, fm, imu, u_m, alive)
             allocation.motor_inputs(fm, u_m)
             if logs and k % log_every == 0:
                 record(t)
@@ -271,6 +277,7 @@ def run_batch(
             track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
             k += 1
             flying = (status == FLYING) | (status == CONTACT)  # a vehicle on its feet goes on
+            alive = flying
             if gated and (~flying & ~ended).any():
                 snapshot(~flying & ~ended)
                 ended |= ~flying
