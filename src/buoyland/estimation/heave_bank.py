@@ -205,9 +205,11 @@ class HeaveBank:
         self.const = np.array([dt, s.q_rate, s.q_omega, s.q_offset, s.measurement_std**2,
                                s.max_amplitude, s.max_rate, lo, hi])  # fmt: skip
         self._nis_hi = chi2_bounds(1, s.nis_window, 0.99)[1]
+        self._converged: np.ndarray | None = None
 
     def reset(self, which: np.ndarray) -> None:
         """Start afresh (empty buffer) for the vehicles where ``which``: entering observation."""
+        self._converged = None
         self.active[which] = True
         self.started[which] = False
         self.n_buffer[which] = 0
@@ -217,12 +219,14 @@ class HeaveBank:
 
     def stop(self, which: np.ndarray) -> None:
         """Stop the estimators of the vehicles where ``which`` (leaving observation for search)."""
+        self._converged = None
         self.active[which] = False
         self.started[which] = False
 
     def frame(self, has_meas: np.ndarray, z: np.ndarray) -> None:
         """Process one frame for every active vehicle: a measurement ``z`` where ``has_meas``,
         a prediction only elsewhere (the single estimator's ``step``)."""
+        self._converged = None
         s = self.settings
         buffering = self.active & ~self.started
         add = np.flatnonzero(buffering & (self.n_buffer < self.n_init))  # NaN: no measurement
@@ -271,7 +275,14 @@ class HeaveBank:
 
     @property
     def converged(self) -> np.ndarray:
-        """Permission to land per vehicle (:attr:`.heave.HeaveEstimator.converged`)."""
+        """Permission to land per vehicle (:attr:`.heave.HeaveEstimator.converged`); kept
+        until the next frame, reset or stop, the only calls that change it (the mission asks
+        every control step, ten times a frame)."""
+        if self._converged is None:
+            self._converged = self._convergence()
+        return self._converged
+
+    def _convergence(self) -> np.ndarray:
         s = self.settings
         om = np.maximum(self.x[:, 2], 1e-12)
         rel = np.sqrt(np.maximum(self.p[:, 2, 2], 0.0)) / (2 * om)

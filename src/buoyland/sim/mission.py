@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
@@ -261,10 +262,12 @@ class PerfectWithSensors:
         self.step_index = 0
 
     def estimate(
-        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Sample the sensors; return the true state and the ideal IMU."""
-        self.sensors.measure(truth, u_m, params, t, self.step_index, work)
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Sample the sensors (of the vehicles where ``active``, default all); return the true
+        state and the ideal IMU."""
+        self.sensors.measure(truth, u_m, params, t, self.step_index, work, active)
         ideal_imu_batch(truth, u_m, params, t, self._imu, work)
         self.step_index += 1
         return truth[:, :12], self._imu
@@ -277,13 +280,14 @@ class PerfectWithDeck(PerfectWithSensors):
     knowledge", kept to test what drives its touchdown scatter (docs/results.md)."""
 
     def estimate(
-        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Sample the sensors; the truth, and the true deck for the mission."""
         from ..plant.environment import platform_height, platform_rate
 
         self.deck_truth = (platform_height(t, params), platform_rate(t, params))
-        return super().estimate(t, truth, u_m, params, work)
+        return super().estimate(t, truth, u_m, params, work, active)
 
 
 class PerfectWithCamera(PerfectWithSensors):
@@ -321,11 +325,12 @@ class PerfectWithCamera(PerfectWithSensors):
         self._ring = np.zeros((int(self.sensors.delays.max()) + 1, n, 9))  # recent states
 
     def estimate(
-        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Sample the sensors; the truth with the camera's horizontal position."""
         step = self.step_index
-        xh, imu = super().estimate(t, truth, u_m, params, work)
+        xh, imu = super().estimate(t, truth, u_m, params, work, active)
         sen = self.sensors
         ring = self._ring
         ring[step % len(ring)] = truth[:, :9]
@@ -347,15 +352,21 @@ class PerfectWithCamera(PerfectWithSensors):
 def _relative_ned(x: np.ndarray, cam: np.ndarray) -> np.ndarray:
     """The camera's body-axes relative positions ``cam`` (N, 3) rotated to NED with each
     vehicle's Euler angles ``x[:, 6:9]`` (T_BN of Eq. 3-6, batched)."""
-    cf, sf = np.cos(x[:, 6]), np.sin(x[:, 6])
-    ct, st = np.cos(x[:, 7]), np.sin(x[:, 7])
-    cp, sp = np.cos(x[:, 8]), np.sin(x[:, 8])
-    bx, by, bz = cam[:, 0], cam[:, 1], cam[:, 2]
     out = np.empty((x.shape[0], 3))
-    out[:, 0] = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
-    out[:, 1] = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
-    out[:, 2] = -st * bx + ct * sf * by + ct * cf * bz
+    _rotate_to_ned(x, cam, out)
     return out
+
+
+@njit(cache=True)
+def _rotate_to_ned(x: np.ndarray, cam: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        cf, sf = math.cos(x[i, 6]), math.sin(x[i, 6])
+        ct, st = math.cos(x[i, 7]), math.sin(x[i, 7])
+        cp, sp = math.cos(x[i, 8]), math.sin(x[i, 8])
+        bx, by, bz = cam[i, 0], cam[i, 1], cam[i, 2]
+        out[i, 0] = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
+        out[i, 1] = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
+        out[i, 2] = -st * bx + ct * sf * by + ct * cf * bz
 
 
 def limited_reference(
@@ -384,15 +395,35 @@ def limited_reference(
     dt : float
         Step (s).
     """
-    e = goal - pos
-    d = np.sqrt(np.sum(e * e, axis=1))
-    speed = np.minimum(vmax, np.sqrt(2.0 * amax * d))
-    scale = np.where(d > 1e-12, speed / np.maximum(d, 1e-12), 0.0)
-    dv = e * scale[:, None] - vel
-    dvn = np.sqrt(np.sum(dv * dv, axis=1))
-    lim = np.where(dvn > amax * dt, amax * dt / np.maximum(dvn, 1e-12), 1.0)
-    vel += dv * lim[:, None]
-    pos += vel * dt
+    _limited_reference(pos, vel, goal, vmax, amax, dt)
+
+
+@njit(cache=True)
+def _limited_reference(
+    pos: np.ndarray, vel: np.ndarray, goal: np.ndarray, vmax: float, amax: float, dt: float
+) -> None:
+    """:func:`limited_reference`, compiled: the same operations in the same order per vehicle
+    (a NumPy form of it cost about 27 us a call at 100 vehicles, two calls a control step)."""
+    n, dims = pos.shape
+    e = np.empty(dims)
+    dv = np.empty(dims)
+    for i in range(n):
+        d2 = 0.0
+        for k in range(dims):
+            e[k] = goal[i, k] - pos[i, k]
+            d2 += e[k] * e[k]
+        d = math.sqrt(d2)
+        speed = min(vmax, math.sqrt(2.0 * amax * d))
+        scale = speed / max(d, 1e-12) if d > 1e-12 else 0.0
+        dv2 = 0.0
+        for k in range(dims):
+            dv[k] = e[k] * scale - vel[i, k]
+            dv2 += dv[k] * dv[k]
+        dvn = math.sqrt(dv2)
+        lim = amax * dt / max(dvn, 1e-12) if dvn > amax * dt else 1.0
+        for k in range(dims):
+            vel[i, k] += dv[k] * lim
+            pos[i, k] += vel[i, k] * dt
 
 
 def _spiral(spacing: float, n: int = 24) -> np.ndarray:
