@@ -56,12 +56,12 @@ class RecordingNavigator(nav.Navigator):
     """The EKF, its a-priori NEES recorded before each step (the state held is the prediction
     for this step's time, the truth is this step's)."""
 
-    def estimate(self, t, truth, u_m, params, work):  # type: ignore[no-untyped-def]
+    def estimate(self, t, truth, u_m, params, work, active=None):  # type: ignore[no-untyped-def]
         x = self.state[:, nav.O_X : nav.O_X + 6]
-        p = self.state[:, nav.O_P : nav.O_P + 81].reshape(-1, 9, 9)[:, :6, :6]
+        p = self.covariance()[:, :6, :6]
         e = x - truth[:, 0:6]
         nees = (_quad(e, p), _quad(e[:, :3], p[:, :3, :3]), _quad(e[:, 3:], p[:, 3:, 3:]))
-        out = super().estimate(t, truth, u_m, params, work)
+        out = super().estimate(t, truth, u_m, params, work, active)
         row = self.log_row()  # this step's innovations (NaN where no fix)
         nis_cam = row[:, 0] ** 2 / row[:, 3] + row[:, 1] ** 2 / row[:, 4]
         nis_baro = row[:, 2] ** 2 / row[:, 5]

@@ -215,3 +215,66 @@ def test_sparse_covariance_propagation_is_the_dense_one():
             out.append((xs, ps))
         np.testing.assert_array_equal(out[0][0], out[1][0])
         np.testing.assert_array_equal(out[0][1], out[1][1])
+
+
+def test_the_camera_tilt_states_propagate_and_update_as_their_model_says() -> None:
+    """``camera_attitude_model = "states"`` (issue 15): two more states, the camera fix's tilt
+    error in North and East, a Gauss-Markov pair of time constant tau and standard deviation
+    sigma. (1) The sparse covariance step equals the dense one bit for bit with 11 states, as
+    with 9. (2) Predicted alone for 20 tau, the pair's variance settles at sigma^2 (within
+    1 %: the second-order transition's e^{-dt/tau} and the Euler noise differ by
+    O(dt/tau) = 3e-4). (3) A fix through ``_tilt_update`` (H = e_j + h e_{9+j}) is the
+    Kalman update of that H in Joseph form, to 1e-12 against NumPy."""
+    from buoyland.estimation.navigation import (
+        N_DT,
+        N_G,
+        N_NS,
+        N_QACC,
+        N_QB,
+        N_TILT_Q,
+        N_TILT_TAU,
+        NNP,
+        _predict,
+        _predict_dense,
+        _tilt_update,
+    )
+
+    rng = np.random.default_rng(7)
+    tau, sigma = 30.0, np.radians(0.3)
+    c = np.zeros(NNP)
+    c[N_DT], c[N_G], c[N_QACC], c[N_QB] = 0.01, 9.81, 0.02, 1e-6
+    c[N_NS], c[N_TILT_TAU], c[N_TILT_Q] = 11, tau, 2 * sigma**2 / tau
+    for _ in range(50):
+        x = rng.normal(0, 2, 11)
+        a = rng.normal(0, 1, (11, 11))
+        p = a @ a.T + 0.1 * np.eye(11)
+        imu, att = rng.normal(0, 3, 6), rng.uniform(-0.6, 0.6, 3)
+        out = []
+        for fn in (_predict, _predict_dense):
+            xs, ps = x.copy(), p.copy()
+            fn(xs, ps, imu, att, c, np.zeros((11, 11)), np.zeros((2, 11, 11)))
+            out.append((xs, ps))
+        np.testing.assert_array_equal(out[0][0], out[1][0])
+        np.testing.assert_array_equal(out[0][1], out[1][1])
+    # (2) the pair alone: stationary at sigma^2
+    x, p = np.zeros(11), np.zeros((11, 11))
+    f, tmp = np.zeros((11, 11)), np.zeros((2, 11, 11))
+    for _ in range(int(20 * tau / 0.01)):
+        _predict(x, p, np.zeros(6), np.zeros(3), c, f, tmp)
+    np.testing.assert_allclose([p[9, 9], p[10, 10]], [sigma**2] * 2, rtol=0.01)
+    # (3) the update against NumPy's Kalman update with the same H
+    a = rng.normal(0, 1, (11, 11))
+    p = a @ a.T + 0.1 * np.eye(11)
+    x = rng.normal(0, 1, 11)
+    h_row = np.zeros(11)
+    h_row[1], h_row[10] = 1.0, 5.0
+    r, z = 4e-6, 0.7
+    s = h_row @ p @ h_row + r
+    k = p @ h_row / s
+    x_ref = x + k * (z - h_row @ x)
+    i_kh = np.eye(11) - np.outer(k, h_row)
+    p_ref = i_kh @ p @ i_kh.T + r * np.outer(k, k)
+    nu, s_out = _tilt_update(x, p, 1, 5.0, z, r, 11)
+    assert s_out == pytest.approx(s, rel=1e-12)
+    np.testing.assert_allclose(x, x_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-10, atol=1e-12)

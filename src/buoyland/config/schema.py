@@ -621,6 +621,16 @@ class Estimation(_Checked):
         0.3, "deg", "attitude error in the camera's attitude compensation (Eq. 5-13)", NONNEG
     )
     camera_noise_floor: float = num(0.02, "m", "smallest camera position noise the EKF assumes")
+    camera_attitude_model: str = field(
+        default="white",
+        metadata={
+            "choices": ("white", "states"),
+            "doc": "the attitude error in the camera fixes: 'white' = white noise of "
+            "camera_attitude_error_deg times the range added to each fix; 'states' = two "
+            "states of the EKF, the fix's tilt error in North and East, a Gauss-Markov pair of "
+            "that standard deviation and the complementary filter's time constant (issue 15)",
+        },
+    )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")
     initial_velocity_std: float = num(0.5, "m/s", "initial velocity standard deviation")

@@ -56,26 +56,67 @@ __all__ = [
 
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
- N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ) = range(17)  # fmt: skip
-NNP = 17
-# state row: attitude (3), x (9), P (81), innovations [cam x, cam y, baro] (3) and S (3),
+ N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_TAU, N_TILT_Q) = range(20)  # fmt: skip
+NNP = 20
+#: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the camera
+#: fix's tilt error in North and East (rad), a first-order Gauss-Markov pair
+NX_MAX = 11
+NP_MAX = NX_MAX * NX_MAX
+# state row: attitude (3), x (11), P (121), innovations [cam x, cam y, baro] (3) and S (3),
 # per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
 # recoveries (3); the last camera fix (North, East) and its step (3); the previous step's Euler
 # rates and a flag (4)
-O_ATT, O_X, O_P, O_NU, O_S = 0, 3, 12, 93, 96
-O_REJ, O_CONS, O_REC, O_FIX, O_PREV = 99, 102, 105, 108, 111
-NNS = 115
-# history per step: predicted x (9) and P (81) for that step, imu (6), attitude (3), baro (1),
-# gps x-y (2), whether baro and gps were fused (2) and the covariance widening of a recovery
-# (baro 1, gps 2)
+O_ATT, O_X, O_P, O_NU, O_S = 0, 3, 14, 135, 138
+O_REJ, O_CONS, O_REC, O_FIX, O_PREV = 141, 144, 147, 150, 153
+NNS = 157
+# history per step: predicted x (11) and P (121) for that step, imu (6), attitude (3), baro
+# (1), gps x-y (2), whether baro and gps were fused (2) and the covariance widening of a
+# recovery (baro 1, gps 2)
 H_X, H_P, H_IMU, H_ATT, H_BARO, H_GPS, H_BUSE, H_GUSE, H_BINF, H_GINF = (
-    0, 9, 90, 96, 99, 100, 102, 103, 104, 105
+    0, 11, 132, 138, 141, 142, 144, 145, 146, 147
 )  # fmt: skip
-NH = 107
+NH = 149
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
 G_CAM, G_GPS, G_BARO = 0, 1, 2
+
+
+@njit(cache=True)
+def _states(c: np.ndarray) -> int:
+    """The states a parameter row runs: 9, or 11 with the camera's tilt pair (a row without
+    the field, as the tests build, runs 9)."""
+    return 11 if c[N_NS] > 10.5 else 9
+
+
+@njit(cache=True)
+def _tilt_update(
+    x: np.ndarray, p: np.ndarray, j: int, h: float, z: float, r: float, ns: int
+) -> tuple[float, float]:
+    """Update with a camera fix of position ``j`` (0 North, 1 East) whose error includes the
+    tilt state ``9 + j`` times the height ``h`` (H = e_j + h e_{9+j}), Joseph form (as
+    :func:`_scalar_update`, whose ``p[:, j]`` is here ``P H^T``); returns (nu, S)."""
+    t = 9 + j
+    ph = p[:, j] + h * p[:, t]
+    s = ph[j] + h * ph[t] + r
+    nu = z - x[j] - h * x[t]
+    for i in range(ns):
+        x[i] += ph[i] / s * nu
+    for i in range(ns):
+        for k in range(ns):
+            ki, kk = ph[i] / s, ph[k] / s
+            p[i, k] = p[i, k] - ki * ph[k] - ph[i] * kk + ki * kk * s
+    return nu, s
+
+
+@njit(cache=True)
+def _tilt_pair_nis(p: np.ndarray, h: float, nu_x: float, nu_y: float, r: float) -> float:
+    """NIS of a camera fix pair under the tilt model (H rows e_0 + h e_9, e_1 + h e_10)."""
+    a = p[0, 0] + 2.0 * h * p[0, 9] + h * h * p[9, 9] + r
+    b = p[0, 1] + h * (p[0, 10] + p[9, 1]) + h * h * p[9, 10]
+    d = p[1, 1] + 2.0 * h * p[1, 10] + h * h * p[10, 10] + r
+    det = a * d - b * b
+    return (d * nu_x * nu_x - 2.0 * b * nu_x * nu_y + a * nu_y * nu_y) / det
 
 
 @njit(cache=True)
@@ -108,9 +149,12 @@ def _propagate(
     x[3] += dt * du
     x[4] += dt * dv
     x[5] += dt * dw
-    # F of Eq. 6-60
-    for i in range(81):
-        f[i // 9, i % 9] = 0.0
+    # F of Eq. 6-60 (and the tilt pair's decay)
+    for i in range(f.shape[0]):
+        for j in range(f.shape[1]):
+            f[i, j] = 0.0
+    for i in range(9, _states(c)):
+        f[i, i] = -1.0 / c[N_TILT_TAU]
     for i in range(3):
         for j in range(3):
             f[i, 3 + j] = t[i][j]
@@ -131,8 +175,11 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
         p[i, 3 + i] += q_acc * dt / 2.0
         p[3 + i, i] += q_acc * dt / 2.0
         p[6 + i, 6 + i] += c[N_QB] * dt
-    for i in range(9):
-        for j in range(i + 1, 9):
+    ns = _states(c)
+    for i in range(9, ns):
+        p[i, i] += c[N_TILT_Q] * dt
+    for i in range(ns):
+        for j in range(i + 1, ns):
             m = 0.5 * (p[i, j] + p[j, i])
             p[i, j] = m
             p[j, i] = m
@@ -158,29 +205,32 @@ def _predict(
     the multiplications (3 x 81 + 2 x 378 + ... against 3 x 729)."""
     _propagate(x, imu, att, c, f)
     dt = c[N_DT]
+    ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
-    # so (F F)[i, j] sums over k = 3..5 only
+    # so (F F)[i, j] sums over k = 3..5 only, but for the tilt pair's own diagonal
     phi_m = tmp[0]
-    for i in range(9):
-        for j in range(9):
+    for i in range(ns):
+        for j in range(ns):
             acc = 0.0
             for k in range(3, 6):
                 acc += f[i, k] * f[k, j]
+            if i >= 9 and i == j:
+                acc += f[i, i] * f[i, i]
             phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
-    # P = Phi P Phi^T + Q_d; row i of Phi can be nonzero at i itself (rows 0..2 and 6..8)
+    # P = Phi P Phi^T + Q_d; row i of Phi can be nonzero at i itself (rows 0..2 and 6..)
     # and at 3..8 (rows 0..5)
     a = tmp[1]
-    for i in range(9):
+    for i in range(ns):
         lo = 3 if i < 6 else 9
-        for j in range(9):
+        for j in range(ns):
             acc = 0.0
             if i < 3 or i >= 6:
                 acc += phi_m[i, i] * p[i, j]
             for k in range(lo, 9):
                 acc += phi_m[i, k] * p[k, j]
             a[i, j] = acc
-    for i in range(9):
-        for j in range(9):
+    for i in range(ns):
+        for j in range(ns):
             lo = 3 if j < 6 else 9
             acc = 0.0
             if j < 3 or j >= 6:
@@ -205,41 +255,45 @@ def _predict_dense(
     tested against."""
     _propagate(x, imu, att, c, f)
     dt = c[N_DT]
+    ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
     phi_m = tmp[0]
-    for i in range(9):
-        for j in range(9):
+    for i in range(ns):
+        for j in range(ns):
             acc = 0.0
-            for k in range(9):
+            for k in range(ns):
                 acc += f[i, k] * f[k, j]
             phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
     # P = Phi P Phi^T + Q_d
     a = tmp[1]
-    for i in range(9):
-        for j in range(9):
+    for i in range(ns):
+        for j in range(ns):
             acc = 0.0
-            for k in range(9):
+            for k in range(ns):
                 acc += phi_m[i, k] * p[k, j]
             a[i, j] = acc
-    for i in range(9):
-        for j in range(9):
+    for i in range(ns):
+        for j in range(ns):
             acc = 0.0
-            for k in range(9):
+            for k in range(ns):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
     _add_process_noise(p, c)
 
 
 @njit(cache=True)
-def _scalar_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float) -> tuple[float, float]:
-    """Update with a measurement of state ``j`` (H = e_j), Joseph form; returns (nu, S)."""
+def _scalar_update(
+    x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int = 9
+) -> tuple[float, float]:
+    """Update with a measurement of state ``j`` (H = e_j), Joseph form, over the first ``ns``
+    states; returns (nu, S)."""
     s = p[j, j] + r
     nu = z - x[j]
     pj = p[:, j].copy()
-    for i in range(9):
+    for i in range(ns):
         x[i] += pj[i] / s * nu
-    for i in range(9):
-        for k in range(9):
+    for i in range(ns):
+        for k in range(ns):
             ki, kk = pj[i] / s, pj[k] / s
             # (I - K e_j^T) P (I - e_j K^T) + K R K^T
             p[i, k] = p[i, k] - ki * pj[k] - pj[i] * kk + ki * kk * s
@@ -304,14 +358,15 @@ def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) 
 @njit(cache=True)
 def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) -> None:
     """The barometer and GPS updates of one stored step, as decided when it was live."""
+    ns = _states(c)
     if h[H_BUSE] > 0.5:
         p[2, 2] += h[H_BINF]
-        _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO])
+        _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO], ns)
     if h[H_GUSE] > 0.5:
         p[0, 0] += h[H_GINF]
         p[1, 1] += h[H_GINF + 1]
-        _scalar_update(x, p, 0, h[H_GPS], c[N_RGPS])
-        _scalar_update(x, p, 1, h[H_GPS + 1], c[N_RGPS])
+        _scalar_update(x, p, 0, h[H_GPS], c[N_RGPS], ns)
+        _scalar_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns)
 
 
 @njit(parallel=True, cache=True)
@@ -340,7 +395,7 @@ def navigate_batch(
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
     ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
     is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
-    the true platform. ``work`` is (N, 3, 9, 9) scratch.
+    the true platform. ``work`` is (N, 3, 11, 11) scratch.
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
@@ -349,14 +404,15 @@ def navigate_batch(
         c = npar[n]
         st = ns[n]
         att = st[O_ATT : O_ATT + 3]
-        x = st[O_X : O_X + 9]
-        p = st[O_P : O_P + 81].reshape(9, 9)
+        x = st[O_X : O_X + NX_MAX]
+        p = st[O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+        nst = _states(c)
         f, tmp = work[n, 0], work[n, 1:3]
         gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
         # the record of this step: the prediction for t_k and its measurements
         h = hist[n, step % L]
-        h[H_X : H_X + 9] = x
-        h[H_P : H_P + 81] = p.ravel()
+        h[H_X : H_X + NX_MAX] = x
+        h[H_P : H_P + NP_MAX] = p.ravel()
         h[H_IMU : H_IMU + 6] = imu[n]
         h[H_ATT : H_ATT + 3] = att
         h[H_BARO] = baro[n]
@@ -383,8 +439,8 @@ def navigate_batch(
         cam_step = cam_steps[n]
         if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
             hj = hist[n, cam_step % L]
-            xj = hj[H_X : H_X + 9].copy()
-            pj = hj[H_P : H_P + 81].copy().reshape(9, 9)
+            xj = hj[H_X : H_X + NX_MAX].copy()
+            pj = hj[H_P : H_P + NP_MAX].copy().reshape(NX_MAX, NX_MAX)
             a = hj[H_ATT : H_ATT + 3]
             cf_, sf_ = math.cos(a[0]), math.sin(a[0])
             ct_, st_ = math.cos(a[1]), math.sin(a[1])
@@ -402,27 +458,39 @@ def navigate_batch(
                 + (sp_ * st_ * cf_ - cp_ * sf_) * bz
             )
             rng = math.sqrt(bx * bx + by * by + bz * bz)
-            r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2
+            # the attitude error as white noise of the fix, or as the tilt states' own
+            r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
             zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
             st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, float(cam_step)
             # replay from t_j to t_k: stored updates, the fix at t_j, stored predictions
             for k in range(cam_step, step + 1):
                 hk = hist[n, k % L]
                 if k > cam_step:
-                    hk[H_X : H_X + 9] = xj
-                    hk[H_P : H_P + 81] = pj.ravel()
+                    hk[H_X : H_X + NX_MAX] = xj
+                    hk[H_P : H_P + NP_MAX] = pj.ravel()
                 _stored_updates(xj, pj, hk, c)
                 if k == cam_step:
-                    nu_x, nu_y = zx - xj[0], zy - xj[1]
-                    use = _gate(st, G_CAM, _pair_nis(pj, nu_x, nu_y, r_cam), gate2, max_rej)
+                    if nst == 9:
+                        nu_x, nu_y = zx - xj[0], zy - xj[1]
+                        nis = _pair_nis(pj, nu_x, nu_y, r_cam)
+                    else:  # the fix's error: its tilt states times the height
+                        nu_x, nu_y = zx - xj[0] - bz * xj[9], zy - xj[1] - bz * xj[10]
+                        nis = _tilt_pair_nis(pj, bz, nu_x, nu_y, r_cam)
+                    use = _gate(st, G_CAM, nis, gate2, max_rej)
                     if use == 2:
                         pj[0, 0] += nu_x * nu_x
                         pj[1, 1] += nu_y * nu_y
-                    if use > 0:
+                    if use > 0 and nst == 9:
                         nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam)
                         nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam)
-                    else:
+                    elif use > 0:
+                        nu_x, s_x = _tilt_update(xj, pj, 0, bz, zx, r_cam, nst)
+                        nu_y, s_y = _tilt_update(xj, pj, 1, bz, zy, r_cam, nst)
+                    elif nst == 9:
                         s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
+                    else:
+                        s_x = pj[0, 0] + 2.0 * bz * pj[0, 9] + bz * bz * pj[9, 9] + r_cam
+                        s_y = pj[1, 1] + 2.0 * bz * pj[1, 10] + bz * bz * pj[10, 10] + r_cam
                     st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
                 if k < step:
                     _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
@@ -489,21 +557,30 @@ class Navigator:
         row[N_GATE1] = float(chi2.ppf(e.gate_probability, 1))
         row[N_GATE2] = float(chi2.ppf(e.gate_probability, 2))
         row[N_MAXREJ] = e.max_rejections
+        tilt = e.camera_attitude_model == "states"
+        sigma_tilt = math.radians(e.camera_attitude_error_deg)
+        row[N_NS] = 11 if tilt else 9
+        row[N_TILT_TAU] = e.cf_time_constant  # the complementary filter's own
+        row[N_TILT_Q] = 2.0 * sigma_tilt**2 / e.cf_time_constant  # stationary at sigma
+        self.n_states = 11 if tilt else 9
         self.params = np.tile(row, (n, 1))
         self.gps_every = max(1, int(round(0.2 / dt)))  # 5 Hz
         self.state = np.zeros((n, NNS))
         self.state[:, O_ATT : O_ATT + 3] = x0[:, 6:9]
         self.state[:, O_X : O_X + 6] = x0[:, 0:6]
-        p0 = np.diag(
+        p0 = np.zeros((NX_MAX, NX_MAX))
+        p0[:9, :9] = np.diag(
             [e.initial_position_std**2] * 3
             + [e.initial_velocity_std**2] * 3
             + [e.initial_bias_std**2] * 3
         )
-        self.state[:, O_P : O_P + 81] = p0.ravel()
+        if tilt:
+            p0[9, 9] = p0[10, 10] = sigma_tilt**2
+        self.state[:, O_P : O_P + NP_MAX] = p0.ravel()
         self.state[:, O_FIX : O_FIX + 3] = np.nan
         self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
         self.xh = np.zeros((n, 12))
-        self.work = np.zeros((n, 3, 9, 9))
+        self.work = np.zeros((n, 3, NX_MAX, NX_MAX))
         self.step_index = 0
 
     def estimate(
@@ -539,8 +616,10 @@ class Navigator:
         return self.state[:, O_NU : O_NU + 6]
 
     def covariance(self) -> np.ndarray:
-        """The EKF covariances (N, 9, 9): the prediction for the next step."""
-        return self.state[:, O_P : O_P + 81].reshape(-1, 9, 9)
+        """The EKF covariances (N, 9, 9), or (N, 11, 11) with the camera's tilt states: the
+        prediction for the next step."""
+        p = self.state[:, O_P : O_P + NP_MAX].reshape(-1, NX_MAX, NX_MAX)
+        return p[:, : self.n_states, : self.n_states]
 
     def rejections(self) -> np.ndarray:
         """Measurements rejected by the innovation gate so far, (N, 3) in :data:`GATED`
