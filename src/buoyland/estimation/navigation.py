@@ -100,13 +100,21 @@ def _tilt_update(
     ph = p[:, j] + h * p[:, t]
     s = ph[j] + h * ph[t] + r
     nu = z - x[j] - h * x[t]
+    _joseph(x, p, ph, s, nu, ns)
+    return nu, s
+
+
+@njit(cache=True)
+def _joseph(x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, ns: int) -> None:
+    """A scalar update in Joseph form over the first ``ns`` states, given ``P H^T``, the
+    innovation's variance ``S`` and the innovation: ``x += K nu``, ``P = (I - K H) P (I - K
+    H)^T + K R K^T`` with ``K = P H^T / S`` (so that ``K R K^T = K S K^T - K H P H^T K^T``)."""
     for i in range(ns):
         x[i] += ph[i] / s * nu
     for i in range(ns):
         for k in range(ns):
             ki, kk = ph[i] / s, ph[k] / s
             p[i, k] = p[i, k] - ki * ph[k] - ph[i] * kk + ki * kk * s
-    return nu, s
 
 
 @njit(cache=True)
@@ -289,14 +297,7 @@ def _scalar_update(
     states; returns (nu, S)."""
     s = p[j, j] + r
     nu = z - x[j]
-    pj = p[:, j].copy()
-    for i in range(ns):
-        x[i] += pj[i] / s * nu
-    for i in range(ns):
-        for k in range(ns):
-            ki, kk = pj[i] / s, pj[k] / s
-            # (I - K e_j^T) P (I - e_j K^T) + K R K^T
-            p[i, k] = p[i, k] - ki * pj[k] - pj[i] * kk + ki * kk * s
+    _joseph(x, p, p[:, j].copy(), s, nu, ns)  # (I - K e_j^T) P (I - e_j K^T) + K R K^T
     return nu, s
 
 
