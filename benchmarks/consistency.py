@@ -103,8 +103,11 @@ def _recording_references(self, t, xh, out):  # type: ignore[no-untyped-def]
         vt1 = platform_rate(tv + 0.1, par)[idx, idx]
         # the deck as measured: the barometer reads its bias above the truth (Eq. 3-49)
         ek = np.stack([kf.z - zt1 - BARO_BIAS[0], kf.z_dot - vt1], axis=1)
-        sz = np.stack([kf.z_std, kf.z_dot_std], axis=1)
-        nees_kf = np.where(kf.ready, np.sum((ek / np.maximum(sz, 1e-12)) ** 2, axis=1), np.nan)
+        pk = np.empty((n, 2, 2))  # the height and rate's covariance one frame on
+        pk[:, 0, 0], pk[:, 1, 1] = kf.z_std**2, kf.z_dot_std**2
+        pk[:, 0, 1] = pk[:, 1, 0] = kf.z_z_dot_cov
+        ok = kf.ready & (pk[:, 0, 0] > 0)
+        nees_kf = np.where(ok, _quad(ek, np.where(ok[:, None, None], pk, np.eye(2))), np.nan)
         nis_kf = np.where(kf.ready, kf.nu**2 / kf.s, np.nan)
     else:
         nees_kf = nis_kf = np.full(n, np.nan)

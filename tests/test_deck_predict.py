@@ -193,7 +193,8 @@ def test_the_component_filter_is_consistent_on_a_sea_it_was_not_tuned_on(seed: i
     """The component Kalman filter (``heave_model = "components"``) on a JONSWAP sea of
     T_p 7 s (its damping was chosen on T_p 6 s), H_s 1 m, 2 cm white noise, 300 s at 10 Hz:
     ready after 30 s; then the mean NEES of height and rate one frame ahead (2 degrees of
-    freedom) is 1.7-2.3 on four seeds and the mean NIS 0.96-1.06 (measured); asserted within
+    freedom, with their covariance) is 1.5-1.9 on four seeds and the mean NIS 0.96-1.06
+    (measured); asserted within
     1.0..3.0 and 0.85..1.15 (the spread between realisations, and the NIS's own sampling
     error of about 0.03 for 2700 correlated frames, widened about three times). Its rate
     error is 0.073-0.079 m/s RMS against the AR bank's 0.096-0.101 (measured); asserted at
@@ -217,8 +218,11 @@ def test_the_component_filter_is_consistent_on_a_sea_it_was_not_tuned_on(seed: i
         ar.frame(on, on, meas[k : k + 1])
         assert bank.ready[0] == (k >= 299)
         if bank.ready[0]:
-            ez, ez_dot = bank.z[0] - zt[k + 1], bank.z_dot[0] - vt[k + 1]
-            nees.append((ez / bank.z_std[0]) ** 2 + (ez_dot / bank.z_dot_std[0]) ** 2)
+            e = np.array([bank.z[0] - zt[k + 1], bank.z_dot[0] - vt[k + 1]])
+            cov = np.array([[bank.z_std[0] ** 2, bank.z_z_dot_cov[0]],
+                            [bank.z_z_dot_cov[0], bank.z_dot_std[0] ** 2]])  # fmt: skip
+            nees.append(float(e @ np.linalg.solve(cov, e)))
+            ez_dot = e[1]
             nis.append(bank.nu[0] ** 2 / bank.s[0])
             ev.append(ez_dot)
             ea.append(ar.z_dot[0] - vt[k + 1])

@@ -720,7 +720,8 @@ class MissionThresholds(_Checked):
             "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
             "that, and the permission to land when the filter converges or the model is "
             "ready; 'components' = the same with a Kalman filter of up to six wave components "
-            "identified on that record (estimation/deck_kalman.py), its covariance consistent",
+            "identified on that record, its measurement noise kept apart "
+            "(estimation/deck_kalman.py)",
         },
     )
     deck_measurement: str = field(

@@ -49,8 +49,9 @@ K_MAX = 6  # components of the model
 #: the components' damping over their poles' own: a Yule-Walker fit on a one-minute record
 #: widens each spectral peak (its autocovariance is tapered), so the poles' radius overstates
 #: the damping, and with it the process noise. Chosen on four JONSWAP seas (H_s 1 m, T_p 6 s,
-#: 2 cm noise, 300 s): mean NEES of height and rate (2 degrees of freedom) 1.8-2.2 and NIS
-#: 0.98-1.04 at 0.4, against 1.6-2.0 at 0.5 and 2.1-2.6 at 0.3 (measured; docs/results.md)
+#: 2 cm noise, 300 s): mean NEES of height and rate (2 degrees of freedom) 1.6-1.9 and NIS
+#: 0.98-1.04 at 0.4; 1.8-2.2 and 1.03-1.10 at 0.3; 1.5-1.8 and 0.94-1.00 at 0.5 (measured): the
+#: NIS nearest 1 with the NEES within a fifth of 2 (docs/design.md)
 DAMPING_SCALE = 0.4
 NS = 1 + 2 * K_MAX  # offset, then (c, s) per component
 
@@ -219,7 +220,8 @@ class SpectralDeckBank:
     last ``window`` s; after ``min_time`` s each vehicle's model is identified, and again every
     ``refit`` s, and its filter runs on every frame. :attr:`z` and :attr:`z_dot` are the
     deck height and rate one frame after the last measurement (the camera's delay), with their
-    standard deviations.
+    standard deviations (:attr:`z_std`, :attr:`z_dot_std`) and covariance
+    (:attr:`z_z_dot_cov`).
 
     Parameters
     ----------
@@ -263,6 +265,7 @@ class SpectralDeckBank:
         self.z_dot = np.zeros(n)
         self.z_std = np.zeros(n)
         self.z_dot_std = np.zeros(n)
+        self.z_z_dot_cov = np.zeros(n)  # their covariance (m^2/s)
 
     def reset(self, which: np.ndarray) -> None:
         """Forget the vehicles ``which`` (a new observation)."""
@@ -325,6 +328,7 @@ class SpectralDeckBank:
         self.z_dot[ready] = np.einsum("kj,kj->k", rows[:, 1], xn)
         self.z_std[ready] = np.sqrt(np.einsum("kj,kij,ki->k", rows[:, 0], pn, rows[:, 0]))
         self.z_dot_std[ready] = np.sqrt(np.einsum("kj,kij,ki->k", rows[:, 1], pn, rows[:, 1]))
+        self.z_z_dot_cov[ready] = np.einsum("kj,kij,ki->k", rows[:, 0], pn, rows[:, 1])
 
     def estimate(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s filtered height, rate and acceleration at its last frame: means and
