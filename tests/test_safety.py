@@ -262,3 +262,15 @@ def test_mission_reference_is_speed_and_acceleration_limited() -> None:
         assert abs(pos2[0, 0] - pos2[0, 1]) < 1e-12
         assert np.hypot(*vel2[0]) <= 2.0 * (1 + 1e-12)
     np.testing.assert_allclose(pos2[0], goal2[0], atol=0.01)
+
+
+def test_the_wilson_interval_stays_inside_0_and_1() -> None:
+    """No loss in 20 missions: the Wilson 95 % interval's lower bound is 0 exactly (the
+    formula's c - h is 0 in exact arithmetic; rounding gave -1.4e-17, printed in a report),
+    and its upper bound 0.161 (z^2 / (n + z^2) = 3.84 / 23.84); all losses: the upper bound
+    is 1 exactly."""
+    from buoyland.campaign.core import _wilson
+
+    lo, hi = _wilson(0, 20)
+    assert lo == 0.0 and hi == pytest.approx(1.96**2 / (20 + 1.96**2), rel=1e-12)
+    assert _wilson(20, 20)[1] == 1.0

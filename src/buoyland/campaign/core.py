@@ -617,7 +617,8 @@ def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     d = 1 + z * z / n
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (c - h, c + h)
+    # at k = 0 (or n) the bound is 0 (or 1) exactly; rounding left -1.4e-17 in a report
+    return (max(0.0, c - h), min(1.0, c + h))
 
 
 def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
