@@ -319,3 +319,24 @@ def test_the_lull_rule_needs_the_component_filter() -> None:
 
     with pytest.raises(ConfigError, match="mission.landing_rule.*components"):
         from_dict(Config, {"mission": {"landing_rule": "lull"}})
+
+
+def test_the_lull_rule_lands_on_a_calm_deck_after_lull_wait() -> None:
+    """A deck that does not move gives the component filter no wave component, so it is
+    never ready and forecasts nothing; the lull rule must not hold for ever: after
+    ``lull_wait`` (10 s here) the vehicle commits to the relative descent, recorded as
+    ``unassessed`` without a probability. (Found on review: it held to the time-out.)"""
+    h = Harness(acquire_frames=2, heave_model="components", landing_rule="lull",
+                lull_wait=10.0, max_observation=40.0)  # fmt: skip
+    _to_observation(h)
+    while h.mode == OBSERVATION and h.t < 120.0:
+        h.frame(True, deck=0.0, altitude=5.0)
+    assert h.mode == LAND_INERTIAL and not h.m.ar.ready[0]
+    h.frame(True, deck=0.0, altitude=1.9)
+    assert h.mode == LAND_RELATIVE
+    t_hold = h.t
+    while not h.m.committed[0] and h.t < t_hold + 30.0:
+        h.frame(True, deck=0.0, altitude=2.0)
+    summary = h.m.summarize({}, {}, 0)
+    assert summary["landing_window"] == "unassessed" and summary["lull_probability"] is None
+    assert summary["lull_hold_s"] == pytest.approx(10.0, abs=0.15)

@@ -254,7 +254,8 @@ def _run_chunk(
 
             row["landing_window"] = LULL_KINDS[int(mission.lull_kind[k])]
             row["lull_probability"] = float(mission.lull_p[k])
-            row["lull_hold_s"] = float(mission.lull_hold(k) or math.nan)
+            hold = mission.lull_hold(k)
+            row["lull_hold_s"] = math.nan if hold is None else float(hold)
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))

@@ -87,7 +87,13 @@ def identify_components(
     dt = dt * m
     y = z - z.mean()
     gam = np.array([np.dot(y[: y.size - k], y[k:]) / y.size for k in range(order + 1)])
-    a = solve_toeplitz(gam[:-1], gam[1:])  # Yule-Walker: a stable model
+    none = np.zeros(0), np.zeros(0), np.zeros(0)
+    if gam[0] < (0.002) ** 2:  # a deck that moves less than the smallest component kept
+        return none
+    try:
+        a = solve_toeplitz(gam[:-1], gam[1:])  # Yule-Walker: a stable model
+    except np.linalg.LinAlgError:  # a record with no spread to fit
+        return none
     sigma2 = float(gam[0] - a @ gam[1:])
     roots = np.roots(np.concatenate([[1.0], -a]))
     w = np.angle(roots) / dt
@@ -95,7 +101,7 @@ def identify_components(
     lo, hi = 2 * np.pi / period_range[1], 2 * np.pi / period_range[0]
     pick = (w > lo) & (w < hi) & (r > math.exp(-dt / tau_range[0]))
     if not pick.any():
-        return np.zeros(0), np.zeros(0), np.zeros(0)
+        return none
     p = roots[pick]
     omega = w[pick]
     alpha = np.clip(-np.log(r[pick]) / dt * DAMPING_SCALE, 1.0 / tau_range[1], 1.0 / tau_range[0])

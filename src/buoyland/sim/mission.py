@@ -114,8 +114,8 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
 MODES = ("search", "tracking", "observation", "land_inertial", "land_relative")
 SEARCH, TRACKING, OBSERVATION, LAND_INERTIAL, LAND_RELATIVE = range(5)
 #: landing_rule 'lull': how the final descent was chosen (none: touchdown during the hold)
-LULL_KINDS = ("none", "quiescent", "best")
-LULL_QUIESCENT, LULL_BEST = 1, 2
+LULL_KINDS = ("none", "quiescent", "best", "unassessed")
+LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
 #: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
 LULL_HOLD_GAIN = 0.5
 
@@ -190,7 +190,9 @@ class MissionSettings:
         acceleration under ``lull_accel_limit``, both with ``lull_probability``, over the
         touchdown window (the predicted touchdown ``+- lull_window``); after ``lull_wait`` s it
         takes the best window (the first frame whose probability is at least the best seen so
-        far, at most ``lull_wait`` later), and the run records which it was.
+        far, at most ``lull_wait`` later), and the run records which it was; a deck in which
+        the filter finds no wave component (a calm sea) lands after ``lull_wait``, recorded
+        as unassessed.
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
@@ -760,6 +762,12 @@ class Mission:
                 continue
             self.committed[k] = True
             self.lull_kind[k], self.lull_p[k], self.t_commit[k] = kind, p, t
+        # a deck the filter finds no wave component in (a calm sea) never makes it ready:
+        # after lull_wait such a vehicle lands without a forecast, recorded as 'unassessed'
+        blind = holding & ~bank.ready & (t - self.t_hold >= s.lull_wait)
+        self.committed |= blind
+        self.lull_kind[blind] = LULL_UNASSESSED
+        self.t_commit[blind] = t
 
     def lull_probability(self, k: int, height: float) -> float:
         """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
