@@ -321,6 +321,7 @@ def test_the_lull_rule_needs_the_component_filter() -> None:
         from_dict(Config, {"mission": {"landing_rule": "lull"}})
 
 
+@pytest.mark.slow
 def test_the_lull_rule_lands_on_a_calm_deck_after_lull_wait() -> None:
     """A deck that does not move gives the component filter no wave component, so it is
     never ready and forecasts nothing; the lull rule must not hold for ever: after
