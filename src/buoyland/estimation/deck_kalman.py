@@ -192,12 +192,13 @@ def _kf_run(y: np.ndarray, measured: np.ndarray, f: np.ndarray, q: np.ndarray, h
 @njit(cache=True, parallel=True)
 def spectral_frame_batch(run: np.ndarray, measured: np.ndarray, y: np.ndarray, f: np.ndarray,
                          q: np.ndarray, hrow: np.ndarray, r: float, x: np.ndarray, p: np.ndarray,
-                         nu: np.ndarray, s: np.ndarray) -> None:  # fmt: skip
-    """One frame for every vehicle where ``run``: predict and fuse its measurement."""
+                         nu: np.ndarray, s: np.ndarray, work: np.ndarray) -> None:  # fmt: skip
+    """One frame for every vehicle where ``run``: predict and fuse its measurement (``work``:
+    one NS x NS scratch per vehicle)."""
     for k in prange(x.shape[0]):
         if run[k]:
-            tmp = np.empty((x.shape[1], x.shape[1]))
-            nu[k], s[k] = _kf_step(x[k], p[k], f[k], q[k], hrow[k, 0], y[k], measured[k], r, tmp)
+            nu[k], s[k] = _kf_step(x[k], p[k], f[k], q[k], hrow[k, 0], y[k], measured[k], r,
+                                   work[k])  # fmt: skip
 
 
 @njit(cache=True)
@@ -264,6 +265,7 @@ class SpectralDeckBank:
         self.f = np.zeros((n, NS, NS))
         self.q = np.zeros((n, NS, NS))
         self.rows = np.zeros((n, 3, NS))
+        self.work = np.zeros((n, NS, NS))  # the frame kernel's scratch
         self.components = np.zeros(n, dtype=np.int64)
         self.nu = np.full(n, np.nan)
         self.s = np.full(n, np.nan)
@@ -316,7 +318,7 @@ class SpectralDeckBank:
         self.count[act] += 1
         run = active & self.ready
         spectral_frame_batch(run, has_meas, z, self.f, self.q, self.rows, self.r, self.x,
-                             self.p, self.nu, self.s)  # fmt: skip
+                             self.p, self.nu, self.s, self.work)  # fmt: skip
         due = act[(self.count[act] >= self.min_frames)
                   & (self.count[act] - self.fitted_at[act] >= self.refit_frames)]  # fmt: skip
         for k in due:  # identified only on a record at least half measured

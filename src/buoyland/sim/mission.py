@@ -523,7 +523,6 @@ class Mission:
         self.lull_kind = np.zeros(n, dtype=np.int64)
         self.lull_p = np.full(n, np.nan)
         self.lull_best = np.zeros(n)
-        self.t_best = np.full(n, np.nan)
         self.t_commit = np.full(n, np.nan)
         self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
         self.deck_buf = np.zeros((n, self.deck_window))
@@ -753,7 +752,7 @@ class Mission:
             p = self.lull_probability(int(k), float(height[k]))
             waited = t - self.t_hold[k]
             if p > self.lull_best[k]:
-                self.lull_best[k], self.t_best[k] = p, t
+                self.lull_best[k] = p
             if p >= s.lull_probability:
                 kind = LULL_QUIESCENT
             elif waited >= s.lull_wait and (p >= self.lull_best[k] or waited >= 2 * s.lull_wait):
