@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -124,14 +125,41 @@ class _Progress:
             self.bar.__exit__(*exc)
 
 
-def _compile_notice() -> None:
-    """Say so when the kernels must be compiled first (a fresh install or a new version):
-    tens of seconds in which nothing else would be printed."""
-    from .._jitcache import cache_is_cold
+def _compile_first(
+    cfg: Any,
+    scenario: str = "mission",
+    controllers: tuple[str | None, ...] = (None,),
+    estimator: str | None = None,
+    quiet: bool = False,
+) -> None:
+    """When the kernels must be compiled first (a fresh install or a new version), say so at
+    once and compile them in parallel processes (:mod:`buoyland._warmup`), each group's time
+    printed as it ends; the run then loads them from numba's cache.
 
-    if cache_is_cold():
-        click.echo("buoyland: compiling the numba kernels for this version (once; about a "
-                   "minute on two cores, later runs start in seconds)...", err=True)  # fmt: skip
+    ``BUOYLAND_COMPILE_WORKERS`` sets the processes (default: the cores, at most one per
+    group); 0 compiles in the run itself, one kernel after the other."""
+    from .._jitcache import cache_is_cold
+    from .._warmup import GROUPS, compile_kernels
+
+    if not cache_is_cold():
+        return
+    say = None if quiet else (lambda line: click.echo(line, err=True))
+    setting = os.environ.get("BUOYLAND_COMPILE_WORKERS", "").strip()
+    if setting and not setting.isdigit():
+        _fail(f"BUOYLAND_COMPILE_WORKERS: must be a whole number of processes, got {setting!r}")
+    workers = int(setting) if setting else max(1, min(os.cpu_count() or 1, len(GROUPS)))
+    if workers == 0:
+        if say:
+            say("buoyland: compiling the numba kernels for this version, once, in the run "
+                "(about a minute on two cores; later runs start in seconds)...")  # fmt: skip
+        return
+    if say:
+        say(f"buoyland: compiling the numba kernels for this version, once, in {workers} "
+            f"processes (about 40 s on two cores; later runs start in seconds)...")  # fmt: skip
+    t0 = time.perf_counter()
+    compile_kernels(cfg, scenario, controllers, estimator, workers=workers, say=say)
+    if say:
+        say(f"buoyland: kernels compiled in {time.perf_counter() - t0:.0f} s")
 
 
 def _parse_uncertainty(

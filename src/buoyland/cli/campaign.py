@@ -17,7 +17,7 @@ from .._files import (
 from ..config import ConfigError, load_config
 from ._common import (
     MAX_SEED,
-    _compile_notice,
+    _compile_first,
     _fail,
     _Progress,
     _writable_folder,
@@ -141,7 +141,8 @@ def montecarlo(
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
         workers = cores
     started = time.perf_counter()
-    _compile_notice()
+    if scheduler in (None, "local"):  # a cluster's workers keep their own caches
+        _compile_first(cfg, "mission", tuple(spec.controllers), spec.estimator)
     with _Progress("missions") as bar:
         try:
             runs = run_campaign(spec, out, cfg, workers=workers, resume=resume,

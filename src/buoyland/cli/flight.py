@@ -16,7 +16,7 @@ from ._common import (
     CONTROLLER_NAMES,
     MAX_SEED,
     SCENARIO_HELP,
-    _compile_notice,
+    _compile_first,
     _fail,
     _writable_folder,
     config_option,
@@ -85,9 +85,9 @@ def simulate(
 
     out = out or Path("buoyland-out") / scenario  # controller, estimator: simulate()'s defaults
     _writable_folder(out)  # before the flight, not after it
-    _compile_notice()
     try:
         cfg = load_config(config_path)
+        _compile_first(cfg, scenario, (controller,), estimator, quiet=quiet)
         result = run(
             scenario, controller, cfg, seed=seed, uncertainty=uncertainty, estimator=estimator
         )
@@ -164,9 +164,9 @@ def compare(
         )
     out = out or Path("buoyland-out") / f"compare-{scenario}"
     _writable_folder(out)
-    _compile_notice()
     try:
         cfg = load_config(config_path)
+        _compile_first(cfg, scenario, tuple(names), estimator)
         results = {c: run(scenario, c, cfg, seed=seed, uncertainty=uncertainty,
                           estimator=estimator) for c in names}  # fmt: skip
     except ConfigError as exc:
