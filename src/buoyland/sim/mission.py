@@ -35,9 +35,23 @@ from numba import njit
 from ..config import Config
 from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
 from ..estimation.deck_kalman import SpectralDeckBank
-from ..estimation.deck_predict import ArDeckBank, carry_oscillator
+from ..estimation.deck_predict import ArDeckBank
 from ..estimation.heave import HeaveSettings
 from ..estimation.heave_bank import HeaveBank
+from ..mission.modes import (
+    F_COV,
+    F_LULL,
+    F_MODEL,
+    F_SETTLE,
+    F_STARTED,
+    F_TRUTH,
+    F_VALIDITY,
+    N_FLAGS,
+    N_SETTINGS,
+    STAY,
+    limit_row,
+    mission_step,
+)
 from ..mission.search import search_altitude
 from ..plant.dynamics import ideal_imu_batch
 from ..plant.environment import hover_state
@@ -410,22 +424,7 @@ def _limited_reference(
     e = np.empty(dims)
     dv = np.empty(dims)
     for i in range(n):
-        d2 = 0.0
-        for k in range(dims):
-            e[k] = goal[i, k] - pos[i, k]
-            d2 += e[k] * e[k]
-        d = math.sqrt(d2)
-        speed = min(vmax, math.sqrt(2.0 * amax * d))
-        scale = speed / max(d, 1e-12) if d > 1e-12 else 0.0
-        dv2 = 0.0
-        for k in range(dims):
-            dv[k] = e[k] * scale - vel[i, k]
-            dv2 += dv[k] * dv[k]
-        dvn = math.sqrt(dv2)
-        lim = amax * dt / max(dvn, 1e-12) if dvn > amax * dt else 1.0
-        for k in range(dims):
-            vel[i, k] += dv[k] * lim
-            pos[i, k] += vel[i, k] * dt
+        limit_row(pos[i], vel[i], goal[i], vmax, amax, dt, e, dv)
 
 
 def _spiral(spacing: float, n: int = 24) -> np.ndarray:
@@ -558,6 +557,29 @@ class Mission:
         # deck_measurement = 'validity': each recent step's barometer (column 0) and attitude
         # estimate (columns 6..8, as the plant layout), kept for the camera's delay
         self.recent: np.ndarray | None = None
+        # the compiled step's inputs and outputs (mission.modes.mission_step)
+        st = self.s
+        self._settings = np.array([st.observation_height, self.search_height, st.sink_rate,
+                                   st.relative_height, st.reset_threshold, self.dt,
+                                   st.reference_speed[0], st.reference_accel[0],
+                                   st.reference_speed[1], st.reference_accel[1],
+                                   st.acquire_frames, st.converged_std, st.lost_frames,
+                                   st.align_tolerance, st.max_observation, LULL_HOLD_GAIN],
+                                  dtype=float)  # fmt: skip
+        assert self._settings.size == N_SETTINGS
+        self._flags = np.zeros(N_FLAGS, dtype=np.int64)
+        self._flags[F_VALIDITY] = st.deck_measurement == "validity"
+        self._flags[F_MODEL] = self.ar is not None
+        self._flags[F_LULL] = st.landing_rule == "lull"
+        self._cols = np.array([R_POS, R_PSI, R_VFF, R_ZMODE], dtype=np.int64)
+        self._anchor = np.asarray(self.anchor, dtype=float)
+        self._zeros = (np.zeros(n, dtype=bool), np.zeros(n))
+        self._no_cov = np.zeros((n, 2, 2))[:, :, :1]  # strided, as an EKF's covariance view
+        self._request = np.full(n, STAY, dtype=np.int64)
+        self._height = np.zeros(n)
+        self._holding = np.zeros(n, dtype=bool)
+        self.deck = np.zeros(n)  # the mean of the recent deck measurements (Eq. 6-45)
+        self._deck_stale = True
         if estimator is not None and hasattr(estimator, "set_target"):
             estimator.set_target(np.full(n, self.anchor[0]), np.full(n, self.anchor[1]))
             estimator.set_gps(np.ones(n, dtype=bool))
@@ -577,15 +599,9 @@ class Mission:
             self.heave_valid[idx] = False
             self.deck_n[idx] = 0
             self.deck_buf[idx] = 0.0  # slots beyond deck_n must read zero (the mean below)
+            self._deck_stale = True
         if hasattr(self.estimator, "set_gps"):
             self.estimator.set_gps(self.mode == SEARCH)
-
-    def _filter_std(self) -> np.ndarray:
-        cov = getattr(self.estimator, "covariance", None)
-        if cov is None:
-            return np.zeros(self.n)
-        p = cov()
-        return np.sqrt(np.maximum(p[:, 0, 0], p[:, 1, 1]))
 
     def heave_estimate(self, k: int) -> dict[str, float] | None:
         """The latest heave estimate of vehicle ``k`` (None before its filter runs)."""
@@ -636,92 +652,39 @@ class Mission:
                 if s.deck_measurement == "validity":  # the estimate's time and frequency
                     self.heave_taken[run] = sen.camera_valid_steps[run]
                     self.heave_omega2[run] = est["omega"][run]
-        n_deck = np.minimum(self.deck_n, self.deck_window)
-        deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1), 0.0)
-        mode = self.mode.copy()  # the rules act on the mode at the start of the step
-        tgt = self.target
-        search = mode == SEARCH
-        near = (mode == TRACKING) | (mode == OBSERVATION)
-        land = mode >= LAND_INERTIAL
-        # search: the anchor, then the coverage spiral while nothing is in view
-        wp = self.spiral[np.minimum(self.waypoint, len(self.spiral) - 1)]
-        wpn, wpe = an + wp[:, 0], ae + wp[:, 1]
-        arrived = np.hypot(xh[:, 0] - wpn, xh[:, 1] - wpe) < 1.0
-        self.waypoint += search & arrived & (self.seen == 0)
-        h_ref = deck + s.observation_height
-        self.goal[:, 0] = np.where(search, wpn, tgt[:, 0])
-        self.goal[:, 1] = np.where(search, wpe, tgt[:, 1])
-        goal_z = np.where(search, -(deck + self.search_height), -h_ref)[:, None]
-        self.goal[:, 2] = np.where(land, xh[:, 2], goal_z[:, 0])
-        z_est, z_dot_est = self.heave_last[:, 0], self.heave_last[:, 1]
-        if s.deck_measurement == "validity":
-            # the estimate is of the time its image was taken: carried to now along the
-            # filter's own oscillator (Section 6-2's model), for the delay and the frame hold
-            lag = (self.step - self.heave_taken) * self.dt
-            w = np.sqrt(np.maximum(self.heave_omega2, 1e-12))
-            z_est, z_dot_est = carry_oscillator(z_est, z_dot_est, w, lag)
-        deck_now = np.where(self.heave_valid, z_est + self.heave_last[:, 2], deck)
-        z_dot = np.where(self.heave_valid, z_dot_est, 0.0)
-        if self.ar is not None:  # the AR or component model, once it has its data
-            ready = self.ar.ready
-            deck_now = np.where(ready, self.ar.z, deck_now)
-            z_dot = np.where(ready, self.ar.z_dot, z_dot)
+        if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
+            n_deck = np.minimum(self.deck_n, self.deck_window)
+            self.deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1),
+                                 0.0)  # fmt: skip
+            self._deck_stale = False
+        ar, flags = self.ar, self._flags
         truth = getattr(self.estimator, "deck_truth", None)
-        if truth is not None:  # PerfectWithDeck: the deck is known too
-            deck_now, z_dot = truth
-        sink = np.where(
-            mode == LAND_INERTIAL,
-            s.sink_rate,  # Eq. 7-105
-            np.where(mode == LAND_RELATIVE, s.sink_rate - z_dot, 0.0),
-        )
-        if s.landing_rule == "lull":
-            holding = (mode == LAND_RELATIVE) & ~self.committed
-            if holding.any():  # follow the deck at relative_height until the lull
-                height = -xh[:, 2] - deck_now
-                hold = -z_dot + LULL_HOLD_GAIN * (height - s.relative_height)
-                sink = np.where(holding, hold, sink)
-                if frame:
-                    self._decide_lull(holding, height, t)
-        vel_ned = _relative_ned(xh, xh[:, 3:6])
-        if self.ref_started:
-            jump = xh[:, 0:3] - (self.prev_pos + self.prev_vel * self.dt)
-            reset = np.sqrt(np.sum(jump * jump, axis=1)) > s.reset_threshold
-            if reset.any():
-                self.ref_h[reset] += jump[reset, 0:2]
-                self.ref_z[reset, 0] += jump[reset, 2]
-        self.prev_pos[:] = xh[:, 0:3]
-        self.prev_vel[:] = vel_ned
-        if not self.ref_started or t < s.settle_time:
-            # the references leave the state the vehicles are in, once the navigation has
-            # settled
-            self.ref_h[:] = xh[:, 0:2]
-            self.ref_z[:, 0] = xh[:, 2]
-            self.ref_vh[:] = 0.0
-            self.ref_vz[:] = 0.0
-            self.ref_started = True
-        limited_reference(self.ref_h, self.ref_vh, self.goal[:, :2], s.reference_speed[0],
-                          s.reference_accel[0], self.dt)  # fmt: skip
-        limited_reference(self.ref_z, self.ref_vz, goal_z, s.reference_speed[1],
-                          s.reference_accel[1], self.dt)  # fmt: skip
-        # in the landing the height is the vehicle's own and the sink rate the command
-        # (Eq. 7-104..7-107): the vertical reference follows it, to leave smoothly if needed
-        self.ref_z[land, 0] = xh[land, 2]
-        self.ref_vz[land, 0] = sink[land]
-        out[:, R_POS : R_POS + 2] = self.ref_h
-        out[:, R_POS + 2] = self.ref_z[:, 0]
-        out[:, R_ZMODE] = np.where(land, 0.0, 1.0)
-        out[:, R_VFF : R_VFF + 2] = self.ref_vh
-        out[:, R_VFF + 2] = np.where(land, sink, self.ref_vz[:, 0])  # Eq. 7-107 (NED down)
-        # the transitions
-        if search.any():
-            self._switch(search & (self.seen >= s.acquire_frames)
-                         & (self._filter_std() < s.converged_std), TRACKING, t)  # fmt: skip
-        if near.any():
-            lost = near & (self.missing >= s.lost_frames)
-            self._switch(lost, SEARCH, t)
-            herr = np.hypot(xh[:, 0] - tgt[:, 0], xh[:, 1] - tgt[:, 1])
-            aligned = (mode == TRACKING) & ~lost & (herr < s.align_tolerance)
-            aligned &= np.abs(-xh[:, 2] - h_ref) < s.align_tolerance
+        cov = getattr(self.estimator, "covariance", None)
+        flags[F_TRUTH] = truth is not None
+        flags[F_COV] = cov is not None
+        flags[F_STARTED] = self.ref_started
+        flags[F_SETTLE] = not self.ref_started or t < s.settle_time
+        self.ref_started = True
+        zeros = self._zeros
+        mission_step(
+            t, xh, self.mode, self.seen, self.missing, self.waypoint, self.spiral,
+            self._anchor, self.target, self.deck, self.heave_valid, self.heave_last,
+            self.step, self.heave_taken, self.heave_omega2,
+            zeros[0] if ar is None else ar.ready, zeros[1] if ar is None else ar.z,
+            zeros[1] if ar is None else ar.z_dot, zeros[1] if truth is None else truth[0],
+            zeros[1] if truth is None else truth[1], self.committed,
+            self._no_cov if cov is None else cov(), self.heave.converged, self.heave.started,
+            self.t_observe, self.forced, self.prev_pos, self.prev_vel, self.ref_h, self.ref_vh,
+            self.ref_z, self.ref_vz, self.goal, self._settings, flags, self._cols, out,
+            self._request, self._height, self._holding,
+        )  # fmt: skip
+        if s.landing_rule == "lull" and frame and self._holding.any():
+            self._decide_lull(self._holding, self._height, t)
+        request = self._request
+        if (request != STAY).any():  # a few steps in a thousand: the switches, in Python
+            self._switch(request == TRACKING, TRACKING, t)
+            self._switch(request == SEARCH, SEARCH, t)
+            aligned = request == OBSERVATION
             if aligned.any():
                 self.heave.reset(aligned)
                 if self.ar is not None:
@@ -729,17 +692,8 @@ class Mission:
                 self.heave_valid[aligned] = False
                 self.t_observe[aligned] = t
                 self._switch(aligned, OBSERVATION, t)
-            observing = (mode == OBSERVATION) & ~lost
-            converged = self.heave.converged
-            if self.ar is not None:  # the model's own readiness gives the permission too
-                converged = converged | self.ar.ready
-            late = observing & ~converged & self.heave.started
-            late &= t - self.t_observe >= s.max_observation
-            self.forced |= late
-            self._switch(observing & (converged | late), LAND_INERTIAL, t)
-        if land.any():
-            height = -xh[:, 2] - deck_now
-            self._switch((mode == LAND_INERTIAL) & (height < s.relative_height), LAND_RELATIVE, t)
+            self._switch(request == LAND_INERTIAL, LAND_INERTIAL, t)
+            self._switch(request == LAND_RELATIVE, LAND_RELATIVE, t)
         self.step += 1
         return out
 
