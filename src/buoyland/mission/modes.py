@@ -23,6 +23,7 @@ from numba import njit
 
 __all__ = ["mission_step", "limit_row", "STAY"]
 
+#: the mission's modes, in the order of ``buoyland.sim.mission.MODES``
 SEARCH, TRACKING, OBSERVATION, LAND_INERTIAL, LAND_RELATIVE = range(5)
 #: the request of a vehicle that stays in its mode
 STAY = -1

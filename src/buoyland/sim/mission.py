@@ -46,9 +46,14 @@ from ..mission.modes import (
     F_STARTED,
     F_TRUTH,
     F_VALIDITY,
+    LAND_INERTIAL,
+    LAND_RELATIVE,
     N_FLAGS,
     N_SETTINGS,
+    OBSERVATION,
+    SEARCH,
     STAY,
+    TRACKING,
     limit_row,
     mission_step,
 )
@@ -126,7 +131,6 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
 
 
 MODES = ("search", "tracking", "observation", "land_inertial", "land_relative")
-SEARCH, TRACKING, OBSERVATION, LAND_INERTIAL, LAND_RELATIVE = range(5)
 #: landing_rule 'lull': how the final descent was chosen (none: touchdown during the hold)
 LULL_KINDS = ("none", "quiescent", "best", "unassessed")
 LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
@@ -621,7 +625,6 @@ class Mission:
             row[:, 0] = sen.baro
             row[:, 6:9] = xh[:, 6:9]
         frame = sen.camera_valid_step >= 0
-        an, ae = self.anchor
         out[:, R_PSI] = 0.0
         if frame:
             visible = sen.camera[:, CAM_VALID] > 0.5
