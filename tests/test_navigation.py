@@ -217,64 +217,262 @@ def test_sparse_covariance_propagation_is_the_dense_one():
         np.testing.assert_array_equal(out[0][1], out[1][1])
 
 
-def test_the_camera_tilt_states_propagate_and_update_as_their_model_says() -> None:
-    """``camera_attitude_model = "states"`` (issue 15): two more states, the camera fix's tilt
-    error in North and East, a Gauss-Markov pair of time constant tau and standard deviation
-    sigma. (1) The sparse covariance step equals the dense one bit for bit with 11 states, as
-    with 9. (2) Predicted alone for 20 tau, the pair's variance settles at sigma^2 (within
-    1 %: the second-order transition's e^{-dt/tau} and the Euler noise differ by
-    O(dt/tau) = 3e-4). (3) A fix through ``_tilt_update`` (H = e_j + h e_{9+j}) is the
-    Kalman update of that H in Joseph form, to 1e-12 against NumPy."""
+def _error_state_row(ns: int) -> np.ndarray:
+    """A parameter row of the error-state filter with ``ns`` states (11: the attitude-error
+    pair; 13: the GPS's error pair too), gyro noise 0.5 deg/s at 100 Hz (Appendix A-1)."""
     from buoyland.estimation.navigation import (
         N_DT,
         N_G,
         N_NS,
         N_QACC,
+        N_QACCZ,
         N_QB,
+        N_TCF,
         N_TILT_Q,
-        N_TILT_TAU,
+        N_TPSI,
         NNP,
-        _predict,
-        _predict_dense,
-        _tilt_update,
-    )
+    )  # fmt: skip
+
+    c = np.zeros(NNP)
+    c[N_TPSI] = 2.0
+    c[N_DT], c[N_G], c[N_QACC], c[N_QACCZ], c[N_QB] = 0.01, 9.81, 0.02, 0.01, 1e-6
+    c[N_NS], c[N_TCF], c[N_TILT_Q] = ns, 30.0, np.radians(0.5) ** 2 * 0.01
+    return c
+
+
+@pytest.mark.parametrize("ns", [11, 13])
+def test_the_error_state_covariance_step_is_the_dense_one(ns: int) -> None:
+    """With the attitude-error states (whose gravity and rotation terms reach F's rows 0..5)
+    and the GPS's error states, the sparse covariance step still equals the dense one bit for
+    bit (the terms it leaves out are exact zeros)."""
+    from buoyland.estimation.navigation import _predict, _predict_dense
 
     rng = np.random.default_rng(7)
-    tau, sigma = 30.0, np.radians(0.3)
-    c = np.zeros(NNP)
-    c[N_DT], c[N_G], c[N_QACC], c[N_QB] = 0.01, 9.81, 0.02, 1e-6
-    c[N_NS], c[N_TILT_TAU], c[N_TILT_Q] = 11, tau, 2 * sigma**2 / tau
+    c = _error_state_row(ns)
     for _ in range(50):
-        x = rng.normal(0, 2, 11)
-        a = rng.normal(0, 1, (11, 11))
-        p = a @ a.T + 0.1 * np.eye(11)
+        x = rng.normal(0, 2, ns)
+        a = rng.normal(0, 1, (ns, ns))
+        p = a @ a.T + 0.1 * np.eye(ns)
         imu, att = rng.normal(0, 3, 6), rng.uniform(-0.6, 0.6, 3)
         out = []
         for fn in (_predict, _predict_dense):
             xs, ps = x.copy(), p.copy()
-            fn(xs, ps, imu, att, c, np.zeros((11, 11)), np.zeros((2, 11, 11)))
-            out.append((xs, ps))
+            d = fn(xs, ps, imu, att, c, np.zeros((ns, ns)), np.zeros((2, ns, ns)))
+            out.append((xs, ps, d))
         np.testing.assert_array_equal(out[0][0], out[1][0])
         np.testing.assert_array_equal(out[0][1], out[1][1])
-    # (2) the pair alone: stationary at sigma^2
-    x, p = np.zeros(11), np.zeros((11, 11))
-    f, tmp = np.zeros((11, 11)), np.zeros((2, 11, 11))
-    for _ in range(int(20 * tau / 0.01)):
-        _predict(x, p, np.zeros(6), np.zeros(3), c, f, tmp)
-    np.testing.assert_allclose([p[9, 9], p[10, 10]], [sigma**2] * 2, rtol=0.01)
-    # (3) the update against NumPy's Kalman update with the same H
-    a = rng.normal(0, 1, (11, 11))
-    p = a @ a.T + 0.1 * np.eye(11)
-    x = rng.normal(0, 1, 11)
-    h_row = np.zeros(11)
-    h_row[1], h_row[10] = 1.0, 5.0
+        assert out[0][2] == out[1][2]
+
+
+def test_the_attitude_error_states_follow_the_complementary_filter() -> None:
+    """``camera_attitude_model = "states"`` (issue 15): the pair is the complementary
+    filter's roll and pitch error (estimate minus truth). (1) Its mean moves by the filter's
+    own correction toward the accelerometer's tilt, the term :func:`_attitude` adds (equal to
+    1e-15: the same expression), and the true attitude does not. (2) Alone it is a random walk
+    of the gyro noise: after K steps its variance is K (sigma_g dt)^2 (to 1e-12). (3) The
+    accelerations: gravity through the estimate with the error states equals gravity
+    through the true attitude (the estimate less the error) to second order in the error
+    (1e-4 rad: g e^2 ~ 1e-7 m/s^2); and so does the position's rate, the body velocity
+    turned with the true attitude."""
+    from buoyland.estimation.navigation import (
+        N_DT,
+        N_G,
+        N_NS,
+        N_TCF,
+        _attitude,
+        _body_acceleration,
+        _predict,
+        _propagate,
+    )  # fmt: skip
+
+    c = _error_state_row(11)
+    dt, g = c[N_DT], c[N_G]
+    imu = np.array([0.4, -0.3, -9.7, 0.0, 0.0, 0.0])  # an accelerometer tilt, no rates
+    att = np.array([0.05, -0.02, 0.3])
+    x = np.zeros(11)
+    x[9], x[10] = 2e-3, -1e-3
+    _propagate(x, imu, att, c, np.zeros((11, 11)))
+    a2, prev = att.copy(), np.zeros(4)
+    _attitude(a2, prev, imu, att[2], c)  # zero rates and heading error: the correction alone
+    assert x[9] - 2e-3 == pytest.approx(a2[0] - att[0], abs=1e-15)
+    assert x[10] + 1e-3 == pytest.approx(a2[1] - att[1], abs=1e-15)
+    assert a2[0] - att[0] == pytest.approx(
+        dt * (math.atan2(0.3, 9.7) - 0.05) / c[N_TCF], rel=1e-12
+    )  # fmt: skip
+    # (2) the random walk
+    p, x = np.zeros((11, 11)), np.zeros(11)
+    level = np.array([0.0, 0.0, -g, 0.0, 0.0, 0.0])  # level, the accelerometer agrees
+    for _ in range(3000):
+        _predict(x, p, level, np.zeros(3), c, np.zeros((11, 11)), np.zeros((2, 11, 11)))
+    sigma_step = np.radians(0.5) * dt
+    np.testing.assert_allclose([p[9, 9], p[10, 10]], [3000 * sigma_step**2] * 2, rtol=1e-12)
+    # (3) gravity and the rotation through the true attitude
+    rng = np.random.default_rng(3)
+    c9 = c.copy()
+    c9[N_NS] = 9  # the reference filter, which uses the attitude it is given
+    for _ in range(20):
+        att = rng.uniform(-0.4, 0.4, 3)
+        e = rng.normal(0, 1e-4, 2)
+        imu = rng.normal(0, 2, 6)
+        x11 = rng.normal(0, 1, 11)
+        x11[6:9] = rng.normal(0, 0.05, 3)
+        x11[9:11] = e
+        true_att = att - np.array([e[0], e[1], 0.0])
+        ref = _body_acceleration(x11[:9].copy(), imu, true_att, c9)
+        got = _body_acceleration(x11, imu, att, c)
+        np.testing.assert_allclose(got, ref, atol=2e-6)
+        x_ref, x_got = x11[:9].copy(), x11.copy()
+        _propagate(x_ref, imu, true_att, c9, np.zeros((9, 9)))
+        f = np.zeros((11, 11))
+        _propagate(x_got, imu, att, c, f)
+        np.testing.assert_allclose(x_got[:3], x_ref[:3], atol=dt * 2e-6)
+        # F's error columns are the rates' derivatives (central differences, 1e-6)
+        for j in (9, 10):
+            hi, lo = x11.copy(), x11.copy()
+            hi[j] += 1e-5
+            lo[j] -= 1e-5
+            dv = (np.array(_body_acceleration(hi, imu, att, c))
+                  - np.array(_body_acceleration(lo, imu, att, c))) / 2e-5  # fmt: skip
+            np.testing.assert_allclose(f[3:6, j], dv, atol=1e-6)
+            x_hi, x_lo = hi.copy(), lo.copy()
+            hi[3:6] = lo[3:6] = x11[3:6]
+            _propagate(x_hi, imu, att, c, np.zeros((11, 11)))
+            _propagate(x_lo, imu, att, c, np.zeros((11, 11)))
+            # the position's rate over the step, less its O(dt) share through the velocity
+            rate = (x_hi[:3] - x_lo[:3]) / 2e-5 / dt - 0.5 * dt * (f[:3, 3:6] @ dv)
+            np.testing.assert_allclose(f[:3, j], rate, atol=1e-4)
+
+
+def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
+    """(1) The fix's sensitivity to the attitude error (:func:`_fix_sensitivity`) is the
+    derivative of Eq. 5-13, ``target - T^BN(a) b``, against central differences (1e-8;
+    the differences' own error is ~1e-10). (2) A fix through ``_tilt_update`` (H = e_j +
+    a9 e_9 + a10 e_10) is the Kalman update of that H in Joseph form, to 1e-12 against NumPy;
+    so is a GPS fix with the GPS error states (H = e_0 + e_11), and the pair NIS of each is
+    ``nu^T S^-1 nu`` with ``S = H P H^T + r I``."""
+    from buoyland.estimation.navigation import (
+        _fix_sensitivity,
+        _gps_pair_nis,
+        _gps_update,
+        _tilt_pair_nis,
+        _tilt_update,
+    )  # fmt: skip
+
+    def tbn(a: np.ndarray) -> np.ndarray:
+        cf, sf, ct, st = np.cos(a[0]), np.sin(a[0]), np.cos(a[1]), np.sin(a[1])
+        cp, sp = np.cos(a[2]), np.sin(a[2])
+        return np.array([
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ])  # fmt: skip
+
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        a = np.array([*rng.uniform(-0.5, 0.5, 2), rng.uniform(-3, 3)])
+        b = rng.normal(0, 3, 3)
+        cols = []
+        for k in (0, 1):
+            da = np.zeros(3)
+            da[k] = 1e-6
+            cols.append(-(tbn(a + da) @ b - tbn(a - da) @ b)[:2] / 2e-6)
+        n9, n10, e9, e10 = _fix_sensitivity(a, *b)
+        np.testing.assert_allclose([n9, e9], cols[0], atol=1e-8)
+        np.testing.assert_allclose([n10, e10], cols[1], atol=1e-8)
+
+    def kalman(x, p, h_row, z, r):  # type: ignore[no-untyped-def]
+        s = h_row @ p @ h_row + r
+        k = p @ h_row / s
+        i_kh = np.eye(len(x)) - np.outer(k, h_row)
+        return x + k * (z - h_row @ x), i_kh @ p @ i_kh.T + r * np.outer(k, k), s
+
+    a_ = rng.normal(0, 1, (13, 13))
+    p = a_ @ a_.T + 0.1 * np.eye(13)
+    x = rng.normal(0, 1, 13)
     r, z = 4e-6, 0.7
-    s = h_row @ p @ h_row + r
-    k = p @ h_row / s
-    x_ref = x + k * (z - h_row @ x)
-    i_kh = np.eye(11) - np.outer(k, h_row)
-    p_ref = i_kh @ p @ i_kh.T + r * np.outer(k, k)
-    nu, s_out = _tilt_update(x, p, 1, 5.0, z, r, 11)
-    assert s_out == pytest.approx(s, rel=1e-12)
-    np.testing.assert_allclose(x, x_ref, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(p, p_ref, rtol=1e-10, atol=1e-12)
+    h_row = np.zeros(13)
+    h_row[1], h_row[9], h_row[10] = 1.0, 4.8, -0.3
+    x_ref, p_ref, s_ref = kalman(x, p, h_row, z, r)
+    xs, ps = x.copy(), p.copy()
+    _, s_out = _tilt_update(xs, ps, 1, 4.8, -0.3, z, r, 13)
+    assert s_out == pytest.approx(s_ref, rel=1e-12)
+    np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
+    h_row = np.zeros(13)
+    h_row[0], h_row[11] = 1.0, 1.0
+    x_ref, p_ref, _ = kalman(x, p, h_row, z, 0.25)
+    xs, ps = x.copy(), p.copy()
+    _gps_update(xs, ps, 0, z, 0.25, 13)
+    np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
+    # the pair NIS of a fix and of a GPS pair
+    nu = np.array([0.03, -0.02])
+    hc = np.zeros((2, 13))
+    hc[0, [0, 9, 10]] = 1.0, 0.2, -4.9
+    hc[1, [1, 9, 10]] = 1.0, 5.1, 0.1
+    s2 = hc @ p @ hc.T + r * np.eye(2)
+    nis = _tilt_pair_nis(p, 0.2, -4.9, 5.1, 0.1, nu[0], nu[1], r)
+    assert nis == pytest.approx(nu @ np.linalg.solve(s2, nu), rel=1e-10)
+    hg = np.zeros((2, 13))
+    hg[0, [0, 11]] = 1.0
+    hg[1, [1, 12]] = 1.0
+    s2 = hg @ p @ hg.T + 0.25 * np.eye(2)
+    assert _gps_pair_nis(p, nu[0], nu[1], 0.25, 13) == pytest.approx(
+        nu @ np.linalg.solve(s2, nu), rel=1e-10
+    )  # fmt: skip
+
+
+def test_trapezoid_integration_of_the_accelerometer() -> None:
+    """``accelerometer_integration = "trapezoid"``: a step predicted with the rate of its
+    start held, then corrected at the next sample, moves the velocity by the trapezoid rule,
+    ``dt (d_k + d_k+1) / 2``: exact for an accelerometer ramp (to 1e-15); a constant reading
+    is left as it was."""
+    from buoyland.estimation.navigation import _body_acceleration, _predict, _trapezoid
+
+    c = _error_state_row(11)
+    x = np.zeros(11)
+    x[3:6] = 0.2, -0.1, 0.05
+    att = np.zeros(3)
+    imu0 = np.array([0.10, 0.0, -9.81, 0.0, 0.0, 0.0])
+    imu1 = np.array([0.13, -0.02, -9.70, 0.0, 0.0, 0.0])  # a ramp over the step
+    d0 = np.array(_body_acceleration(x, imu0, att, c))
+    p = np.eye(11) * 1e-4
+    held = _predict(x, p, imu0, att, c, np.zeros((11, 11)), np.zeros((2, 11, 11)))
+    np.testing.assert_array_equal(held, d0)
+    v_held = x[3:6].copy()
+    _trapezoid(x, imu1, att, c, np.array(held))
+    d1 = np.array(_body_acceleration(x, imu1, att, c))
+    np.testing.assert_allclose(x[3:6], np.array([0.2, -0.1, 0.05]) + 0.01 * (d0 + d1) / 2,
+                               atol=1e-15)  # fmt: skip
+    before = x.copy()
+    _trapezoid(x, imu1, att, c, d1)  # the same reading again: nothing to correct
+    np.testing.assert_array_equal(x, before)
+    assert not np.allclose(v_held, x[3:6])
+
+
+def test_the_gps_error_states_need_the_attitude_error_states() -> None:
+    """``gps_error_model = "states"`` sits after the attitude-error pair: asked for alone it is
+    refused, naming the field."""
+    from buoyland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="estimation.gps_error_model"):
+        with_overrides(Config(), {"estimation.gps_error_model": "states"})
+    cfg = with_overrides(Config(), {"estimation.gps_error_model": "states",
+                                    "estimation.camera_attitude_model": "states"})  # fmt: skip
+    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)))
+    assert nav.covariance().shape == (2, 13, 13)
+    assert nav.covariance()[0, 11, 11] == pytest.approx(cfg.sensors.gps_bias_std**2)
+
+
+def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:
+    """``docs/configs/consistent-ekf.toml`` (the tuning of docs/results.md's consistency
+    table) is a valid parameter file that runs 13 states with the trapezoid rule."""
+    from pathlib import Path
+
+    from buoyland.config import load_config
+    from buoyland.estimation.navigation import N_TRAP
+
+    path = Path(__file__).parents[1] / "docs" / "configs" / "consistent-ekf.toml"
+    cfg = load_config(path)
+    nav = Navigator(cfg, 1, np.array([3]), np.zeros((1, NX)))
+    assert nav.n_states == 13 and nav.params[0, N_TRAP] == 1.0

@@ -625,11 +625,37 @@ class Estimation(_Checked):
         default="white",
         metadata={
             "choices": ("white", "states"),
-            "doc": "the attitude error in the camera fixes: 'white' = white noise of "
-            "camera_attitude_error_deg times the range added to each fix; 'states' = two "
-            "states of the EKF, the fix's tilt error in North and East, a Gauss-Markov pair of "
-            "that standard deviation and the complementary filter's time constant (issue 15)",
+            "doc": "the attitude estimate's error in the EKF: 'white' = white noise, "
+            "attitude_error_deg in the accelerations and camera_attitude_error_deg times the "
+            "range in each camera fix; 'states' = two states of the EKF, the roll and pitch "
+            "error of the complementary filter, driven by its known correction and the "
+            "gyro noise, entering both the accelerations and the fixes (issue 15)",
         },
+    )
+    gps_error_model: str = field(
+        default="white",
+        metadata={
+            "choices": ("white", "states"),
+            "doc": "the GPS's constant error (sensors.gps_bias_std) in the EKF: 'white' = "
+            "white noise added to each fix; 'states' = two states of the EKF, its North and "
+            "East error (needs camera_attitude_model = 'states'; issue 15)",
+        },
+    )
+    accelerometer_integration: str = field(
+        default="hold",
+        metadata={
+            "choices": ("hold", "trapezoid"),
+            "doc": "the EKF's velocity over a step: 'hold' = the accelerometer sample of its "
+            "start held (Eq. 6-56); 'trapezoid' = corrected at the next sample to the mean of "
+            "the two (issue 15)",
+        },
+    )
+    initial_tilt_error_deg: float = num(
+        0.05,
+        "deg",
+        "initial standard deviation of the EKF's attitude-error states "
+        "(camera_attitude_model = 'states'; the simulated filters start at the truth)",
+        NONNEG,
     )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")
@@ -647,6 +673,15 @@ class Estimation(_Checked):
         "consecutive rejections of one sensor after which the filter takes it, widened",
         Rule(ge=1, le=100000),
     )
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.gps_error_model == "states" and self.camera_attitude_model != "states":
+            raise ConfigError(
+                "estimation.gps_error_model",
+                "'states' needs camera_attitude_model = 'states' (the GPS's error states "
+                f"follow the attitude-error pair), got {self.camera_attitude_model!r}",
+            )
 
 
 @dataclass(frozen=True)

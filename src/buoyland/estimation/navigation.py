@@ -56,26 +56,34 @@ __all__ = [
 
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
- N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_TAU, N_TILT_Q) = range(20)  # fmt: skip
-NNP = 20
-#: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the camera
-#: fix's tilt error in North and East (rad), a first-order Gauss-Markov pair
-NX_MAX = 11
+ N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
+ N_TRAP) = range(21)  # fmt: skip
+NNP = 21
+#: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
+#: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
+#: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
+#: = "states"``) the GPS's constant error in North and East (m)
+NX_MAX = 13
 NP_MAX = NX_MAX * NX_MAX
-# state row: attitude (3), x (11), P (121), innovations [cam x, cam y, baro] (3) and S (3),
+# state row: attitude (3), x (13), P (169), innovations [cam x, cam y, baro] (3) and S (3),
 # per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
 # recoveries (3); the last camera fix (North, East) and its step (3); the previous step's Euler
-# rates and a flag (4)
-O_ATT, O_X, O_P, O_NU, O_S = 0, 3, 14, 135, 138
-O_REJ, O_CONS, O_REC, O_FIX, O_PREV = 141, 144, 147, 150, 153
-NNS = 157
-# history per step: predicted x (11) and P (121) for that step, imu (6), attitude (3), baro
+# rates and a flag (4); the body velocity's rate held over the last prediction (3)
+O_ATT, O_X = 0, 3
+O_P = O_X + NX_MAX
+O_NU = O_P + NP_MAX
+O_S = O_NU + 3
+O_REJ, O_CONS, O_REC, O_FIX, O_PREV = O_S + 3, O_S + 6, O_S + 9, O_S + 12, O_S + 15
+O_DV = O_PREV + 4
+NNS = O_DV + 3
+# history per step: predicted x (13) and P (169) for that step, imu (6), attitude (3), baro
 # (1), gps x-y (2), whether baro and gps were fused (2) and the covariance widening of a
 # recovery (baro 1, gps 2)
-H_X, H_P, H_IMU, H_ATT, H_BARO, H_GPS, H_BUSE, H_GUSE, H_BINF, H_GINF = (
-    0, 11, 132, 138, 141, 142, 144, 145, 146, 147
-)  # fmt: skip
-NH = 149
+H_X, H_P = 0, NX_MAX
+H_IMU = H_P + NP_MAX
+H_ATT, H_BARO, H_GPS = H_IMU + 6, H_IMU + 9, H_IMU + 10
+H_BUSE, H_GUSE, H_BINF, H_GINF = H_IMU + 12, H_IMU + 13, H_IMU + 14, H_IMU + 15
+NH = H_IMU + 17
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
@@ -84,24 +92,80 @@ G_CAM, G_GPS, G_BARO = 0, 1, 2
 
 @njit(cache=True)
 def _states(c: np.ndarray) -> int:
-    """The states a parameter row runs: 9, or 11 with the camera's tilt pair (a row without
-    the field, as the tests build, runs 9)."""
-    return 11 if c[N_NS] > 10.5 else 9
+    """The states a parameter row runs: 9, 11 with the attitude-error pair, 13 with the GPS's
+    error pair too (a row without the field, as the tests build, runs 9)."""
+    return 13 if c[N_NS] > 12.5 else (11 if c[N_NS] > 10.5 else 9)
+
+
+@njit(cache=True)
+def _gps_pair_nis(p: np.ndarray, gx: float, gy: float, r: float, ns: int) -> float:
+    """NIS of a GPS x-y pair (H rows ``e_0 + e_11``, ``e_1 + e_12`` with the GPS error
+    states, ``e_0``, ``e_1`` without)."""
+    if ns < 13:
+        return _pair_nis(p, gx, gy, r)
+    a = p[0, 0] + 2.0 * p[0, 11] + p[11, 11] + r
+    b = p[0, 1] + p[0, 12] + p[11, 1] + p[11, 12]
+    d = p[1, 1] + 2.0 * p[1, 12] + p[12, 12] + r
+    det = a * d - b * b
+    return (d * gx * gx - 2.0 * b * gx * gy + a * gy * gy) / det
+
+
+@njit(cache=True)
+def _gps_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int) -> None:
+    """A GPS fix of position ``j`` (0 North, 1 East): H = e_j, or e_j + e_{11+j} with the GPS
+    error states; Joseph form."""
+    if ns < 13:
+        _scalar_update(x, p, j, z, r, ns)
+        return
+    k = 11 + j
+    ph = p[:, j] + p[:, k]
+    _joseph(x, p, ph, ph[j] + ph[k] + r, z - x[j] - x[k], ns)
 
 
 @njit(cache=True)
 def _tilt_update(
-    x: np.ndarray, p: np.ndarray, j: int, h: float, z: float, r: float, ns: int
+    x: np.ndarray, p: np.ndarray, j: int, a9: float, a10: float, z: float, r: float, ns: int
 ) -> tuple[float, float]:
-    """Update with a camera fix of position ``j`` (0 North, 1 East) whose error includes the
-    tilt state ``9 + j`` times the height ``h`` (H = e_j + h e_{9+j}), Joseph form (as
-    :func:`_scalar_update`, whose ``p[:, j]`` is here ``P H^T``); returns (nu, S)."""
-    t = 9 + j
-    ph = p[:, j] + h * p[:, t]
-    s = ph[j] + h * ph[t] + r
-    nu = z - x[j] - h * x[t]
+    """Update with a camera fix of position ``j`` (0 North, 1 East) whose error is the
+    attitude-error states times their sensitivities (H = e_j + a9 e_9 + a10 e_10,
+    :func:`_fix_sensitivity`), Joseph form (as :func:`_scalar_update`, whose ``p[:, j]`` is
+    here ``P H^T``); returns (nu, S)."""
+    ph = p[:, j] + a9 * p[:, 9] + a10 * p[:, 10]
+    s = ph[j] + a9 * ph[9] + a10 * ph[10] + r
+    nu = z - x[j] - a9 * x[9] - a10 * x[10]
     _joseph(x, p, ph, s, nu, ns)
     return nu, s
+
+
+@njit(cache=True)
+def _rotation_derivatives(
+    cf: float, sf: float, ct: float, st: float, cp: float, sp: float,
+    bx: float, by: float, bz: float,
+) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """``dT/dphi b`` and ``dT/dtheta b`` in NED (T = T^BN of the attitude whose cosines and
+    sines are given): ``(n_phi, e_phi, d_phi, n_theta, e_theta, d_theta)``."""
+    n_phi = (cp * st * cf + sp * sf) * by + (-cp * st * sf + sp * cf) * bz
+    e_phi = (sp * st * cf - cp * sf) * by + (-sp * st * sf - cp * cf) * bz
+    d_phi = ct * cf * by - ct * sf * bz
+    n_th = -cp * st * bx + cp * ct * sf * by + cp * ct * cf * bz
+    e_th = -sp * st * bx + sp * ct * sf * by + sp * ct * cf * bz
+    d_th = -ct * bx - st * sf * by - st * cf * bz
+    return n_phi, e_phi, d_phi, n_th, e_th, d_th
+
+
+@njit(cache=True)
+def _fix_sensitivity(
+    a: np.ndarray, bx: float, by: float, bz: float
+) -> tuple[float, float, float, float]:
+    """How a camera fix (Eq. 5-13, ``target - T^BN(a) b``) moves with the attitude estimate's
+    roll and pitch error ``e`` (estimate minus truth): the fix is the position minus
+    ``(dT/dphi b) e_phi + (dT/dtheta b) e_theta``; returns the North row's and the East row's
+    coefficients of ``(e_phi, e_theta)``, ``(n9, n10, e9, e10)``."""
+    n_phi, e_phi, _, n_th, e_th, _ = _rotation_derivatives(
+        math.cos(a[0]), math.sin(a[0]), math.cos(a[1]), math.sin(a[1]), math.cos(a[2]),
+        math.sin(a[2]), bx, by, bz,
+    )  # fmt: skip
+    return -n_phi, -n_th, -e_phi, -e_th
 
 
 @njit(cache=True)
@@ -118,20 +182,87 @@ def _joseph(x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, n
 
 
 @njit(cache=True)
-def _tilt_pair_nis(p: np.ndarray, h: float, nu_x: float, nu_y: float, r: float) -> float:
-    """NIS of a camera fix pair under the tilt model (H rows e_0 + h e_9, e_1 + h e_10)."""
-    a = p[0, 0] + 2.0 * h * p[0, 9] + h * h * p[9, 9] + r
-    b = p[0, 1] + h * (p[0, 10] + p[9, 1]) + h * h * p[9, 10]
-    d = p[1, 1] + 2.0 * h * p[1, 10] + h * h * p[10, 10] + r
+def _tilt_pair_s(
+    p: np.ndarray, n9: float, n10: float, e9: float, e10: float, r: float
+) -> tuple[float, float, float]:
+    """The innovation covariance ``H P H^T + r I`` of a camera fix pair under the
+    attitude-error model (H rows ``e_0 + n9 e_9 + n10 e_10`` and ``e_1 + e9 e_9 + e10
+    e_10``): its (North, North), (North, East) and (East, East) entries."""
+    hn = (1.0, 0.0, n9, n10)  # over the states 0, 1, 9, 10
+    he = (0.0, 1.0, e9, e10)
+    idx = (0, 1, 9, 10)
+    a = b = d = 0.0
+    for u in range(4):
+        for v in range(4):
+            puv = p[idx[u], idx[v]]
+            a += hn[u] * puv * hn[v]
+            b += hn[u] * puv * he[v]
+            d += he[u] * puv * he[v]
+    return a + r, b, d + r
+
+
+@njit(cache=True)
+def _tilt_pair_nis(
+    p: np.ndarray, n9: float, n10: float, e9: float, e10: float, nu_x: float, nu_y: float,
+    r: float,
+) -> float:  # fmt: skip
+    """NIS of a camera fix pair under the attitude-error model (:func:`_tilt_pair_s`)."""
+    a, b, d = _tilt_pair_s(p, n9, n10, e9, e10, r)
     det = a * d - b * b
     return (d * nu_x * nu_x - 2.0 * b * nu_x * nu_y + a * nu_y * nu_y) / det
 
 
 @njit(cache=True)
+def _body_acceleration(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray
+) -> tuple[float, float, float]:
+    """The body-axis velocity's rate of Eq. 6-56 (accelerometer less its bias, gravity through
+    the attitude, the rates' cross products) at the state ``x``; with the attitude-error
+    states, gravity through the true attitude (the estimate less its error)."""
+    return _body_rate(x, imu, c, math.cos(att[0]), math.sin(att[0]), math.cos(att[1]),
+                      math.sin(att[1]))  # fmt: skip
+
+
+@njit(cache=True)
+def _body_rate(
+    x: np.ndarray, imu: np.ndarray, c: np.ndarray, cf: float, sf: float, ct: float, st: float
+) -> tuple[float, float, float]:
+    """:func:`_body_acceleration` given the attitude's roll and pitch cosines and sines."""
+    g = c[N_G]
+    pr, qr, rr = imu[3], imu[4], imu[5]
+    u, v, w = x[3], x[4], x[5]
+    ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
+    du = ax - g * st - qr * w + rr * v
+    dv = ay + g * ct * sf - rr * u + pr * w
+    dw = az + g * ct * cf - pr * v + qr * u
+    if _states(c) >= 11:
+        e_phi, e_th = x[9], x[10]
+        du += g * ct * e_th
+        dv += g * (st * sf * e_th - ct * cf * e_phi)
+        dw += g * (st * cf * e_th + ct * sf * e_phi)
+    return du, dv, dw
+
+
+@njit(cache=True)
+def _trapezoid(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, d_prev: np.ndarray
+) -> None:
+    """``accelerometer_integration = "trapezoid"``: the velocity predicted over the last step
+    with the rate then held (``d_prev``) is corrected to the mean of that rate and this
+    step's, from this step's IMU: ``v += dt (d_now - d_prev) / 2``."""
+    du, dv, dw = _body_acceleration(x, imu, att, c)
+    half = 0.5 * c[N_DT]
+    x[3] += half * (du - d_prev[0])
+    x[4] += half * (dv - d_prev[1])
+    x[5] += half * (dw - d_prev[2])
+
+
+@njit(cache=True)
 def _propagate(
     x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray
-) -> None:
-    """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``."""
+) -> tuple[float, float, float]:
+    """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
+    body-axis velocity's rate it held over the step."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -139,15 +270,39 @@ def _propagate(
     cp, sp = math.cos(psi), math.sin(psi)
     pr, qr, rr = imu[3], imu[4], imu[5]
     u, v, w = x[3], x[4], x[5]
-    ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
     t = (
         (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
         (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
         (-st, ct * sf, ct * cf),
     )  # fmt: skip  T^BN
+    # the rate of :func:`_body_rate`, written out here: called from here, it made the filter
+    # 5-20 % slower (measured); tests/test_navigation.py holds the two equal
+    ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
     dw = az + g * ct * cf - pr * v + qr * u
+    ns = _states(c)
+    if ns >= 11:  # gravity through the true attitude: the estimate less its error
+        du += g * ct * x[10]
+        dv += g * (st * sf * x[10] - ct * cf * x[9])
+        dw += g * (st * cf * x[10] + ct * sf * x[9])
+    e_phi = e_th = 0.0
+    if ns >= 11:
+        e_phi, e_th = x[9], x[10]
+        # the error's own motion: the complementary filter's correction toward the
+        # accelerometer's tilt (Appendix C, as :func:`_attitude` applies it) is known, the
+        # true attitude does not follow it; the gyro noise is the pair's process noise
+        ra, rb, rc = imu[0], imu[1], imu[2]
+        x[9] += dt * (math.atan2(-rb, -rc) - phi) / c[N_TCF]
+        x[10] += dt * (math.atan2(ra, math.sqrt(rb * rb + rc * rc)) - th) / c[N_TCF]
+    # the body velocity turned to NED by the true attitude, not the estimate: the turn's
+    # derivatives at the step's mean velocity, for the state and for F alike
+    rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if ns >= 11:
+        um, vm, wm = u + 0.5 * dt * du, v + 0.5 * dt * dv, w + 0.5 * dt * dw
+        rot = _rotation_derivatives(cf, sf, ct, st, cp, sp, um, vm, wm)
+        for i in range(3):
+            x[i] -= dt * (rot[i] * e_phi + rot[3 + i] * e_th)
     for i in range(3):
         x[i] += dt * (
             t[i][0] * (u + 0.5 * dt * du)
@@ -157,12 +312,17 @@ def _propagate(
     x[3] += dt * du
     x[4] += dt * dv
     x[5] += dt * dw
-    # F of Eq. 6-60 (and the tilt pair's decay)
+    # F of Eq. 6-60 (and the attitude-error pair's gravity terms; the pair's own motion does
+    # not depend on it: a random walk with a known input)
     for i in range(f.shape[0]):
         for j in range(f.shape[1]):
             f[i, j] = 0.0
-    for i in range(9, _states(c)):
-        f[i, i] = -1.0 / c[N_TILT_TAU]
+    if ns >= 11:
+        for i in range(3):
+            f[i, 9], f[i, 10] = -rot[i], -rot[3 + i]
+        f[3, 10] = g * ct
+        f[4, 9], f[4, 10] = -g * ct * cf, g * st * sf
+        f[5, 9], f[5, 10] = g * ct * sf, g * st * cf
     for i in range(3):
         for j in range(3):
             f[i, 3 + j] = t[i][j]
@@ -170,21 +330,22 @@ def _propagate(
     f[3, 4], f[3, 5] = rr, -qr
     f[4, 3], f[4, 5] = -rr, pr
     f[5, 3], f[5, 4] = qr, -pr
+    return du, dv, dw
 
 
 @njit(cache=True)
 def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
     """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric."""
     dt = c[N_DT]
-    q_acc = c[N_QACC] * dt
     for i in range(3):
+        q_acc = (c[N_QACC] if i < 2 else c[N_QACCZ]) * dt  # the body x-y axes, then z
         p[3 + i, 3 + i] += q_acc
         p[i, i] += q_acc * dt * dt / 3.0
         p[i, 3 + i] += q_acc * dt / 2.0
         p[3 + i, i] += q_acc * dt / 2.0
         p[6 + i, 6 + i] += c[N_QB] * dt
     ns = _states(c)
-    for i in range(9, ns):
+    for i in range(9, min(ns, 11)):  # the attitude-error pair; the GPS's error is constant
         p[i, i] += c[N_TILT_Q] * dt
     for i in range(ns):
         for j in range(i + 1, ns):
@@ -202,51 +363,60 @@ def _predict(
     c: np.ndarray,
     f: np.ndarray,
     tmp: np.ndarray,
-) -> None:
+) -> tuple[float, float, float]:
     """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
 
     F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
     rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
-    the identity only. The products below visit the terms that can be nonzero, in the order
-    of the dense products of :func:`_predict_dense`; the terms left out are exact zeros, so the
-    result is the dense one bit for bit (``tests/test_navigation.py``), at about a third of
-    the multiplications (3 x 81 + 2 x 378 + ... against 3 x 729)."""
-    _propagate(x, imu, att, c, f)
+    the identity only; with the attitude-error pair, rows 3..5 also reach columns 9..10 (its
+    gravity terms) and the pair's own diagonal is its decay. The products below visit the
+    terms that can be nonzero, in the order of the dense products of :func:`_predict_dense`;
+    the terms left out are exact zeros, so the result is the dense one bit for bit
+    (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
+    + ... against 3 x 729). Returns the body velocity's rate held over the step."""
+    d = _propagate(x, imu, att, c, f)
     dt = c[N_DT]
     ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
-    # so (F F)[i, j] sums over k = 3..5 only, but for the tilt pair's own diagonal
+    # so (F F)[i, j] sums over k = 3..5 and the pair's 9..10 only
     phi_m = tmp[0]
     for i in range(ns):
         for j in range(ns):
             acc = 0.0
             for k in range(3, 6):
                 acc += f[i, k] * f[k, j]
-            if i >= 9 and i == j:
-                acc += f[i, i] * f[i, i]
+            for k in range(9, ns):
+                acc += f[i, k] * f[k, j]
             phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
     # P = Phi P Phi^T + Q_d; row i of Phi can be nonzero at i itself (rows 0..2 and 6..)
-    # and at 3..8 (rows 0..5)
+    # and at 3..8 and the pair's 9..10 (rows 0..5)
     a = tmp[1]
     for i in range(ns):
         lo = 3 if i < 6 else 9
+        hi = ns if i < 6 else 9  # the error states' columns, after the nine
         for j in range(ns):
             acc = 0.0
             if i < 3 or i >= 6:
                 acc += phi_m[i, i] * p[i, j]
             for k in range(lo, 9):
                 acc += phi_m[i, k] * p[k, j]
+            for k in range(9, hi):
+                acc += phi_m[i, k] * p[k, j]
             a[i, j] = acc
     for i in range(ns):
         for j in range(ns):
             lo = 3 if j < 6 else 9
+            hi = ns if j < 6 else 9
             acc = 0.0
             if j < 3 or j >= 6:
                 acc += a[i, j] * phi_m[j, j]
             for k in range(lo, 9):
                 acc += a[i, k] * phi_m[j, k]
+            for k in range(9, hi):
+                acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
     _add_process_noise(p, c)
+    return d
 
 
 @njit(cache=True)
@@ -258,10 +428,10 @@ def _predict_dense(
     c: np.ndarray,
     f: np.ndarray,
     tmp: np.ndarray,
-) -> None:
+) -> tuple[float, float, float]:
     """:func:`_predict` with dense 9 x 9 products: the reference its sparse products are
     tested against."""
-    _propagate(x, imu, att, c, f)
+    d = _propagate(x, imu, att, c, f)
     dt = c[N_DT]
     ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
@@ -287,6 +457,7 @@ def _predict_dense(
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
     _add_process_noise(p, c)
+    return d
 
 
 @njit(cache=True)
@@ -357,6 +528,20 @@ def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) 
 
 
 @njit(cache=True)
+def _store(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
+    """Write the first ``ns`` states and their covariance into a history record."""
+    h[H_X : H_X + NX_MAX] = x
+    h[H_P : H_P + NP_MAX] = p.ravel()
+
+
+@njit(cache=True)
+def _load(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
+    """Read the first ``ns`` states and their covariance from a history record."""
+    x[:] = h[H_X : H_X + NX_MAX]
+    p[:, :] = h[H_P : H_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+
+
+@njit(cache=True)
 def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) -> None:
     """The barometer and GPS updates of one stored step, as decided when it was live."""
     ns = _states(c)
@@ -366,8 +551,8 @@ def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) 
     if h[H_GUSE] > 0.5:
         p[0, 0] += h[H_GINF]
         p[1, 1] += h[H_GINF + 1]
-        _scalar_update(x, p, 0, h[H_GPS], c[N_RGPS], ns)
-        _scalar_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns)
+        _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns)
+        _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns)
 
 
 @njit(parallel=True, cache=True)
@@ -396,7 +581,7 @@ def navigate_batch(
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
     ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
     is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
-    the true platform. ``work`` is (N, 3, 11, 11) scratch.
+    the true platform. ``work`` is (N, 5, 13, 13) scratch.
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
@@ -409,11 +594,13 @@ def navigate_batch(
         p = st[O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
         nst = _states(c)
         f, tmp = work[n, 0], work[n, 1:3]
+        pj, xj = work[n, 3], work[n, 4, 0]  # the replay's state and covariance
         gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
+        if c[N_TRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
+            _trapezoid(x, imu[n], att, c, st[O_DV : O_DV + 3])
         # the record of this step: the prediction for t_k and its measurements
         h = hist[n, step % L]
-        h[H_X : H_X + NX_MAX] = x
-        h[H_P : H_P + NP_MAX] = p.ravel()
+        _store(h, x, p, nst)
         h[H_IMU : H_IMU + 6] = imu[n]
         h[H_ATT : H_ATT + 3] = att
         h[H_BARO] = baro[n]
@@ -431,7 +618,9 @@ def navigate_batch(
         h[H_GUSE] = 0.0
         if gps_sample and c[N_GPSON] > 0.5:
             gx, gy = gps[n, 0] - x[0], gps[n, 1] - x[1]
-            use = _gate(st, G_GPS, _pair_nis(p, gx, gy, c[N_RGPS]), gate2, max_rej)
+            if nst == 13:  # less the GPS's own error, as estimated
+                gx, gy = gx - x[11], gy - x[12]
+            use = _gate(st, G_GPS, _gps_pair_nis(p, gx, gy, c[N_RGPS], nst), gate2, max_rej)
             h[H_GUSE] = 1.0 if use > 0 else 0.0
             if use == 2:
                 h[H_GINF], h[H_GINF + 1] = gx * gx, gy * gy
@@ -440,8 +629,7 @@ def navigate_batch(
         cam_step = cam_steps[n]
         if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
             hj = hist[n, cam_step % L]
-            xj = hj[H_X : H_X + NX_MAX].copy()
-            pj = hj[H_P : H_P + NP_MAX].copy().reshape(NX_MAX, NX_MAX)
+            _load(hj, xj, pj, nst)
             a = hj[H_ATT : H_ATT + 3]
             cf_, sf_ = math.cos(a[0]), math.sin(a[0])
             ct_, st_ = math.cos(a[1]), math.sin(a[1])
@@ -459,24 +647,30 @@ def navigate_batch(
                 + (sp_ * st_ * cf_ - cp_ * sf_) * bz
             )
             rng = math.sqrt(bx * bx + by * by + bz * bz)
-            # the attitude error as white noise of the fix, or as the tilt states' own
+            # the attitude error as white noise of the fix, or as the attitude-error states
             r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
+            n9 = n10 = e9 = e10 = 0.0
+            if nst >= 11:
+                n9, n10, e9, e10 = _fix_sensitivity(a, bx, by, bz)
             zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
             st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, float(cam_step)
             # replay from t_j to t_k: stored updates, the fix at t_j, stored predictions
+            d_held = st[O_DV : O_DV + 3]  # the replay's own, until it reaches this step's
             for k in range(cam_step, step + 1):
                 hk = hist[n, k % L]
                 if k > cam_step:
-                    hk[H_X : H_X + NX_MAX] = xj
-                    hk[H_P : H_P + NP_MAX] = pj.ravel()
+                    if c[N_TRAP] > 0.5:
+                        _trapezoid(xj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, d_held)
+                    _store(hk, xj, pj, nst)
                 _stored_updates(xj, pj, hk, c)
                 if k == cam_step:
                     if nst == 9:
                         nu_x, nu_y = zx - xj[0], zy - xj[1]
                         nis = _pair_nis(pj, nu_x, nu_y, r_cam)
-                    else:  # the fix's error: its tilt states times the height
-                        nu_x, nu_y = zx - xj[0] - bz * xj[9], zy - xj[1] - bz * xj[10]
-                        nis = _tilt_pair_nis(pj, bz, nu_x, nu_y, r_cam)
+                    else:  # the fix's error: the attitude-error states through the rotation
+                        nu_x = zx - xj[0] - n9 * xj[9] - n10 * xj[10]
+                        nu_y = zy - xj[1] - e9 * xj[9] - e10 * xj[10]
+                        nis = _tilt_pair_nis(pj, n9, n10, e9, e10, nu_x, nu_y, r_cam)
                     use = _gate(st, G_CAM, nis, gate2, max_rej)
                     if use == 2:
                         pj[0, 0] += nu_x * nu_x
@@ -485,25 +679,28 @@ def navigate_batch(
                         nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam)
                         nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam)
                     elif use > 0:
-                        nu_x, s_x = _tilt_update(xj, pj, 0, bz, zx, r_cam, nst)
-                        nu_y, s_y = _tilt_update(xj, pj, 1, bz, zy, r_cam, nst)
+                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst)
+                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst)
                     elif nst == 9:
                         s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
                     else:
-                        s_x = pj[0, 0] + 2.0 * bz * pj[0, 9] + bz * bz * pj[9, 9] + r_cam
-                        s_y = pj[1, 1] + 2.0 * bz * pj[1, 10] + bz * bz * pj[10, 10] + r_cam
+                        s_x, _, s_y = _tilt_pair_s(pj, n9, n10, e9, e10, r_cam)
                     st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
                 if k < step:
-                    _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
-            x[:] = xj
-            p[:, :] = pj
+                    d = _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
+                    d_held[0], d_held[1], d_held[2] = d
+            for i in range(nst):
+                x[i] = xj[i]
+                for j in range(nst):
+                    p[i, j] = pj[i, j]
         out = xh[n]
         out[0], out[1], out[2] = x[0], x[1], x[2]
         out[3], out[4], out[5] = x[3], x[4], x[5]
         out[6], out[7], out[8] = att[0], att[1], att[2]
         out[9], out[10], out[11] = imu[n, 3], imu[n, 4], imu[n, 5]
         # prediction to the next step, with this step's attitude and measurements
-        _predict(x, p, imu[n], att, c, f, tmp)
+        d = _predict(x, p, imu[n], att, c, f, tmp)
+        st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
         _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
 
 
@@ -543,13 +740,20 @@ class Navigator:
         # continuous intensity (m^2/s^3): white noise of std sigma sampled every dt is sigma^2 dt;
         # the attitude error's acceleration g sigma_theta is slow, given a 1 s correlation time
         row[N_QACC] = acc_std**2 * dt + (g0 * math.radians(e.attitude_error_deg)) ** 2 * 1.0
+        # the attitude error's acceleration is horizontal: with the attitude-error states, the
+        # vertical axis keeps the accelerometer's own noise (issue 15); else all three axes
+        # carry the same (the reference filter)
+        states = e.camera_attitude_model == "states"
+        row[N_QACCZ] = acc_std**2 * dt if states else row[N_QACC]
         row[N_QB] = e.bias_walk**2
         row[N_RBARO] = max(s.barometer.noise_std, 1e-4) ** 2
         row[N_RCAM] = max(s.camera.noise_std, e.camera_noise_floor) ** 2
         row[N_CATT] = math.radians(e.camera_attitude_error_deg)
         row[N_G], row[N_DT] = g0, dt
         row[N_DELAY] = self.sensors.camera_delay
-        row[N_RGPS] = s.gps_noise_std**2 + s.gps_bias_std**2
+        gps_states = e.gps_error_model == "states"
+        # the GPS's constant error as white noise of each fix, or as two states of its own
+        row[N_RGPS] = s.gps_noise_std**2 + (0.0 if gps_states else s.gps_bias_std**2)
         row[N_GPSON] = 0.0
         row[N_TGT_N] = cfg.environment.platform.north
         row[N_TGT_E] = cfg.environment.platform.east
@@ -558,12 +762,14 @@ class Navigator:
         row[N_GATE1] = float(chi2.ppf(e.gate_probability, 1))
         row[N_GATE2] = float(chi2.ppf(e.gate_probability, 2))
         row[N_MAXREJ] = e.max_rejections
+        row[N_TRAP] = 1.0 if e.accelerometer_integration == "trapezoid" else 0.0
         tilt = e.camera_attitude_model == "states"
-        sigma_tilt = math.radians(e.camera_attitude_error_deg)
-        row[N_NS] = 11 if tilt else 9
-        row[N_TILT_TAU] = e.cf_time_constant  # the complementary filter's own
-        row[N_TILT_Q] = 2.0 * sigma_tilt**2 / e.cf_time_constant  # stationary at sigma
-        self.n_states = 11 if tilt else 9
+        sigma_tilt = math.radians(e.initial_tilt_error_deg)
+        n_states = 13 if gps_states else (11 if tilt else 9)
+        row[N_NS] = n_states
+        # the gyros' white noise, sampled every dt, integrated by the complementary filter
+        row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
+        self.n_states = n_states
         self.params = np.tile(row, (n, 1))
         self.gps_every = max(1, int(round(0.2 / dt)))  # 5 Hz
         self.state = np.zeros((n, NNS))
@@ -577,11 +783,13 @@ class Navigator:
         )
         if tilt:
             p0[9, 9] = p0[10, 10] = sigma_tilt**2
+        if gps_states:
+            p0[11, 11] = p0[12, 12] = s.gps_bias_std**2
         self.state[:, O_P : O_P + NP_MAX] = p0.ravel()
         self.state[:, O_FIX : O_FIX + 3] = np.nan
         self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
         self.xh = np.zeros((n, 12))
-        self.work = np.zeros((n, 3, NX_MAX, NX_MAX))
+        self.work = np.zeros((n, 5, NX_MAX, NX_MAX))
         self.step_index = 0
 
     def estimate(
@@ -617,8 +825,8 @@ class Navigator:
         return self.state[:, O_NU : O_NU + 6]
 
     def covariance(self) -> np.ndarray:
-        """The EKF covariances (N, 9, 9), or (N, 11, 11) with the camera's tilt states: the
-        prediction for the next step."""
+        """The EKF covariances (N, 9, 9), (N, 11, 11) with the attitude-error states or
+        (N, 13, 13) with the GPS's error states too: the prediction for the next step."""
         p = self.state[:, O_P : O_P + NP_MAX].reshape(-1, NX_MAX, NX_MAX)
         return p[:, : self.n_states, : self.n_states]
 
