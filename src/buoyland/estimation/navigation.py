@@ -219,16 +219,9 @@ def _body_acceleration(
     """The body-axis velocity's rate of Eq. 6-56 (accelerometer less its bias, gravity through
     the attitude, the rates' cross products) at the state ``x``; with the attitude-error
     states, gravity through the true attitude (the estimate less its error)."""
-    return _body_rate(x, imu, c, math.cos(att[0]), math.sin(att[0]), math.cos(att[1]),
-                      math.sin(att[1]))  # fmt: skip
-
-
-@njit(cache=True)
-def _body_rate(
-    x: np.ndarray, imu: np.ndarray, c: np.ndarray, cf: float, sf: float, ct: float, st: float
-) -> tuple[float, float, float]:
-    """:func:`_body_acceleration` given the attitude's roll and pitch cosines and sines."""
     g = c[N_G]
+    cf, sf = math.cos(att[0]), math.sin(att[0])
+    ct, st = math.cos(att[1]), math.sin(att[1])
     pr, qr, rr = imu[3], imu[4], imu[5]
     u, v, w = x[3], x[4], x[5]
     ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
@@ -275,30 +268,28 @@ def _propagate(
         (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
         (-st, ct * sf, ct * cf),
     )  # fmt: skip  T^BN
-    # the rate of :func:`_body_rate`, written out here: called from here, it made the filter
-    # 5-20 % slower (measured); tests/test_navigation.py holds the two equal
+    # the rate of :func:`_body_acceleration`, written out here: called from here, it made the
+    # filter 5-20 % slower (measured); tests/test_navigation.py holds the two equal
     ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
     dw = az + g * ct * cf - pr * v + qr * u
     ns = _states(c)
-    if ns >= 11:  # gravity through the true attitude: the estimate less its error
-        du += g * ct * x[10]
-        dv += g * (st * sf * x[10] - ct * cf * x[9])
-        dw += g * (st * cf * x[10] + ct * sf * x[9])
-    e_phi = e_th = 0.0
+    rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if ns >= 11:
         e_phi, e_th = x[9], x[10]
+        # gravity through the true attitude: the estimate less its error
+        du += g * ct * e_th
+        dv += g * (st * sf * e_th - ct * cf * e_phi)
+        dw += g * (st * cf * e_th + ct * sf * e_phi)
         # the error's own motion: the complementary filter's correction toward the
         # accelerometer's tilt (Appendix C, as :func:`_attitude` applies it) is known, the
         # true attitude does not follow it; the gyro noise is the pair's process noise
         ra, rb, rc = imu[0], imu[1], imu[2]
         x[9] += dt * (math.atan2(-rb, -rc) - phi) / c[N_TCF]
         x[10] += dt * (math.atan2(ra, math.sqrt(rb * rb + rc * rc)) - th) / c[N_TCF]
-    # the body velocity turned to NED by the true attitude, not the estimate: the turn's
-    # derivatives at the step's mean velocity, for the state and for F alike
-    rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if ns >= 11:
+        # the body velocity turned to NED by the true attitude, not the estimate: the turn's
+        # derivatives at the step's mean velocity, for the state and for F alike
         um, vm, wm = u + 0.5 * dt * du, v + 0.5 * dt * dv, w + 0.5 * dt * dw
         rot = _rotation_derivatives(cf, sf, ct, st, cp, sp, um, vm, wm)
         for i in range(3):
