@@ -91,3 +91,36 @@ after = signatures()
 print(json.dumps({{k: v for k, v in after.items() if v != before.get(k, [])}}))
 """)
     assert got == {}
+
+
+def test_the_compile_command_hands_the_mission_to_the_workers(monkeypatch):
+    """`buoyland compile` (the set-up's last step): on a cold cache it compiles the mission
+    with the estimators for the three mission controllers, in the processes asked for; on a
+    warm one it says so and compiles nothing unless --force; a bad --config is exit 2."""
+    from click.testing import CliRunner
+
+    from buoyland import _jitcache, _warmup
+    from buoyland.cli import main
+
+    calls = []
+
+    def fake(cfg, scenario, controllers, estimator, workers=None, say=None):
+        calls.append((scenario, tuple(controllers), estimator, workers))
+        say("  heave: 1 s")
+        return {"heave": 1.0}
+
+    monkeypatch.setattr(_warmup, "compile_kernels", fake)
+    monkeypatch.setattr(_jitcache, "cache_is_cold", lambda: True)
+    done = CliRunner().invoke(main, ["compile", "--workers", "3"])
+    assert done.exit_code == 0, done.output
+    assert calls == [("mission", ("lin", "bks", "ibks"), "ekf", 3)]
+    assert "1 groups compiled" in done.output
+    done = CliRunner().invoke(main, ["compile", "--controller", "ibks"])
+    assert calls[-1][:2] == ("mission", ("ibks",))
+    monkeypatch.setattr(_jitcache, "cache_is_cold", lambda: False)
+    done = CliRunner().invoke(main, ["compile"])
+    assert done.exit_code == 0 and "already compiled" in done.output and len(calls) == 2
+    done = CliRunner().invoke(main, ["compile", "--force"])
+    assert len(calls) == 3
+    done = CliRunner().invoke(main, ["compile", "--config", "/nonexistent/x.toml"])
+    assert done.exit_code == 2 and "x.toml" in done.output and len(calls) == 3

@@ -7,7 +7,7 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 import sys  # noqa: F401 - the tests patch sys.stderr and time through this module
 import time  # noqa: F401
 
-from . import analysis, campaign, config, flight, heave, inertia, vision  # noqa: F401 - register
+from . import analysis, campaign, config, flight, heave, inertia, setup, vision  # noqa: F401 - register
 from ._common import _Progress  # noqa: F401
 from ._main import main
 

@@ -88,14 +88,17 @@ def simulate(
     try:
         cfg = load_config(config_path)
         _compile_first(cfg, scenario, (controller,), estimator, quiet=quiet)
+        if not quiet:  # at once: loading the kernels and the flight take a few seconds
+            click.echo(f"buoyland: flying the {scenario} (seed {seed})...", err=True)
         result = run(
             scenario, controller, cfg, seed=seed, uncertainty=uncertainty, estimator=estimator
         )
     except ConfigError as exc:
         _fail(str(exc))
+    if not quiet:  # before the figures, which take longer than the flight
+        click.echo(format_summary(result.summary))
     written = write_results(result, out)
     if not quiet:
-        click.echo(format_summary(result.summary))
         click.echo(f"  wrote {', '.join(p.name for p in written)} to {out}/")
 
 

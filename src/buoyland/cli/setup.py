@@ -1,0 +1,64 @@
+"""``buoyland compile``: compile the numba kernels now, as the last step of the set-up, so
+that the first ``buoyland simulate`` starts at once (issue 13, cold start)."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import click
+
+from ..config import ConfigError, load_config
+from ._common import _fail, config_option
+from ._main import main
+
+#: the controllers whose kernels the set-up compiles: the thesis's three (the real-time hover
+#: loop of Section 9-6 compiles in its first run)
+SETUP_CONTROLLERS = ("lin", "bks", "ibks")
+
+
+@main.command("compile", short_help="Compile the numba kernels now (the set-up's last step).")
+@click.option(
+    "--controller",
+    "controllers",
+    type=click.Choice(SETUP_CONTROLLERS),
+    multiple=True,
+    help="Controller whose kernels to compile, repeatable [default: all three].",
+)
+@config_option
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1, max=8),
+    default=None,
+    help="Compiling processes [default: the cores, at most 4].",
+)
+@click.option("--force", is_flag=True, help="Compile even when the cache is already warm.")
+def compile_command(
+    controllers: tuple[str, ...], config_path: Path | None, workers: int | None, force: bool
+) -> None:
+    """Compile the kernels of the autoland mission (the estimators in the loop, every heave
+    filter the configuration uses) into numba's on-disk cache, in parallel processes, so that
+    later runs load them in seconds. The README's set-up ends with it; without it the first
+    run compiles them itself (about 45 s on two cores, with a message at once).
+
+    A cache that already holds this version's kernels is left as it is unless --force; the
+    cache folder is keyed by a hash of buoyland's sources, so an edit compiles again."""
+    from .._jitcache import cache_is_cold, configure_cache
+    from .._warmup import GROUPS, compile_kernels
+
+    try:
+        cfg = load_config(config_path)
+    except ConfigError as exc:
+        _fail(str(exc))
+    folder = configure_cache()
+    if not force and not cache_is_cold():
+        click.echo(f"buoyland: the kernels of this version are already compiled ({folder})")
+        return
+    names = controllers or SETUP_CONTROLLERS
+    workers = workers or max(1, min(os.cpu_count() or 1, len(GROUPS)))
+    click.echo(f"buoyland: compiling the kernels of the mission with {', '.join(names)} in "
+               f"{workers} processes into {folder} (about a minute on two cores)...")  # fmt: skip
+    t0 = time.perf_counter()
+    took = compile_kernels(cfg, "mission", names, "ekf", workers=workers, say=click.echo)
+    click.echo(f"buoyland: {len(took)} groups compiled in {time.perf_counter() - t0:.0f} s")
