@@ -219,7 +219,8 @@ def test_sparse_covariance_propagation_is_the_dense_one():
 
 def _error_state_row(ns: int) -> np.ndarray:
     """A parameter row of the error-state filter with ``ns`` states (11: the attitude-error
-    pair; 13: the GPS's error pair too), gyro noise 0.5 deg/s at 100 Hz (Appendix A-1)."""
+    pair; 13: the GPS's error pair too; 14: the heading error too), gyro noise 0.5 deg/s at
+    100 Hz (Appendix A-1)."""
     from buoyland.estimation.navigation import (
         N_DT,
         N_G,
@@ -240,7 +241,7 @@ def _error_state_row(ns: int) -> np.ndarray:
     return c
 
 
-@pytest.mark.parametrize("ns", [11, 13])
+@pytest.mark.parametrize("ns", [11, 13, 14])
 def test_the_error_state_covariance_step_is_the_dense_one(ns: int) -> None:
     """With the attitude-error states (whose gravity and rotation terms reach F's rows 0..5)
     and the GPS's error states, the sparse covariance step still equals the dense one bit for
@@ -257,7 +258,7 @@ def test_the_error_state_covariance_step_is_the_dense_one(ns: int) -> None:
         out = []
         for fn in (_predict, _predict_dense):
             xs, ps = x.copy(), p.copy()
-            d = fn(xs, ps, imu, att, c, np.zeros((ns, ns)), np.zeros((2, ns, ns)))
+            d = fn(xs, ps, imu, att, c, np.zeros((ns, ns)), np.zeros((2, ns, ns)), 0.4)
             out.append((xs, ps, d))
         np.testing.assert_array_equal(out[0][0], out[1][0])
         np.testing.assert_array_equal(out[0][1], out[1][1])
@@ -422,6 +423,118 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
     )  # fmt: skip
 
 
+def test_the_heading_error_state() -> None:
+    """``heading_error_model = "state"`` (issue 15), the complementary filter's heading error
+    (estimate minus truth) as state 13. (1) Its mean moves by that filter's correction toward
+    the magnetometer, the term :func:`_attitude` adds (1e-15), and alone it is the yaw
+    gyro's random walk (1e-12). (2) The position's rate is the body velocity turned with the
+    true heading (the estimate less the error), to second order in the error, and F's column
+    13 is its derivative (central differences). (3) A camera fix's sensitivity to it is the
+    derivative of Eq. 5-13 in the heading, ``(r_East, -r_North)``; the fix update with that
+    column and the magnetometer's update (H = -e_13, the wrapped heading difference) are the
+    Kalman updates of their H in Joseph form, to 1e-12 against NumPy, and the pair NIS is
+    ``nu^T S^-1 nu``."""
+    from buoyland.estimation.navigation import (
+        N_DT,
+        N_NS,
+        N_TPSI,
+        _attitude,
+        _heading_update,
+        _predict,
+        _propagate,
+        _tilt_pair_nis,
+        _tilt_update,
+    )  # fmt: skip
+
+    c = _error_state_row(14)
+    dt = c[N_DT]
+    # (1) the CF's yaw correction; zero rates, the accelerometer level
+    imu = np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0])
+    att, mag = np.array([0.0, 0.0, 3.1]), -3.1  # across the wrap: the difference is 0.083
+    x = np.zeros(14)
+    x[13] = 1e-3
+    _propagate(x, imu, att, c, np.zeros((14, 14)), mag)
+    a2 = att.copy()
+    _attitude(a2, np.zeros(4), imu, mag, c)
+    turn = (a2[2] - att[2] + np.pi) % (2 * np.pi) - np.pi
+    assert x[13] - 1e-3 == pytest.approx(turn, abs=1e-15)
+    assert turn == pytest.approx(dt * (2 * np.pi - 6.2) / c[N_TPSI], rel=1e-9)
+    p, x = np.zeros((14, 14)), np.zeros(14)
+    for _ in range(2000):
+        _predict(x, p, imu, np.zeros(3), c, np.zeros((14, 14)), np.zeros((2, 14, 14)), 0.0)
+    assert p[13, 13] == pytest.approx(2000 * (np.radians(0.5) * dt) ** 2, rel=1e-12)
+    # (2) the position's rate through the true heading, and F's column 13
+    rng = np.random.default_rng(5)
+    c13 = c.copy()
+    c13[N_NS] = 13
+    for _ in range(20):
+        att = rng.uniform(-0.4, 0.4, 3)
+        imu = rng.normal(0, 2, 6)
+        x14 = rng.normal(0, 1, 14)
+        x14[9:11] = 0.0
+        x14[13] = rng.normal(0, 1e-4)
+        x_ref, x_got = x14[:13].copy(), x14.copy()
+        _propagate(x_ref, imu, att - np.array([0.0, 0.0, x14[13]]), c13, np.zeros((13, 13)))
+        f = np.zeros((14, 14))
+        _propagate(x_got, imu, att, c, f, att[2])
+        np.testing.assert_allclose(x_got[:3], x_ref[:3], atol=dt * 1e-6)
+        hi, lo = x14.copy(), x14.copy()
+        hi[13] += 1e-5
+        lo[13] -= 1e-5
+        _propagate(hi, imu, att, c, np.zeros((14, 14)), att[2])
+        _propagate(lo, imu, att, c, np.zeros((14, 14)), att[2])
+        np.testing.assert_allclose(f[:3, 13], (hi[:3] - lo[:3]) / 2e-5 / dt, atol=1e-6)
+    # (3) the fix's heading column against Eq. 5-13, and the two updates
+    a = np.array([0.1, -0.2, 1.0])
+    b = np.array([2.0, -1.5, 8.0])
+
+    def fix(psi_err: float) -> np.ndarray:  # target - T^BN(a - e) b, its North-East part
+        cf, sf, ct, st = np.cos(a[0]), np.sin(a[0]), np.cos(a[1]), np.sin(a[1])
+        cp, sp = np.cos(a[2] - psi_err), np.sin(a[2] - psi_err)
+        t = np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                      [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf]])  # fmt: skip
+        return -(t @ b)
+
+    r_ned = -fix(0.0)
+    # the fix taken with the estimate errs by -dT/dpsi b e: its derivative in the truth's
+    # heading error e, as the EKF's H column has it (fix = position + H_13 e)
+    col = -(fix(1e-6) - fix(-1e-6)) / 2e-6
+    np.testing.assert_allclose(col, [r_ned[1], -r_ned[0]], atol=1e-8)
+
+    def kalman(x, p, h_row, z, r):  # type: ignore[no-untyped-def]
+        s = h_row @ p @ h_row + r
+        k = p @ h_row / s
+        i_kh = np.eye(len(x)) - np.outer(k, h_row)
+        return x + k * (z - h_row @ x), i_kh @ p @ i_kh.T + r * np.outer(k, k), s
+
+    a_ = rng.normal(0, 1, (14, 14))
+    p = a_ @ a_.T + 0.1 * np.eye(14)
+    x = rng.normal(0, 1, 14)
+    h_row = np.zeros(14)
+    h_row[0], h_row[9], h_row[10], h_row[13] = 1.0, 0.3, -4.1, r_ned[1]
+    x_ref, p_ref, s_ref = kalman(x, p, h_row, 0.6, 4e-6)
+    xs, ps = x.copy(), p.copy()
+    _, s_out = _tilt_update(xs, ps, 0, 0.3, -4.1, 0.6, 4e-6, 14, r_ned[1])
+    assert s_out == pytest.approx(s_ref, rel=1e-12)
+    np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
+    h_row = np.zeros(14)
+    h_row[13] = -1.0
+    r_mag = np.radians(0.1) ** 2
+    x_ref, p_ref, _ = kalman(x, p, h_row, 0.002, r_mag)  # z: the wrapped mag - psi
+    xs, ps = x.copy(), p.copy()
+    _heading_update(xs, ps, -np.pi + 0.001, np.pi - 0.001, r_mag, 14)
+    np.testing.assert_allclose(xs, x_ref, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
+    nu = np.array([0.03, -0.02])
+    hc = np.zeros((2, 14))
+    hc[0, [0, 9, 10, 13]] = 1.0, 0.2, -4.9, r_ned[1]
+    hc[1, [1, 9, 10, 13]] = 1.0, 5.1, 0.1, -r_ned[0]
+    s2 = hc @ p @ hc.T + 4e-6 * np.eye(2)
+    nis = _tilt_pair_nis(p, 0.2, -4.9, 5.1, 0.1, nu[0], nu[1], 4e-6, r_ned[1], -r_ned[0])
+    assert nis == pytest.approx(nu @ np.linalg.solve(s2, nu), rel=1e-10)
+
+
 def test_trapezoid_integration_of_the_accelerometer() -> None:
     """``accelerometer_integration = "trapezoid"``: a step predicted with the rate of its
     start held, then corrected at the next sample, moves the velocity by the trapezoid rule,
@@ -462,6 +575,14 @@ def test_the_gps_error_states_need_the_attitude_error_states() -> None:
     nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)))
     assert nav.covariance().shape == (2, 13, 13)
     assert nav.covariance()[0, 11, 11] == pytest.approx(cfg.sensors.gps_bias_std**2)
+    # the heading error sits after the GPS's pair: refused without it, naming the field
+    with pytest.raises(ConfigError, match="estimation.heading_error_model"):
+        with_overrides(Config(), {"estimation.heading_error_model": "state",
+                                  "estimation.camera_attitude_model": "states"})  # fmt: skip
+    cfg = with_overrides(cfg, {"estimation.heading_error_model": "state"})
+    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)))
+    assert nav.covariance().shape == (2, 14, 14)
+    assert nav.covariance()[0, 13, 13] == pytest.approx(np.radians(0.05) ** 2)
 
 
 def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:

@@ -650,11 +650,29 @@ class Estimation(_Checked):
             "the two (issue 15)",
         },
     )
+    heading_error_model: str = field(
+        default="none",
+        metadata={
+            "choices": ("none", "state"),
+            "doc": "the complementary filter's heading error in the EKF: 'none' = left out; "
+            "'state' = a state of the EKF, moved by that filter's correction toward the "
+            "magnetometer and the yaw gyro's noise, measured by the magnetometer, entering "
+            "the position's rate and the camera fixes (needs gps_error_model = 'states'; "
+            "issue 15)",
+        },
+    )
     initial_tilt_error_deg: float = num(
         0.05,
         "deg",
         "initial standard deviation of the EKF's attitude-error states "
         "(camera_attitude_model = 'states'; the simulated filters start at the truth)",
+        NONNEG,
+    )
+    initial_heading_error_deg: float = num(
+        0.05,
+        "deg",
+        "initial standard deviation of the EKF's heading-error state "
+        "(heading_error_model = 'state'; the simulated filters start at the truth)",
         NONNEG,
     )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
@@ -681,6 +699,12 @@ class Estimation(_Checked):
                 "estimation.gps_error_model",
                 "'states' needs camera_attitude_model = 'states' (the GPS's error states "
                 f"follow the attitude-error pair), got {self.camera_attitude_model!r}",
+            )
+        if self.heading_error_model == "state" and self.gps_error_model != "states":
+            raise ConfigError(
+                "estimation.heading_error_model",
+                "'state' needs gps_error_model = 'states' (the heading error is the state "
+                f"after the GPS's error pair), got {self.gps_error_model!r}",
             )
 
 

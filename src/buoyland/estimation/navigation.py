@@ -57,13 +57,15 @@ __all__ = [
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
  N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
- N_TRAP) = range(21)  # fmt: skip
-NNP = 21
+ N_TRAP, N_RMAG) = range(22)  # fmt: skip
+NNP = 22
 #: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
 #: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
 #: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
-#: = "states"``) the GPS's constant error in North and East (m)
-NX_MAX = 13
+#: = "states"``) the GPS's constant error in North and East (m), and with those
+#: (``heading_error_model = "state"``) that filter's heading error (rad), in the position's
+#: rate and the fixes, measured by the magnetometer
+NX_MAX = 14
 NP_MAX = NX_MAX * NX_MAX
 # state row: attitude (3), x (13), P (169), innovations [cam x, cam y, baro] (3) and S (3),
 # per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
@@ -76,14 +78,15 @@ O_S = O_NU + 3
 O_REJ, O_CONS, O_REC, O_FIX, O_PREV = O_S + 3, O_S + 6, O_S + 9, O_S + 12, O_S + 15
 O_DV = O_PREV + 4
 NNS = O_DV + 3
-# history per step: predicted x (13) and P (169) for that step, imu (6), attitude (3), baro
-# (1), gps x-y (2), whether baro and gps were fused (2) and the covariance widening of a
-# recovery (baro 1, gps 2)
+# history per step: predicted x (14) and P (196) for that step, imu (6), attitude (3), baro
+# (1), gps x-y (2), whether baro and gps were fused (2), the covariance widening of a
+# recovery (baro 1, gps 2) and the magnetometer's heading (1)
 H_X, H_P = 0, NX_MAX
 H_IMU = H_P + NP_MAX
 H_ATT, H_BARO, H_GPS = H_IMU + 6, H_IMU + 9, H_IMU + 10
 H_BUSE, H_GUSE, H_BINF, H_GINF = H_IMU + 12, H_IMU + 13, H_IMU + 14, H_IMU + 15
-NH = H_IMU + 17
+H_MAG = H_IMU + 17
+NH = H_IMU + 18
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
@@ -93,7 +96,10 @@ G_CAM, G_GPS, G_BARO = 0, 1, 2
 @njit(cache=True)
 def _states(c: np.ndarray) -> int:
     """The states a parameter row runs: 9, 11 with the attitude-error pair, 13 with the GPS's
-    error pair too (a row without the field, as the tests build, runs 9)."""
+    error pair too, 14 with the heading error too (a row without the field, as the tests
+    build, runs 9)."""
+    if c[N_NS] > 13.5:
+        return 14
     return 13 if c[N_NS] > 12.5 else (11 if c[N_NS] > 10.5 else 9)
 
 
@@ -124,17 +130,34 @@ def _gps_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: in
 
 @njit(cache=True)
 def _tilt_update(
-    x: np.ndarray, p: np.ndarray, j: int, a9: float, a10: float, z: float, r: float, ns: int
-) -> tuple[float, float]:
+    x: np.ndarray, p: np.ndarray, j: int, a9: float, a10: float, z: float, r: float, ns: int,
+    a13: float = 0.0,
+) -> tuple[float, float]:  # fmt: skip
     """Update with a camera fix of position ``j`` (0 North, 1 East) whose error is the
-    attitude-error states times their sensitivities (H = e_j + a9 e_9 + a10 e_10,
-    :func:`_fix_sensitivity`), Joseph form (as :func:`_scalar_update`, whose ``p[:, j]`` is
-    here ``P H^T``); returns (nu, S)."""
+    attitude-error states times their sensitivities (H = e_j + a9 e_9 + a10 e_10, and + a13
+    e_13 with the heading error; :func:`_fix_sensitivity`), Joseph form (as
+    :func:`_scalar_update`, whose ``p[:, j]`` is here ``P H^T``); returns (nu, S)."""
     ph = p[:, j] + a9 * p[:, 9] + a10 * p[:, 10]
-    s = ph[j] + a9 * ph[9] + a10 * ph[10] + r
-    nu = z - x[j] - a9 * x[9] - a10 * x[10]
+    if ns >= 14:
+        ph = ph + a13 * p[:, 13]
+        s = ph[j] + a9 * ph[9] + a10 * ph[10] + a13 * ph[13] + r
+        nu = z - x[j] - a9 * x[9] - a10 * x[10] - a13 * x[13]
+    else:
+        s = ph[j] + a9 * ph[9] + a10 * ph[10] + r
+        nu = z - x[j] - a9 * x[9] - a10 * x[10]
     _joseph(x, p, ph, s, nu, ns)
     return nu, s
+
+
+@njit(cache=True)
+def _heading_update(x: np.ndarray, p: np.ndarray, mag: float, psi: float, r: float,
+                    ns: int) -> None:  # fmt: skip
+    """The magnetometer's heading ``mag`` against the complementary filter's ``psi``: their
+    difference (wrapped, as :func:`_attitude` takes it) measures minus the heading error
+    ``e_13`` with the magnetometer's noise ``r`` (H = -e_13); Joseph form."""
+    z = (mag - psi + math.pi) % (2.0 * math.pi) - math.pi
+    ph = -p[:, 13]
+    _joseph(x, p, ph, p[13, 13] + r, z + x[13], ns)
 
 
 @njit(cache=True)
@@ -183,17 +206,20 @@ def _joseph(x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, n
 
 @njit(cache=True)
 def _tilt_pair_s(
-    p: np.ndarray, n9: float, n10: float, e9: float, e10: float, r: float
-) -> tuple[float, float, float]:
+    p: np.ndarray, n9: float, n10: float, e9: float, e10: float, r: float, n13: float = 0.0,
+    e13: float = 0.0,
+) -> tuple[float, float, float]:  # fmt: skip
     """The innovation covariance ``H P H^T + r I`` of a camera fix pair under the
-    attitude-error model (H rows ``e_0 + n9 e_9 + n10 e_10`` and ``e_1 + e9 e_9 + e10
-    e_10``): its (North, North), (North, East) and (East, East) entries."""
-    hn = (1.0, 0.0, n9, n10)  # over the states 0, 1, 9, 10
-    he = (0.0, 1.0, e9, e10)
-    idx = (0, 1, 9, 10)
+    attitude-error model (H rows ``e_0 + n9 e_9 + n10 e_10 (+ n13 e_13)`` and ``e_1 + e9 e_9 +
+    e10 e_10 (+ e13 e_13)``, the heading's terms where they are not zero): its (North,
+    North), (North, East) and (East, East) entries."""
+    hn = (1.0, 0.0, n9, n10, n13)  # over the states 0, 1, 9, 10, 13
+    he = (0.0, 1.0, e9, e10, e13)
+    idx = (0, 1, 9, 10, 13)
+    m = 4 if n13 == 0.0 and e13 == 0.0 else 5
     a = b = d = 0.0
-    for u in range(4):
-        for v in range(4):
+    for u in range(m):
+        for v in range(m):
             puv = p[idx[u], idx[v]]
             a += hn[u] * puv * hn[v]
             b += hn[u] * puv * he[v]
@@ -204,10 +230,10 @@ def _tilt_pair_s(
 @njit(cache=True)
 def _tilt_pair_nis(
     p: np.ndarray, n9: float, n10: float, e9: float, e10: float, nu_x: float, nu_y: float,
-    r: float,
+    r: float, n13: float = 0.0, e13: float = 0.0,
 ) -> float:  # fmt: skip
     """NIS of a camera fix pair under the attitude-error model (:func:`_tilt_pair_s`)."""
-    a, b, d = _tilt_pair_s(p, n9, n10, e9, e10, r)
+    a, b, d = _tilt_pair_s(p, n9, n10, e9, e10, r, n13, e13)
     det = a * d - b * b
     return (d * nu_x * nu_x - 2.0 * b * nu_x * nu_y + a * nu_y * nu_y) / det
 
@@ -252,10 +278,12 @@ def _trapezoid(
 
 @njit(cache=True)
 def _propagate(
-    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray
-) -> tuple[float, float, float]:
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray,
+    mag: float = 0.0,
+) -> tuple[float, float, float]:  # fmt: skip
     """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
-    body-axis velocity's rate it held over the step."""
+    body-axis velocity's rate it held over the step. ``mag``, the magnetometer's heading of
+    the step, moves the heading error (14 states)."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -294,6 +322,18 @@ def _propagate(
         rot = _rotation_derivatives(cf, sf, ct, st, cp, sp, um, vm, wm)
         for i in range(3):
             x[i] -= dt * (rot[i] * e_phi + rot[3 + i] * e_th)
+    vn_m = ve_m = 0.0
+    if ns >= 14:
+        # the heading error turns the NED velocity: dT/dpsi b = (-b_East, b_North, 0) of the
+        # NED velocity T b at the step's mean; the complementary filter's correction toward
+        # the magnetometer (Appendix C) moves the error as it moves the estimate
+        e_psi = x[13]
+        um, vm, wm = u + 0.5 * dt * du, v + 0.5 * dt * dv, w + 0.5 * dt * dw
+        vn_m = t[0][0] * um + t[0][1] * vm + t[0][2] * wm
+        ve_m = t[1][0] * um + t[1][1] * vm + t[1][2] * wm
+        x[0] += dt * ve_m * e_psi
+        x[1] -= dt * vn_m * e_psi
+        x[13] += dt * ((mag - psi + math.pi) % (2.0 * math.pi) - math.pi) / c[N_TPSI]
     for i in range(3):
         x[i] += dt * (
             t[i][0] * (u + 0.5 * dt * du)
@@ -314,6 +354,8 @@ def _propagate(
         f[3, 10] = g * ct
         f[4, 9], f[4, 10] = -g * ct * cf, g * st * sf
         f[5, 9], f[5, 10] = g * ct * sf, g * st * cf
+    if ns >= 14:
+        f[0, 13], f[1, 13] = ve_m, -vn_m
     for i in range(3):
         for j in range(3):
             f[i, 3 + j] = t[i][j]
@@ -338,6 +380,8 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
     ns = _states(c)
     for i in range(9, min(ns, 11)):  # the attitude-error pair; the GPS's error is constant
         p[i, i] += c[N_TILT_Q] * dt
+    if ns >= 14:  # the heading error: the yaw gyro's noise, as the pair's
+        p[13, 13] += c[N_TILT_Q] * dt
     for i in range(ns):
         for j in range(i + 1, ns):
             m = 0.5 * (p[i, j] + p[j, i])
@@ -354,6 +398,7 @@ def _predict(
     c: np.ndarray,
     f: np.ndarray,
     tmp: np.ndarray,
+    mag: float = 0.0,
 ) -> tuple[float, float, float]:
     """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
 
@@ -365,7 +410,7 @@ def _predict(
     the terms left out are exact zeros, so the result is the dense one bit for bit
     (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
-    d = _propagate(x, imu, att, c, f)
+    d = _propagate(x, imu, att, c, f, mag)
     dt = c[N_DT]
     ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
@@ -419,10 +464,11 @@ def _predict_dense(
     c: np.ndarray,
     f: np.ndarray,
     tmp: np.ndarray,
+    mag: float = 0.0,
 ) -> tuple[float, float, float]:
     """:func:`_predict` with dense 9 x 9 products: the reference its sparse products are
     tested against."""
-    d = _propagate(x, imu, att, c, f)
+    d = _propagate(x, imu, att, c, f, mag)
     dt = c[N_DT]
     ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
@@ -520,16 +566,18 @@ def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) 
 
 @njit(cache=True)
 def _store(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Write the first ``ns`` states and their covariance into a history record."""
-    h[H_X : H_X + NX_MAX] = x
-    h[H_P : H_P + NP_MAX] = p.ravel()
+    """Write the first ``ns`` states and their covariance's first ``ns`` rows into a history
+    record (the rest is never read: every loop runs over the first ``ns``)."""
+    h[H_X : H_X + ns] = x[:ns]
+    h[H_P : H_P + ns * NX_MAX] = p[:ns].ravel()
 
 
 @njit(cache=True)
 def _load(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Read the first ``ns`` states and their covariance from a history record."""
-    x[:] = h[H_X : H_X + NX_MAX]
-    p[:, :] = h[H_P : H_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+    """Read the first ``ns`` states and their covariance's first ``ns`` rows from a history
+    record (:func:`_store`)."""
+    x[:ns] = h[H_X : H_X + ns]
+    p[:ns] = h[H_P : H_P + ns * NX_MAX].reshape(ns, NX_MAX)
 
 
 @njit(cache=True)
@@ -544,6 +592,8 @@ def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) 
         p[1, 1] += h[H_GINF + 1]
         _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns)
         _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns)
+    if ns >= 14:
+        _heading_update(x, p, h[H_MAG], h[H_ATT + 2], c[N_RMAG], ns)
 
 
 @njit(parallel=True, cache=True)
@@ -572,7 +622,7 @@ def navigate_batch(
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
     ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
     is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
-    the true platform. ``work`` is (N, 5, 13, 13) scratch.
+    the true platform. ``work`` is (N, 5, 14, 14) scratch.
     """
     L = hist.shape[1]
     for n in prange(ns.shape[0]):
@@ -596,6 +646,7 @@ def navigate_batch(
         h[H_ATT : H_ATT + 3] = att
         h[H_BARO] = baro[n]
         h[H_GPS], h[H_GPS + 1] = gps[n, 0], gps[n, 1]
+        h[H_MAG] = mag[n]
         h[H_BINF], h[H_GINF], h[H_GINF + 1] = 0.0, 0.0, 0.0
         # barometer, gated (1 degree of freedom)
         s_b = p[2, 2] + c[N_RBARO]
@@ -640,9 +691,11 @@ def navigate_batch(
             rng = math.sqrt(bx * bx + by * by + bz * bz)
             # the attitude error as white noise of the fix, or as the attitude-error states
             r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
-            n9 = n10 = e9 = e10 = 0.0
+            n9 = n10 = e9 = e10 = n13 = e13 = 0.0
             if nst >= 11:
                 n9, n10, e9, e10 = _fix_sensitivity(a, bx, by, bz)
+            if nst >= 14:  # the heading error turns the relative position: -dT/dpsi b
+                n13, e13 = re, -rn
             zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
             st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, float(cam_step)
             # replay from t_j to t_k: stored updates, the fix at t_j, stored predictions
@@ -661,7 +714,10 @@ def navigate_batch(
                     else:  # the fix's error: the attitude-error states through the rotation
                         nu_x = zx - xj[0] - n9 * xj[9] - n10 * xj[10]
                         nu_y = zy - xj[1] - e9 * xj[9] - e10 * xj[10]
-                        nis = _tilt_pair_nis(pj, n9, n10, e9, e10, nu_x, nu_y, r_cam)
+                        if nst >= 14:
+                            nu_x -= n13 * xj[13]
+                            nu_y -= e13 * xj[13]
+                        nis = _tilt_pair_nis(pj, n9, n10, e9, e10, nu_x, nu_y, r_cam, n13, e13)
                     use = _gate(st, G_CAM, nis, gate2, max_rej)
                     if use == 2:
                         pj[0, 0] += nu_x * nu_x
@@ -670,15 +726,16 @@ def navigate_batch(
                         nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam)
                         nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam)
                     elif use > 0:
-                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst)
-                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst)
+                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst, n13)
+                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst, e13)
                     elif nst == 9:
                         s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
                     else:
-                        s_x, _, s_y = _tilt_pair_s(pj, n9, n10, e9, e10, r_cam)
+                        s_x, _, s_y = _tilt_pair_s(pj, n9, n10, e9, e10, r_cam, n13, e13)
                     st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
                 if k < step:
-                    d = _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp)
+                    d = _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp,
+                                 hk[H_MAG])  # fmt: skip
                     d_held[0], d_held[1], d_held[2] = d
             for i in range(nst):
                 x[i] = xj[i]
@@ -690,7 +747,7 @@ def navigate_batch(
         out[6], out[7], out[8] = att[0], att[1], att[2]
         out[9], out[10], out[11] = imu[n, 3], imu[n, 4], imu[n, 5]
         # prediction to the next step, with this step's attitude and measurements
-        d = _predict(x, p, imu[n], att, c, f, tmp)
+        d = _predict(x, p, imu[n], att, c, f, tmp, mag[n])
         st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
         _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
 
@@ -756,7 +813,9 @@ class Navigator:
         row[N_TRAP] = 1.0 if e.accelerometer_integration == "trapezoid" else 0.0
         tilt = e.camera_attitude_model == "states"
         sigma_tilt = math.radians(e.initial_tilt_error_deg)
-        n_states = 13 if gps_states else (11 if tilt else 9)
+        heading = e.heading_error_model == "state"
+        n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
+        row[N_RMAG] = max(s.magnetometer.noise_std, 1e-6) ** 2
         row[N_NS] = n_states
         # the gyros' white noise, sampled every dt, integrated by the complementary filter
         row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
@@ -776,6 +835,8 @@ class Navigator:
             p0[9, 9] = p0[10, 10] = sigma_tilt**2
         if gps_states:
             p0[11, 11] = p0[12, 12] = s.gps_bias_std**2
+        if heading:
+            p0[13, 13] = math.radians(e.initial_heading_error_deg) ** 2
         self.state[:, O_P : O_P + NP_MAX] = p0.ravel()
         self.state[:, O_FIX : O_FIX + 3] = np.nan
         self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
@@ -816,8 +877,9 @@ class Navigator:
         return self.state[:, O_NU : O_NU + 6]
 
     def covariance(self) -> np.ndarray:
-        """The EKF covariances (N, 9, 9), (N, 11, 11) with the attitude-error states or
-        (N, 13, 13) with the GPS's error states too: the prediction for the next step."""
+        """The EKF covariances (N, 9, 9), (N, 11, 11) with the attitude-error states,
+        (N, 13, 13) with the GPS's error states too, (N, 14, 14) with the heading error too:
+        the prediction for the next step."""
         p = self.state[:, O_P : O_P + NP_MAX].reshape(-1, NX_MAX, NX_MAX)
         return p[:, : self.n_states, : self.n_states]
 
