@@ -344,6 +344,17 @@ def test_the_attitude_error_states_follow_the_complementary_filter() -> None:
             np.testing.assert_allclose(f[:3, j], rate, atol=1e-4)
 
 
+def _kalman(
+    x: np.ndarray, p: np.ndarray, h_row: np.ndarray, z: float, r: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """NumPy's Kalman update of one scalar measurement ``z = h_row x + v``, ``v ~ N(0, r)``,
+    in Joseph form: the reference the compiled updates are tested against."""
+    s = h_row @ p @ h_row + r
+    k = p @ h_row / s
+    i_kh = np.eye(len(x)) - np.outer(k, h_row)
+    return x + k * (z - h_row @ x), i_kh @ p @ i_kh.T + r * np.outer(k, k), s
+
+
 def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
     """(1) The fix's sensitivity to the attitude error (:func:`_fix_sensitivity`) is the
     derivative of Eq. 5-13, ``target - T^BN(a) b``, against central differences (1e-8;
@@ -381,19 +392,13 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
         np.testing.assert_allclose([n9, e9], cols[0], atol=1e-8)
         np.testing.assert_allclose([n10, e10], cols[1], atol=1e-8)
 
-    def kalman(x, p, h_row, z, r):  # type: ignore[no-untyped-def]
-        s = h_row @ p @ h_row + r
-        k = p @ h_row / s
-        i_kh = np.eye(len(x)) - np.outer(k, h_row)
-        return x + k * (z - h_row @ x), i_kh @ p @ i_kh.T + r * np.outer(k, k), s
-
     a_ = rng.normal(0, 1, (13, 13))
     p = a_ @ a_.T + 0.1 * np.eye(13)
     x = rng.normal(0, 1, 13)
     r, z = 4e-6, 0.7
     h_row = np.zeros(13)
     h_row[1], h_row[9], h_row[10] = 1.0, 4.8, -0.3
-    x_ref, p_ref, s_ref = kalman(x, p, h_row, z, r)
+    x_ref, p_ref, s_ref = _kalman(x, p, h_row, z, r)
     xs, ps = x.copy(), p.copy()
     _, s_out = _tilt_update(xs, ps, 1, 4.8, -0.3, z, r, 13)
     assert s_out == pytest.approx(s_ref, rel=1e-12)
@@ -401,7 +406,7 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
     np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
     h_row = np.zeros(13)
     h_row[0], h_row[11] = 1.0, 1.0
-    x_ref, p_ref, _ = kalman(x, p, h_row, z, 0.25)
+    x_ref, p_ref, _ = _kalman(x, p, h_row, z, 0.25)
     xs, ps = x.copy(), p.copy()
     _gps_update(xs, ps, 0, z, 0.25, 13)
     np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
@@ -501,18 +506,12 @@ def test_the_heading_error_state() -> None:
     col = -(fix(1e-6) - fix(-1e-6)) / 2e-6
     np.testing.assert_allclose(col, [r_ned[1], -r_ned[0]], atol=1e-8)
 
-    def kalman(x, p, h_row, z, r):  # type: ignore[no-untyped-def]
-        s = h_row @ p @ h_row + r
-        k = p @ h_row / s
-        i_kh = np.eye(len(x)) - np.outer(k, h_row)
-        return x + k * (z - h_row @ x), i_kh @ p @ i_kh.T + r * np.outer(k, k), s
-
     a_ = rng.normal(0, 1, (14, 14))
     p = a_ @ a_.T + 0.1 * np.eye(14)
     x = rng.normal(0, 1, 14)
     h_row = np.zeros(14)
     h_row[0], h_row[9], h_row[10], h_row[13] = 1.0, 0.3, -4.1, r_ned[1]
-    x_ref, p_ref, s_ref = kalman(x, p, h_row, 0.6, 4e-6)
+    x_ref, p_ref, s_ref = _kalman(x, p, h_row, 0.6, 4e-6)
     xs, ps = x.copy(), p.copy()
     _, s_out = _tilt_update(xs, ps, 0, 0.3, -4.1, 0.6, 4e-6, 14, r_ned[1])
     assert s_out == pytest.approx(s_ref, rel=1e-12)
@@ -521,7 +520,7 @@ def test_the_heading_error_state() -> None:
     h_row = np.zeros(14)
     h_row[13] = -1.0
     r_mag = np.radians(0.1) ** 2
-    x_ref, p_ref, _ = kalman(x, p, h_row, 0.002, r_mag)  # z: the wrapped mag - psi
+    x_ref, p_ref, _ = _kalman(x, p, h_row, 0.002, r_mag)  # z: the wrapped mag - psi
     xs, ps = x.copy(), p.copy()
     _heading_update(xs, ps, -np.pi + 0.001, np.pi - 0.001, r_mag, 14)
     np.testing.assert_allclose(xs, x_ref, rtol=1e-9, atol=1e-12)
