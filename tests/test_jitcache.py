@@ -56,3 +56,25 @@ def test_prune_removes_only_old_marked_cache_folders(tmp_path, monkeypatch):
     assert removed == [folders[3]]
     assert [f.is_dir() for f in folders] == [True, True, True, False, True]
     assert (out / "runs.parquet").read_text() == "data"
+
+
+def test_a_cache_is_cold_for_a_second_checkout_of_the_same_version(tmp_path, monkeypatch):
+    """Two clones of one version share the ``buoyland-<hash>`` folder, but numba files each
+    clone's kernels under a subfolder hashed from its source path: kernels compiled from
+    another clone leave this one's cache cold (the CI found it: `buoyland compile` said
+    "already compiled" and the run then compiled for 110 s); its own make it warm."""
+    from numba.core.caching import _CacheLocator
+
+    monkeypatch.setattr(nb_config, "CACHE_DIR", str(tmp_path))
+    other = tmp_path / _CacheLocator.get_suitable_cache_subpath("/elsewhere/buoyland/plant/x.py")
+    other.mkdir()
+    for k in range(40):
+        (other / f"k{k}.nbi").write_text("")
+    assert _jitcache.cache_is_cold()
+    own = _jitcache.own_subfolders(tmp_path)
+    assert other not in own and len(own) >= 8  # the package's source folders
+    for k, sub in enumerate(own[:4]):
+        sub.mkdir()
+        for j in range(3):
+            (sub / f"k{k}_{j}.nbi").write_text("")
+    assert not _jitcache.cache_is_cold()

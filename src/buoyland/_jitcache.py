@@ -18,7 +18,7 @@ import hashlib
 import os
 from pathlib import Path
 
-__all__ = ["configure_cache", "prune_caches", "cache_is_cold", "MARKER"]
+__all__ = ["configure_cache", "prune_caches", "cache_is_cold", "own_subfolders", "MARKER"]
 
 #: the file that marks a folder as a buoyland numba cache (its content names the tool)
 MARKER = ".buoyland-numba-cache"
@@ -86,13 +86,25 @@ def prune_caches(keep: int = 3) -> list[Path]:
     return removed
 
 
+def own_subfolders(folder: Path) -> list[Path]:
+    """The subfolders of the cache ``folder`` that hold this checkout's kernels: numba files
+    each source folder's kernels under a name hashed from that folder's absolute path, so a
+    second checkout of the same version (the same ``buoyland-<hash>`` folder) has its own."""
+    from numba.core.caching import _CacheLocator
+
+    pkg = Path(__file__).resolve().parent
+    dirs = sorted({path.parent for path in pkg.rglob("*.py")})
+    return [folder / _CacheLocator.get_suitable_cache_subpath(str(d / "x.py")) for d in dirs]
+
+
 def cache_is_cold(minimum: int = 10) -> bool:
-    """Whether this version's cache holds fewer than ``minimum`` compiled kernels (a mission
-    uses about 30): the next flight compiles first."""
+    """Whether this checkout's cache holds fewer than ``minimum`` compiled kernels (a mission
+    uses about 30): the next flight compiles first. Kernels another checkout of the same
+    version compiled into the same folder do not count (:func:`own_subfolders`)."""
     import numba.core.config as nb_config
 
     folder = Path(nb_config.CACHE_DIR or configure_cache())
     try:
-        return sum(1 for _ in folder.rglob("*.nbi")) < minimum
+        return sum(1 for sub in own_subfolders(folder) for _ in sub.glob("*.nbi")) < minimum
     except OSError:
         return True
