@@ -325,12 +325,14 @@ def test_a_cold_kernel_cache_is_announced(tmp_path, monkeypatch):
     counts as cold (the commands print a notice), one holding the kernels does not."""
     import numba.core.config as nb_config
 
-    from buoyland._jitcache import cache_is_cold
+    from buoyland._jitcache import cache_is_cold, own_subfolders
 
     monkeypatch.setattr(nb_config, "CACHE_DIR", str(tmp_path))
     assert cache_is_cold()
+    sub = own_subfolders(tmp_path)[0]  # where numba files this checkout's kernels
+    sub.mkdir()
     for i in range(12):
-        (tmp_path / f"k{i}.nbi").write_bytes(b"")
+        (sub / f"k{i}.nbi").write_bytes(b"")
     assert not cache_is_cold()
 
 
