@@ -596,3 +596,33 @@ def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -
     cfg = load_config(path)
     nav = Navigator(cfg, 1, np.array([3]), np.zeros((1, NX)))
     assert nav.n_states == 13 and nav.params[0, N_TRAP] == 1.0
+
+
+@pytest.mark.parametrize("heading", ["none", "state"])
+def test_the_gps_gate_takes_the_estimated_gps_error_away(heading: str) -> None:
+    """With the GPS's error states (13 states, and 14 with the heading error), the gate tests
+    the GPS pair's innovation less the estimated GPS error: a vehicle whose filter holds that
+    error (3 m North, -2 m East, known to 1 cm) and receives a fix 3 m and -2 m off its
+    position estimate is not rejected (the 14-state filter's gate once left the error in,
+    and rejected it), and its position does not move by more than the fix's noise."""
+    from buoyland.estimation.navigation import NP_MAX, NX_MAX, O_P, O_X, navigate_batch
+
+    cfg = with_overrides(Config(), {"estimation.camera_attitude_model": "states",
+                                    "estimation.gps_error_model": "states",
+                                    "estimation.heading_error_model": heading})  # fmt: skip
+    x0 = np.zeros((1, NX))
+    x0[0, 2] = -10.0
+    nav = Navigator(cfg, 1, np.array([1]), x0)
+    nav.set_gps(np.array([True]))
+    st = nav.state[0]
+    st[O_X + 11], st[O_X + 12] = 3.0, -2.0
+    p = st[O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+    p[11, 11] = p[12, 12] = 1e-4
+    imu = np.array([[0.0, 0.0, -9.80665, 0.0, 0.0, 0.0]])
+    gps = np.array([[3.0, -2.0, -10.0]])
+    for k in range(5):
+        navigate_batch(nav.state, nav.history, nav.params, imu, np.zeros(1), np.array([10.0]),
+                       np.zeros((1, 4)), np.array([-1]), k, gps, True, nav.xh, nav.work,
+                       np.array([True]))  # fmt: skip
+    assert nav.rejections()[0, 1] == 0
+    assert abs(nav.xh[0, 0]) < 0.05 and abs(nav.xh[0, 1]) < 0.05

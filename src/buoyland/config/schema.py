@@ -119,6 +119,11 @@ def num(default: float, unit: str, doc: str, rule: Rule = POSITIVE) -> Any:
     return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
 
 
+def choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
+    """A field that takes one of ``choices`` (checked where the file is read, naming it)."""
+    return field(default=default, metadata={"choices": choices, "doc": doc})
+
+
 def _check_numbers(obj: Any, prefix: str = "") -> None:
     for f in dataclasses.fields(obj):
         rule = f.metadata.get("rule")
@@ -141,13 +146,11 @@ class LandingGear(_Checked):
     first contact and the run goes on for ``settle_time`` to see whether the vehicle stays,
     bounces, tips over or slides off (:mod:`buoyland.plant.contact`)."""
 
-    model: str = field(
-        default="point",
-        metadata={
-            "choices": ("point", "feet"),
-            "doc": "touchdown: 'point' (the thesis: the underside crossing ends the run) or "
-            "'feet' (four feet in contact with the deck)",
-        },
+    model: str = choice(
+        "point",
+        ("point", "feet"),
+        "touchdown: 'point' (the thesis: the underside crossing ends the run) or "
+        "'feet' (four feet in contact with the deck)",
     )
     stiffness: float = num(800.0, "N/m", "normal stiffness of each foot (1.5 mm under weight)")
     damping: float = num(10.0, "N s/m", "normal damping of each foot (ratio 0.5 at a quarter mass)")
@@ -176,15 +179,13 @@ class Vehicle(_Checked):
     gear_height: float = num(
         0.10, "m", "height of the centre of mass above the underside (not in the reference)"
     )
-    gyro_residual: str = field(
-        default="physical",
-        metadata={
-            "choices": ("physical", "as_printed"),
-            "doc": "rotor pairing of the gyro residual rate: 'physical' pairs the rotors of "
-            "equal spin (-O1 - O2 + O3 + O4, buoyland numbering); 'as_printed' is Eq. 3-31 "
-            "with the labels of Eq. 7-109 (-O1 + O2 - O3 + O4), which pairs rotors of opposite "
-            "spin and is kept only to reproduce the thesis's gyro experiments",
-        },
+    gyro_residual: str = choice(
+        "physical",
+        ("physical", "as_printed"),
+        "rotor pairing of the gyro residual rate: 'physical' pairs the rotors of "
+        "equal spin (-O1 - O2 + O3 + O4, buoyland numbering); 'as_printed' is Eq. 3-31 "
+        "with the labels of Eq. 7-109 (-O1 + O2 - O3 + O4), which pairs rotors of opposite "
+        "spin and is kept only to reproduce the thesis's gyro experiments",
     )
     rotor_plane_height: float = num(
         0.05,
@@ -256,12 +257,10 @@ class DeckMotion(_Checked):
     above its own pitch period (chosen here: 1.5 s, damping 0.15; NDBC's 3 m discus buoys are
     treated as slope followers the same way, Steele, Teng and Wang 1992)."""
 
-    model: str = field(
-        default="heave",
-        metadata={
-            "choices": ("heave", "slope"),
-            "doc": "deck motion: 'heave' (the thesis) or 'slope' (also rolls and pitches)",
-        },
+    model: str = choice(
+        "heave",
+        ("heave", "slope"),
+        "deck motion: 'heave' (the thesis) or 'slope' (also rolls and pitches)",
     )
     wave_direction_deg: float = num(
         0.0, "deg", "direction the waves come FROM, clockwise from North", Rule(ge=-360, le=360)
@@ -302,20 +301,16 @@ class Turbulence(_Checked):
     the axial airflow differ from rotor to rotor.
     """
 
-    model: str = field(
-        default="none",
-        metadata={
-            "choices": ("none", "dryden"),
-            "doc": "turbulence model: 'none' (the thesis) or 'dryden' (MIL-F-8785C low altitude)",
-        },
+    model: str = choice(
+        "none",
+        ("none", "dryden"),
+        "turbulence model: 'none' (the thesis) or 'dryden' (MIL-F-8785C low altitude)",
     )
-    intensity: str = field(
-        default="wind",
-        metadata={
-            "choices": ("wind", "light", "moderate", "severe"),
-            "doc": "what sets the gust intensities: 'wind' = the wind profile's speed at 6.1 m "
-            "(20 ft); light / moderate / severe = 15 / 30 / 45 kt at 20 ft (MIL-F-8785C)",
-        },
+    intensity: str = choice(
+        "wind",
+        ("wind", "light", "moderate", "severe"),
+        "what sets the gust intensities: 'wind' = the wind profile's speed at 6.1 m "
+        "(20 ft); light / moderate / severe = 15 / 30 / 45 kt at 20 ft (MIL-F-8785C)",
     )
     min_airspeed: float = num(
         1.0, "m/s", "least speed at which the frozen turbulence is carried past the vehicle"
@@ -333,12 +328,10 @@ class Sea(_Checked):
     the sinusoids of ``platform.waves``; both may be set and add up). See
     :mod:`buoyland.plant.sea`."""
 
-    spectrum: str = field(
-        default="none",
-        metadata={
-            "choices": ("none", "pm", "jonswap"),
-            "doc": "wave spectrum: 'none', 'pm' (Pierson-Moskowitz) or 'jonswap'",
-        },
+    spectrum: str = choice(
+        "none",
+        ("none", "pm", "jonswap"),
+        "wave spectrum: 'none', 'pm' (Pierson-Moskowitz) or 'jonswap'",
     )
     significant_height: float = num(1.0, "m", "significant wave height H_s", NONNEG)
     peak_period: float = num(5.0, "s", "spectral peak period T_p")
@@ -461,14 +454,12 @@ class Incremental(_Checked):
     actuator_substeps: int = num(
         2, "-", "RK4 steps of the nominal actuator model per control step", Rule(ge=1, le=100)
     )
-    vertical_law: str = field(
-        default="inertial",
-        metadata={
-            "choices": ("inertial", "as_printed"),
-            "doc": "incremental thrust law: 'inertial' compares body-z components of the "
-            "inertial accelerations, without the p z_v - q z_u rate-velocity products of the "
-            "body-axis form (not in the reference); 'as_printed' is Eq. 7-87/7-89",
-        },
+    vertical_law: str = choice(
+        "inertial",
+        ("inertial", "as_printed"),
+        "incremental thrust law: 'inertial' compares body-z components of the "
+        "inertial accelerations, without the p z_v - q z_u rate-velocity products of the "
+        "body-axis form (not in the reference); 'as_printed' is Eq. 7-87/7-89",
     )
 
 
@@ -501,22 +492,18 @@ class Controller(_Checked):
     incremental: Incremental = field(default_factory=Incremental)
     hover: HoverLoop = field(default_factory=HoverLoop)
     tilt_compensation: bool = True
-    saturation: str = field(
-        default="priority",
-        metadata={
-            "choices": ("priority", "clip"),
-            "doc": "what the allocation gives up when the rotors cannot deliver the command: "
-            "'priority' keeps roll and pitch, then yaw, then thrust (not in the reference); "
-            "'clip' saturates each rotor on its own (the reference)",
-        },
+    saturation: str = choice(
+        "priority",
+        ("priority", "clip"),
+        "what the allocation gives up when the rotors cannot deliver the command: "
+        "'priority' keeps roll and pitch, then yaw, then thrust (not in the reference); "
+        "'clip' saturates each rotor on its own (the reference)",
     )
-    allocation: str = field(
-        default="auto",
-        metadata={
-            "choices": ALLOCATIONS,
-            "doc": "control allocation: nonlinear (Section 7-5-1), linear (7-5-2), supervision "
-            "(Eq. 9-1); auto = supervision for the hover loop, nonlinear otherwise",
-        },
+    allocation: str = choice(
+        "auto",
+        ALLOCATIONS,
+        "control allocation: nonlinear (Section 7-5-1), linear (7-5-2), supervision "
+        "(Eq. 9-1); auto = supervision for the hover loop, nonlinear otherwise",
     )
 
 
@@ -596,13 +583,11 @@ class Sensors(_Checked):
     gps_noise_std: float = num(0.5, "m", "GPS white noise per axis (not in the reference)", NONNEG)
     gps_bias_std: float = num(1.5, "m", "spread of the constant GPS error per vehicle", NONNEG)
     faults: SensorFaults = field(default_factory=SensorFaults)
-    camera_model: str = field(
-        default="model",
-        metadata={
-            "choices": ("model", "image"),
-            "doc": "camera: 'model' = the measurement model (Eq. 3-50); 'image' = render each "
-            "frame and run the vision pipeline on it (ring-with-disc target; much slower)",
-        },
+    camera_model: str = choice(
+        "model",
+        ("model", "image"),
+        "camera: 'model' = the measurement model (Eq. 3-50); 'image' = render each "
+        "frame and run the vision pipeline on it (ring-with-disc target; much slower)",
     )
 
 
@@ -621,45 +606,37 @@ class Estimation(_Checked):
         0.3, "deg", "attitude error in the camera's attitude compensation (Eq. 5-13)", NONNEG
     )
     camera_noise_floor: float = num(0.02, "m", "smallest camera position noise the EKF assumes")
-    camera_attitude_model: str = field(
-        default="white",
-        metadata={
-            "choices": ("white", "states"),
-            "doc": "the attitude estimate's error in the EKF: 'white' = white noise, "
-            "attitude_error_deg in the accelerations and camera_attitude_error_deg times the "
-            "range in each camera fix; 'states' = two states of the EKF, the roll and pitch "
-            "error of the complementary filter, driven by its known correction and the "
-            "gyro noise, entering both the accelerations and the fixes (issue 15)",
-        },
+    camera_attitude_model: str = choice(
+        "white",
+        ("white", "states"),
+        "the attitude estimate's error in the EKF: 'white' = white noise, "
+        "attitude_error_deg in the accelerations and camera_attitude_error_deg times the "
+        "range in each camera fix; 'states' = two states of the EKF, the roll and pitch "
+        "error of the complementary filter, driven by its known correction and the "
+        "gyro noise, entering both the accelerations and the fixes (issue 15)",
     )
-    gps_error_model: str = field(
-        default="white",
-        metadata={
-            "choices": ("white", "states"),
-            "doc": "the GPS's constant error (sensors.gps_bias_std) in the EKF: 'white' = "
-            "white noise added to each fix; 'states' = two states of the EKF, its North and "
-            "East error (needs camera_attitude_model = 'states'; issue 15)",
-        },
+    gps_error_model: str = choice(
+        "white",
+        ("white", "states"),
+        "the GPS's constant error (sensors.gps_bias_std) in the EKF: 'white' = "
+        "white noise added to each fix; 'states' = two states of the EKF, its North and "
+        "East error (needs camera_attitude_model = 'states'; issue 15)",
     )
-    accelerometer_integration: str = field(
-        default="hold",
-        metadata={
-            "choices": ("hold", "trapezoid"),
-            "doc": "the EKF's velocity over a step: 'hold' = the accelerometer sample of its "
-            "start held (Eq. 6-56); 'trapezoid' = corrected at the next sample to the mean of "
-            "the two (issue 15)",
-        },
+    accelerometer_integration: str = choice(
+        "hold",
+        ("hold", "trapezoid"),
+        "the EKF's velocity over a step: 'hold' = the accelerometer sample of its "
+        "start held (Eq. 6-56); 'trapezoid' = corrected at the next sample to the mean of "
+        "the two (issue 15)",
     )
-    heading_error_model: str = field(
-        default="none",
-        metadata={
-            "choices": ("none", "state"),
-            "doc": "the complementary filter's heading error in the EKF: 'none' = left out; "
-            "'state' = a state of the EKF, moved by that filter's correction toward the "
-            "magnetometer and the yaw gyro's noise, measured by the magnetometer, entering "
-            "the position's rate and the camera fixes (needs gps_error_model = 'states'; "
-            "issue 15)",
-        },
+    heading_error_model: str = choice(
+        "none",
+        ("none", "state"),
+        "the complementary filter's heading error in the EKF: 'none' = left out; "
+        "'state' = a state of the EKF, moved by that filter's correction toward the "
+        "magnetometer and the yaw gyro's noise, measured by the magnetometer, entering "
+        "the position's rate and the camera fixes (needs gps_error_model = 'states'; "
+        "issue 15)",
     )
     initial_tilt_error_deg: float = num(
         0.05,
@@ -770,37 +747,31 @@ class MissionThresholds(_Checked):
         0.05, "m", "a jump of the position estimate beyond this in one step is a navigation "
         "reset, which the references follow",
     )  # fmt: skip
-    heave_model: str = field(
-        default="oscillator",
-        metadata={
-            "choices": ("oscillator", "ar", "components"),
-            "doc": "what gives the relative descent its deck height and rate: 'oscillator' = "
-            "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
-            "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
-            "that, and the permission to land when the filter converges or the model is "
-            "ready; 'components' = the same with a Kalman filter of up to six wave components "
-            "identified on that record, its measurement noise kept apart "
-            "(estimation/deck_kalman.py)",
-        },
+    heave_model: str = choice(
+        "oscillator",
+        ("oscillator", "ar", "components"),
+        "what gives the relative descent its deck height and rate: 'oscillator' = "
+        "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
+        "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
+        "that, and the permission to land when the filter converges or the model is "
+        "ready; 'components' = the same with a Kalman filter of up to six wave components "
+        "identified on that record, its measurement noise kept apart "
+        "(estimation/deck_kalman.py)",
     )
-    deck_measurement: str = field(
-        default="arrival",
-        metadata={
-            "choices": ("arrival", "validity"),
-            "doc": "the deck height measured from a camera fix (Eq. 6-45): 'arrival' = the "
-            "barometer and attitude of the step the fix arrives at (as the thesis's mission "
-            "forms it); 'validity' = those of the step the image was taken at",
-        },
+    deck_measurement: str = choice(
+        "arrival",
+        ("arrival", "validity"),
+        "the deck height measured from a camera fix (Eq. 6-45): 'arrival' = the "
+        "barometer and attitude of the step the fix arrives at (as the thesis's mission "
+        "forms it); 'validity' = those of the step the image was taken at",
     )
-    landing_rule: str = field(
-        default="permission",
-        metadata={
-            "choices": ("permission", "lull"),
-            "doc": "when the final descent starts: 'permission' = at relative_height over the "
-            "deck, at once (the thesis); 'lull' = the vehicle holds there, following the deck, "
-            "until the component filter predicts a quiescent period for its touchdown "
-            "(needs heave_model = 'components'; docs/design.md)",
-        },
+    landing_rule: str = choice(
+        "permission",
+        ("permission", "lull"),
+        "when the final descent starts: 'permission' = at relative_height over the "
+        "deck, at once (the thesis); 'lull' = the vehicle holds there, following the deck, "
+        "until the component filter predicts a quiescent period for its touchdown "
+        "(needs heave_model = 'components'; docs/design.md)",
     )
     lull_rate_limit: float = num(
         0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)

@@ -44,6 +44,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
+from ..frames import wrap_angle
 from ..sensors.models import CAM_VALID, SensorSuite
 
 __all__ = [
@@ -155,7 +156,7 @@ def _heading_update(x: np.ndarray, p: np.ndarray, mag: float, psi: float, r: flo
     """The magnetometer's heading ``mag`` against the complementary filter's ``psi``: their
     difference (wrapped, as :func:`_attitude` takes it) measures minus the heading error
     ``e_13`` with the magnetometer's noise ``r`` (H = -e_13); Joseph form."""
-    z = (mag - psi + math.pi) % (2.0 * math.pi) - math.pi
+    z = wrap_angle(mag - psi)
     ph = -p[:, 13]
     _joseph(x, p, ph, p[13, 13] + r, z + x[13], ns)
 
@@ -304,6 +305,7 @@ def _propagate(
     dw = az + g * ct * cf - pr * v + qr * u
     ns = _states(c)
     rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    vn_m = ve_m = 0.0
     if ns >= 11:
         e_phi, e_th = x[9], x[10]
         # gravity through the true attitude: the estimate less its error
@@ -322,18 +324,16 @@ def _propagate(
         rot = _rotation_derivatives(cf, sf, ct, st, cp, sp, um, vm, wm)
         for i in range(3):
             x[i] -= dt * (rot[i] * e_phi + rot[3 + i] * e_th)
-    vn_m = ve_m = 0.0
-    if ns >= 14:
-        # the heading error turns the NED velocity: dT/dpsi b = (-b_East, b_North, 0) of the
-        # NED velocity T b at the step's mean; the complementary filter's correction toward
-        # the magnetometer (Appendix C) moves the error as it moves the estimate
-        e_psi = x[13]
-        um, vm, wm = u + 0.5 * dt * du, v + 0.5 * dt * dv, w + 0.5 * dt * dw
-        vn_m = t[0][0] * um + t[0][1] * vm + t[0][2] * wm
-        ve_m = t[1][0] * um + t[1][1] * vm + t[1][2] * wm
-        x[0] += dt * ve_m * e_psi
-        x[1] -= dt * vn_m * e_psi
-        x[13] += dt * ((mag - psi + math.pi) % (2.0 * math.pi) - math.pi) / c[N_TPSI]
+        if ns >= 14:
+            # the heading error turns the NED velocity: dT/dpsi b = (-b_East, b_North, 0) of
+            # the NED velocity T b at the step's mean; the complementary filter's correction
+            # toward the magnetometer (Appendix C) moves the error as it moves the estimate
+            e_psi = x[13]
+            vn_m = t[0][0] * um + t[0][1] * vm + t[0][2] * wm
+            ve_m = t[1][0] * um + t[1][1] * vm + t[1][2] * wm
+            x[0] += dt * ve_m * e_psi
+            x[1] -= dt * vn_m * e_psi
+            x[13] += dt * wrap_angle(mag - psi) / c[N_TPSI]
     for i in range(3):
         x[i] += dt * (
             t[i][0] * (u + 0.5 * dt * du)
@@ -404,8 +404,9 @@ def _predict(
 
     F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
     rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
-    the identity only; with the attitude-error pair, rows 3..5 also reach columns 9..10 (its
-    gravity terms) and the pair's own diagonal is its decay. The products below visit the
+    the identity only; with the error states, rows 0..5 also reach their columns (the
+    position's rate through the true attitude, gravity), and their own rows are zero. The
+    products below visit the
     terms that can be nonzero, in the order of the dense products of :func:`_predict_dense`;
     the terms left out are exact zeros, so the result is the dense one bit for bit
     (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
@@ -535,9 +536,8 @@ def _attitude(
     th_acc = math.atan2(ax, math.sqrt(ay * ay + az * az))
     att[0] += dt * (rates[0] + (phi_acc - phi) / c[N_TCF])
     att[1] += dt * (rates[1] + (th_acc - th) / c[N_TCF])
-    epsi = (mag - att[2] + math.pi) % (2.0 * math.pi) - math.pi
-    att[2] += dt * (rates[2] + epsi / c[N_TPSI])
-    att[2] = (att[2] + math.pi) % (2.0 * math.pi) - math.pi
+    att[2] += dt * (rates[2] + wrap_angle(mag - att[2]) / c[N_TPSI])
+    att[2] = wrap_angle(att[2])
 
 
 @njit(cache=True)
@@ -660,7 +660,7 @@ def navigate_batch(
         h[H_GUSE] = 0.0
         if gps_sample and c[N_GPSON] > 0.5:
             gx, gy = gps[n, 0] - x[0], gps[n, 1] - x[1]
-            if nst == 13:  # less the GPS's own error, as estimated
+            if nst >= 13:  # less the GPS's own error, as estimated
                 gx, gy = gx - x[11], gy - x[12]
             use = _gate(st, G_GPS, _gps_pair_nis(p, gx, gy, c[N_RGPS], nst), gate2, max_rej)
             h[H_GUSE] = 1.0 if use > 0 else 0.0
@@ -791,8 +791,8 @@ class Navigator:
         # the attitude error's acceleration is horizontal: with the attitude-error states, the
         # vertical axis keeps the accelerometer's own noise (issue 15); else all three axes
         # carry the same (the reference filter)
-        states = e.camera_attitude_model == "states"
-        row[N_QACCZ] = acc_std**2 * dt if states else row[N_QACC]
+        tilt = e.camera_attitude_model == "states"
+        row[N_QACCZ] = acc_std**2 * dt if tilt else row[N_QACC]
         row[N_QB] = e.bias_walk**2
         row[N_RBARO] = max(s.barometer.noise_std, 1e-4) ** 2
         row[N_RCAM] = max(s.camera.noise_std, e.camera_noise_floor) ** 2
@@ -811,7 +811,6 @@ class Navigator:
         row[N_GATE2] = float(chi2.ppf(e.gate_probability, 2))
         row[N_MAXREJ] = e.max_rejections
         row[N_TRAP] = 1.0 if e.accelerometer_integration == "trapezoid" else 0.0
-        tilt = e.camera_attitude_model == "states"
         sigma_tilt = math.radians(e.initial_tilt_error_deg)
         heading = e.heading_error_model == "state"
         n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
