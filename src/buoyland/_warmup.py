@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
-__all__ = ["GROUPS", "compile_kernels", "group_of", "uncached_kernels"]
+__all__ = ["GROUPS", "compile_kernels", "default_workers", "group_of", "uncached_kernels"]
 
 #: the groups handed to the workers, the slowest first (their compile times on the 2-core
 #: machine, ibks mission: heave 18 s; sensors and plant 17 s, which share the rigid-body
@@ -145,6 +145,11 @@ def _work(group: str, scenario: str, controllers: Sequence[str], estimator: str 
     return group, time.perf_counter() - t0, None
 
 
+def default_workers() -> int:
+    """The compiling processes by default: the cores, at most one per group."""
+    return max(1, min(os.cpu_count() or 1, len(GROUPS)))
+
+
 def compile_kernels(
     cfg: Any,
     scenario: str = "mission",
@@ -158,7 +163,7 @@ def compile_kernels(
     returns the seconds each group took. ``say`` is told when each group is done."""
     import multiprocessing as mp
 
-    workers = max(1, min(workers or os.cpu_count() or 1, len(GROUPS)))
+    workers = max(1, min(workers or default_workers(), len(GROUPS)))
     groups = GROUPS if scenario == "mission" else GROUPS[1:]  # no heave filter elsewhere
     took: dict[str, float] = {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:

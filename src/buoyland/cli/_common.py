@@ -139,7 +139,7 @@ def _compile_first(
     ``BUOYLAND_COMPILE_WORKERS`` sets the processes (default: the cores, at most one per
     group); 0 compiles in the run itself, one kernel after the other."""
     from .._jitcache import cache_is_cold
-    from .._warmup import GROUPS, compile_kernels
+    from .._warmup import compile_kernels, default_workers
 
     if not cache_is_cold():
         return
@@ -147,7 +147,7 @@ def _compile_first(
     setting = os.environ.get("BUOYLAND_COMPILE_WORKERS", "").strip()
     if setting and not setting.isdigit():
         _fail(f"BUOYLAND_COMPILE_WORKERS: must be a whole number of processes, got {setting!r}")
-    workers = int(setting) if setting else max(1, min(os.cpu_count() or 1, len(GROUPS)))
+    workers = int(setting) if setting else default_workers()
     if workers == 0:
         if say:
             say("buoyland: compiling the numba kernels for this version, once, in the run "

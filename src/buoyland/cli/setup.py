@@ -3,7 +3,6 @@ that the first ``buoyland simulate`` starts at once (issue 13, cold start)."""
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -45,7 +44,7 @@ def compile_command(
     A cache that already holds this version's kernels is left as it is unless --force; the
     cache folder is keyed by a hash of buoyland's sources, so an edit compiles again."""
     from .._jitcache import cache_is_cold, configure_cache
-    from .._warmup import GROUPS, compile_kernels
+    from .._warmup import compile_kernels, default_workers
 
     try:
         cfg = load_config(config_path)
@@ -56,7 +55,7 @@ def compile_command(
         click.echo(f"buoyland: the kernels of this version are already compiled ({folder})")
         return
     names = controllers or SETUP_CONTROLLERS
-    workers = workers or max(1, min(os.cpu_count() or 1, len(GROUPS)))
+    workers = workers or default_workers()
     click.echo(f"buoyland: compiling the kernels of the mission with {', '.join(names)} in "
                f"{workers} processes into {folder} (about a minute on two cores)...")  # fmt: skip
     t0 = time.perf_counter()
