@@ -276,6 +276,106 @@ def test_deck_roll_and_pitch_follow_the_response_model(period: float) -> None:
     assert math.degrees(lag) == pytest.approx(math.degrees(-np.angle(h)), abs=0.5)
 
 
+def _sea_deck_params() -> np.ndarray:
+    """A 32-component JONSWAP deck that rolls and pitches with the waves (the sea world's)."""
+    cfg = _deck_config(((0.3, 8.0, 10.0),))
+    env = dataclasses.replace(cfg.environment, sea=Sea(spectrum="jonswap", seed=5))
+    return pack_plant_params(dataclasses.replace(cfg, environment=env))
+
+
+def test_the_row_s_slope_terms_are_the_response_model_s_to_the_last_bit() -> None:
+    """The deck's slope reads each component's gain a k |H(w)| and lag arg H from the row
+    (packed once); against the expression evaluated at every call, term by term in the same
+    order, at 200 times of a 33-component sea: equal to the last bit. The gain and lag agree
+    with H = 1 / (1 - r^2 + 2 j zeta r) evaluated in complex arithmetic to 1e-14."""
+    from buoyland.plant.environment import deck_slope_p
+    from buoyland.plant.layout import (
+        P_DECK_WN,
+        P_DECK_ZETA,
+        P_WAVE_DIR,
+        P_WAVE_GAIN,
+        P_WAVE_LAG,
+        P_WAVES,
+    )
+
+    p = _sea_deck_params()[0]
+    wn, zeta, n = p[P_DECK_WN], p[P_DECK_ZETA], int(p[P_NWAVES])
+    assert n == 33
+    for t in np.linspace(0.0, 300.0, 200):
+        slope = rate = 0.0
+        for k in range(n):
+            a, w, ph = p[P_WAVES + 3 * k : P_WAVES + 3 * k + 3]
+            r = w / wn
+            re, im = 1.0 - r * r, 2.0 * zeta * r
+            gain = a * (w * w / 9.80665) / math.sqrt(re * re + im * im)
+            arg = w * t + ph - math.atan2(im, re)
+            slope += gain * math.sin(arg)
+            rate += gain * w * math.cos(arg)
+        cb, sb = math.cos(p[P_WAVE_DIR]), math.sin(p[P_WAVE_DIR])
+        assert deck_slope_p(t, p) == (slope * cb, slope * sb, rate * cb, rate * sb)
+    for k in range(n):
+        a, w, _ = p[P_WAVES + 3 * k : P_WAVES + 3 * k + 3]
+        h = 1.0 / complex(1.0 - (w / wn) ** 2, 2.0 * zeta * w / wn)
+        assert p[P_WAVE_GAIN + k] == pytest.approx(a * w * w / 9.80665 * abs(h), rel=1e-14)
+        assert p[P_WAVE_LAG + k] == pytest.approx(-np.angle(h), abs=1e-14)
+
+
+def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_bit() -> None:
+    """Over the deck the integrator evaluates the deck's plane once for each distinct time of
+    its RK4 stages (5 a control step at two sub-steps, not 10). A vehicle drifting off the
+    edge of a heaving, rolling 33-component deck 4 m above its mean height, with turbulence off and
+    the motors at hover: 150 control steps of :func:`step_batch` against plain :func:`rk4`
+    steps, which evaluate the surface in every stage, are equal to the last bit, on the deck
+    and after it has left it (the specific force and the sensors' errors likewise)."""
+    from buoyland.plant.dynamics import (
+        NO_PLANE,
+        clearance,
+        rk4,
+        specific_force_into,
+        specific_force_on,
+        step_batch,
+    )
+    from buoyland.plant.environment import deck_plane_p, over_deck_p
+    from buoyland.sensors.models import SP_BARO_GE, SP_BARO_WIND, SP_MAG_DIST, _mag_baro_errors
+
+    p = _sea_deck_params()
+    x0 = hover_state(Config(), 0.6, 0.3, 0.5 + 4.0)[None, :]
+    x0[0, 3] = 0.8  # drifting North: off the deck's 1 m radius after about half a second
+    x, ref = x0.copy(), x0[0].copy()
+    from buoyland.plant.layout import P_CMQ, P_ETA_R3_JT, P_KM, P_TAU, steady_input
+
+    # the inputs that hold the hover's rotor speed (Eq. 7-111): thrust near the weight
+    d = p[0, P_CMQ] * density_at(4.5, p[0]) * math.pi * p[0, P_R] ** 5
+    u = np.full((1, 4), steady_input(x0[0, 12], p[0, P_KM], p[0, P_TAU], d, p[0, P_ETA_R3_JT]))
+    status, ev_t, ev_x = np.zeros(1, np.int64), np.zeros(1), np.zeros((1, NX))
+    work, wref, xn = np.zeros((1, 6, NX)), np.zeros((5, NX)), np.zeros(NX)
+    dt, nsub, on_deck = 0.01, 2, []
+    for k in range(150):
+        t = 40.0 + k * dt
+        on_deck.append(over_deck_p(ref[0], ref[1], p[0]))
+        step_batch(x, u, p, t, dt, nsub, status, ev_t, ev_x, work)
+        h = dt / nsub
+        ts = t
+        for _ in range(nsub):
+            rk4(ref, u[0], p[0], ts, h, wref, xn)
+            assert clearance(xn, ts + h, p[0])[0] > 0.0
+            ref[:] = xn
+            ts += h
+        assert status[0] == 0
+        assert np.array_equal(x[0], ref), k
+        plane = deck_plane_p(t, p[0])
+        f_ref, f_on = np.zeros(3), np.zeros(3)
+        specific_force_into(ref, u[0], p[0], t, np.zeros(NX), f_ref)
+        specific_force_on(ref, u[0], p[0], t, np.zeros(NX), f_on, plane)
+        assert np.array_equal(f_ref, f_on)
+        c = np.zeros(64)  # a sensor row with the deck's magnetic and pressure errors on
+        c[SP_MAG_DIST], c[SP_BARO_GE], c[SP_BARO_WIND] = 0.05, 1.0, 1.0
+        errors = _mag_baro_errors(ref, c, p[0], t, plane)
+        assert errors == _mag_baro_errors(ref, c, p[0], t, NO_PLANE)
+        assert (errors[0] != 0.0) == over_deck_p(ref[0], ref[1], p[0])  # the deck's own
+    assert any(on_deck) and not all(on_deck)
+
+
 def _drop(cfg: Config, v0: float, dt: float, nsub: int, t_end: float, x0=None):
     """Drop the vehicle level, motors off, from 1 mm above a still deck at ``v0`` down."""
     from buoyland.plant.dynamics import CONTACT, FLYING, step_batch

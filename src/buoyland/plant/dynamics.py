@@ -25,7 +25,15 @@ import numpy as np
 from numba import njit, prange
 
 from .contact import contact_wrench, feet_clearance, judge_contact, out_of_reach
-from .environment import density_at, gravity, surface_below, wind_ned
+from .environment import (
+    deck_plane_p,
+    density_at,
+    gravity,
+    over_deck_p,
+    surface_below,
+    surface_on,
+    wind_ned,
+)
 from .layout import (
     NX,
     P_ARM,
@@ -90,6 +98,8 @@ STATUS_NAMES = (
 ON_DECK = (LANDED, CONTACT, BOUNCED, TIPPED, SLID)
 #: attitude beyond which a vehicle is recorded as flipped (the Euler model is singular at 90 deg)
 FLIP_LIMIT = math.radians(85.0)
+#: no deck plane given (:func:`derivative_on`): the surface is evaluated where it is needed
+NO_PLANE = (math.nan, 0.0, 0.0)
 
 
 @njit(cache=True)
@@ -98,9 +108,28 @@ def clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
     surface is the deck. The underside is the body point ``gear_height`` below the centre of
     mass along body z; with landing-gear feet, the lowest foot
     (:func:`buoyland.plant.contact.feet_clearance`)."""
+    return clearance_on(x, t, p, NO_PLANE)
+
+
+@njit(cache=True)
+def _surface(
+    x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, bool]:
+    """The surface beneath the vehicle at time ``t``, from the deck's ``plane`` of that time
+    when one is given (:func:`buoyland.plant.environment.deck_plane_p`)."""
+    if math.isnan(plane[0]):
+        return surface_below(t, x[0], x[1], p)
+    return surface_on(x[0], x[1], p, plane)
+
+
+@njit(cache=True)
+def clearance_on(
+    x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, bool]:
+    """:func:`clearance` with the deck's plane of time ``t`` given (or :data:`NO_PLANE`)."""
     if p[P_CONTACT] != 0.0:
         return feet_clearance(x, t, p)
-    hs, over_deck = surface_below(t, x[0], x[1], p)
+    hs, over_deck = _surface(x, t, p, plane)
     h_under = -x[2] - p[P_GEAR] * math.cos(x[6]) * math.cos(x[7])
     return h_under - hs, over_deck
 
@@ -108,6 +137,17 @@ def clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
 @njit(cache=True)
 def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray) -> None:
     """Write dx/dt of the 16-element plant state into ``xd`` (Eq. 3-36 with 3-37..3-39)."""
+    derivative_on(x, u_m, p, t, xd, NO_PLANE)
+
+
+@njit(cache=True)
+def derivative_on(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
+    plane: tuple[float, float, float],
+) -> None:  # fmt: skip
+    """:func:`derivative` with the deck's ``plane`` of time ``t`` given
+    (:func:`buoyland.plant.environment.deck_plane_p`, a function of time alone), or
+    :data:`NO_PLANE` to evaluate it here: the same numbers either way."""
     phi, theta, psi = x[6], x[7], x[8]
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
@@ -122,7 +162,7 @@ def derivative(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.n
     area_r2 = math.pi * radius**4  # A R^2
     b = p[P_CT] * rho * area_r2  # Eq. 3-20
     d = p[P_CMQ] * rho * area_r2 * radius  # Eq. 3-24
-    hs, _ = surface_below(t, x[0], x[1], p)
+    hs, _ = _surface(x, t, p, plane)
     ge = ground_effect_ratio(h + p[P_ROTOR_H] * ct * cf - hs, radius)  # Eq. 3-28
 
     tau = p[P_TAU]
@@ -210,7 +250,17 @@ def specific_force_into(
     """Specific force (m/s^2, body axes) that an ideal accelerometer at the centre of mass
     reads, written to ``out``: the non-gravitational force over the mass, from the same model
     as :func:`derivative` (``xd`` is scratch of length NX)."""
-    derivative(x, u_m, p, t, xd)
+    specific_force_on(x, u_m, p, t, xd, out, NO_PLANE)
+
+
+@njit(cache=True)
+def specific_force_on(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray, out: np.ndarray,
+    plane: tuple[float, float, float],
+) -> None:  # fmt: skip
+    """:func:`specific_force_into` with the deck's plane of time ``t`` given (or
+    :data:`NO_PLANE`; :func:`derivative_on`)."""
+    derivative_on(x, u_m, p, t, xd, plane)
     g = gravity(-x[2], p[P_G0], p[P_RE])
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
@@ -258,17 +308,28 @@ def rk4(
 
     ``work`` is a ``(5, NX)`` scratch array (k1..k4 and the stage state).
     """
+    rk4_on(x, u_m, p, t, h, work, out, NO_PLANE, NO_PLANE, NO_PLANE)
+
+
+@njit(cache=True)
+def rk4_on(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, h: float, work: np.ndarray,
+    out: np.ndarray, plane0: tuple[float, float, float], plane_mid: tuple[float, float, float],
+    plane1: tuple[float, float, float],
+) -> None:  # fmt: skip
+    """:func:`rk4` with the deck's planes at ``t``, ``t + h / 2`` and ``t + h`` given (or
+    :data:`NO_PLANE`): the stages k2 and k3 share a time, and k4's is the next step's k1."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
-    derivative(x, u_m, p, t, k1)
+    derivative_on(x, u_m, p, t, k1, plane0)
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k1[j]
-    derivative(xs, u_m, p, t + 0.5 * h, k2)
+    derivative_on(xs, u_m, p, t + 0.5 * h, k2, plane_mid)
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k2[j]
-    derivative(xs, u_m, p, t + 0.5 * h, k3)
+    derivative_on(xs, u_m, p, t + 0.5 * h, k3, plane_mid)
     for j in range(NX):
         xs[j] = x[j] + h * k3[j]
-    derivative(xs, u_m, p, t + h, k4)
+    derivative_on(xs, u_m, p, t + h, k4, plane1)
     for j in range(NX):
         out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
@@ -301,11 +362,18 @@ def step_one(
     h = dt / nsub
     t = t0
     xn = work[5]
+    # over the deck, its plane (a function of time) is evaluated once for each distinct time
+    # of the RK4 stages and the clearance test, not in every one of them; elsewhere the
+    # stages evaluate it if they come over the deck
+    near = over_deck_p(x[0], x[1], p)
+    plane_t = deck_plane_p(t, p) if near else NO_PLANE
     for _s in range(nsub):
-        rk4(x, u_m, p, t, h, work, xn)
+        plane_mid = deck_plane_p(t + 0.5 * h, p) if near else NO_PLANE
+        plane_end = deck_plane_p(t + h, p) if near else NO_PLANE
+        rk4_on(x, u_m, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED, t
-        c1, over_deck = clearance(xn, t + h, p)
+        c1, over_deck = clearance_on(xn, t + h, p, plane_end)
         if c1 <= 0.0:
             lo, hi = 0.0, 1.0
             for _it in range(42):
@@ -326,6 +394,7 @@ def step_one(
             return (LANDED if over_deck else SEA), t + h * hi
         x[:] = xn
         t += h
+        plane_t = plane_end
         if abs(x[6]) > FLIP_LIMIT or abs(x[7]) > FLIP_LIMIT:
             event_x[:] = x
             return FLIPPED, t

@@ -17,8 +17,6 @@ from .layout import (
     NX,
     P_CT,
     P_DECK_TILT,
-    P_DECK_WN,
-    P_DECK_ZETA,
     P_G0,
     P_LAPSE,
     P_MASS,
@@ -34,24 +32,26 @@ from .layout import (
     P_TISA,
     P_TMSL,
     P_WAVE_DIR,
+    P_WAVE_GAIN,
+    P_WAVE_LAG,
     P_WAVES,
-    P_WIND_DIR,
+    P_WIND_COS,
     P_WIND_H,
     P_WIND_HMIN,
     P_WIND_P,
+    P_WIND_SIN,
     P_WIND_V,
     X_OMEGA,
     X_POS,
     pack_plant_params,
 )
 
-#: gravity of the deep-water dispersion relation k = w^2 / g (m/s^2)
-G_WAVE = 9.80665
-
 __all__ = [
     "deck_slope_p",
     "ned_velocity_p",
     "surface_below",
+    "deck_plane_p",
+    "surface_on",
     "isa_density",
     "gravity",
     "wind_ned",
@@ -90,14 +90,15 @@ def wind_ned(h: float, p: np.ndarray) -> tuple[float, float]:
     """Eq. 3-54: the (North, East) air velocity (m/s) at height ``h`` for parameter row ``p``.
 
     ``P_WIND_DIR`` is the meteorological direction the wind blows *from*, clockwise from
-    North; heights below ``P_WIND_HMIN`` use the speed there (the law goes to zero at h=0).
+    North (its cosine and sine are in the row); heights below ``P_WIND_HMIN`` use the speed
+    there (the law goes to zero at h=0).
     """
     v_ref = p[P_WIND_V]
     if v_ref == 0.0:
         return 0.0, 0.0
     hh = max(h, p[P_WIND_HMIN])
     speed = v_ref * (hh / p[P_WIND_H]) ** p[P_WIND_P]
-    return -speed * math.cos(p[P_WIND_DIR]), -speed * math.sin(p[P_WIND_DIR])
+    return -speed * p[P_WIND_COS], -speed * p[P_WIND_SIN]
 
 
 @njit(cache=True)
@@ -145,21 +146,19 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     ``a cos(w t - k s + phase)`` with ``k = w^2 / g`` along the travel ``s``: at the deck
     centre its elevation is the heave term of Eq. 3-55 and its slope ``a k sin(w t + phase)``.
     The buoy follows that slope through ``H(w) = 1 / (1 - r^2 + 2 j zeta r)``, ``r = w / w_n``
-    (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`)."""
+    (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`). Each
+    component's gain ``a k |H(w)|`` and lag ``arg H(w)`` are constants of the row
+    (:func:`buoyland.plant.layout.wave_slope_terms`)."""
     if p[P_DECK_TILT] == 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    wn, zeta = p[P_DECK_WN], p[P_DECK_ZETA]
     slope = 0.0
     rate = 0.0
     for k in range(int(p[P_NWAVES])):
-        a = p[P_WAVES + 3 * k]
-        if a == 0.0:
+        if p[P_WAVES + 3 * k] == 0.0:
             continue
         w = p[P_WAVES + 3 * k + 1]
-        r = w / wn
-        re, im = 1.0 - r * r, 2.0 * zeta * r
-        gain = a * (w * w / G_WAVE) / math.sqrt(re * re + im * im)
-        arg = w * t + p[P_WAVES + 3 * k + 2] - math.atan2(im, re)
+        gain = p[P_WAVE_GAIN + k]
+        arg = w * t + p[P_WAVES + 3 * k + 2] - p[P_WAVE_LAG + k]
         slope += gain * math.sin(arg)
         rate += gain * w * math.cos(arg)
     cb, sb = math.cos(p[P_WAVE_DIR]), math.sin(p[P_WAVE_DIR])
@@ -167,17 +166,46 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
 
 
 @njit(cache=True)
-def surface_below(t: float, north: float, east: float, p: np.ndarray) -> tuple[float, bool]:
-    """Height above MSL of the surface under (north, east): the deck (a plane through its
-    heaving centre, tilted when it follows the waves), or the sea at MSL."""
+def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
+    """The deck's plane at time ``t``: its centre's height above MSL (Eq. 3-55) and its
+    slope (dh/dN, dh/dE; zero unless the deck follows the waves). A function of time only,
+    so an integrator can evaluate it once for every stage that shares a time."""
+    h = platform_height_p(t, p)
+    gn = ge = 0.0
+    if p[P_DECK_TILT] != 0.0:
+        gn, ge, _, _ = deck_slope_p(t, p)
+    return h, gn, ge
+
+
+@njit(cache=True)
+def surface_on(
+    north: float, east: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, bool]:
+    """:func:`surface_below` with the deck's ``plane`` (:func:`deck_plane_p`) of its time."""
     dn = north - p[P_PLAT_N]
     de = east - p[P_PLAT_E]
     if dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]:
-        h = platform_height_p(t, p)
+        h = plane[0]
         if p[P_DECK_TILT] != 0.0:
-            gn, ge, _, _ = deck_slope_p(t, p)
-            h += gn * dn + ge * de
+            h += plane[1] * dn + plane[2] * de
         return h, True
+    return 0.0, False
+
+
+@njit(cache=True)
+def over_deck_p(north: float, east: float, p: np.ndarray) -> bool:
+    """Whether (north, east) is over the deck (within its radius of the centre)."""
+    dn = north - p[P_PLAT_N]
+    de = east - p[P_PLAT_E]
+    return dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]
+
+
+@njit(cache=True)
+def surface_below(t: float, north: float, east: float, p: np.ndarray) -> tuple[float, bool]:
+    """Height above MSL of the surface under (north, east): the deck (a plane through its
+    heaving centre, tilted when it follows the waves), or the sea at MSL."""
+    if over_deck_p(north, east, p):
+        return surface_on(north, east, p, deck_plane_p(t, p))
     return 0.0, False
 
 
@@ -194,7 +222,7 @@ def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     ``(len(t), N)`` for an array of times.
     """
     t_arr = np.asarray(t, dtype=float)
-    waves = params[:, P_WAVES:].reshape(params.shape[0], MAX_WAVES, 3)
+    waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
     amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
     tt = t_arr[..., None, None]
     return params[:, P_PLAT_H] + np.sum(amp * np.cos(omega * tt + phase), axis=-1)
@@ -203,7 +231,7 @@ def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
 def platform_rate(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     """Vectorised time derivative of Eq. 3-55 (m/s, positive up)."""
     t_arr = np.asarray(t, dtype=float)
-    waves = params[:, P_WAVES:].reshape(params.shape[0], MAX_WAVES, 3)
+    waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
     amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
     tt = t_arr[..., None, None]
     return -np.sum(amp * omega * np.sin(omega * tt + phase), axis=-1)

@@ -87,7 +87,26 @@ P_DECK_TOP = P_GUST + 25  # the highest the deck can reach anywhere (m above MSL
 P_NWAVES = P_GUST + 26  # heave components in use
 P_WAVES = P_GUST + 27
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
-NP = P_WAVES + 3 * MAX_WAVES
+# then, with the deck following the waves, each component's slope gain a k |H(w)| and the
+# phase lag of H(w) (:func:`wave_slope_terms`): constants of the row, not of the time
+P_WAVE_GAIN = P_WAVES + 3 * MAX_WAVES
+P_WAVE_LAG = P_WAVE_GAIN + MAX_WAVES
+# the cosine and sine of the wind's direction (P_WIND_DIR), constants of the row
+P_WIND_COS = P_WAVE_LAG + MAX_WAVES
+P_WIND_SIN = P_WIND_COS + 1
+NP = P_WIND_SIN + 1
+#: gravity of the deep-water dispersion relation k = w^2 / g (m/s^2)
+G_WAVE = 9.80665
+
+
+def wave_slope_terms(a: float, w: float, wn: float, zeta: float) -> tuple[float, float]:
+    """The slope gain ``a k |H(w)|`` (k = w^2 / g) and the phase lag ``arg H(w)`` of one heave
+    component ``a cos(w t + phase)`` on a buoy of natural frequency ``wn`` (rad/s) and damping
+    ratio ``zeta``, ``H(w) = 1 / (1 - r^2 + 2 j zeta r)``, ``r = w / wn``
+    (:func:`buoyland.plant.environment.deck_slope_p`)."""
+    r = w / wn
+    re, im = 1.0 - r * r, 2.0 * zeta * r
+    return a * (w * w / G_WAVE) / math.sqrt(re * re + im * im), math.atan2(im, re)
 
 
 def steady_input(omega: float, km: float, tau: float, d: float, eta_r3_jt: float) -> float:
@@ -143,6 +162,7 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
     row[P_WIND_H] = wind.height_ref
     row[P_WIND_P] = wind.exponent
     row[P_WIND_DIR] = math.radians(wind.direction_deg)
+    row[P_WIND_COS], row[P_WIND_SIN] = math.cos(row[P_WIND_DIR]), math.sin(row[P_WIND_DIR])
     row[P_WIND_HMIN] = wind.min_height
     row[P_PLAT_N] = plat.north
     row[P_PLAT_E] = plat.east
@@ -169,6 +189,9 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         row[P_WAVE_DIR] = math.radians(motion.wave_direction_deg) + math.pi  # from -> toward
         row[P_DECK_WN] = 2.0 * math.pi / motion.natural_period
         row[P_DECK_ZETA] = motion.damping
+        for i, (a, w, _) in enumerate(waves):
+            gain, lag = wave_slope_terms(a, w, row[P_DECK_WN], row[P_DECK_ZETA])
+            row[P_WAVE_GAIN + i], row[P_WAVE_LAG + i] = gain, lag
     # the deck's highest point: every heave component at its crest and every slope term at
     # its largest (a k |H(w)|, buoyland.plant.environment.deck_slope_p) across the radius
     top = plat.deck_height + sum(abs(a) for a, _, _ in waves)

@@ -32,12 +32,15 @@ from numba import njit, prange
 
 from .._random import normal
 from ..config import Config
-from ..plant.dynamics import specific_force_into
+from ..plant.dynamics import NO_PLANE, specific_force_on
 from ..plant.environment import (
+    deck_plane_p,
     density_at,
     ned_velocity_p,
+    over_deck_p,
     platform_height_p,
     surface_below,
+    surface_on,
     wind_ned,
 )
 from ..plant.layout import (
@@ -119,18 +122,17 @@ def _faulty_imu(
     """The IMU's scale factors and misalignment (``(I + diag(sf) + [m]x)`` on the specific
     force in ``imu[:3]`` and on the body rates, written to ``imu[3:]``), plus the biases'
     random walks, advanced one step."""
-    f = np.empty(3)
     for k in range(2):
         if k == 0:
-            f[0], f[1], f[2] = imu[0], imu[1], imu[2]
+            f0, f1, f2 = imu[0], imu[1], imu[2]
         else:
-            f[0], f[1], f[2] = s[9], s[10], s[11]
+            f0, f1, f2 = s[9], s[10], s[11]
         sf = c[SP_SF + 3 * k : SP_SF + 3 * k + 3]
         m = c[SP_MIS + 3 * k : SP_MIS + 3 * k + 3]
         # (I + [m]x) f = f + m x f
-        imu[3 * k] = (1.0 + sf[0]) * f[0] + m[1] * f[2] - m[2] * f[1]
-        imu[3 * k + 1] = (1.0 + sf[1]) * f[1] + m[2] * f[0] - m[0] * f[2]
-        imu[3 * k + 2] = (1.0 + sf[2]) * f[2] + m[0] * f[1] - m[1] * f[0]
+        imu[3 * k] = (1.0 + sf[0]) * f0 + m[1] * f2 - m[2] * f1
+        imu[3 * k + 1] = (1.0 + sf[1]) * f1 + m[2] * f0 - m[0] * f2
+        imu[3 * k + 2] = (1.0 + sf[2]) * f2 + m[0] * f1 - m[1] * f0
     root_dt = math.sqrt(c[SP_DT])
     for i in range(6):
         sigma = c[SP_ACC_RW] if i < 3 else c[SP_GYR_RW]
@@ -140,12 +142,18 @@ def _faulty_imu(
 
 
 @njit(cache=True)
-def _mag_baro_errors(s: np.ndarray, c: np.ndarray, p: np.ndarray, t: float) -> tuple[float, float]:
+def _mag_baro_errors(
+    s: np.ndarray, c: np.ndarray, p: np.ndarray, t: float, plane: tuple[float, float, float]
+) -> tuple[float, float]:
     """The heading error near the deck (rad) and the barometer's error (m): the pressure rise
     of the rotor downwash in ground effect and the airflow's dynamic pressure, both reading
-    the height low (:class:`buoyland.config.SensorFaults`)."""
+    the height low (:class:`buoyland.config.SensorFaults`). ``plane``: the deck's of time
+    ``t`` (:func:`buoyland.plant.environment.deck_plane_p`), or NO_PLANE away from it."""
     h = -s[2]
-    surface, over_deck = surface_below(t, s[0], s[1], p)
+    if math.isnan(plane[0]):
+        surface, over_deck = surface_below(t, s[0], s[1], p)
+    else:
+        surface, over_deck = surface_on(s[0], s[1], p, plane)
     above = max(h - surface, 0.0)
     d_mag = c[SP_MAG_DIST] * math.exp(-above / 2.0) if over_deck else 0.0
     d_baro = 0.0
@@ -204,7 +212,10 @@ def measure_batch(
         vid = ids[n]
         base = step * 16
         xd = work[n, 0]
-        specific_force_into(s, u_m[n], params[n], t, xd, imu[n, :3])
+        # over the deck, its plane at t once for the specific force, the faults and the camera
+        near = over_deck_p(s[0], s[1], params[n])
+        plane = deck_plane_p(t, params[n]) if near else NO_PLANE
+        specific_force_on(s, u_m[n], params[n], t, xd, imu[n, :3], plane)
         # lever arm, Eq. 3-41/3-42: omega x (omega x D) + omega_dot x D
         dx, dy, dz = c[SP_LEVER], c[SP_LEVER + 1], c[SP_LEVER + 2]
         if dx != 0.0 or dy != 0.0 or dz != 0.0:
@@ -224,7 +235,7 @@ def measure_batch(
         mag[n] = s[8] + c[SP_MAG_S] * normal(seed, vid, 6, base)  # Eq. 3-48
         baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, vid, 7, base)  # Eq. 3-49
         if c[SP_FAULTS] != 0.0:
-            dm, db = _mag_baro_errors(s, c, params[n], t)
+            dm, db = _mag_baro_errors(s, c, params[n], t, plane)
             mag[n] += dm
             baro[n] += db
         for i in range(3):
@@ -235,7 +246,7 @@ def measure_batch(
             pr = params[n]
             rn = pr[P_PLAT_N] - s[0]
             re = pr[P_PLAT_E] - s[1]
-            rd_ = -platform_height_p(t, pr) - s[2]
+            rd_ = -(plane[0] if near else platform_height_p(t, pr)) - s[2]
             cf, sf = math.cos(s[6]), math.sin(s[6])
             ct, st = math.cos(s[7]), math.sin(s[7])
             cp, spsi = math.cos(s[8]), math.sin(s[8])
