@@ -400,7 +400,7 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
     h_row[1], h_row[9], h_row[10] = 1.0, 4.8, -0.3
     x_ref, p_ref, s_ref = _kalman(x, p, h_row, z, r)
     xs, ps = x.copy(), p.copy()
-    _, s_out = _tilt_update(xs, ps, 1, 4.8, -0.3, z, r, 13)
+    _, s_out = _tilt_update(xs, ps, 1, 4.8, -0.3, z, r, 13, np.zeros((2, 14)))
     assert s_out == pytest.approx(s_ref, rel=1e-12)
     np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
@@ -408,7 +408,7 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
     h_row[0], h_row[11] = 1.0, 1.0
     x_ref, p_ref, _ = _kalman(x, p, h_row, z, 0.25)
     xs, ps = x.copy(), p.copy()
-    _gps_update(xs, ps, 0, z, 0.25, 13)
+    _gps_update(xs, ps, 0, z, 0.25, 13, np.zeros((2, 14)))
     np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
     # the pair NIS of a fix and of a GPS pair
@@ -513,7 +513,7 @@ def test_the_heading_error_state() -> None:
     h_row[0], h_row[9], h_row[10], h_row[13] = 1.0, 0.3, -4.1, r_ned[1]
     x_ref, p_ref, s_ref = _kalman(x, p, h_row, 0.6, 4e-6)
     xs, ps = x.copy(), p.copy()
-    _, s_out = _tilt_update(xs, ps, 0, 0.3, -4.1, 0.6, 4e-6, 14, r_ned[1])
+    _, s_out = _tilt_update(xs, ps, 0, 0.3, -4.1, 0.6, 4e-6, 14, np.zeros((2, 14)), r_ned[1])
     assert s_out == pytest.approx(s_ref, rel=1e-12)
     np.testing.assert_allclose(xs, x_ref, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
@@ -522,7 +522,7 @@ def test_the_heading_error_state() -> None:
     r_mag = np.radians(0.1) ** 2
     x_ref, p_ref, _ = _kalman(x, p, h_row, 0.002, r_mag)  # z: the wrapped mag - psi
     xs, ps = x.copy(), p.copy()
-    _heading_update(xs, ps, -np.pi + 0.001, np.pi - 0.001, r_mag, 14)
+    _heading_update(xs, ps, -np.pi + 0.001, np.pi - 0.001, r_mag, 14, np.zeros((2, 14)))
     np.testing.assert_allclose(xs, x_ref, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(ps, p_ref, rtol=1e-10, atol=1e-12)
     nu = np.array([0.03, -0.02])

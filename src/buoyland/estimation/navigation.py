@@ -118,47 +118,58 @@ def _gps_pair_nis(p: np.ndarray, gx: float, gy: float, r: float, ns: int) -> flo
 
 
 @njit(cache=True)
-def _gps_update(x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int) -> None:
+def _gps_update(
+    x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int, sc: np.ndarray
+) -> None:
     """A GPS fix of position ``j`` (0 North, 1 East): H = e_j, or e_j + e_{11+j} with the GPS
-    error states; Joseph form."""
+    error states; Joseph form (``sc``: :func:`_joseph`'s scratch)."""
     if ns < 13:
-        _scalar_update(x, p, j, z, r, ns)
+        _scalar_update(x, p, j, z, r, ns, sc)
         return
     k = 11 + j
-    ph = p[:, j] + p[:, k]
-    _joseph(x, p, ph, ph[j] + ph[k] + r, z - x[j] - x[k], ns)
+    ph = sc[0]
+    for i in range(ns):
+        ph[i] = p[i, j] + p[i, k]
+    _joseph(x, p, ph, ph[j] + ph[k] + r, z - x[j] - x[k], ns, sc[1])
 
 
 @njit(cache=True)
 def _tilt_update(
     x: np.ndarray, p: np.ndarray, j: int, a9: float, a10: float, z: float, r: float, ns: int,
-    a13: float = 0.0,
+    sc: np.ndarray, a13: float = 0.0,
 ) -> tuple[float, float]:  # fmt: skip
     """Update with a camera fix of position ``j`` (0 North, 1 East) whose error is the
     attitude-error states times their sensitivities (H = e_j + a9 e_9 + a10 e_10, and + a13
     e_13 with the heading error; :func:`_fix_sensitivity`), Joseph form (as
-    :func:`_scalar_update`, whose ``p[:, j]`` is here ``P H^T``); returns (nu, S)."""
-    ph = p[:, j] + a9 * p[:, 9] + a10 * p[:, 10]
+    :func:`_scalar_update`, whose ``p[:, j]`` is here ``P H^T``; ``sc``: :func:`_joseph`'s
+    scratch); returns (nu, S)."""
+    ph = sc[0]
+    for i in range(ns):
+        ph[i] = p[i, j] + a9 * p[i, 9] + a10 * p[i, 10]
     if ns >= 14:
-        ph = ph + a13 * p[:, 13]
+        for i in range(ns):
+            ph[i] = ph[i] + a13 * p[i, 13]
         s = ph[j] + a9 * ph[9] + a10 * ph[10] + a13 * ph[13] + r
         nu = z - x[j] - a9 * x[9] - a10 * x[10] - a13 * x[13]
     else:
         s = ph[j] + a9 * ph[9] + a10 * ph[10] + r
         nu = z - x[j] - a9 * x[9] - a10 * x[10]
-    _joseph(x, p, ph, s, nu, ns)
+    _joseph(x, p, ph, s, nu, ns, sc[1])
     return nu, s
 
 
 @njit(cache=True)
 def _heading_update(x: np.ndarray, p: np.ndarray, mag: float, psi: float, r: float,
-                    ns: int) -> None:  # fmt: skip
+                    ns: int, sc: np.ndarray) -> None:  # fmt: skip
     """The magnetometer's heading ``mag`` against the complementary filter's ``psi``: their
     difference (wrapped, as :func:`_attitude` takes it) measures minus the heading error
-    ``e_13`` with the magnetometer's noise ``r`` (H = -e_13); Joseph form."""
+    ``e_13`` with the magnetometer's noise ``r`` (H = -e_13); Joseph form (``sc``:
+    :func:`_joseph`'s scratch)."""
     z = wrap_angle(mag - psi)
-    ph = -p[:, 13]
-    _joseph(x, p, ph, p[13, 13] + r, z + x[13], ns)
+    ph = sc[0]
+    for i in range(ns):
+        ph[i] = -p[i, 13]
+    _joseph(x, p, ph, p[13, 13] + r, z + x[13], ns, sc[1])
 
 
 @njit(cache=True)
@@ -193,16 +204,21 @@ def _fix_sensitivity(
 
 
 @njit(cache=True)
-def _joseph(x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, ns: int) -> None:
-    """A scalar update in Joseph form over the first ``ns`` states, given ``P H^T``, the
-    innovation's variance ``S`` and the innovation: ``x += K nu``, ``P = (I - K H) P (I - K
-    H)^T + K R K^T`` with ``K = P H^T / S`` (so that ``K R K^T = K S K^T - K H P H^T K^T``)."""
+def _joseph(
+    x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, ns: int, kv: np.ndarray
+) -> None:
+    """A scalar update in Joseph form over the first ``ns`` states, given ``P H^T`` (not a view
+    of ``p``), the innovation's variance ``S`` and the innovation: ``x += K nu``, ``P = (I - K
+    H) P (I - K H)^T + K R K^T`` with ``K = P H^T / S`` (so that ``K R K^T = K S K^T - K H P
+    H^T K^T``). ``kv`` is scratch for K, each gain divided once, not once per entry of P."""
     for i in range(ns):
-        x[i] += ph[i] / s * nu
+        kv[i] = ph[i] / s
     for i in range(ns):
+        x[i] += kv[i] * nu
+    for i in range(ns):
+        ki, phi = kv[i], ph[i]
         for k in range(ns):
-            ki, kk = ph[i] / s, ph[k] / s
-            p[i, k] = p[i, k] - ki * ph[k] - ph[i] * kk + ki * kk * s
+            p[i, k] = p[i, k] - ki * ph[k] - phi * kv[k] + ki * kv[k] * s
 
 
 @njit(cache=True)
@@ -285,6 +301,15 @@ def _propagate(
     """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
     body-axis velocity's rate it held over the step. ``mag``, the magnetometer's heading of
     the step, moves the heading error (14 states)."""
+    return _propagate_n(x, imu, att, c, f, mag, _states(c))
+
+
+@njit(cache=True, inline="always")
+def _propagate_n(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray,
+    mag: float, ns: int,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_propagate` for a filter of ``ns`` states."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -303,7 +328,6 @@ def _propagate(
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
     dw = az + g * ct * cf - pr * v + qr * u
-    ns = _states(c)
     rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     vn_m = ve_m = 0.0
     if ns >= 11:
@@ -369,6 +393,12 @@ def _propagate(
 @njit(cache=True)
 def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
     """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric."""
+    _add_process_noise_n(p, c, _states(c))
+
+
+@njit(cache=True, inline="always")
+def _add_process_noise_n(p: np.ndarray, c: np.ndarray, ns: int) -> None:
+    """:func:`_add_process_noise` for a filter of ``ns`` states."""
     dt = c[N_DT]
     for i in range(3):
         q_acc = (c[N_QACC] if i < 2 else c[N_QACCZ]) * dt  # the body x-y axes, then z
@@ -377,7 +407,6 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
         p[i, 3 + i] += q_acc * dt / 2.0
         p[3 + i, i] += q_acc * dt / 2.0
         p[6 + i, 6 + i] += c[N_QB] * dt
-    ns = _states(c)
     for i in range(9, min(ns, 11)):  # the attitude-error pair; the GPS's error is constant
         p[i, i] += c[N_TILT_Q] * dt
     if ns >= 14:  # the heading error: the yaw gyro's noise, as the pair's
@@ -400,7 +429,29 @@ def _predict(
     tmp: np.ndarray,
     mag: float = 0.0,
 ) -> tuple[float, float, float]:
-    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
+    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step
+    (:func:`_predict_n`), compiled apart for the default nine states: with the size a
+    constant the compiler unrolls the products (the same operations in the same order)."""
+    ns = _states(c)
+    if ns == 9:
+        return _predict_n(x, p, imu, att, c, f, tmp, mag, 9)
+    return _predict_n(x, p, imu, att, c, f, tmp, mag, ns)
+
+
+@njit(cache=True, inline="always")
+def _predict_n(
+    x: np.ndarray,
+    p: np.ndarray,
+    imu: np.ndarray,
+    att: np.ndarray,
+    c: np.ndarray,
+    f: np.ndarray,
+    tmp: np.ndarray,
+    mag: float,
+    ns: int,
+) -> tuple[float, float, float]:
+    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step, for a
+    filter of ``ns`` states.
 
     F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
     rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
@@ -411,9 +462,8 @@ def _predict(
     the terms left out are exact zeros, so the result is the dense one bit for bit
     (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
-    d = _propagate(x, imu, att, c, f, mag)
+    d = _propagate_n(x, imu, att, c, f, mag, ns)
     dt = c[N_DT]
-    ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
     # so (F F)[i, j] sums over k = 3..5 and the pair's 9..10 only
     phi_m = tmp[0]
@@ -452,7 +502,7 @@ def _predict(
             for k in range(9, hi):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    _add_process_noise(p, c)
+    _add_process_noise_n(p, c, ns)
     return d
 
 
@@ -500,13 +550,16 @@ def _predict_dense(
 
 @njit(cache=True)
 def _scalar_update(
-    x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int = 9
+    x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int, sc: np.ndarray
 ) -> tuple[float, float]:
     """Update with a measurement of state ``j`` (H = e_j), Joseph form, over the first ``ns``
-    states; returns (nu, S)."""
+    states (``sc``: :func:`_joseph`'s scratch); returns (nu, S)."""
     s = p[j, j] + r
     nu = z - x[j]
-    _joseph(x, p, p[:, j].copy(), s, nu, ns)  # (I - K e_j^T) P (I - e_j K^T) + K R K^T
+    ph = sc[0]
+    for i in range(ns):
+        ph[i] = p[i, j]
+    _joseph(x, p, ph, s, nu, ns, sc[1])  # (I - K e_j^T) P (I - e_j K^T) + K R K^T
     return nu, s
 
 
@@ -581,19 +634,22 @@ def _load(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
 
 
 @njit(cache=True)
-def _stored_updates(x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray) -> None:
-    """The barometer and GPS updates of one stored step, as decided when it was live."""
+def _stored_updates(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray
+) -> None:
+    """The barometer and GPS updates of one stored step, as decided when it was live
+    (``sc``: the updates' scratch, :func:`_joseph`)."""
     ns = _states(c)
     if h[H_BUSE] > 0.5:
         p[2, 2] += h[H_BINF]
-        _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO], ns)
+        _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO], ns, sc)
     if h[H_GUSE] > 0.5:
         p[0, 0] += h[H_GINF]
         p[1, 1] += h[H_GINF + 1]
-        _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns)
-        _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns)
+        _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns, sc)
+        _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns, sc)
     if ns >= 14:
-        _heading_update(x, p, h[H_MAG], h[H_ATT + 2], c[N_RMAG], ns)
+        _heading_update(x, p, h[H_MAG], h[H_ATT + 2], c[N_RMAG], ns, sc)
 
 
 @njit(parallel=True, cache=True)
@@ -636,6 +692,7 @@ def navigate_batch(
         nst = _states(c)
         f, tmp = work[n, 0], work[n, 1:3]
         pj, xj = work[n, 3], work[n, 4, 0]  # the replay's state and covariance
+        sc = work[n, 4, 1:3]  # the updates' scratch (P H^T, K)
         gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
         if c[N_TRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
             _trapezoid(x, imu[n], att, c, st[O_DV : O_DV + 3])
@@ -666,7 +723,7 @@ def navigate_batch(
             h[H_GUSE] = 1.0 if use > 0 else 0.0
             if use == 2:
                 h[H_GINF], h[H_GINF + 1] = gx * gx, gy * gy
-        _stored_updates(x, p, h, c)
+        _stored_updates(x, p, h, c, sc)
         st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
         cam_step = cam_steps[n]
         if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
@@ -706,7 +763,7 @@ def navigate_batch(
                     if c[N_TRAP] > 0.5:
                         _trapezoid(xj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, d_held)
                     _store(hk, xj, pj, nst)
-                _stored_updates(xj, pj, hk, c)
+                _stored_updates(xj, pj, hk, c, sc)
                 if k == cam_step:
                     if nst == 9:
                         nu_x, nu_y = zx - xj[0], zy - xj[1]
@@ -723,11 +780,11 @@ def navigate_batch(
                         pj[0, 0] += nu_x * nu_x
                         pj[1, 1] += nu_y * nu_y
                     if use > 0 and nst == 9:
-                        nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam)
-                        nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam)
+                        nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam, 9, sc)
+                        nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam, 9, sc)
                     elif use > 0:
-                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst, n13)
-                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst, e13)
+                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst, sc, n13)
+                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst, sc, e13)
                     elif nst == 9:
                         s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
                     else:
