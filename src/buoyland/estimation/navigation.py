@@ -301,15 +301,6 @@ def _propagate(
     """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
     body-axis velocity's rate it held over the step. ``mag``, the magnetometer's heading of
     the step, moves the heading error (14 states)."""
-    return _propagate_n(x, imu, att, c, f, mag, _states(c))
-
-
-@njit(cache=True, inline="always")
-def _propagate_n(
-    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray,
-    mag: float, ns: int,
-) -> tuple[float, float, float]:  # fmt: skip
-    """:func:`_propagate` for a filter of ``ns`` states."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -328,6 +319,7 @@ def _propagate_n(
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
     dw = az + g * ct * cf - pr * v + qr * u
+    ns = _states(c)
     rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     vn_m = ve_m = 0.0
     if ns >= 11:
@@ -393,12 +385,6 @@ def _propagate_n(
 @njit(cache=True)
 def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
     """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric."""
-    _add_process_noise_n(p, c, _states(c))
-
-
-@njit(cache=True, inline="always")
-def _add_process_noise_n(p: np.ndarray, c: np.ndarray, ns: int) -> None:
-    """:func:`_add_process_noise` for a filter of ``ns`` states."""
     dt = c[N_DT]
     for i in range(3):
         q_acc = (c[N_QACC] if i < 2 else c[N_QACCZ]) * dt  # the body x-y axes, then z
@@ -407,6 +393,7 @@ def _add_process_noise_n(p: np.ndarray, c: np.ndarray, ns: int) -> None:
         p[i, 3 + i] += q_acc * dt / 2.0
         p[3 + i, i] += q_acc * dt / 2.0
         p[6 + i, 6 + i] += c[N_QB] * dt
+    ns = _states(c)
     for i in range(9, min(ns, 11)):  # the attitude-error pair; the GPS's error is constant
         p[i, i] += c[N_TILT_Q] * dt
     if ns >= 14:  # the heading error: the yaw gyro's noise, as the pair's
@@ -429,29 +416,7 @@ def _predict(
     tmp: np.ndarray,
     mag: float = 0.0,
 ) -> tuple[float, float, float]:
-    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step
-    (:func:`_predict_n`), compiled apart for the default nine states: with the size a
-    constant the compiler unrolls the products (the same operations in the same order)."""
-    ns = _states(c)
-    if ns == 9:
-        return _predict_n(x, p, imu, att, c, f, tmp, mag, 9)
-    return _predict_n(x, p, imu, att, c, f, tmp, mag, ns)
-
-
-@njit(cache=True, inline="always")
-def _predict_n(
-    x: np.ndarray,
-    p: np.ndarray,
-    imu: np.ndarray,
-    att: np.ndarray,
-    c: np.ndarray,
-    f: np.ndarray,
-    tmp: np.ndarray,
-    mag: float,
-    ns: int,
-) -> tuple[float, float, float]:
-    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step, for a
-    filter of ``ns`` states.
+    """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
 
     F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
     rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
@@ -462,8 +427,9 @@ def _predict_n(
     the terms left out are exact zeros, so the result is the dense one bit for bit
     (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
-    d = _propagate_n(x, imu, att, c, f, mag, ns)
+    d = _propagate(x, imu, att, c, f, mag)
     dt = c[N_DT]
+    ns = _states(c)
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
     # so (F F)[i, j] sums over k = 3..5 and the pair's 9..10 only
     phi_m = tmp[0]
@@ -502,7 +468,7 @@ def _predict_n(
             for k in range(9, hi):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    _add_process_noise_n(p, c, ns)
+    _add_process_noise(p, c)
     return d
 
 
