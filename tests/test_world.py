@@ -328,14 +328,13 @@ def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_b
     steps, which evaluate the surface in every stage, are equal to the last bit, on the deck
     and after it has left it (the specific force and the sensors' errors likewise)."""
     from buoyland.plant.dynamics import (
-        NO_PLANE,
         clearance,
         rk4,
         specific_force_into,
         specific_force_on,
         step_batch,
     )
-    from buoyland.plant.environment import deck_plane_p, over_deck_p
+    from buoyland.plant.environment import NO_PLANE, deck_plane_p, over_deck_p
     from buoyland.sensors.models import SP_BARO_GE, SP_BARO_WIND, SP_MAG_DIST, _mag_baro_errors
 
     p = _sea_deck_params()
@@ -374,6 +373,70 @@ def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_b
         assert errors == _mag_baro_errors(ref, c, p[0], t, NO_PLANE)
         assert (errors[0] != 0.0) == over_deck_p(ref[0], ref[1], p[0])  # the deck's own
     assert any(on_deck) and not all(on_deck)
+
+
+def test_the_feet_on_a_moving_deck_see_the_same_surface_from_a_given_plane() -> None:
+    """With landing-gear feet, the contact force sums the four feet's surface (and, for the
+    feet that touch, the deck's rates) at one time: from the plane handed over by the
+    integrator or evaluated foot by foot, the derivative, the feet's clearance and the
+    contact judgement are equal to the last bit. 300 random states within 10 cm of a
+    heaving, rolling 33-component deck (tilted, moving, some feet in it), at random times."""
+    from buoyland.config import LandingGear
+    from buoyland.plant.contact import (
+        feet_clearance,
+        feet_clearance_on,
+        judge_contact,
+        judge_contact_on,
+    )
+    from buoyland.plant.dynamics import derivative, derivative_on
+    from buoyland.plant.environment import deck_plane_p
+
+    cfg = _deck_config(((0.3, 8.0, 10.0),))
+    veh = dataclasses.replace(cfg.vehicle, landing_gear=LandingGear(model="feet"))
+    env = dataclasses.replace(cfg.environment, sea=Sea(spectrum="jonswap", seed=5))
+    p = pack_plant_params(dataclasses.replace(cfg, vehicle=veh, environment=env))[0]
+    rng = np.random.default_rng(4)
+    touching = 0
+    for _ in range(300):
+        t = rng.uniform(0.0, 300.0)
+        plane = deck_plane_p(t, p)
+        x = hover_state(Config(), *rng.uniform(-0.6, 0.6, 2), 1.0)
+        x[2] = -(plane[0] + Config().vehicle.gear_height + rng.uniform(-0.1, 0.1))
+        x[3:6], x[6:9], x[9:12] = rng.normal(0, 0.5, 3), rng.normal(0, 0.1, 3), rng.normal(0, 1, 3)
+        u = rng.uniform(0.0, 5.0, 4)
+        a, b = np.zeros(NX), np.zeros(NX)
+        derivative(x, u, p, t, a)
+        derivative_on(x, u, p, t, b, plane)
+        assert np.array_equal(a, b)
+        assert feet_clearance(x, t, p) == feet_clearance_on(x, t, p, plane)
+        touching += feet_clearance(x, t, p)[0] < 0.0
+        p1, p2 = p.copy(), p.copy()
+        assert judge_contact(x, t, t - 0.5, p1) == judge_contact_on(x, t, t - 0.5, p2, plane)
+        assert np.array_equal(p1, p2)
+    assert 50 < touching < 250  # both cases drawn
+    # the contact phase's control steps against plain RK4 steps and the judgement
+    from buoyland.plant.dynamics import CONTACT, contact_phase, rk4
+
+    for _ in range(10):
+        t0 = rng.uniform(0.0, 300.0)
+        x = hover_state(Config(), *rng.uniform(-0.3, 0.3, 2), 1.0)
+        x[2] = -(deck_plane_p(t0, p)[0] + Config().vehicle.gear_height - 0.005)
+        ref, pa, pb = x.copy(), p.copy(), p.copy()
+        work, wref, xn = np.zeros((6, NX)), np.zeros((5, NX)), np.zeros(NX)
+        code_ref = CONTACT
+        for k in range(20):
+            t = t0 + k * 0.01
+            code = contact_phase(x, pa, t, 0.01, 2, work, t0)
+            ts, h = t, 0.01 / 2
+            for _s in range(2):
+                if code_ref == CONTACT:
+                    rk4(ref, np.zeros(4), pb, ts, h, wref, xn)
+                    ref[:] = xn
+                    ts += h
+                    code_ref = judge_contact(ref, ts, t0, pb) or CONTACT  # 0: undecided
+            assert code == code_ref and np.array_equal(x, ref) and np.array_equal(pa, pb)
+            if code != CONTACT:
+                break
 
 
 def _drop(cfg: Config, v0: float, dt: float, nsub: int, t_end: float, x0=None):

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .environment import deck_slope_p, platform_rate_p, surface_below
+from .environment import NO_PLANE, deck_slope_p, platform_rate_p, surface_from
 from .layout import (
     P_DECK_TOP,
     P_FOOT_C,
@@ -48,9 +48,12 @@ __all__ = [
     "BOUNCE_HEIGHT",
     "out_of_reach",
     "feet_clearance",
+    "feet_clearance_on",
     "contact_wrench",
+    "contact_wrench_on",
     "deck_tilt",
     "judge_contact",
+    "judge_contact_on",
 ]
 
 V_EPS = 0.05
@@ -84,6 +87,15 @@ def out_of_reach(x: np.ndarray, p: np.ndarray) -> float:
 def feet_clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
     """Height (m) of the lowest foot above the surface beneath it (a lower bound while out of
     reach, :func:`out_of_reach`), and whether the centre of mass is over the deck."""
+    return feet_clearance_on(x, t, p, NO_PLANE)
+
+
+@njit(cache=True)
+def feet_clearance_on(
+    x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, bool]:
+    """:func:`feet_clearance` with the deck's plane of time ``t`` given (or NO_PLANE;
+    :func:`buoyland.plant.environment.surface_from`)."""
     dn, de = x[0] - p[P_PLAT_N], x[1] - p[P_PLAT_E]
     over = dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]
     far = out_of_reach(x, p)
@@ -92,7 +104,7 @@ def feet_clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]
     low = math.inf
     for i in range(4):
         _, _, _, rn, re, rd = _foot(x, i, p)
-        hs, _ = surface_below(t, rn, re, p)
+        hs, _ = surface_from(t, rn, re, p, plane)
         low = min(low, -rd - hs)
     return low, over
 
@@ -103,6 +115,15 @@ def contact_wrench(
 ) -> tuple[float, float, float, float, float, float]:
     """The feet's contact force (body axes, N) and moment about the centre of mass (N m),
     ``(fx, fy, fz, mx, my, mz)``; all zero when no foot touches (module docstring)."""
+    return contact_wrench_on(x, t, p, NO_PLANE)
+
+
+@njit(cache=True)
+def contact_wrench_on(
+    x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, float, float, float, float, float]:
+    """:func:`contact_wrench` with the deck's plane of time ``t`` given (or NO_PLANE); the
+    deck's rates, a function of time too, are evaluated once for the feet that touch."""
     fx = fy = fz = mx = my = mz = 0.0
     if out_of_reach(x, p) > 0.0:
         return fx, fy, fz, mx, my, mz
@@ -114,9 +135,11 @@ def contact_wrench(
     r20, r21, r22 = -st, ct * sf, ct * cf
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
+    rates = False  # the deck's slope, its rate and the heave rate of time t, once evaluated
+    slope_n = slope_e = slope_n_dot = slope_e_dot = heave_rate = 0.0
     for i in range(4):
         bx, by, bz, rn, re, rd = _foot(x, i, p)
-        hs, over_deck = surface_below(t, rn, re, p)
+        hs, over_deck = surface_from(t, rn, re, p, plane)
         depth = hs + rd  # surface height minus foot height
         if depth <= 0.0:
             continue
@@ -124,9 +147,13 @@ def contact_wrench(
         gn = ge = 0.0
         up_rate = 0.0
         if over_deck:
-            gn, ge, gn_dot, ge_dot = deck_slope_p(t, p)
-            up_rate = platform_rate_p(t, p)
-            up_rate += gn_dot * (rn - p[P_PLAT_N]) + ge_dot * (re - p[P_PLAT_E])
+            if not rates:
+                slope_n, slope_e, slope_n_dot, slope_e_dot = deck_slope_p(t, p)
+                heave_rate = platform_rate_p(t, p)
+                rates = True
+            gn, ge = slope_n, slope_e
+            up_rate = heave_rate
+            up_rate += slope_n_dot * (rn - p[P_PLAT_N]) + slope_e_dot * (re - p[P_PLAT_E])
         norm = math.sqrt(1.0 + gn * gn + ge * ge)
         nn, ne, nd = -gn / norm, -ge / norm, -1.0 / norm
         # foot velocity, body then NED, relative to the surface's
@@ -174,7 +201,15 @@ def deck_tilt(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, flo
 def judge_contact(x: np.ndarray, t: float, t_event: float, p: np.ndarray) -> int:
     """During the contact phase: 0 while undecided, else the final code (1 LANDED, 6 BOUNCED,
     7 TIPPED, 8 SLID); raises ``P_LIFT`` to the lowest foot's highest clearance so far."""
-    low, over_deck = feet_clearance(x, t, p)
+    return judge_contact_on(x, t, t_event, p, NO_PLANE)
+
+
+@njit(cache=True)
+def judge_contact_on(
+    x: np.ndarray, t: float, t_event: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> int:
+    """:func:`judge_contact` with the deck's plane of time ``t`` given (or NO_PLANE)."""
+    low, over_deck = feet_clearance_on(x, t, p, plane)
     if low > p[P_LIFT]:
         p[P_LIFT] = low
     if not over_deck:

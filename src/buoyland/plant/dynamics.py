@@ -24,14 +24,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact import contact_wrench, feet_clearance, judge_contact, out_of_reach
+from .contact import contact_wrench_on, feet_clearance_on, judge_contact_on, out_of_reach
 from .environment import (
+    NO_PLANE,
     deck_plane_p,
     density_at,
     gravity,
     over_deck_p,
-    surface_below,
-    surface_on,
+    surface_from,
     wind_ned,
 )
 from .layout import (
@@ -98,8 +98,6 @@ STATUS_NAMES = (
 ON_DECK = (LANDED, CONTACT, BOUNCED, TIPPED, SLID)
 #: attitude beyond which a vehicle is recorded as flipped (the Euler model is singular at 90 deg)
 FLIP_LIMIT = math.radians(85.0)
-#: no deck plane given (:func:`derivative_on`): the surface is evaluated where it is needed
-NO_PLANE = (math.nan, 0.0, 0.0)
 
 
 @njit(cache=True)
@@ -112,24 +110,13 @@ def clearance(x: np.ndarray, t: float, p: np.ndarray) -> tuple[float, bool]:
 
 
 @njit(cache=True)
-def _surface(
-    x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
-) -> tuple[float, bool]:
-    """The surface beneath the vehicle at time ``t``, from the deck's ``plane`` of that time
-    when one is given (:func:`buoyland.plant.environment.deck_plane_p`)."""
-    if math.isnan(plane[0]):
-        return surface_below(t, x[0], x[1], p)
-    return surface_on(x[0], x[1], p, plane)
-
-
-@njit(cache=True)
 def clearance_on(
     x: np.ndarray, t: float, p: np.ndarray, plane: tuple[float, float, float]
 ) -> tuple[float, bool]:
     """:func:`clearance` with the deck's plane of time ``t`` given (or :data:`NO_PLANE`)."""
     if p[P_CONTACT] != 0.0:
-        return feet_clearance(x, t, p)
-    hs, over_deck = _surface(x, t, p, plane)
+        return feet_clearance_on(x, t, p, plane)
+    hs, over_deck = surface_from(t, x[0], x[1], p, plane)
     h_under = -x[2] - p[P_GEAR] * math.cos(x[6]) * math.cos(x[7])
     return h_under - hs, over_deck
 
@@ -162,7 +149,7 @@ def derivative_on(
     area_r2 = math.pi * radius**4  # A R^2
     b = p[P_CT] * rho * area_r2  # Eq. 3-20
     d = p[P_CMQ] * rho * area_r2 * radius  # Eq. 3-24
-    hs, _ = _surface(x, t, p, plane)
+    hs, _ = surface_from(t, x[0], x[1], p, plane)
     ge = ground_effect_ratio(h + p[P_ROTOR_H] * ct * cf - hs, radius)  # Eq. 3-28
 
     tau = p[P_TAU]
@@ -230,7 +217,7 @@ def derivative_on(
     xd[8] = (qr * sf + rr * cf) / ct
 
     if p[P_CONTACT] != 0.0 and out_of_reach(x, p) <= 0.0:  # the landing-gear feet on the deck
-        cfx, cfy, cfz, cmx, cmy, cmz = contact_wrench(x, t, p)
+        cfx, cfy, cfz, cmx, cmy, cmz = contact_wrench_on(x, t, p, plane)
         xd[3] += cfx / m
         xd[4] += cfy / m
         xd[5] += cfz / m
@@ -413,13 +400,18 @@ def contact_phase(
     t = t0
     xn = work[5]
     off = np.zeros(4)
+    near = over_deck_p(x[0], x[1], p)  # the deck's plane once per distinct time (step_one)
+    plane_t = deck_plane_p(t, p) if near else NO_PLANE
     for _s in range(nsub):
-        rk4(x, off, p, t, h, work, xn)
+        plane_mid = deck_plane_p(t + 0.5 * h, p) if near else NO_PLANE
+        plane_end = deck_plane_p(t + h, p) if near else NO_PLANE
+        rk4_on(x, off, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED
         x[:] = xn
         t += h
-        code = judge_contact(x, t, t_event, p)
+        plane_t = plane_end
+        code = judge_contact_on(x, t, t_event, p, plane_end)
         if code != 0:
             return code
     return CONTACT

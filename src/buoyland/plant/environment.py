@@ -52,6 +52,9 @@ __all__ = [
     "surface_below",
     "deck_plane_p",
     "surface_on",
+    "surface_from",
+    "over_deck_p",
+    "NO_PLANE",
     "isa_density",
     "gravity",
     "wind_ned",
@@ -165,6 +168,10 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     return slope * cb, slope * sb, rate * cb, rate * sb
 
 
+#: no deck plane given (:func:`surface_from`): the surface is evaluated where it is needed
+NO_PLANE = (math.nan, 0.0, 0.0)
+
+
 @njit(cache=True)
 def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
     """The deck's plane at time ``t``: its centre's height above MSL (Eq. 3-55) and its
@@ -198,6 +205,17 @@ def over_deck_p(north: float, east: float, p: np.ndarray) -> bool:
     dn = north - p[P_PLAT_N]
     de = east - p[P_PLAT_E]
     return dn * dn + de * de <= p[P_PLAT_R] * p[P_PLAT_R]
+
+
+@njit(cache=True)
+def surface_from(
+    t: float, north: float, east: float, p: np.ndarray, plane: tuple[float, float, float]
+) -> tuple[float, bool]:
+    """:func:`surface_below` at time ``t``, from the deck's ``plane`` of that time when one
+    is given, else (:data:`NO_PLANE`) evaluated here: the same numbers either way."""
+    if math.isnan(plane[0]):
+        return surface_below(t, north, east, p)
+    return surface_on(north, east, p, plane)
 
 
 @njit(cache=True)

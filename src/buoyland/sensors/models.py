@@ -32,15 +32,15 @@ from numba import njit, prange
 
 from .._random import normal
 from ..config import Config
-from ..plant.dynamics import NO_PLANE, specific_force_on
+from ..plant.dynamics import specific_force_on
 from ..plant.environment import (
+    NO_PLANE,
     deck_plane_p,
     density_at,
     ned_velocity_p,
     over_deck_p,
     platform_height_p,
-    surface_below,
-    surface_on,
+    surface_from,
     wind_ned,
 )
 from ..plant.layout import (
@@ -150,10 +150,7 @@ def _mag_baro_errors(
     the height low (:class:`buoyland.config.SensorFaults`). ``plane``: the deck's of time
     ``t`` (:func:`buoyland.plant.environment.deck_plane_p`), or NO_PLANE away from it."""
     h = -s[2]
-    if math.isnan(plane[0]):
-        surface, over_deck = surface_below(t, s[0], s[1], p)
-    else:
-        surface, over_deck = surface_on(s[0], s[1], p, plane)
+    surface, over_deck = surface_from(t, s[0], s[1], p, plane)
     above = max(h - surface, 0.0)
     d_mag = c[SP_MAG_DIST] * math.exp(-above / 2.0) if over_deck else 0.0
     d_baro = 0.0

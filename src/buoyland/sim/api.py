@@ -21,9 +21,8 @@ from ..plant.dynamics import (
     SLID,
     STATUS_NAMES,
     TIPPED,
-    surface_below,
 )
-from ..plant.environment import density_at, platform_rate
+from ..plant.environment import density_at, platform_rate, surface_below
 from ..plant.layout import (
     P_CT,
     P_DECK_TILT,
