@@ -182,6 +182,7 @@ def measure_batch(
     t: float,
     step: int,
     camera_sample: bool,
+    cam_mask: np.ndarray,
     imu: np.ndarray,
     mag: np.ndarray,
     baro: np.ndarray,
@@ -195,8 +196,9 @@ def measure_batch(
     the others' outputs are left as they are (an ended vehicle costs nothing).
 
     Writes ``imu`` (N, 6) [A_x, A_y, A_z, p, q, r], ``mag`` (N,) yaw, ``baro`` (N,) height,
-    ``gps`` (N, 3) NED position and, when ``camera_sample``, ``cam`` (N, 4) [x, y, z, valid]:
-    the target relative to the camera in body axes, valid only inside the field of view.
+    ``gps`` (N, 3) NED position and, when ``camera_sample``, for the vehicles where
+    ``cam_mask``, ``cam`` (N, 4) [x, y, z, valid]: the target relative to the camera in body
+    axes, valid only inside the field of view.
     ``work`` is (N, 6, NX) scratch; ``walk`` (N, 6) the IMU biases' random walks, advanced
     when the faults are on (:func:`_faulty_imu`).
     """
@@ -238,7 +240,7 @@ def measure_batch(
         for i in range(3):
             bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
             gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, vid, 11 + i, base)
-        if camera_sample:
+        if camera_sample and cam_mask[n]:
             # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
             pr = params[n]
             rn = pr[P_PLAT_N] - s[0]
@@ -325,7 +327,7 @@ class SensorSuite:
                 lo, hi = cfg.sensors.camera_delay, longest
                 self.delays[k] = int(round((lo + u * (hi - lo)) / dt))
         depth = int(self.delays.max()) + 1
-        self._ring = np.zeros((depth, n, 4))  # drawn delays: every step's camera sample
+        self._ring = np.zeros((depth, n, 4))  # drawn delays: the camera samples of each step
         self.camera_valid_steps = np.full(n, -1, dtype=np.int64)  # per vehicle
         self.imu = np.zeros((n, 6))
         self.mag = np.zeros(n)
@@ -363,7 +365,8 @@ class SensorSuite:
         ``camera_valid_step`` is the step the frames delivered now were taken at (-1: none
         arrive), ``camera_valid_steps`` the same per vehicle: with drawn delays every
         vehicle's frames arrive on the batch's frame steps, each taken its own delay
-        earlier (the camera is sampled every step and kept ``max delay`` steps)."""
+        earlier (the camera is sampled on the steps whose frames will be delivered, kept
+        ``max delay`` steps)."""
         active = self._all if active is None else active
         if self.drawn_delays:
             self._measure_drawn(x, u_m, params, t, step, work, active)
@@ -371,7 +374,7 @@ class SensorSuite:
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
-                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
+                      self._all, self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
                       self.walk, active)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
@@ -383,8 +386,13 @@ class SensorSuite:
         work: np.ndarray, active: np.ndarray,
     ) -> None:  # fmt: skip
         self._cam_now[:, CAM_VALID] = 0.0
+        # a vehicle's sample of this step is delivered, its delay later, only if that step
+        # is a frame step: the camera is measured for those vehicles alone (the noise is
+        # counter-based, so the samples taken are the same)
+        due = step + self.delays - self.camera_delay
+        wanted = (due >= 0) & (due % self.camera_every == 0)
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, True,
-                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
+                      wanted, self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
                       self.walk, active)  # fmt: skip
         depth = self._ring.shape[0]
         self._ring[step % depth] = self._cam_now
