@@ -322,6 +322,17 @@ def rk4_on(
 
 
 @njit(cache=True)
+def _stage_planes(
+    t: float, h: float, p: np.ndarray, near: bool
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The deck's planes at an RK4 step's later times, ``t + h / 2`` (k2 and k3) and ``t + h``
+    (k4, the clearance test, the next step's k1), or NO_PLANE when not ``near`` the deck."""
+    if not near:
+        return NO_PLANE, NO_PLANE
+    return deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
+
+
+@njit(cache=True)
 def _finite(x: np.ndarray) -> bool:
     for j in range(x.shape[0]):
         if not math.isfinite(x[j]):
@@ -355,8 +366,7 @@ def step_one(
     near = over_deck_p(x[0], x[1], p)
     plane_t = deck_plane_p(t, p) if near else NO_PLANE
     for _s in range(nsub):
-        plane_mid = deck_plane_p(t + 0.5 * h, p) if near else NO_PLANE
-        plane_end = deck_plane_p(t + h, p) if near else NO_PLANE
+        plane_mid, plane_end = _stage_planes(t, h, p, near)
         rk4_on(x, u_m, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED, t
@@ -403,8 +413,7 @@ def contact_phase(
     near = over_deck_p(x[0], x[1], p)  # the deck's plane once per distinct time (step_one)
     plane_t = deck_plane_p(t, p) if near else NO_PLANE
     for _s in range(nsub):
-        plane_mid = deck_plane_p(t + 0.5 * h, p) if near else NO_PLANE
-        plane_end = deck_plane_p(t + h, p) if near else NO_PLANE
+        plane_mid, plane_end = _stage_planes(t, h, p, near)
         rk4_on(x, off, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED

@@ -196,11 +196,7 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
     # its largest (a k |H(w)|, buoyland.plant.environment.deck_slope_p) across the radius
     top = plat.deck_height + sum(abs(a) for a, _, _ in waves)
     if motion.model == "slope":
-        wn, z = 2.0 * math.pi / motion.natural_period, motion.damping
-        top += plat.radius * sum(
-            abs(a) * w * w / 9.80665 / math.hypot(1.0 - (w / wn) ** 2, 2.0 * z * w / wn)
-            for a, w, _ in waves
-        )
+        top += plat.radius * float(np.abs(row[P_WAVE_GAIN : P_WAVE_GAIN + len(waves)]).sum())
     row[P_DECK_TOP] = top
     gear = v.landing_gear
     if gear.model == "feet":

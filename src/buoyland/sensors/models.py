@@ -181,7 +181,6 @@ def measure_batch(
     ids: np.ndarray,
     t: float,
     step: int,
-    camera_sample: bool,
     cam_mask: np.ndarray,
     imu: np.ndarray,
     mag: np.ndarray,
@@ -196,8 +195,8 @@ def measure_batch(
     the others' outputs are left as they are (an ended vehicle costs nothing).
 
     Writes ``imu`` (N, 6) [A_x, A_y, A_z, p, q, r], ``mag`` (N,) yaw, ``baro`` (N,) height,
-    ``gps`` (N, 3) NED position and, when ``camera_sample``, for the vehicles where
-    ``cam_mask``, ``cam`` (N, 4) [x, y, z, valid]: the target relative to the camera in body
+    ``gps`` (N, 3) NED position and, for the vehicles where ``cam_mask`` (the camera samples
+    this step), ``cam`` (N, 4) [x, y, z, valid]: the target relative to the camera in body
     axes, valid only inside the field of view.
     ``work`` is (N, 6, NX) scratch; ``walk`` (N, 6) the IMU biases' random walks, advanced
     when the faults are on (:func:`_faulty_imu`).
@@ -240,7 +239,7 @@ def measure_batch(
         for i in range(3):
             bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
             gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, vid, 11 + i, base)
-        if camera_sample and cam_mask[n]:
+        if cam_mask[n]:
             # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
             pr = params[n]
             rn = pr[P_PLAT_N] - s[0]
@@ -333,6 +332,7 @@ class SensorSuite:
         self.mag = np.zeros(n)
         self.baro = np.zeros(n)
         self._all = np.ones(n, dtype=bool)  # every vehicle measured (no mask given)
+        self._none = np.zeros(n, dtype=bool)  # no camera sample at this step
         self.gps = np.zeros((n, 3))
         self._cam_now = np.zeros((n, 4))
         self._line = np.zeros((max(1, self.camera_delay), n, 4))
@@ -373,9 +373,9 @@ class SensorSuite:
             return
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
-        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, sample,
-                      self._all, self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
-                      self.walk, active)  # fmt: skip
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step,
+                      self._all if sample else self._none, self.imu, self.mag, self.baro,
+                      self.gps, self._cam_now, work, self.walk, active)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
         self._fixed_delay(step, sample)
@@ -391,7 +391,7 @@ class SensorSuite:
         # counter-based, so the samples taken are the same)
         due = step + self.delays - self.camera_delay
         wanted = (due >= 0) & (due % self.camera_every == 0)
-        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step, True,
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step,
                       wanted, self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
                       self.walk, active)  # fmt: skip
         depth = self._ring.shape[0]
