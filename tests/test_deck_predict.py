@@ -187,18 +187,102 @@ def test_each_component_of_the_deck_filter_is_stationary_at_its_variance() -> No
     assert f[0, 0] == 1.0 and not f[5:, 5:].any()  # the offset held, unused slots inert
 
 
+def test_the_component_filters_structured_step_is_the_dense_kalman_step() -> None:
+    """One frame of the component filter, which uses the block-diagonal ``F`` and ``Q`` of
+    :func:`component_matrices` and only the states in use, against the dense Kalman step
+    ``P = F P F^T + Q`` then the update through the height row, in NumPy, on a random
+    covariance of three components in a six-slot filter: equal to 1e-12 relative (rounding of
+    a different summation order), the unused slots left at zero, and the innovation and its
+    variance returned."""
+    from buoyland.estimation.deck_kalman import NS, _kf_step, component_matrices
+
+    f, q, rows = component_matrices(np.array([0.6, 0.9, 1.4]), np.array([0.02, 0.1, 0.3]),
+                                    np.array([0.2, 0.05, 0.01]), 0.1, 1e-6)  # fmt: skip
+    m = 7
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=(m, m))
+    p = np.zeros((NS, NS))
+    p[:m, :m] = a @ a.T * 0.01
+    x = np.zeros(NS)
+    x[:m] = rng.normal(size=m)
+    h, r, y = rows[0], 4e-4, 0.3
+    pd = f @ p @ f.T + q
+    xd = f @ x
+    s_ref = h @ pd @ h + r
+    nu_ref = y - h @ xd
+    k = pd @ h / s_ref
+    xd, pd = xd + k * nu_ref, pd - np.outer(k, pd @ h)
+    for measured in (True, False):
+        xs, ps = x.copy(), p.copy()
+        nu, s = _kf_step(xs, ps, f, q, h, y, measured, r, np.zeros(NS), m)
+        if not measured:
+            assert math.isnan(nu) and math.isnan(s)
+            np.testing.assert_allclose(ps, f @ p @ f.T + q, rtol=1e-12, atol=1e-15)
+            continue
+        assert nu == pytest.approx(nu_ref, rel=1e-12) and s == pytest.approx(s_ref, rel=1e-12)
+        np.testing.assert_allclose(xs, xd, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(ps, pd, rtol=1e-12, atol=1e-15)
+        assert not xs[m:].any() and not ps[m:].any() and not ps[:, m:].any()
+
+
+def _component_nees(comps: list, seed: int, seconds: float) -> tuple[float, float]:
+    """Mean NEES of the component filter's height and rate one frame ahead (2 degrees of
+    freedom, with their covariance) and mean NIS over a record of the sea ``comps`` (amplitude,
+    rad/s, phase) with 2 cm of white noise at 10 Hz, from the filter's first identification."""
+    from buoyland.estimation.deck_kalman import SpectralDeckBank
+
+    t = np.arange(37.0 * seed, 37.0 * seed + seconds, 0.1)
+    zt = sum(a * np.cos(w * t + ph) for a, w, ph in comps)
+    vt = sum(-a * w * np.sin(w * t + ph) for a, w, ph in comps)
+    meas = zt + np.random.default_rng(seed).normal(0.0, 0.02, t.size)
+    bank = SpectralDeckBank(1, 0.1, noise_std=0.02)
+    on = np.array([True])
+    nees, nis = [], []
+    for k in range(t.size - 1):
+        bank.frame(on, on, meas[k : k + 1])
+        if bank.ready[0]:
+            e = np.array([bank.z[0] - zt[k + 1], bank.z_dot[0] - vt[k + 1]])
+            cov = np.array([[bank.z_std[0] ** 2, bank.z_z_dot_cov[0]],
+                            [bank.z_z_dot_cov[0], bank.z_dot_std[0] ** 2]])  # fmt: skip
+            nees.append(float(e @ np.linalg.solve(cov, e)))
+            nis.append(bank.nu[0] ** 2 / bank.s[0])
+    return float(np.mean(nees)), float(np.nanmean(nis))
+
+
+@pytest.mark.slow
+def test_the_damping_chosen_by_likelihood_makes_pure_sinusoids_consistent(monkeypatch) -> None:
+    """Section 8-1's seas are three pure sinusoids (amplitudes 0..1 m, periods 5..15 s), which
+    no damped component describes. With the fixed factor 0.4 on the poles' damping of the
+    first version, the filter's mean NEES over 90 s records of six such seas was 1.13 of 2
+    (0.99-1.26 per sea) and its NIS 0.85: conservative by a factor of two. With the factor
+    chosen at each refit by the innovations' likelihood, 2.13 (1.61-2.90) and 1.04 (measured).
+    Asserted: 1.55..2.45 with the choice (the per-sea spread, 0.41 in sigma on eight seas,
+    makes the mean of six uncertain by 0.17; two and a half of that), 0.9..1.15 for its NIS,
+    and under 1.4 with the fixed factor."""
+    import buoyland.estimation.deck_kalman as dk
+
+    rng = np.random.default_rng(1000)
+    seas = [[(rng.uniform(0.0, 1.0), 2 * np.pi / rng.uniform(5.0, 15.0), rng.uniform(0, 2 * np.pi))
+             for _ in range(3)] for _ in range(6)]  # fmt: skip
+    chosen = np.array([_component_nees(c, i, 90.0) for i, c in enumerate(seas)])
+    monkeypatch.setattr(dk, "DAMPING_SCALES", (0.4,))
+    fixed = np.array([_component_nees(c, i, 90.0) for i, c in enumerate(seas)])
+    assert 1.55 < chosen[:, 0].mean() < 2.45
+    assert 0.9 < chosen[:, 1].mean() < 1.15
+    assert fixed[:, 0].mean() < 1.4
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_component_filter_is_consistent_on_a_sea_it_was_not_tuned_on(seed: int) -> None:
     """The component Kalman filter (``heave_model = "components"``) on a JONSWAP sea of
-    T_p 7 s (its damping was chosen on T_p 6 s), H_s 1 m, 2 cm white noise, 300 s at 10 Hz:
-    ready after 30 s; then the mean NEES of height and rate one frame ahead (2 degrees of
-    freedom, with their covariance) is 1.5-1.9 on four seeds and the mean NIS 0.96-1.06
-    (measured); asserted within
-    1.0..3.0 and 0.85..1.15 (the spread between realisations, and the NIS's own sampling
-    error of about 0.03 for 2700 correlated frames, widened about three times). Its rate
-    error is 0.073-0.079 m/s RMS against the AR bank's 0.096-0.101 (measured); asserted at
-    least 10 % below the AR's."""
+    T_p 7 s (no parameter of it was chosen on this sea), H_s 1 m, 2 cm white noise, 300 s at
+    10 Hz: ready after 30 s; then the mean NEES of height and rate one frame ahead (2 degrees
+    of freedom, with their covariance) is 1.75-2.21 on four seeds and the mean NIS 1.01-1.11
+    (measured); asserted within 1.0..3.0 and 0.85..1.15 (the spread between realisations, and
+    the NIS's own sampling error of about 0.03 for 2700 correlated frames, widened about
+    three times). Its rate error is 0.075-0.081 m/s RMS against the AR bank's 0.096-0.101
+    (measured); asserted at least 10 % below the AR's."""
     from buoyland.config.schema import Sea
     from buoyland.estimation.deck_kalman import SpectralDeckBank
     from buoyland.estimation.deck_predict import ArDeckBank
@@ -240,9 +324,10 @@ def test_the_quiescent_probability_finds_the_lull_of_a_wave_group() -> None:
     frame to the component filter; every 0.5 s from 30 s to 194 s, the probability that the
     deck's rate stays under 0.3 m/s and its acceleration under 0.3 m/s^2 from 3 to 5 s ahead
     (:meth:`SpectralDeckBank.quiescent_probability`) against what the true deck then does.
-    Measured: 0.57 on average over the 122 windows that are truly quiescent, 0.16 over the 206
-    that are not; 0.72 for the window at the group's node (rate 0.05 m/s, acceleration
-    0.06 m/s^2 at most), 0.09 at its antinode (0.74 m/s). Asserted: the truly quiescent
+    Measured: 0.74 on average over the 122 windows that are truly quiescent, 0.08 over the 206
+    that are not; 0.98 for the window at the group's node (rate 0.05 m/s, acceleration
+    0.06 m/s^2 at most), 2e-9 at its antinode (0.73 m/s); with the component filter's earlier
+    fixed damping factor, 0.57, 0.16, 0.72 and 0.09. Asserted: the truly quiescent
     windows score at least twice the others on average, the node over 0.5, the antinode
     under 0.2 (the margins leave room for the noise realisation)."""
     from buoyland.estimation.deck_kalman import SpectralDeckBank

@@ -16,12 +16,17 @@ come with exact variances, and the acceleration band has no noise floor.
 
 1. a Yule-Walker AR(``order``) model (always stable) of the record's block means (2 Hz);
 2. its poles in the sea band (periods ``2..30`` s) give the components' frequencies and
-   damping (the radius's damping times :data:`DAMPING_SCALE`, clipped to time constants of
-   2..60 s);
+   damping (the radius's);
 3. each pole pair's share of the variance is its residue in the model's autocovariance,
    ``gamma(0) = sum_i sigma_e^2 / (p_i A'(p_i) A(1/p_i))``; the ``K`` largest are kept (at
    least 2 mm);
-4. the filter is re-run over the window from its stationary covariance.
+4. the damping is scaled by the factor of :data:`DAMPING_SCALES` whose filter, re-run over
+   the window from its stationary covariance, gives the window's innovations the highest
+   likelihood (the first :data:`LIKELIHOOD_BURN_IN` s left out), then clipped to time
+   constants of ``2..3600`` s. A Yule-Walker fit on a one-minute record widens every peak, by
+   how much depends on the record's length, the sea's spectrum and the noise, so no one factor
+   fits every sea: the data choose it (a maximum-likelihood fit of the process noise);
+5. the filter of that factor is kept, at the window's end.
 
 Between refits the filter runs recursively, one frame at a time (a compiled kernel over the
 batch). Its NEES and NIS are measured in ``benchmarks/consistency.py`` (docs/results.md).
@@ -46,24 +51,38 @@ __all__ = [
 ]
 
 K_MAX = 6  # components of the model
-#: the components' damping over their poles' own: a Yule-Walker fit on a one-minute record
-#: widens each spectral peak (its autocovariance is tapered), so the poles' radius overstates
-#: the damping, and with it the process noise. Chosen on four JONSWAP seas (H_s 1 m, T_p 6 s,
-#: 2 cm noise, 300 s): mean NEES of height and rate (2 degrees of freedom) 1.6-1.9 and NIS
-#: 0.98-1.04 at 0.4; 1.8-2.2 and 1.03-1.10 at 0.3; 1.5-1.8 and 0.94-1.00 at 0.5 (measured): the
-#: NIS nearest 1 with the NEES within a fifth of 2 (docs/design.md)
-DAMPING_SCALE = 0.4
+#: the factors on the poles' damping tried at each identification, 0.005 to 1 in equal ratios:
+#: a Yule-Walker fit on a one-minute record widens each spectral peak (its autocovariance is
+#: tapered), so the poles' radius overstates the damping, and with it the process noise. The
+#: factor of the highest innovation likelihood was 0.27 in the median (0.14-0.52) on JONSWAP
+#: seas and 0.036 (0.005-0.14) on Section 8-1's pure sinusoids (measured, docs/design.md); the
+#: fixed 0.4 of the first version left Section 8-1 conservative by two (NEES 0.95 of 2)
+DAMPING_SCALES = tuple(float(v) for v in np.geomspace(0.005, 1.0, 9))
+#: the first seconds of a refit's re-run, left out of its likelihood: the stationary prior's
+#: transient
+LIKELIHOOD_BURN_IN = 10.0
+#: the components' time constants allowed (s): from the sea band's shortest period to an hour
+#: (a pure sinusoid's, as the data allow)
+TAU_RANGE = (2.0, 3600.0)
 NS = 1 + 2 * K_MAX  # offset, then (c, s) per component
+
+
+def scaled_damping(alpha: np.ndarray, scale: float,
+                   tau_range: tuple[float, float] = TAU_RANGE) -> np.ndarray:  # fmt: skip
+    """The poles' damping ``alpha`` (1/s) times ``scale``, clipped to time constants in
+    ``tau_range`` (s)."""
+    return np.clip(alpha * scale, 1.0 / tau_range[1], 1.0 / tau_range[0])
 
 
 def identify_components(
     z: np.ndarray, dt: float, order: int, k_max: int = K_MAX,
     decimate: int = 5, period_range: tuple[float, float] = (2.0, 30.0),
-    tau_range: tuple[float, float] = (2.0, 60.0),
+    tau_range: tuple[float, float] = TAU_RANGE, damping_scale: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """The wave components of the record ``z`` (uniform step ``dt``): frequencies ``omega``
     (rad/s), damping ``alpha`` (1/s) and variances ``sigma2`` (m^2), at most ``k_max``, the
-    largest first (module docstring, steps 1-3).
+    largest first (module docstring, steps 1-3; the damping is the poles' own times
+    ``damping_scale``, clipped to ``tau_range``).
 
     Parameters
     ----------
@@ -80,6 +99,8 @@ def identify_components(
         20 spans 10 s and resolves Section 8-1's close periods).
     period_range, tau_range : (float, float)
         The sea band's periods (s) and the components' time constants (s) allowed.
+    damping_scale : float
+        Factor on the poles' damping (step 4 of the module docstring chooses it).
     """
     z = np.asarray(z, dtype=float)
     m = max(1, decimate)
@@ -104,7 +125,7 @@ def identify_components(
         return none
     p = roots[pick]
     omega = w[pick]
-    alpha = np.clip(-np.log(r[pick]) / dt * DAMPING_SCALE, 1.0 / tau_range[1], 1.0 / tau_range[0])
+    alpha = scaled_damping(-np.log(r[pick]) / dt, damping_scale, tau_range)
     # each pole pair's share of the variance: the residue of the spectrum's autocovariance,
     # gamma(0) = sum_i sigma^2 / (p_i A'(p_i) A(1/p_i))
     k = np.arange(1, order + 1)
@@ -153,52 +174,90 @@ def component_matrices(
 @njit(cache=True)
 def _kf_step(
     x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, h: np.ndarray, y: float,
-    measured: bool, r: float, tmp: np.ndarray,
+    measured: bool, r: float, ph: np.ndarray, m: int,
 ) -> tuple[float, float]:  # fmt: skip
     """One frame: predict with ``f``, ``q``, then fuse ``y`` (if ``measured``) through the
-    height row ``h``. Returns the innovation and its variance (NaN when not measured)."""
-    n = x.shape[0]
-    xn = f @ x
-    x[:] = xn
-    tmp[:, :] = f @ p
-    p[:, :] = tmp @ f.T + q
+    height row ``h``. Returns the innovation and its variance (NaN when not measured).
+
+    Only the first ``m`` states (the offset and the components in use) are touched, and ``f``
+    and ``q`` are taken as :func:`component_matrices` makes them, block-diagonal (the offset,
+    then one 2 x 2 block per component): ``F P F^T`` costs ``4 m^2`` products, not ``2 m^3``.
+    ``ph`` is scratch of at least ``m``."""
+    x[0] = f[0, 0] * x[0]
+    for c in range(m):  # the rows of F P
+        p[0, c] = f[0, 0] * p[0, c]
+    for c in range(m):  # and the columns of (F P) F^T
+        p[c, 0] = p[c, 0] * f[0, 0]
+    for j in range(1, m, 2):
+        a, b = x[j], x[j + 1]
+        x[j] = f[j, j] * a + f[j, j + 1] * b
+        x[j + 1] = f[j + 1, j] * a + f[j + 1, j + 1] * b
+        for c in range(m):
+            a, b = p[j, c], p[j + 1, c]
+            p[j, c] = f[j, j] * a + f[j, j + 1] * b
+            p[j + 1, c] = f[j + 1, j] * a + f[j + 1, j + 1] * b
+    for j in range(1, m, 2):
+        for c in range(m):
+            a, b = p[c, j], p[c, j + 1]
+            p[c, j] = a * f[j, j] + b * f[j, j + 1]
+            p[c, j + 1] = a * f[j + 1, j] + b * f[j + 1, j + 1]
+    p[0, 0] += q[0, 0]
+    for j in range(1, m, 2):
+        p[j, j] += q[j, j]
+        p[j, j + 1] += q[j, j + 1]
+        p[j + 1, j] += q[j + 1, j]
+        p[j + 1, j + 1] += q[j + 1, j + 1]
     if not measured:
         return np.nan, np.nan
-    ph = p @ h
-    s = float(h @ ph) + r
-    nu = y - float(h @ x)
-    for i in range(n):
+    s = r
+    nu = y
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += p[i, j] * h[j]
+        ph[i] = acc
+        s += h[i] * acc
+        nu -= h[i] * x[i]
+    for i in range(m):
         x[i] += ph[i] * nu / s
-    for i in range(n):
-        for j in range(n):
+    for i in range(m):
+        for j in range(m):
             p[i, j] -= ph[i] * ph[j] / s
-    for i in range(n):  # symmetric
-        for j in range(i + 1, n):
-            m = 0.5 * (p[i, j] + p[j, i])
-            p[i, j] = m
-            p[j, i] = m
+    for i in range(m):  # symmetric
+        for j in range(i + 1, m):
+            mean = 0.5 * (p[i, j] + p[j, i])
+            p[i, j] = mean
+            p[j, i] = mean
     return nu, s
 
 
 @njit(cache=True)
-def _kf_run(y: np.ndarray, measured: np.ndarray, f: np.ndarray, q: np.ndarray, h: np.ndarray,
-            r: float, x: np.ndarray, p: np.ndarray) -> None:  # fmt: skip
-    """The filter over a whole record (in place on ``x``, ``p``), for a refit."""
-    tmp = np.zeros_like(p)
+def _kf_log_likelihood(y: np.ndarray, measured: np.ndarray, f: np.ndarray, q: np.ndarray,
+                       h: np.ndarray, r: float, x: np.ndarray, p: np.ndarray, m: int,
+                       burn_in: int) -> float:  # fmt: skip
+    """The filter over a whole record (in place on ``x``, ``p``), for a refit; returns the
+    log-likelihood of its innovations from frame ``burn_in`` on, ``-sum (log s + nu^2 / s) /
+    2`` (the constant left out; ``m`` as :func:`_kf_step`)."""
+    ph = np.zeros(x.shape[0])
+    ll = 0.0
     for k in range(y.shape[0]):
-        _kf_step(x, p, f, q, h, y[k], measured[k], r, tmp)
+        nu, s = _kf_step(x, p, f, q, h, y[k], measured[k], r, ph, m)
+        if measured[k] and k >= burn_in:
+            ll -= 0.5 * (math.log(s) + nu * nu / s)
+    return ll
 
 
 @njit(cache=True, parallel=True)
 def spectral_frame_batch(run: np.ndarray, measured: np.ndarray, y: np.ndarray, f: np.ndarray,
                          q: np.ndarray, hrow: np.ndarray, r: float, x: np.ndarray, p: np.ndarray,
-                         nu: np.ndarray, s: np.ndarray, work: np.ndarray) -> None:  # fmt: skip
+                         nu: np.ndarray, s: np.ndarray, work: np.ndarray,
+                         components: np.ndarray) -> None:  # fmt: skip
     """One frame for every vehicle where ``run``: predict and fuse its measurement (``work``:
-    one NS x NS scratch per vehicle)."""
+    NS of scratch per vehicle; ``components``: each one's count in use)."""
     for k in prange(x.shape[0]):
         if run[k]:
             nu[k], s[k] = _kf_step(x[k], p[k], f[k], q[k], hrow[k, 0], y[k], measured[k], r,
-                                   work[k])  # fmt: skip
+                                   work[k], 1 + 2 * components[k])  # fmt: skip
 
 
 @njit(cache=True)
@@ -265,8 +324,9 @@ class SpectralDeckBank:
         self.f = np.zeros((n, NS, NS))
         self.q = np.zeros((n, NS, NS))
         self.rows = np.zeros((n, 3, NS))
-        self.work = np.zeros((n, NS, NS))  # the frame kernel's scratch
+        self.work = np.zeros((n, NS))  # the frame kernel's scratch
         self.components = np.zeros(n, dtype=np.int64)
+        self.damping_scale = np.full(n, np.nan)  # the factor of the latest identification
         self.nu = np.full(n, np.nan)
         self.s = np.full(n, np.nan)
         self.z = np.zeros(n)
@@ -289,22 +349,32 @@ class SpectralDeckBank:
         length = min(int(self.count[k]), self.size)
         y, ok = self._ordered(k, length)
         filled = np.where(ok, y, np.interp(np.arange(length), np.flatnonzero(ok), y[ok]))
-        omega, alpha, sigma2 = identify_components(filled, self.dt, self.order)
         self.fitted_at[k] = self.count[k]
+        burn_in = int(round(LIKELIHOOD_BURN_IN / self.dt))
+        # the poles' own damping (unclipped above: the band's test keeps it under 1/2 s^-1)
+        omega, raw, sigma2 = identify_components(filled, self.dt, self.order,
+                                                 tau_range=(TAU_RANGE[0], math.inf))  # fmt: skip
         if omega.size == 0:
             return
-        f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
-        x = np.zeros(NS)
-        x[0] = float(np.mean(y[ok]))
-        p = np.zeros((NS, NS))
-        p[0, 0] = float(np.var(y[ok])) + self.r
-        for i in range(omega.size):
-            p[1 + 2 * i, 1 + 2 * i] = sigma2[i]
-            p[2 + 2 * i, 2 + 2 * i] = sigma2[i] * (omega[i] ** 2 + alpha[i] ** 2)
-        _kf_run(y, ok, f, q, rows[0], self.r, x, p)
-        self.f[k], self.q[k], self.rows[k] = f, q, rows
-        self.x[k], self.p[k] = x, p
-        self.components[k] = omega.size
+        best = -math.inf
+        for scale in DAMPING_SCALES:  # step 4: the factor the window's innovations favour
+            alpha = scaled_damping(raw, scale)
+            f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
+            x = np.zeros(NS)
+            x[0] = float(np.mean(y[ok]))
+            p = np.zeros((NS, NS))
+            p[0, 0] = float(np.var(y[ok])) + self.r
+            for i in range(omega.size):
+                p[1 + 2 * i, 1 + 2 * i] = sigma2[i]
+                p[2 + 2 * i, 2 + 2 * i] = sigma2[i] * (omega[i] ** 2 + alpha[i] ** 2)
+            ll = _kf_log_likelihood(y, ok, f, q, rows[0], self.r, x, p, 1 + 2 * omega.size,
+                                    burn_in)  # fmt: skip
+            if ll > best:
+                best = ll
+                self.f[k], self.q[k], self.rows[k] = f, q, rows
+                self.x[k], self.p[k] = x, p
+                self.components[k] = omega.size
+                self.damping_scale[k] = scale
         self.ready[k] = True
 
     def frame(self, active: np.ndarray, has_meas: np.ndarray, z: np.ndarray) -> None:
@@ -318,7 +388,7 @@ class SpectralDeckBank:
         self.count[act] += 1
         run = active & self.ready
         spectral_frame_batch(run, has_meas, z, self.f, self.q, self.rows, self.r, self.x,
-                             self.p, self.nu, self.s, self.work)  # fmt: skip
+                             self.p, self.nu, self.s, self.work, self.components)  # fmt: skip
         due = act[(self.count[act] >= self.min_frames)
                   & (self.count[act] - self.fitted_at[act] >= self.refit_frames)]  # fmt: skip
         for k in due:  # identified only on a record at least half measured
