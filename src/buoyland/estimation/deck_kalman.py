@@ -350,7 +350,8 @@ class SpectralDeckBank:
         y, ok = self._ordered(k, length)
         filled = np.where(ok, y, np.interp(np.arange(length), np.flatnonzero(ok), y[ok]))
         self.fitted_at[k] = self.count[k]
-        burn_in = int(round(LIKELIHOOD_BURN_IN / self.dt))
+        # (at most half the record, for a bank built with a short min_time)
+        burn_in = min(int(round(LIKELIHOOD_BURN_IN / self.dt)), length // 2)
         # the poles' own damping (unclipped above: the band's test keeps it under 1/2 s^-1)
         omega, raw, sigma2 = identify_components(filled, self.dt, self.order,
                                                  tau_range=(TAU_RANGE[0], math.inf))  # fmt: skip
