@@ -321,6 +321,45 @@ def test_the_lull_rule_needs_the_component_filter() -> None:
         from_dict(Config, {"mission": {"landing_rule": "lull"}})
 
 
+def test_a_deck_lead_needs_the_component_filter() -> None:
+    """``deck_lead`` is a forecast of the component filter: with any other heave model a lead
+    is refused, naming the field and the rule; without one every model is accepted."""
+    from buoyland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="mission.deck_lead.*components"):
+        from_dict(Config, {"mission": {"deck_lead": 0.1, "heave_model": "ar"}})
+    for model in ("oscillator", "ar", "components"):
+        from_dict(Config, {"mission": {"heave_model": model}})
+    assert from_dict(Config, {"mission": {"heave_model": "components",
+                                          "deck_lead": 0.1}}).mission.deck_lead == 0.1  # fmt: skip
+
+
+@pytest.mark.slow
+def test_the_relative_descent_follows_the_deck_lead_ahead() -> None:
+    """With ``deck_lead = 0.3`` the relative descent of Eq. 7-107 (``sink - z_dot``) takes the
+    component filter's rate forecast three frames after its estimate of the deck now, not the
+    estimate: equal to the bank's own forecast (1e-12), and different from the estimate on the
+    wave group (by more than 1 cm/s at some frame)."""
+    h = Harness(acquire_frames=2, heave_model="components", deck_lead=0.3)
+    _to_observation(h)
+    while h.mode == OBSERVATION and h.t < 120.0:
+        h.frame(True, deck=_group_deck(h.t)[0], altitude=5.0)
+    assert h.mode == LAND_INERTIAL
+    deck = _group_deck(h.t)[0]
+    h.frame(True, deck=deck, altitude=deck + 1.9)
+    assert h.mode == LAND_RELATIVE
+    apart = 0.0
+    for _ in range(20):
+        deck = _group_deck(h.t)[0]
+        h.frame(True, deck=deck, altitude=deck + 1.5)
+        bank = h.m.ar
+        ahead = bank.forecast(0, 1 + 3)[0][-1, 1]  # frames after the last: 1 is z_dot's own
+        assert bank.z_dot_ahead[0] == pytest.approx(ahead, rel=1e-12, abs=1e-15)
+        assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - bank.z_dot_ahead[0], abs=1e-9)
+        apart = max(apart, abs(bank.z_dot_ahead[0] - bank.z_dot[0]))
+    assert apart > 0.01
+
+
 @pytest.mark.slow
 def test_the_lull_rule_lands_on_a_calm_deck_after_lull_wait() -> None:
     """A deck that does not move gives the component filter no wave component, so it is

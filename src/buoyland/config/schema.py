@@ -673,13 +673,13 @@ class Estimation(_Checked):
         super().__post_init__()
         if self.gps_error_model == "states" and self.camera_attitude_model != "states":
             raise ConfigError(
-                "estimation.gps_error_model",
+                "gps_error_model",
                 "'states' needs camera_attitude_model = 'states' (the GPS's error states "
                 f"follow the attitude-error pair), got {self.camera_attitude_model!r}",
             )
         if self.heading_error_model == "state" and self.gps_error_model != "states":
             raise ConfigError(
-                "estimation.heading_error_model",
+                "heading_error_model",
                 "'state' needs gps_error_model = 'states' (the heading error is the state "
                 f"after the GPS's error pair), got {self.gps_error_model!r}",
             )
@@ -791,14 +791,26 @@ class MissionThresholds(_Checked):
         30.0, "s", "longest hold for a quiescent period; then the best predicted window is "
         "taken, and the run records it", Rule(gt=0, le=600),
     )  # fmt: skip
+    deck_lead: float = num(
+        0.0, "s", "how far ahead of its estimate of the deck now the component filter's "
+        "forecast is handed to the relative descent (Eq. 7-107): a lead for the vehicle's "
+        "own lag; 0 = the estimate itself (needs heave_model = 'components' when not 0; "
+        "docs/design.md)", Rule(ge=0, le=2),
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.landing_rule == "lull" and self.heave_model != "components":
             raise ConfigError(
-                "mission.landing_rule",
+                "landing_rule",
                 "'lull' needs heave_model = 'components' (its forecast has the bands the "
                 f"decision weighs), got heave_model = {self.heave_model!r}",
+            )
+        if self.deck_lead != 0.0 and self.heave_model != "components":
+            raise ConfigError(
+                "deck_lead",
+                "a lead needs heave_model = 'components' (its forecast carries the deck "
+                f"ahead), got heave_model = {self.heave_model!r}",
             )
 
 

@@ -303,12 +303,16 @@ class SpectralDeckBank:
         AR order of the identification.
     q_offset : float
         Random-walk intensity of the offset (m^2/s): the barometer's drift.
+    lead : float
+        :attr:`z_ahead` and :attr:`z_dot_ahead` are the forecast this many seconds (whole
+        frames) after :attr:`z` and :attr:`z_dot`; with 0 they are those.
     """
 
     def __init__(self, n: int, dt: float = 0.1, noise_std: float = 0.03, window: float = 60.0,
                  min_time: float = 30.0, refit: float = 10.0, order: int = 20,
-                 q_offset: float = 1e-6) -> None:  # fmt: skip
+                 q_offset: float = 1e-6, lead: float = 0.0) -> None:  # fmt: skip
         self.n, self.dt, self.r = n, dt, noise_std**2
+        self.lead_frames = int(round(lead / dt))
         self.size = int(round(window / dt))
         self.order = order
         self.min_frames = max(int(round(min_time / dt)), 3 * order + 1)
@@ -334,6 +338,8 @@ class SpectralDeckBank:
         self.z_std = np.zeros(n)
         self.z_dot_std = np.zeros(n)
         self.z_z_dot_cov = np.zeros(n)  # their covariance (m^2/s)
+        self.z_ahead = self.z if self.lead_frames == 0 else np.zeros(n)  # the lead's forecast
+        self.z_dot_ahead = self.z_dot if self.lead_frames == 0 else np.zeros(n)
 
     def reset(self, which: np.ndarray) -> None:
         """Forget the vehicles ``which`` (a new observation)."""
@@ -408,6 +414,11 @@ class SpectralDeckBank:
         self.z_std[ready] = np.sqrt(np.einsum("kj,kij,ki->k", rows[:, 0], pn, rows[:, 0]))
         self.z_dot_std[ready] = np.sqrt(np.einsum("kj,kij,ki->k", rows[:, 1], pn, rows[:, 1]))
         self.z_z_dot_cov[ready] = np.einsum("kj,kij,ki->k", rows[:, 0], pn, rows[:, 1])
+        if self.lead_frames:  # the deck ``lead`` later, for the relative descent
+            for _ in range(self.lead_frames):
+                xn = np.einsum("kij,kj->ki", self.f[ready], xn)
+            self.z_ahead[ready] = np.einsum("kj,kj->k", rows[:, 0], xn)
+            self.z_dot_ahead[ready] = np.einsum("kj,kj->k", rows[:, 1], xn)
 
     def estimate(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s filtered height, rate and acceleration at its last frame: means and

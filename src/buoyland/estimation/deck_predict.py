@@ -239,6 +239,7 @@ class ArDeckBank:
         self.rate_ok = np.zeros(n, dtype=bool)  # a forecast of this frame was made at the last
         self.z = np.zeros(n)
         self.z_dot = np.zeros(n)
+        self.z_ahead, self.z_dot_ahead = self.z, self.z_dot  # no lead (the mission reads these)
 
     @property
     def ready(self) -> np.ndarray:

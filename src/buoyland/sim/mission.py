@@ -214,6 +214,10 @@ class MissionSettings:
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
+    deck_lead : float
+        With ``heave_model = "components"``: the relative descent follows the filter's
+        forecast of the deck this many seconds after its estimate of the deck now (whole
+        camera frames), a lead for the vehicle's own lag; 0 (default): the estimate.
     """
 
     anchors: tuple[tuple[float, float], ...] = ((0.0, 0.0), (40.0, 25.0), (-35.0, 30.0))
@@ -242,6 +246,7 @@ class MissionSettings:
     lull_probability: float = 0.8
     lull_window: float = 1.0
     lull_wait: float = 30.0
+    deck_lead: float = 0.0
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -544,7 +549,8 @@ class Mission:
             # error is slow, a bias the offset takes (the Section 6-2 filter lumps it in)
             sn = self.cfg.sensors
             white = math.hypot(sn.barometer.noise_std, sn.camera.noise_std)
-            self.ar = SpectralDeckBank(n, 0.1, noise_std=max(white, 0.005))
+            self.ar = SpectralDeckBank(n, 0.1, noise_std=max(white, 0.005),
+                                       lead=self.s.deck_lead)  # fmt: skip
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -673,8 +679,8 @@ class Mission:
             t, xh, self.mode, self.seen, self.missing, self.waypoint, self.spiral,
             self._anchor, self.target, self.deck, self.heave_valid, self.heave_last,
             self.step, self.heave_taken, self.heave_omega2,
-            zeros[0] if ar is None else ar.ready, zeros[1] if ar is None else ar.z,
-            zeros[1] if ar is None else ar.z_dot, zeros[1] if truth is None else truth[0],
+            zeros[0] if ar is None else ar.ready, zeros[1] if ar is None else ar.z_ahead,
+            zeros[1] if ar is None else ar.z_dot_ahead, zeros[1] if truth is None else truth[0],
             zeros[1] if truth is None else truth[1], self.committed,
             self._no_cov if cov is None else cov(), self.heave.converged, self.heave.started,
             self.t_observe, self.forced, self.prev_pos, self.prev_vel, self.ref_h, self.ref_vh,
