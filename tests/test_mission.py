@@ -334,6 +334,22 @@ def test_a_deck_lead_needs_the_component_filter() -> None:
                                           "deck_lead": 0.1}}).mission.deck_lead == 0.1  # fmt: skip
 
 
+def test_the_shipped_deck_lead_file_loads_and_builds_its_filter() -> None:
+    """``docs/configs/deck-lead.toml`` (the pairing of docs/design.md, "A lead for the
+    descent") is a valid parameter file whose mission runs the component filter with a
+    two-frame lead and the deck measured at the image's time."""
+    from pathlib import Path
+
+    from buoyland.config import load_config
+    from buoyland.estimation.deck_kalman import SpectralDeckBank
+
+    cfg = load_config(Path(__file__).parents[1] / "docs" / "configs" / "deck-lead.toml")
+    m = Mission(cfg, MissionSettings.from_config(cfg))
+    m.bind(_Estimator(), 1)
+    assert isinstance(m.ar, SpectralDeckBank) and m.ar.lead_frames == 2
+    assert m.s.deck_measurement == "validity"
+
+
 @pytest.mark.slow
 def test_the_relative_descent_follows_the_deck_lead_ahead() -> None:
     """With ``deck_lead = 0.3`` the relative descent of Eq. 7-107 (``sink - z_dot``) takes the
