@@ -1,7 +1,7 @@
 """Consistency of the filters in the loop (issue 15): NEES and NIS over many missions.
 
-Flies ``--samples`` missions (Section 8-1's start and seas, or the Beaufort 4 sea world with
-``--world sea``) with the estimators in the loop and records, every control step, the
+Flies ``--samples`` missions (Section 8-1's start and seas, or a JONSWAP sea with
+``--jonswap``) with the estimators in the loop and records, every control step, the
 navigation EKF's a-priori error against the truth normalised by its covariance (NEES of
 position and body velocity, 6 degrees of freedom) and its innovations (NIS of camera x, y and
 barometer); and every camera frame, the heave filters' NEES of deck height and rate (2 degrees
@@ -13,7 +13,8 @@ For ``N`` runs the mean of ``N`` draws of a chi-square of ``d`` degrees of freed
 prints each statistic's mean over the runs and instants of a phase, the bounds, and the
 fraction of instants whose mean over the runs falls inside them.
 
-    python benchmarks/consistency.py --samples 200 [--world sea] [--config FILE]
+    python benchmarks/consistency.py --samples 200 [--jonswap HS,TP] [--config FILE]
+        [--heave-model oscillator] [--deck-measurement arrival|validity] [--seed 1000]
 """
 
 from __future__ import annotations
@@ -156,6 +157,13 @@ def main() -> None:
         help="oscillator: the thesis's filter alone gives the permission, so its "
         "statistics cover the whole observation",
     )
+    ap.add_argument(
+        "--deck-measurement",
+        default=None,
+        choices=("arrival", "validity"),
+        help="mission.deck_measurement for the run (default: the configuration's own; "
+        "docs/results.md's heave figures use validity)",
+    )
     args = ap.parse_args()
     cfg = load_config(args.config) if args.config else None
     if cfg is None:
@@ -163,6 +171,8 @@ def main() -> None:
 
         cfg = Config()
     cfg = with_overrides(cfg, {"mission.heave_model": args.heave_model})
+    if args.deck_measurement:
+        cfg = with_overrides(cfg, {"mission.deck_measurement": args.deck_measurement})
     world = "Section 8-1 seas"
     if args.jonswap:
         hs, tp = (float(v) for v in args.jonswap.split(","))
