@@ -170,9 +170,10 @@ def main() -> None:
         from buoyland.config import Config
 
         cfg = Config()
-    cfg = with_overrides(cfg, {"mission.heave_model": args.heave_model})
+    overrides = {"mission.heave_model": args.heave_model}
     if args.deck_measurement:
-        cfg = with_overrides(cfg, {"mission.deck_measurement": args.deck_measurement})
+        overrides["mission.deck_measurement"] = args.deck_measurement
+    cfg = with_overrides(cfg, overrides)
     world = "Section 8-1 seas"
     if args.jonswap:
         hs, tp = (float(v) for v in args.jonswap.split(","))

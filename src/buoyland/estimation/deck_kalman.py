@@ -363,25 +363,26 @@ class SpectralDeckBank:
                                                  tau_range=(TAU_RANGE[0], math.inf))  # fmt: skip
         if omega.size == 0:
             return
+        m = 1 + 2 * omega.size  # the states in use
+        offset, offset_var = float(np.mean(y[ok])), float(np.var(y[ok])) + self.r
         best = -math.inf
         for scale in DAMPING_SCALES:  # step 4: the factor the window's innovations favour
             alpha = scaled_damping(raw, scale)
             f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
             x = np.zeros(NS)
-            x[0] = float(np.mean(y[ok]))
-            p = np.zeros((NS, NS))
-            p[0, 0] = float(np.var(y[ok])) + self.r
+            x[0] = offset
+            p = np.zeros((NS, NS))  # from the stationary covariance
+            p[0, 0] = offset_var
             for i in range(omega.size):
                 p[1 + 2 * i, 1 + 2 * i] = sigma2[i]
                 p[2 + 2 * i, 2 + 2 * i] = sigma2[i] * (omega[i] ** 2 + alpha[i] ** 2)
-            ll = _kf_log_likelihood(y, ok, f, q, rows[0], self.r, x, p, 1 + 2 * omega.size,
-                                    burn_in)  # fmt: skip
+            ll = _kf_log_likelihood(y, ok, f, q, rows[0], self.r, x, p, m, burn_in)
             if ll > best:
                 best = ll
                 self.f[k], self.q[k], self.rows[k] = f, q, rows
                 self.x[k], self.p[k] = x, p
-                self.components[k] = omega.size
                 self.damping_scale[k] = scale
+        self.components[k] = omega.size
         self.ready[k] = True
 
     def frame(self, active: np.ndarray, has_meas: np.ndarray, z: np.ndarray) -> None:
