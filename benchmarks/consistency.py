@@ -11,7 +11,10 @@ of freedom) and their NIS: the thesis's Section 6-2 filter and the component Kal
 For ``N`` runs the mean of ``N`` draws of a chi-square of ``d`` degrees of freedom lies within
 ``[chi2(0.025, N d), chi2(0.975, N d)] / N`` 95 % of the time (Bar-Shalom's test): the script
 prints each statistic's mean over the runs and instants of a phase, the bounds, and the
-fraction of instants whose mean over the runs falls inside them.
+fraction of instants whose mean over the runs falls inside them. The test assumes each run's
+initial error is a draw from the filter's initial covariance: ``estimation.initial_error =
+"drawn"`` (as ``docs/configs/consistent-ekf.toml`` sets it) makes it so; with the default the
+filters start at the truth, and the script says so.
 
     python benchmarks/consistency.py --samples 200 [--jonswap HS,TP] [--config FILE]
         [--heave-model oscillator] [--deck-measurement arrival|validity] [--seed 1000]
@@ -222,6 +225,10 @@ def main() -> None:
         ("landing", mode >= msn.LAND_INERTIAL),
         ("search (GPS)", mode == msn.SEARCH),
     )
+    if cfg.estimation.initial_error == "none":
+        print("note: the filters start at the truth (estimation.initial_error = 'none'), not at "
+              "a draw from their initial covariance: the NEES of the first seconds reads low "
+              "by construction (docs/design.md, 'The error-state navigation filter')")  # fmt: skip
     print("navigation EKF (a priori, per control step):")
     for phase, sel in phases:
         m = sel & alive

@@ -586,7 +586,8 @@ def test_the_gps_error_states_need_the_attitude_error_states() -> None:
 
 def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:
     """``docs/configs/consistent-ekf.toml`` (the tuning of docs/results.md's consistency
-    table) is a valid parameter file that runs 13 states with the trapezoid rule."""
+    table) is a valid parameter file that runs 13 states with the trapezoid rule, its filters
+    started at an error drawn from their initial covariance."""
     from pathlib import Path
 
     from buoyland.config import load_config
@@ -596,6 +597,8 @@ def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -
     cfg = load_config(path)
     nav = Navigator(cfg, 1, np.array([3]), np.zeros((1, NX)))
     assert nav.n_states == 13 and nav.params[0, N_TRAP] == 1.0
+    assert cfg.estimation.initial_error == "drawn"
+    assert cfg.estimation.initial_position_std == 0.1
 
 
 @pytest.mark.parametrize("heading", ["none", "state"])
@@ -626,3 +629,38 @@ def test_the_gps_gate_takes_the_estimated_gps_error_away(heading: str) -> None:
                        np.array([True]))  # fmt: skip
     assert nav.rejections()[0, 1] == 0
     assert abs(nav.xh[0, 0]) < 0.05 and abs(nav.xh[0, 1]) < 0.05
+
+
+def test_drawn_initial_errors_follow_the_initial_covariance() -> None:
+    """``estimation.initial_error = "drawn"``: over 4000 vehicles the filters' initial errors
+    have the standard deviations of the EKF's initial covariance (position 0.1 m, velocity
+    0.05 m/s, accelerometer biases 0.05 m/s^2 about the sensor's true 0.01, the complementary
+    filter's roll, pitch and heading 0.05 deg), to 5 % (the sample standard deviation's own
+    is 1.1 % at this count: 4.5 of them), with means within 4 standard errors of zero (of
+    the true bias); the error states start at their prior mean, zero. A vehicle draws the same
+    error alone as in a batch (its seed and vehicle number), and ``"none"`` starts every
+    filter at the truth."""
+    from buoyland.estimation.navigation import O_ATT, O_X
+
+    n = 4000
+    cfg = with_overrides(Config(), {
+        "estimation.camera_attitude_model": "states", "estimation.gps_error_model": "states",
+        "estimation.heading_error_model": "state", "estimation.initial_error": "drawn",
+        "estimation.initial_position_std": 0.1, "estimation.initial_velocity_std": 0.05,
+    })  # fmt: skip
+    x0 = np.zeros((n, NX))
+    x0[:, 2], x0[:, 3], x0[:, 8] = -10.0, 1.0, 0.3
+    nav = Navigator(cfg, n, np.arange(n) + 100, x0)
+    x, att = nav.state[:, O_X : O_X + 14], nav.state[:, O_ATT : O_ATT + 3]
+    errors = np.column_stack([x[:, :6] - x0[:, :6], x[:, 6:9] - 0.01, att - x0[:, 6:9]])
+    expected = np.array([0.1] * 3 + [0.05] * 3 + [0.05] * 3 + [math.radians(0.05)] * 3)
+    np.testing.assert_allclose(errors.std(axis=0), expected, rtol=0.05)
+    assert np.all(np.abs(errors.mean(axis=0)) < 4 * expected / math.sqrt(n))
+    assert np.all(x[:, 9:14] == 0.0)
+    alone = Navigator(cfg, 1, np.array([100 + 17]), x0[17:18], ids=np.array([17]))
+    np.testing.assert_array_equal(alone.state[0], nav.state[17])
+    plain = Navigator(with_overrides(cfg, {"estimation.initial_error": "none"}), n,
+                      np.arange(n) + 100, x0)  # fmt: skip
+    assert np.all(plain.state[:, O_X : O_X + 6] == x0[:, :6])
+    assert np.all(plain.state[:, O_X + 6 : O_X + 9] == 0.0)
+    assert np.all(plain.state[:, O_ATT : O_ATT + 3] == x0[:, 6:9])

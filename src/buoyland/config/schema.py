@@ -642,15 +642,26 @@ class Estimation(_Checked):
         0.05,
         "deg",
         "initial standard deviation of the EKF's attitude-error states "
-        "(camera_attitude_model = 'states'; the simulated filters start at the truth)",
+        "(camera_attitude_model = 'states'; the filters start at the truth unless "
+        "initial_error = 'drawn')",
         NONNEG,
     )
     initial_heading_error_deg: float = num(
         0.05,
         "deg",
         "initial standard deviation of the EKF's heading-error state "
-        "(heading_error_model = 'state'; the simulated filters start at the truth)",
+        "(heading_error_model = 'state'; the filters start at the truth unless "
+        "initial_error = 'drawn')",
         NONNEG,
+    )
+    initial_error: str = choice(
+        "none",
+        ("none", "drawn"),
+        "the filters' initial estimate: 'none' = the truth; 'drawn' = the truth plus an "
+        "error drawn for each vehicle from the EKF's initial covariance (position, body "
+        "velocity, accelerometer biases about their true values, and with the error "
+        "states the complementary filter's roll, pitch and heading), as a NEES test "
+        "assumes (Bar-Shalom et al. 2001, Section 5.4.2; issue 15)",
     )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")

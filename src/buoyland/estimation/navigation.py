@@ -43,9 +43,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._random import normal
 from ..config import Config
 from ..frames import wrap_angle
-from ..sensors.models import CAM_VALID, SensorSuite
+from ..sensors.models import CAM_VALID, SP_ACC_B, SensorSuite
 
 __all__ = [
     "Navigator",
@@ -92,6 +93,8 @@ NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
 G_CAM, G_GPS, G_BARO = 0, 1, 2
+#: the first of the random streams of ``estimation.initial_error = "drawn"``, one per state
+INITIAL_STREAM = 50
 
 
 @njit(cache=True)
@@ -787,8 +790,10 @@ class Navigator:
     seeds : array of int
         One seed per vehicle.
     x0 : (N, NX) array
-        Initial true states: the filters start at the truth plus nothing (position and
-        velocity uncertain by their initial standard deviations).
+        Initial true states: the filters start at the truth (position and velocity
+        uncertain by their initial standard deviations), or with ``estimation.initial_error
+        = "drawn"`` at the truth plus a draw from that uncertainty
+        (:meth:`_draw_initial_error`).
     ids : array of int, optional
         Vehicle numbers of the sensor-noise key (:class:`~..sensors.models.SensorSuite`).
     """
@@ -860,11 +865,35 @@ class Navigator:
         if heading:
             p0[13, 13] = math.radians(e.initial_heading_error_deg) ** 2
         self.state[:, O_P : O_P + NP_MAX] = p0.ravel()
+        if e.initial_error == "drawn":
+            self._draw_initial_error(p0)
         self.state[:, O_FIX : O_FIX + 3] = np.nan
         self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
         self.xh = np.zeros((n, 12))
         self.work = np.zeros((n, 5, NX_MAX, NX_MAX))
         self.step_index = 0
+
+    def _draw_initial_error(self, p0: np.ndarray) -> None:
+        """``estimation.initial_error = "drawn"``: each vehicle's filters start at the truth
+        plus an error drawn from the EKF's initial covariance ``p0`` (diagonal), from streams
+        of their own (:data:`INITIAL_STREAM`): the position and body velocity, the
+        accelerometer biases about the sensor's true ones, and with the error states the
+        complementary filter's roll and pitch (and heading), whose error the states then hold
+        at their prior mean, zero. The GPS's constant error is drawn by the sensors already."""
+        sen = self.sensors
+        sd = np.sqrt(np.diag(p0))
+        draw = np.array([[normal(int(sen.seeds[k]), int(sen.ids[k]), INITIAL_STREAM + i, 0)
+                          for i in range(NX_MAX)] for k in range(len(sen.seeds))])  # fmt: skip
+        if draw.size == 0:
+            return
+        x = self.state[:, O_X : O_X + NX_MAX]
+        x[:, :6] += sd[:6] * draw[:, :6]
+        x[:, 6:9] = sen.params[:, SP_ACC_B : SP_ACC_B + 3] + sd[6:9] * draw[:, 6:9]
+        att = self.state[:, O_ATT : O_ATT + 3]
+        if self.n_states >= 11:
+            att[:, :2] += sd[9:11] * draw[:, 9:11]
+        if self.n_states >= 14:
+            att[:, 2] = (att[:, 2] + sd[13] * draw[:, 13] + math.pi) % (2.0 * math.pi) - math.pi
 
     def estimate(
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
