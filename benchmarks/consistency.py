@@ -18,6 +18,7 @@ filters start at the truth, and the script says so.
 
     python benchmarks/consistency.py --samples 200 [--jonswap HS,TP] [--config FILE]
         [--heave-model oscillator] [--deck-measurement arrival|validity] [--seed 1000]
+        [--initial-error none|drawn]
 """
 
 from __future__ import annotations
@@ -167,6 +168,14 @@ def main() -> None:
         help="mission.deck_measurement for the run (default: the configuration's own; "
         "docs/results.md's heave figures use validity)",
     )
+    ap.add_argument(
+        "--initial-error",
+        default=None,
+        choices=("none", "drawn"),
+        help="estimation.initial_error for the run (default: the configuration's own; "
+        "drawn: each filter starts at a draw from its initial covariance, as the test "
+        "assumes)",
+    )
     args = ap.parse_args()
     cfg = load_config(args.config) if args.config else None
     if cfg is None:
@@ -176,6 +185,8 @@ def main() -> None:
     overrides = {"mission.heave_model": args.heave_model}
     if args.deck_measurement:
         overrides["mission.deck_measurement"] = args.deck_measurement
+    if args.initial_error:
+        overrides["estimation.initial_error"] = args.initial_error
     cfg = with_overrides(cfg, overrides)
     world = "Section 8-1 seas"
     if args.jonswap:
