@@ -664,3 +664,31 @@ def test_drawn_initial_errors_follow_the_initial_covariance() -> None:
     assert np.all(plain.state[:, O_X : O_X + 6] == x0[:, :6])
     assert np.all(plain.state[:, O_X + 6 : O_X + 9] == 0.0)
     assert np.all(plain.state[:, O_ATT : O_ATT + 3] == x0[:, 6:9])
+
+
+def test_the_level_fix_linearisation() -> None:
+    """``camera_fix_linearisation = "level"`` (issue 15): the fix's sensitivities are those of
+    :func:`_fix_sensitivity` at the level attitude with the estimated heading, exactly; at zero
+    heading the North fix's roll term and the East fix's pitch term are zero and the direct
+    ones are the target's depth below the camera (-b_z for the North fix's pitch, +b_z for the
+    East fix's roll), where the full linearisation at 5 deg of pitch and a target 4 m to the
+    side gives the North fix a roll term of about -pitch x offset (-0.35 m here, to 1 %). The
+    option reaches the filter's row, and without the attitude-error states it is refused,
+    naming the field."""
+    from buoyland.config import ConfigError
+    from buoyland.estimation.navigation import N_LEVEL, _fix_sensitivity, _level_fix_sensitivity
+
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        psi, b = rng.uniform(-3, 3), rng.normal(0, 3, 3)
+        assert _level_fix_sensitivity(psi, *b) == _fix_sensitivity(np.array([0.0, 0.0, psi]), *b)
+    n9, n10, e9, e10 = _level_fix_sensitivity(0.0, 1.0, 4.0, 20.0)
+    assert (n9, e10) == (0.0, 0.0) and (n10, e9) == (-20.0, 20.0)
+    full = _fix_sensitivity(np.array([0.0, math.radians(5.0), 0.0]), 1.0, 4.0, 20.0)
+    assert full[0] == pytest.approx(-math.sin(math.radians(5.0)) * 4.0, rel=0.01)
+    cfg = with_overrides(Config(), {"estimation.camera_attitude_model": "states",
+                                    "estimation.camera_fix_linearisation": "level"})  # fmt: skip
+    assert Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0, N_LEVEL] == 1.0
+    assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_LEVEL] == 0.0
+    with pytest.raises(ConfigError, match="camera_fix_linearisation"):
+        with_overrides(Config(), {"estimation.camera_fix_linearisation": "level"})

@@ -638,6 +638,15 @@ class Estimation(_Checked):
         "the position's rate and the camera fixes (needs gps_error_model = 'states'; "
         "issue 15)",
     )
+    camera_fix_linearisation: str = choice(
+        "attitude",
+        ("attitude", "level"),
+        "the camera fix's sensitivity to the attitude-error states (camera_attitude_model = "
+        "'states'): 'attitude' = Eq. 5-13 linearised at the attitude estimate; 'level' = at "
+        "the level attitude with the estimated heading, leaving out the terms of the roll "
+        "and pitch times the target's offset, through which a North fix informed the roll "
+        "and an East fix the pitch (issue 15)",
+    )
     initial_tilt_error_deg: float = num(
         0.05,
         "deg",
@@ -687,6 +696,12 @@ class Estimation(_Checked):
                 "gps_error_model",
                 "'states' needs camera_attitude_model = 'states' (the GPS's error states "
                 f"follow the attitude-error pair), got {self.camera_attitude_model!r}",
+            )
+        if self.camera_fix_linearisation == "level" and self.camera_attitude_model != "states":
+            raise ConfigError(
+                "camera_fix_linearisation",
+                "'level' needs camera_attitude_model = 'states' (it linearises the fix in the "
+                f"attitude-error states), got {self.camera_attitude_model!r}",
             )
         if self.heading_error_model == "state" and self.gps_error_model != "states":
             raise ConfigError(

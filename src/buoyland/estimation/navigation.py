@@ -59,8 +59,8 @@ __all__ = [
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
  N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
- N_TRAP, N_RMAG) = range(22)  # fmt: skip
-NNP = 22
+ N_TRAP, N_RMAG, N_LEVEL) = range(23)  # fmt: skip
+NNP = 23
 #: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
 #: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
 #: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
@@ -203,6 +203,21 @@ def _fix_sensitivity(
         math.cos(a[0]), math.sin(a[0]), math.cos(a[1]), math.sin(a[1]), math.cos(a[2]),
         math.sin(a[2]), bx, by, bz,
     )  # fmt: skip
+    return -n_phi, -n_th, -e_phi, -e_th
+
+
+@njit(cache=True)
+def _level_fix_sensitivity(
+    psi: float, bx: float, by: float, bz: float
+) -> tuple[float, float, float, float]:
+    """:func:`_fix_sensitivity` at the level attitude with heading ``psi``
+    (``camera_fix_linearisation = "level"``): ``(-sin(psi) bz, -cos(psi) bz, cos(psi) bz,
+    -sin(psi) bz)`` for ``(n9, n10, e9, e10)``. The terms of the roll and pitch times the
+    target's offset (``bx``, ``by``) are left out, so a North fix does not inform the roll,
+    nor an East fix the pitch, at zero heading."""
+    n_phi, e_phi, _, n_th, e_th, _ = _rotation_derivatives(
+        1.0, 0.0, 1.0, 0.0, math.cos(psi), math.sin(psi), bx, by, bz
+    )
     return -n_phi, -n_th, -e_phi, -e_th
 
 
@@ -718,7 +733,9 @@ def navigate_batch(
             # the attitude error as white noise of the fix, or as the attitude-error states
             r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
             n9 = n10 = e9 = e10 = n13 = e13 = 0.0
-            if nst >= 11:
+            if nst >= 11 and c[N_LEVEL] > 0.5:  # at the level attitude, the heading kept
+                n9, n10, e9, e10 = _level_fix_sensitivity(a[2], bx, by, bz)
+            elif nst >= 11:
                 n9, n10, e9, e10 = _fix_sensitivity(a, bx, by, bz)
             if nst >= 14:  # the heading error turns the relative position: -dT/dpsi b
                 n13, e13 = re, -rn
@@ -843,6 +860,7 @@ class Navigator:
         heading = e.heading_error_model == "state"
         n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
         row[N_RMAG] = max(s.magnetometer.noise_std, 1e-6) ** 2
+        row[N_LEVEL] = 1.0 if e.camera_fix_linearisation == "level" else 0.0
         row[N_NS] = n_states
         # the gyros' white noise, sampled every dt, integrated by the complementary filter
         row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
