@@ -670,7 +670,7 @@ class Estimation(_Checked):
         "error drawn for each vehicle from the EKF's initial covariance (position, body "
         "velocity, accelerometer biases about their true values, and with the error "
         "states the complementary filter's roll, pitch and heading), as a NEES test "
-        "assumes (Bar-Shalom et al. 2001, Section 5.4.2; issue 15)",
+        "assumes (Bar-Shalom et al. 2001, Section 5.4; issue 15)",
     )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")

@@ -911,7 +911,7 @@ class Navigator:
         if self.n_states >= 11:
             att[:, :2] += sd[9:11] * draw[:, 9:11]
         if self.n_states >= 14:
-            att[:, 2] = (att[:, 2] + sd[13] * draw[:, 13] + math.pi) % (2.0 * math.pi) - math.pi
+            att[:, 2] = wrap_angle(att[:, 2] + sd[13] * draw[:, 13])
 
     def estimate(
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
