@@ -56,6 +56,22 @@ def test_toml_round_trip(tmp_path):
     assert load_config(None) == Config()
 
 
+def test_a_partial_sensor_table_keeps_that_sensors_other_defaults(tmp_path):
+    """A table that sets one key of a sensor keeps the sensor's own defaults for the others
+    (Appendix A-1's values, the camera's 10 Hz), not the bare SensorSpec's zeros: before, a
+    file setting the accelerometer's bias alone silently made it noise-free."""
+    path = tmp_path / "partial.toml"
+    path.write_text("[sensors.accelerometer]\nbias = 0.0\n[sensors.camera]\nnoise_std = 0.001\n")
+    cfg = load_config(path)
+    default = Config().sensors
+    assert cfg.sensors.accelerometer.bias == 0.0
+    assert cfg.sensors.accelerometer.noise_std == default.accelerometer.noise_std == 0.025
+    assert cfg.sensors.camera.noise_std == 0.001
+    assert cfg.sensors.camera.rate_hz == default.camera.rate_hz == 10.0
+    assert cfg.sensors.gyroscope == default.gyroscope
+    assert from_dict(Config, {}) == Config()
+
+
 def test_load_config_errors_name_the_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[vehicle\nmass = 1")

@@ -26,12 +26,12 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
-def _convert(tp: Any, value: Any, path: str) -> Any:
+def _convert(tp: Any, value: Any, path: str, base: Any = None) -> Any:
     origin = typing.get_origin(tp)
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(path, f"must be a table, got {type(value).__name__}")
-        return from_dict(tp, value, path + ".")  # type: ignore[arg-type]
+        return from_dict(tp, value, path + ".", base)  # type: ignore[arg-type]
     if origin is tuple:
         (item_tp, _ellipsis) = typing.get_args(tp)
         if not isinstance(value, list | tuple):
@@ -58,7 +58,16 @@ def _convert(tp: Any, value: Any, path: str) -> Any:
     raise TypeError(f"unsupported field type {_type_name(tp)} at {path}")  # pragma: no cover
 
 
-def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
+def _field_default(f: dataclasses.Field) -> Any:
+    """A field's default value (its factory called), or None when it has none."""
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return None
+
+
+def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = None) -> T:
     """Build the dataclass ``cls`` from a plain dict, checking keys, types and rules.
 
     Parameters
@@ -66,9 +75,14 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     cls : type
         A dataclass of :mod:`buoyland.config.schema`.
     data : dict
-        Nested plain values, as read from TOML. Missing keys take their defaults.
+        Nested plain values, as read from TOML. Missing keys take their defaults: those of
+        ``base`` when given, else each field's own default, so a table that sets one key
+        of a sensor (``[sensors.camera] noise_std = 0.001``) keeps that sensor's other
+        defaults (its 10 Hz), not the bare ``SensorSpec``'s.
     prefix : str
         Dotted path of ``data`` inside the whole config, used in error messages.
+    base : dataclass instance, optional
+        The values the keys not in ``data`` keep.
 
     Returns
     -------
@@ -89,7 +103,8 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     kwargs = {}
     for name, value in data.items():
         path = f"{prefix}{name}"
-        converted = _convert(hints[name], value, path)
+        inner = getattr(base, name) if base is not None else _field_default(fields[name])
+        converted = _convert(hints[name], value, path, inner)
         rule = fields[name].metadata.get("rule")
         if rule is not None:
             rule.check(path, float(converted))
@@ -98,6 +113,8 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
             raise ConfigError(path, f"must be one of {', '.join(choices)}, got {converted!r}")
         kwargs[name] = converted
     try:
+        if base is not None:
+            return dataclasses.replace(base, **kwargs)
         return cls(**kwargs)
     except ConfigError as exc:  # a rule checked in __post_init__ without the prefix
         raise ConfigError(prefix + exc.field, exc.message) from None
