@@ -194,6 +194,15 @@ def test_bad_config_files_and_seeds_exit_2(tmp_path):
         rate.write_text(f"[simulation]\ncontrol_rate_hz = {value}\n")
         r = CliRunner().invoke(main, ["config", "check", str(rate)])
         assert r.exit_code == 2 and "simulation.control_rate_hz" in r.output
+    # the IMU is sampled every control step: a rate of its own was never read
+    rate.write_text("[simulation]\ncontrol_rate_hz = 200.0\n")
+    r = CliRunner().invoke(main, ["config", "check", str(rate)])
+    assert r.exit_code == 2 and "sensors.accelerometer.rate_hz" in r.output
+    assert "must equal simulation.control_rate_hz (200 Hz), got 100" in r.output
+    imu = "".join(f"[sensors.{s}]\nrate_hz = 200.0\n" for s in ("accelerometer", "gyroscope",
+                  "magnetometer", "barometer"))  # fmt: skip
+    rate.write_text("[simulation]\ncontrol_rate_hz = 200.0\n" + imu)
+    assert CliRunner().invoke(main, ["config", "check", str(rate)]).exit_code == 0
 
 
 @pytest.mark.parametrize(

@@ -513,7 +513,12 @@ class SensorSpec(_Checked):
 
     bias: float = num(0.0, "SI", "constant bias", Rule())
     noise_std: float = num(0.0, "SI", "white-noise standard deviation", NONNEG)
-    rate_hz: float = num(100.0, "Hz", "output rate")
+    rate_hz: float = num(
+        100.0,
+        "Hz",
+        "output rate: the camera's own; the IMU, magnetometer and barometer are sampled every "
+        "control step, so theirs must equal simulation.control_rate_hz",
+    )
 
 
 def _spec(bias: float, noise: float, rate: float) -> Any:
@@ -853,3 +858,17 @@ class Config(_Checked):
     estimation: Estimation = field(default_factory=Estimation)
     simulation: Simulation = field(default_factory=Simulation)
     mission: MissionThresholds = field(default_factory=MissionThresholds)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        rate = self.simulation.control_rate_hz
+        for name in ("accelerometer", "gyroscope", "magnetometer", "barometer"):
+            given = getattr(self.sensors, name).rate_hz
+            if given != rate:  # each is sampled once a control step; its rate was not read
+                raise ConfigError(
+                    f"sensors.{name}.rate_hz",
+                    "the IMU, magnetometer and barometer are sampled every control step: "
+                    f"must equal simulation.control_rate_hz ({rate:g} Hz), got {given:g} "
+                    "(a faster sensor of the same noise density has a noise_std larger by "
+                    "the square root of the rates' ratio)",
+                )
