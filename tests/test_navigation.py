@@ -692,3 +692,57 @@ def test_the_level_fix_linearisation() -> None:
     assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_LEVEL] == 0.0
     with pytest.raises(ConfigError, match="camera_fix_linearisation"):
         with_overrides(Config(), {"estimation.camera_fix_linearisation": "level"})
+
+
+def test_the_gyro_noise_in_the_velocity_is_its_sampled_covariance() -> None:
+    """``velocity_rate_noise = "gyro"`` (issue 15): Eq. 6-56 turns the body velocity by the
+    measured rates (``-omega x v``), so the gyro's noise reaches the velocity. Over 40000
+    draws of one step's gyro noise (0.5 deg/s, Appendix A-1) at a body velocity of (2, -1,
+    0.5) m/s, the velocity the filter propagates, less the noise-free one, has the covariance
+    the option adds, ``sigma^2 dt^2 (|v|^2 I - v v^T)``; and the complementary filter's step
+    with the same samples moves the true attitude error by the noise, so the error states'
+    errors (minus that move) have the covariance with it that the option adds. Each entry is
+    held to 5 standard errors of its sample estimate (about 1e-8 m^2/s^2 at this draw count;
+    a sign or a factor of 2 in the model is 10-30 of them)."""
+    from buoyland.estimation.navigation import N_QGYRO, _add_process_noise, _attitude, _propagate
+
+    c = _error_state_row(14)
+    dt = 0.01
+    sigma = math.radians(0.5)
+    c[N_QGYRO] = sigma**2 * dt
+    x = np.zeros(14)
+    x[3:6] = (2.0, -1.0, 0.5)
+    q_on = np.zeros((14, 14))
+    _add_process_noise(q_on, c, x)
+    c_off = c.copy()
+    c_off[N_QGYRO] = 0.0
+    q_off = np.zeros((14, 14))
+    _add_process_noise(q_off, c_off, x)
+    added = q_on - q_off
+    imu = np.array([0.0, 0.0, -9.81, 0.1, -0.2, 0.05])
+    rng = np.random.default_rng(15)
+    f = np.zeros((14, 14))
+
+    def step(rates: np.ndarray) -> np.ndarray:
+        xs, att, prev = x.copy(), np.zeros(3), np.zeros(4)
+        m = imu.copy()
+        m[3:] = rates
+        _propagate(xs, m, att, c, f, 0.0)
+        _attitude(att, prev, m, 0.0, c)  # the first step: forward Euler
+        return np.concatenate([xs[3:6], att])
+
+    clean = step(imu[3:])
+    draws = np.array([step(imu[3:] + rng.normal(0.0, sigma, 3)) - clean for _ in range(40000)])
+    draws[:, 3:] *= -1.0  # the error states' error: the state less the moved true error
+    sampled = draws.T @ draws / len(draws)
+    idx = [3, 4, 5, 9, 10, 13]
+    model = added[np.ix_(idx, idx)]
+    model[3:, 3:] = np.diag(np.diag(q_on)[[9, 10, 13]])  # the error states' own noise
+    sd = np.sqrt(np.diag(sampled))
+    se = np.sqrt((np.outer(sd, sd) ** 2 + sampled**2) / len(draws))
+    assert np.all(np.abs(sampled - model) <= 5.0 * se), (sampled - model) / se
+    assert added[3, 3] == pytest.approx(sigma**2 * dt * dt * (1.0 + 0.25))
+    assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_QGYRO] == 0.0
+    cfg = with_overrides(Config(), {"estimation.velocity_rate_noise": "gyro"})
+    row = Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0]
+    assert row[N_QGYRO] == pytest.approx(sigma**2 * dt)

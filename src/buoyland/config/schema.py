@@ -652,6 +652,15 @@ class Estimation(_Checked):
         "and pitch times the target's offset, through which a North fix informed the roll "
         "and an East fix the pitch (issue 15)",
     )
+    velocity_rate_noise: str = choice(
+        "none",
+        ("none", "gyro"),
+        "process noise of the body velocity (Eq. 6-56 turns it by the measured rates, -omega x "
+        "v): 'none' = the accelerometer's alone (the reference filter); 'gyro' = the gyro "
+        "noise through that cross product too, sigma_g^2 dt (|v|^2 I - v v^T), and with the "
+        "attitude-error states its covariance with them, the same gyro samples being "
+        "integrated by the complementary filter (issue 15)",
+    )
     initial_tilt_error_deg: float = num(
         0.05,
         "deg",

@@ -59,8 +59,8 @@ __all__ = [
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
  N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
- N_TRAP, N_RMAG, N_LEVEL) = range(23)  # fmt: skip
-NNP = 23
+ N_TRAP, N_RMAG, N_LEVEL, N_QGYRO) = range(24)  # fmt: skip
+NNP = 24
 #: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
 #: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
 #: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
@@ -401,8 +401,18 @@ def _propagate(
 
 
 @njit(cache=True)
-def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
-    """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric."""
+def _add_process_noise(p: np.ndarray, c: np.ndarray, x: np.ndarray) -> None:
+    """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric.
+
+    With ``velocity_rate_noise = "gyro"`` (``N_QGYRO``, the gyro noise's intensity
+    sigma_g^2 dt), the body velocity ``x[3:6]`` adds the gyro noise ``n`` that its rate's
+    ``-omega x v`` carries: ``dt M n`` with ``M = [v]_x`` (rows u, v, w; columns p, q, r),
+    whose covariance is ``M M^T = |v|^2 I - v v^T``. The complementary filter integrates the
+    same samples into its roll, pitch and heading: with the error states the velocity's
+    error is correlated with theirs, by ``-M`` times the identity of their small-angle noise
+    (as the pair's own ``N_TILT_Q``; minus, as the noise moves the true attitude error and
+    the states' error is the state less it). The position's share (a step of it is dt / 2 of the
+    velocity's) is left out, as the heading's rotation of the accelerometer's is."""
     dt = c[N_DT]
     for i in range(3):
         q_acc = (c[N_QACC] if i < 2 else c[N_QACCZ]) * dt  # the body x-y axes, then z
@@ -416,6 +426,23 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray) -> None:
         p[i, i] += c[N_TILT_Q] * dt
     if ns >= 14:  # the heading error: the yaw gyro's noise, as the pair's
         p[13, 13] += c[N_TILT_Q] * dt
+    if c[N_QGYRO] > 0.0:
+        q = c[N_QGYRO] * dt
+        u, v, w = x[3], x[4], x[5]
+        m = ((0.0, -w, v), (w, 0.0, -u), (-v, u, 0.0))
+        for i in range(3):
+            for j in range(3):
+                p[3 + i, 3 + j] += q * (m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2])
+            # the same samples' noise moves the true attitude errors, so the states' errors
+            # (the state less the true error) by minus it: the covariance's sign is minus
+            if ns >= 11:
+                p[3 + i, 9] -= q * m[i][0]
+                p[9, 3 + i] -= q * m[i][0]
+                p[3 + i, 10] -= q * m[i][1]
+                p[10, 3 + i] -= q * m[i][1]
+            if ns >= 14:  # and the heading error
+                p[3 + i, 13] -= q * m[i][2]
+                p[13, 3 + i] -= q * m[i][2]
     for i in range(ns):
         for j in range(i + 1, ns):
             m = 0.5 * (p[i, j] + p[j, i])
@@ -486,7 +513,7 @@ def _predict(
             for k in range(9, hi):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    _add_process_noise(p, c)
+    _add_process_noise(p, c, x)
     return d
 
 
@@ -528,7 +555,7 @@ def _predict_dense(
             for k in range(ns):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    _add_process_noise(p, c)
+    _add_process_noise(p, c, x)
     return d
 
 
@@ -861,6 +888,8 @@ class Navigator:
         n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
         row[N_RMAG] = max(s.magnetometer.noise_std, 1e-6) ** 2
         row[N_LEVEL] = 1.0 if e.camera_fix_linearisation == "level" else 0.0
+        gyro_q = s.gyroscope.noise_std**2 * dt
+        row[N_QGYRO] = gyro_q if e.velocity_rate_noise == "gyro" else 0.0
         row[N_NS] = n_states
         # the gyros' white noise, sampled every dt, integrated by the complementary filter
         row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
