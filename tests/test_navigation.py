@@ -587,11 +587,13 @@ def test_the_gps_error_states_need_the_attitude_error_states() -> None:
 def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:
     """``docs/configs/consistent-ekf.toml`` (the tuning of docs/results.md's consistency
     table) is a valid parameter file that runs 13 states with the trapezoid rule, its filters
-    started at an error drawn from their initial covariance."""
+    started at an error drawn from their initial covariance, the gyro noise in the velocity
+    and no extra acceleration noise, the loop at 200 Hz with Appendix A-1's noise densities
+    (each sample's standard deviation times sqrt(2); the biases as they were)."""
     from pathlib import Path
 
     from buoyland.config import load_config
-    from buoyland.estimation.navigation import N_TRAP
+    from buoyland.estimation.navigation import N_DT, N_QACC, N_QGYRO, N_TRAP
 
     path = Path(__file__).parents[1] / "docs" / "configs" / "consistent-ekf.toml"
     cfg = load_config(path)
@@ -599,6 +601,16 @@ def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -
     assert nav.n_states == 13 and nav.params[0, N_TRAP] == 1.0
     assert cfg.estimation.initial_error == "drawn"
     assert cfg.estimation.initial_position_std == 0.1
+    assert nav.params[0, N_DT] == 0.005
+    thesis = Config().sensors
+    for name in ("accelerometer", "gyroscope", "magnetometer", "barometer"):
+        spec, ref = getattr(cfg.sensors, name), getattr(thesis, name)
+        assert spec.noise_std == pytest.approx(ref.noise_std * math.sqrt(2.0), rel=1e-12)
+        assert spec.noise_std**2 * 0.005 == pytest.approx(ref.noise_std**2 * 0.01, rel=1e-12)
+        assert spec.bias == ref.bias and spec.rate_hz == 200.0
+    # the accelerometer's noise alone, and the gyro's through -omega x v
+    assert nav.params[0, N_QACC] == pytest.approx(cfg.sensors.accelerometer.noise_std**2 * 0.005)
+    assert nav.params[0, N_QGYRO] == pytest.approx(cfg.sensors.gyroscope.noise_std**2 * 0.005)
 
 
 @pytest.mark.parametrize("heading", ["none", "state"])
