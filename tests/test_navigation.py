@@ -586,7 +586,7 @@ def test_the_gps_error_states_need_the_attitude_error_states() -> None:
 
 def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:
     """``docs/configs/consistent-ekf.toml`` (the tuning of docs/results.md's consistency
-    table) is a valid parameter file that runs 13 states with the trapezoid rule, its filters
+    table) is a valid parameter file that runs 14 states with the trapezoid rule, its filters
     started at an error drawn from their initial covariance, the gyro noise in the velocity
     and no extra acceleration noise, the loop at 200 Hz with Appendix A-1's noise densities
     (each sample's standard deviation times sqrt(2); the biases as they were)."""
@@ -598,7 +598,7 @@ def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -
     path = Path(__file__).parents[1] / "docs" / "configs" / "consistent-ekf.toml"
     cfg = load_config(path)
     nav = Navigator(cfg, 1, np.array([3]), np.zeros((1, NX)))
-    assert nav.n_states == 13 and nav.params[0, N_TRAP] == 1.0
+    assert nav.n_states == 14 and nav.params[0, N_TRAP] == 1.0
     assert cfg.estimation.initial_error == "drawn"
     assert cfg.estimation.initial_position_std == 0.1
     assert nav.params[0, N_DT] == 0.005
