@@ -356,6 +356,51 @@ def test_platform_heave_is_eq_3_55():
     )
 
 
+def test_the_logged_deck_and_thrusts_are_the_full_sums_to_the_bit():
+    """The logged deck height and rate sum only the first multiple of 8 of the 64 heave slots
+    that holds every nonzero component (issue 13: a 200-mission log summed 64 slots for 3
+    components, 5.8 s of 22); over 300 random seas of 1 to 64 components they equal the sum
+    over all 64 slots bit for bit. The logged rotor thrusts, now one compiled loop, equal
+    the Python loop they replaced, term for term, bit for bit."""
+    from buoyland.plant.dynamics import logged_rotor_thrusts
+    from buoyland.plant.environment import density_at, platform_rate, surface_below
+    from buoyland.plant.layout import MAX_WAVES, P_CT, P_PLAT_H, P_R, P_ROTOR_H, P_WAVES
+
+    rng = np.random.default_rng(13)
+    base = pack_plant_params(heaving_config(), 4)
+    for _ in range(300):
+        p = base.copy()
+        p[:, P_WAVES : P_WAVES + 3 * MAX_WAVES] = 0.0
+        m = int(rng.integers(1, MAX_WAVES + 1))
+        w = p[:, P_WAVES : P_WAVES + 3 * m].reshape(4, m, 3)
+        w[..., 0] = rng.uniform(0.0, 1.0, (4, m))
+        w[..., 1] = rng.uniform(0.3, 2.0, (4, m))
+        w[..., 2] = rng.uniform(0.0, 6.3, (4, m))
+        t = rng.uniform(0.0, 300.0, 20)
+        waves = p[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(4, MAX_WAVES, 3)
+        arg = waves[..., 1] * t[:, None, None] + waves[..., 2]
+        full_h = p[:, P_PLAT_H] + np.sum(waves[..., 0] * np.cos(arg), axis=-1)
+        full_r = -np.sum(waves[..., 0] * waves[..., 1] * np.sin(arg), axis=-1)
+        np.testing.assert_array_equal(platform_height(t, p), full_h)
+        np.testing.assert_array_equal(platform_rate(t, p), full_r)
+    row = base[0]
+    states = np.zeros((50, NX))
+    states[:, 0:2] = rng.uniform(-1.5, 1.5, (50, 2))  # over the deck and off it
+    states[:, 2] = -rng.uniform(0.3, 3.0, 50)
+    states[:, 6:8] = rng.uniform(-0.2, 0.2, (50, 2))
+    states[:, 12:16] = rng.uniform(300.0, 600.0, (50, 4))
+    t = np.linspace(0.0, 4.9, 50)
+    expected = np.empty((50, 4))
+    for i in range(50):
+        s = states[i]
+        h = -s[2]
+        b = row[P_CT] * density_at(h, row) * math.pi * row[P_R] ** 4
+        surface, _ = surface_below(float(t[i]), s[0], s[1], row)
+        rotor = h + row[P_ROTOR_H] * math.cos(s[7]) * math.cos(s[6])
+        expected[i] = b * s[12:16] ** 2 * ground_effect_ratio(rotor - surface, row[P_R])
+    np.testing.assert_array_equal(logged_rotor_thrusts(t, states, row), expected)
+
+
 @pytest.mark.parametrize("north, outcome", [(0.2, LANDED), (3.0, SEA)])
 def test_touchdown_found_within_the_step(north, outcome):
     """Descending onto the heaving deck (or beside it, onto the sea): the event is found inside

@@ -31,6 +31,7 @@ from .environment import (
     density_at,
     gravity,
     over_deck_p,
+    surface_below,
     surface_from,
     wind_ned,
 )
@@ -85,6 +86,7 @@ __all__ = [
     "step_batch",
     "specific_force",
     "ideal_imu_batch",
+    "logged_rotor_thrusts",
 ]
 
 FLYING, LANDED, SEA, FLIPPED, DIVERGED = 0, 1, 2, 3, 4
@@ -263,6 +265,28 @@ def specific_force(x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float) -> n
     """Specific force (m/s^2, body axes) of an ideal accelerometer at the centre of mass."""
     out = np.empty(3)
     specific_force_into(x, u_m, p, t, np.empty(NX), out)
+    return out
+
+
+@njit(cache=True)
+def logged_rotor_thrusts(t: np.ndarray, states: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Each rotor's true thrust (N) along a logged run, ``(len(t), 4)``: Eq. 3-20 at the local
+    density, times the ground effect of Eq. 3-28 at the rotor plane's height over the surface
+    below, from the logged states ``(len(t), NX)`` and the vehicle's parameter row; the
+    products in the order of the Python loop it replaced, ``b = C_T rho pi R^4`` with
+    ``R^4`` by ``pow`` as NumPy's scalar power takes it, so the numbers are its own to the
+    bit (``tests/test_scenario.py``)."""
+    out = np.empty((t.shape[0], 4))
+    for i in range(t.shape[0]):
+        s = states[i]
+        h = -s[2]
+        b = p[P_CT] * density_at(h, p) * math.pi * math.pow(p[P_R], 4.0)
+        surface, _ = surface_below(t[i], s[0], s[1], p)
+        rotor = h + p[P_ROTOR_H] * math.cos(s[7]) * math.cos(s[6])
+        ge = ground_effect_ratio(rotor - surface, p[P_R])
+        for j in range(4):
+            om = s[12 + j]
+            out[i, j] = b * (om * om) * ge
     return out
 
 

@@ -233,6 +233,19 @@ def density_at(h: float, p: np.ndarray) -> float:
     return isa_density(h, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
 
 
+def _wave_columns(params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows' heave components (amplitude, angular frequency, phase), ``(N, K)`` each: the
+    first ``K`` of the ``MAX_WAVES`` slots, ``K`` a multiple of 8 that holds every nonzero
+    amplitude. NumPy's pairwise sum adds a row's terms in eight running sums, so the slots
+    left out (zero terms) would only have added exact zeros to them: the sums are those over
+    all ``MAX_WAVES`` slots to the bit, at an eighth of the work for Section 8-1's three."""
+    waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
+    used = np.flatnonzero(np.any(waves[..., 0] != 0.0, axis=0))
+    k = 8 * max(1, -(-(int(used[-1]) + 1 if used.size else 0) // 8))
+    waves = waves[:, : min(k, MAX_WAVES)]
+    return waves[..., 0], waves[..., 1], waves[..., 2]
+
+
 def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     """Vectorised Eq. 3-55: deck height (m) at times ``t`` for each parameter row.
 
@@ -240,8 +253,7 @@ def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     ``(len(t), N)`` for an array of times.
     """
     t_arr = np.asarray(t, dtype=float)
-    waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
-    amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
+    amp, omega, phase = _wave_columns(params)
     tt = t_arr[..., None, None]
     return params[:, P_PLAT_H] + np.sum(amp * np.cos(omega * tt + phase), axis=-1)
 
@@ -249,8 +261,7 @@ def platform_height(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
 def platform_rate(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     """Vectorised time derivative of Eq. 3-55 (m/s, positive up)."""
     t_arr = np.asarray(t, dtype=float)
-    waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
-    amp, omega, phase = waves[..., 0], waves[..., 1], waves[..., 2]
+    amp, omega, phase = _wave_columns(params)
     tt = t_arr[..., None, None]
     return -np.sum(amp * omega * np.sin(omega * tt + phase), axis=-1)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,21 +20,18 @@ from ..plant.dynamics import (
     SLID,
     STATUS_NAMES,
     TIPPED,
+    logged_rotor_thrusts,
 )
-from ..plant.environment import density_at, platform_rate, surface_below
+from ..plant.environment import platform_rate
 from ..plant.layout import (
-    P_CT,
     P_DECK_TILT,
     P_NOISE_ID,
     P_NOISE_SEED,
     P_PLAT_E,
     P_PLAT_N,
-    P_R,
-    P_ROTOR_H,
     STATE_NAMES,
     pack_plant_params,
 )
-from ..plant.rotors import ground_effect_ratio
 from .engine import BatchLog, run_batch
 from .scenarios import get_scenario
 
@@ -254,14 +250,9 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
     p = log.params[vehicle]
     plat = log.platform[:, vehicle]
     ts["platform_height"] = plat.copy()
-    thrust = np.empty((len(log.t), 4))
-    for i in range(len(log.t)):
-        h = -s[i, 2]
-        b = p[P_CT] * density_at(h, p) * math.pi * p[P_R] ** 4
-        surface, _ = surface_below(float(log.t[i]), s[i, 0], s[i, 1], p)
-        rotor = h + p[P_ROTOR_H] * math.cos(s[i, 7]) * math.cos(s[i, 6])
-        ge = ground_effect_ratio(rotor - surface, p[P_R])
-        thrust[i] = b * s[i, 12:16] ** 2 * ge
+    thrust = logged_rotor_thrusts(
+        np.ascontiguousarray(log.t, dtype=float), np.ascontiguousarray(s), p
+    )
     for j in range(4):
         ts[f"F{j + 1}"] = thrust[:, j]
     if log.estimate is not None:
