@@ -587,13 +587,13 @@ def test_the_gps_error_states_need_the_attitude_error_states() -> None:
 def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -> None:
     """``docs/configs/consistent-ekf.toml`` (the tuning of docs/results.md's consistency
     table) is a valid parameter file that runs 14 states with the trapezoid rule, its filters
-    started at an error drawn from their initial covariance, the gyro noise in the velocity
-    and no extra acceleration noise, the loop at 200 Hz with Appendix A-1's noise densities
-    (each sample's standard deviation times sqrt(2); the biases as they were)."""
+    started at an error drawn from their initial covariance, the gyro noise in the velocity,
+    no extra acceleration noise and the complementary filter's rates by the trapezoid, in
+    the thesis's loop (100 Hz, Appendix A-1's sensors)."""
     from pathlib import Path
 
     from buoyland.config import load_config
-    from buoyland.estimation.navigation import N_DT, N_QACC, N_QGYRO, N_TRAP
+    from buoyland.estimation.navigation import N_CFTRAP, N_DT, N_QACC, N_QGYRO, N_TRAP
 
     path = Path(__file__).parents[1] / "docs" / "configs" / "consistent-ekf.toml"
     cfg = load_config(path)
@@ -601,16 +601,11 @@ def test_the_shipped_consistent_tuning_loads_and_runs_the_error_state_filter() -
     assert nav.n_states == 14 and nav.params[0, N_TRAP] == 1.0
     assert cfg.estimation.initial_error == "drawn"
     assert cfg.estimation.initial_position_std == 0.1
-    assert nav.params[0, N_DT] == 0.005
-    thesis = Config().sensors
-    for name in ("accelerometer", "gyroscope", "magnetometer", "barometer"):
-        spec, ref = getattr(cfg.sensors, name), getattr(thesis, name)
-        assert spec.noise_std == pytest.approx(ref.noise_std * math.sqrt(2.0), rel=1e-12)
-        assert spec.noise_std**2 * 0.005 == pytest.approx(ref.noise_std**2 * 0.01, rel=1e-12)
-        assert spec.bias == ref.bias and spec.rate_hz == 200.0
+    assert nav.params[0, N_DT] == 0.01 and nav.params[0, N_CFTRAP] == 1.0
+    assert cfg.sensors == Config().sensors and cfg.simulation == Config().simulation
     # the accelerometer's noise alone, and the gyro's through -omega x v
-    assert nav.params[0, N_QACC] == pytest.approx(cfg.sensors.accelerometer.noise_std**2 * 0.005)
-    assert nav.params[0, N_QGYRO] == pytest.approx(cfg.sensors.gyroscope.noise_std**2 * 0.005)
+    assert nav.params[0, N_QACC] == pytest.approx(cfg.sensors.accelerometer.noise_std**2 * 0.01)
+    assert nav.params[0, N_QGYRO] == pytest.approx(cfg.sensors.gyroscope.noise_std**2 * 0.01)
 
 
 @pytest.mark.parametrize("heading", ["none", "state"])
@@ -758,3 +753,41 @@ def test_the_gyro_noise_in_the_velocity_is_its_sampled_covariance() -> None:
     cfg = with_overrides(Config(), {"estimation.velocity_rate_noise": "gyro"})
     row = Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0]
     assert row[N_QGYRO] == pytest.approx(sigma**2 * dt)
+
+
+def test_the_trapezoid_rate_integration_is_a_fifth_of_adams_bashforth_error() -> None:
+    """``rate_integration = "trapezoid"`` (issue 15): the complementary filter's roll through
+    a fast rocking, ``phi = 0.2 sin(2 pi 2 t)`` (the IBKS turns at up to a few rad/s), sampled
+    at 100 Hz with the accelerometer's pull switched off, against the exact angle: the
+    Adams-Bashforth rule's error over 1 s, 5/12 dt^3 of the rates' curvature a step, is
+    about five times Heun's 1/12 (the ratio measured is held under 0.3, and the
+    Adams-Bashforth error over 1e-4 rad, so the comparison is not between two roundings)."""
+    from buoyland.estimation.navigation import N_TCF, N_TPSI, navigate_batch
+
+    amp, w, dt, steps = 0.2, 2.0 * math.pi * 2.0, 0.01, 101
+
+    def errors(rule: str) -> np.ndarray:
+        cfg = with_overrides(Config(), {"estimation.rate_integration": rule})
+        x0 = np.zeros((1, NX))
+        x0[0, 2] = -10.0
+        nav = Navigator(cfg, 1, np.array([1]), x0)
+        nav.params[:, N_TCF] = nav.params[:, N_TPSI] = 1e12  # the rates alone
+        out = []
+        for k in range(steps):
+            t = k * dt
+            imu = np.array([[0.0, 0.0, -9.80665, amp * w * math.cos(w * t), 0.0, 0.0]])
+            navigate_batch(nav.state, nav.history, nav.params, imu, np.zeros(1),
+                           np.array([10.0]), np.zeros((1, 4)), np.array([-1]), k,
+                           np.zeros((1, 3)), False, nav.xh, nav.work,
+                           np.array([True]))  # fmt: skip
+            out.append(nav.xh[0, 6] - amp * math.sin(w * t))
+        return np.abs(np.array(out))
+
+    ab2, trap = errors("adams_bashforth"), errors("trapezoid")
+    assert ab2.max() > 1e-4
+    assert trap.max() < 0.3 * ab2.max()
+    cfg = with_overrides(Config(), {"estimation.rate_integration": "trapezoid"})
+    from buoyland.estimation.navigation import N_CFTRAP
+
+    assert Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0, N_CFTRAP] == 1.0
+    assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_CFTRAP] == 0.0

@@ -652,6 +652,15 @@ class Estimation(_Checked):
         "and pitch times the target's offset, through which a North fix informed the roll "
         "and an East fix the pitch (issue 15)",
     )
+    rate_integration: str = choice(
+        "adams_bashforth",
+        ("adams_bashforth", "trapezoid"),
+        "the complementary filter's integration of the Euler rates (Appendix C): "
+        "'adams_bashforth' = (3 e_k - e_k-1) / 2 over each step; 'trapezoid' = that step "
+        "corrected at the next sample to the mean of the two samples' rates (Heun), a fifth "
+        "of the error in the rates' curvature, which the IBKS's turning at 100 Hz made larger "
+        "than the attitude-error states allow (issue 15)",
+    )
     velocity_rate_noise: str = choice(
         "none",
         ("none", "gyro"),

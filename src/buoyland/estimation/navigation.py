@@ -59,8 +59,8 @@ __all__ = [
 # parameter row
 (N_TCF, N_TPSI, N_QACC, N_QB, N_RBARO, N_RCAM, N_CATT, N_G, N_DT, N_DELAY, N_RGPS, N_GPSON,
  N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
- N_TRAP, N_RMAG, N_LEVEL, N_QGYRO) = range(24)  # fmt: skip
-NNP = 24
+ N_TRAP, N_RMAG, N_LEVEL, N_QGYRO, N_CFTRAP) = range(25)  # fmt: skip
+NNP = 25
 #: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
 #: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
 #: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
@@ -72,14 +72,16 @@ NP_MAX = NX_MAX * NX_MAX
 # state row: attitude (3), x (13), P (169), innovations [cam x, cam y, baro] (3) and S (3),
 # per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
 # recoveries (3); the last camera fix (North, East) and its step (3); the previous step's Euler
-# rates and a flag (4); the body velocity's rate held over the last prediction (3)
+# rates and a flag (4); the body velocity's rate held over the last prediction (3); the
+# Euler rates the complementary filter's last step integrated (3)
 O_ATT, O_X = 0, 3
 O_P = O_X + NX_MAX
 O_NU = O_P + NP_MAX
 O_S = O_NU + 3
 O_REJ, O_CONS, O_REC, O_FIX, O_PREV = O_S + 3, O_S + 6, O_S + 9, O_S + 12, O_S + 15
 O_DV = O_PREV + 4
-NNS = O_DV + 3
+O_CFR = O_DV + 3
+NNS = O_CFR + 3
 # history per step: predicted x (14) and P (196) for that step, imu (6), attitude (3), baro
 # (1), gps x-y (2), whether baro and gps were fused (2), the covariance widening of a
 # recovery (baro 1, gps 2) and the magnetometer's heading (1)
@@ -577,12 +579,13 @@ def _scalar_update(
 @njit(cache=True)
 def _attitude(
     att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray
-) -> None:
+) -> tuple[float, float, float]:
     """Appendix C complementary filter, one step from ``t_k`` to ``t_{k+1}``.
 
     The Euler rates (Eq. 3-7) are integrated with the two-step Adams-Bashforth rule, ``(3 e_k -
     e_{k-1}) / 2``, from this step's and the previous step's (``prev``, updated); forward Euler
-    lags half a step, 0.035 rad at 7 rad/s and 100 Hz.
+    lags half a step, 0.035 rad at 7 rad/s and 100 Hz. Returns the rates integrated, which
+    :func:`_attitude_trapezoid` corrects at the next sample.
     """
     dt = c[N_DT]
     phi, th = att[0], att[1]
@@ -601,6 +604,27 @@ def _attitude(
     att[0] += dt * (rates[0] + (phi_acc - phi) / c[N_TCF])
     att[1] += dt * (rates[1] + (th_acc - th) / c[N_TCF])
     att[2] += dt * (rates[2] + wrap_angle(mag - att[2]) / c[N_TPSI])
+    att[2] = wrap_angle(att[2])
+    return rates
+
+
+@njit(cache=True)
+def _attitude_trapezoid(
+    att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray
+) -> None:
+    """``rate_integration = "trapezoid"``: the complementary filter's last step, taken with the
+    Adams-Bashforth rates ``used``, is corrected with this step's sample to the mean of the
+    last sample's Euler rates (``prev``) and this one's, evaluated at the attitude so
+    predicted (Heun's rule): ``a += dt ((e_k + e_k+1) / 2 - used)``. The rule's error over a
+    step is a fifth of Adams-Bashforth's (1/12 against 5/12 of dt^3 times the rates'
+    curvature)."""
+    dt = c[N_DT]
+    sf, cf = math.sin(att[0]), math.cos(att[0])
+    tt, ct = math.tan(att[1]), math.cos(att[1])
+    p, q, r = imu[3], imu[4], imu[5]
+    now = (p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct)
+    for i in range(3):
+        att[i] += dt * (0.5 * (prev[i] + now[i]) - used[i])
     att[2] = wrap_angle(att[2])
 
 
@@ -707,6 +731,8 @@ def navigate_batch(
         gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
         if c[N_TRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
             _trapezoid(x, imu[n], att, c, st[O_DV : O_DV + 3])
+        if c[N_CFTRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
+            _attitude_trapezoid(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3], imu[n], c)
         # the record of this step: the prediction for t_k and its measurements
         h = hist[n, step % L]
         _store(h, x, p, nst)
@@ -819,7 +845,8 @@ def navigate_batch(
         # prediction to the next step, with this step's attitude and measurements
         d = _predict(x, p, imu[n], att, c, f, tmp, mag[n])
         st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
-        _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
+        used = _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
+        st[O_CFR], st[O_CFR + 1], st[O_CFR + 2] = used
 
 
 class Navigator:
@@ -890,6 +917,7 @@ class Navigator:
         row[N_LEVEL] = 1.0 if e.camera_fix_linearisation == "level" else 0.0
         gyro_q = s.gyroscope.noise_std**2 * dt
         row[N_QGYRO] = gyro_q if e.velocity_rate_noise == "gyro" else 0.0
+        row[N_CFTRAP] = 1.0 if e.rate_integration == "trapezoid" else 0.0
         row[N_NS] = n_states
         # the gyros' white noise, sampled every dt, integrated by the complementary filter
         row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
