@@ -577,6 +577,15 @@ def _scalar_update(
 
 
 @njit(cache=True)
+def _euler_rates(phi: float, th: float, imu: np.ndarray) -> tuple[float, float, float]:
+    """Eq. 3-7: the Euler angles' rates at roll ``phi`` and pitch ``th`` from the IMU's body
+    rates ``imu[3:6]``."""
+    p, q, r = imu[3], imu[4], imu[5]
+    sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(th), math.cos(th)
+    return p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct
+
+
+@njit(cache=True)
 def _attitude(
     att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray
 ) -> tuple[float, float, float]:
@@ -589,11 +598,7 @@ def _attitude(
     """
     dt = c[N_DT]
     phi, th = att[0], att[1]
-    p, q, r = imu[3], imu[4], imu[5]
-    sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(th), math.cos(th)
-    phid = p + sf * tt * q + cf * tt * r  # Eq. 3-7
-    thd = cf * q - sf * r
-    psid = (sf * q + cf * r) / ct
+    phid, thd, psid = _euler_rates(phi, th, imu)
     if prev[3] < 0.5:  # the first step: Euler
         prev[0], prev[1], prev[2], prev[3] = phid, thd, psid, 1.0
     rates = (1.5 * phid - 0.5 * prev[0], 1.5 * thd - 0.5 * prev[1], 1.5 * psid - 0.5 * prev[2])
@@ -619,10 +624,7 @@ def _attitude_trapezoid(
     step is a fifth of Adams-Bashforth's (1/12 against 5/12 of dt^3 times the rates'
     curvature)."""
     dt = c[N_DT]
-    sf, cf = math.sin(att[0]), math.cos(att[0])
-    tt, ct = math.tan(att[1]), math.cos(att[1])
-    p, q, r = imu[3], imu[4], imu[5]
-    now = (p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct)
+    now = _euler_rates(att[0], att[1], imu)
     for i in range(3):
         att[i] += dt * (0.5 * (prev[i] + now[i]) - used[i])
     att[2] = wrap_angle(att[2])

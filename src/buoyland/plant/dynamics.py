@@ -275,7 +275,7 @@ def logged_rotor_thrusts(t: np.ndarray, states: np.ndarray, p: np.ndarray) -> np
     below, from the logged states ``(len(t), NX)`` and the vehicle's parameter row; the
     products in the order of the Python loop it replaced, ``b = C_T rho pi R^4`` with
     ``R^4`` by ``pow`` as NumPy's scalar power takes it, so the numbers are its own to the
-    bit (``tests/test_scenario.py``)."""
+    bit (``tests/test_plant.py``)."""
     out = np.empty((t.shape[0], 4))
     for i in range(t.shape[0]):
         s = states[i]

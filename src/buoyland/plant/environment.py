@@ -241,7 +241,8 @@ def _wave_columns(params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     all ``MAX_WAVES`` slots to the bit, at an eighth of the work for Section 8-1's three."""
     waves = params[:, P_WAVES : P_WAVES + 3 * MAX_WAVES].reshape(-1, MAX_WAVES, 3)
     used = np.flatnonzero(np.any(waves[..., 0] != 0.0, axis=0))
-    k = 8 * max(1, -(-(int(used[-1]) + 1 if used.size else 0) // 8))
+    top = int(used[-1]) + 1 if used.size else 0  # slots up to the last nonzero amplitude
+    k = max(8, 8 * math.ceil(top / 8))
     waves = waves[:, : min(k, MAX_WAVES)]
     return waves[..., 0], waves[..., 1], waves[..., 2]
 
