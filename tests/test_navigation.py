@@ -12,6 +12,7 @@ from buoyland.estimation.navigation import Navigator, position_observability
 from buoyland.plant.environment import hover_state
 from buoyland.plant.layout import NX, pack_plant_params
 from buoyland.sensors import CAM_VALID, SensorSuite, normal
+from buoyland.sensors.models import SP_GPS_B
 
 
 def test_counter_rng_is_standard_normal_and_keyed():
@@ -101,6 +102,31 @@ def test_noise_does_not_depend_on_the_batch():
     s1.measure(x[:1], np.zeros((1, 4)), p[:1], 0.0, 4, np.zeros((1, 6, NX)))
     np.testing.assert_array_equal(s3.imu[0], s1.imu[0])
     assert not np.array_equal(s3.imu[0], s3.imu[1])  # vehicles differ
+
+
+def test_gps_fixes_at_5_hz_from_their_streams():
+    """The GPS (5 Hz, every 20th step at 100 Hz) is sampled on its own steps only and holds
+    its fix between them; each fix is the position plus the vehicle's constant error plus
+    ``gps_noise_std`` times the draw of stream 11 + axis at counter 16 k (the key the sensors
+    hash once per vehicle is the one of :func:`normal`): the values to the bit."""
+    cfg = Config()
+    x = np.tile(hover_state(cfg, 3.0, -2.0, 20.0), (2, 1))
+    p = pack_plant_params(cfg, 2)
+    s = SensorSuite(cfg, 2, np.array([9, 4]), ids=np.array([7, 2]))
+    assert s.gps_every == 20
+    fixes = []
+    for k in range(45):
+        x[:, 0] += 0.01  # moving, so a held fix differs from a new one
+        s.measure(x, np.zeros((2, 4)), p, k * 0.01, k, np.zeros((2, 6, NX)))
+        fixes.append(s.gps.copy())
+        if k % 20 == 0:
+            for v, (seed, vid) in enumerate(((9, 7), (4, 2))):
+                for i in range(3):
+                    want = x[v, i] + s.params[v, SP_GPS_B + i] + cfg.sensors.gps_noise_std * (
+                        normal(seed, vid, 11 + i, 16 * k))  # fmt: skip
+                    assert s.gps[v, i] == want
+    for k in range(45):
+        np.testing.assert_array_equal(fixes[k], fixes[k - k % 20])
 
 
 @pytest.fixture(scope="module")

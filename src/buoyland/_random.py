@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit, uint64
 
-__all__ = ["normal"]
+__all__ = ["normal", "normal_at", "stream_key"]
 
 
 @njit(cache=True)
@@ -27,14 +27,28 @@ def _splitmix(z: np.uint64) -> np.uint64:
 
 
 @njit(cache=True)
-def normal(seed: int, vehicle: int, stream: int, counter: int) -> float:
-    """A standard normal variate for (seed, vehicle, stream, counter): splitmix64 hashing of
-    the key and Box-Muller. Deterministic and independent of evaluation order."""
+def stream_key(seed: int, vehicle: int, stream: int) -> np.uint64:
+    """The key of the stream (seed, vehicle, stream): the part of :func:`normal` that does not
+    depend on the counter, for a caller that draws from one stream many times
+    (:func:`normal_at`)."""
     key = _splitmix(uint64(seed))
     key = _splitmix(key ^ uint64(vehicle) * uint64(0xD1B54A32D192ED03))
-    key = _splitmix(key ^ uint64(stream) * uint64(0x8CB92BA72F3D8DD7))
+    return _splitmix(key ^ uint64(stream) * uint64(0x8CB92BA72F3D8DD7))
+
+
+@njit(cache=True)
+def normal_at(key: np.uint64, counter: int) -> float:
+    """The standard normal variate at ``counter`` of the stream whose :func:`stream_key` is
+    ``key``: Box-Muller of two splitmix64 draws."""
     a = _splitmix(key ^ uint64(2 * counter))
     b = _splitmix(key ^ uint64(2 * counter + 1))
     u1 = (float(a >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
     u2 = float(b >> uint64(11)) * (1.0 / 9007199254740992.0)
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit(cache=True)
+def normal(seed: int, vehicle: int, stream: int, counter: int) -> float:
+    """A standard normal variate for (seed, vehicle, stream, counter): splitmix64 hashing of
+    the key and Box-Muller. Deterministic and independent of evaluation order."""
+    return normal_at(stream_key(seed, vehicle, stream), counter)

@@ -925,7 +925,7 @@ class Navigator:
         row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
         self.n_states = n_states
         self.params = np.tile(row, (n, 1))
-        self.gps_every = max(1, int(round(0.2 / dt)))  # 5 Hz
+        self.gps_every = self.sensors.gps_every  # 5 Hz
         self.state = np.zeros((n, NNS))
         self.state[:, O_ATT : O_ATT + 3] = x0[:, 6:9]
         self.state[:, O_X : O_X + 6] = x0[:, 0:6]

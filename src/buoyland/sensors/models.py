@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._random import normal
+from .._random import normal, normal_at, stream_key
 from ..config import Config
 from ..plant.dynamics import specific_force_on
 from ..plant.environment import (
@@ -171,6 +171,22 @@ def _mag_baro_errors(
     return d_mag, d_baro
 
 
+#: the sensor streams whose keys :func:`sensor_keys` holds (:data:`STREAMS`, 0..13)
+NKEYS = 14
+
+
+@njit(cache=True)
+def sensor_keys(seeds: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """The keys of each vehicle's sensor streams 0..13 (:func:`buoyland._random.stream_key`),
+    ``(N, NKEYS)``: hashed once, not at every draw; the draws are those of
+    :func:`buoyland._random.normal` to the bit."""
+    keys = np.empty((seeds.shape[0], NKEYS), dtype=np.uint64)
+    for n in range(seeds.shape[0]):
+        for j in range(NKEYS):
+            keys[n, j] = stream_key(seeds[n], ids[n], j)
+    return keys
+
+
 @njit(parallel=True, cache=True)
 def measure_batch(
     x: np.ndarray,
@@ -179,9 +195,11 @@ def measure_batch(
     sp: np.ndarray,
     seeds: np.ndarray,
     ids: np.ndarray,
+    keys: np.ndarray,
     t: float,
     step: int,
     cam_mask: np.ndarray,
+    gps_due: bool,
     imu: np.ndarray,
     mag: np.ndarray,
     baro: np.ndarray,
@@ -199,7 +217,9 @@ def measure_batch(
     this step), ``cam`` (N, 4) [x, y, z, valid]: the target relative to the camera in body
     axes, valid only inside the field of view.
     ``work`` is (N, 6, NX) scratch; ``walk`` (N, 6) the IMU biases' random walks, advanced
-    when the faults are on (:func:`_faulty_imu`).
+    when the faults are on (:func:`_faulty_imu`). ``keys`` (N, NKEYS) are the vehicles'
+    sensor streams' keys (:func:`sensor_keys`); the GPS is sampled only where ``gps_due``
+    (its own rate), ``gps`` holding the last fix between.
     """
     for n in prange(x.shape[0]):
         if not active[n]:
@@ -208,6 +228,7 @@ def measure_batch(
         c = sp[n]
         seed = seeds[n]
         vid = ids[n]
+        key = keys[n]
         base = step * 16
         xd = work[n, 0]
         # over the deck, its plane at t once for the specific force, the faults and the camera
@@ -225,20 +246,20 @@ def measure_batch(
         if c[SP_FAULTS] != 0.0:
             _faulty_imu(s, c, params[n], t, imu[n], walk[n], seed, vid, step)
         for i in range(3):  # Eq. 3-44, 3-46
-            imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal(seed, vid, 0 + i, base + i)
+            imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal_at(key[0 + i], base + i)
             rate = s[9 + i] if c[SP_FAULTS] == 0.0 else imu[n, 3 + i]
             imu[n, 3 + i] = (
-                rate + c[SP_GYR_B + i] + c[SP_GYR_S] * normal(seed, vid, 3 + i, base + i)
+                rate + c[SP_GYR_B + i] + c[SP_GYR_S] * normal_at(key[3 + i], base + i)
             )
-        mag[n] = s[8] + c[SP_MAG_S] * normal(seed, vid, 6, base)  # Eq. 3-48
-        baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal(seed, vid, 7, base)  # Eq. 3-49
+        mag[n] = s[8] + c[SP_MAG_S] * normal_at(key[6], base)  # Eq. 3-48
+        baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal_at(key[7], base)  # Eq. 3-49
         if c[SP_FAULTS] != 0.0:
             dm, db = _mag_baro_errors(s, c, params[n], t, plane)
             mag[n] += dm
             baro[n] += db
-        for i in range(3):
+        for i in range(3 if gps_due else 0):
             bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
-            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal(seed, vid, 11 + i, base)
+            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal_at(key[11 + i], base)
         if cam_mask[n]:
             # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
             pr = params[n]
@@ -257,9 +278,9 @@ def measure_batch(
                 and abs(math.atan2(by, bz)) <= c[SP_FOVY]
             )
             if visible:
-                cam[n, 0] = bx + c[SP_CAM_B] + c[SP_CAM_S] * normal(seed, vid, 8, base)
-                cam[n, 1] = by + c[SP_CAM_B + 1] + c[SP_CAM_S] * normal(seed, vid, 9, base)
-                cam[n, 2] = bz + c[SP_CAM_B + 2] + c[SP_CAM_S] * normal(seed, vid, 10, base)
+                cam[n, 0] = bx + c[SP_CAM_B] + c[SP_CAM_S] * normal_at(key[8], base)
+                cam[n, 1] = by + c[SP_CAM_B + 1] + c[SP_CAM_S] * normal_at(key[9], base)
+                cam[n, 2] = bz + c[SP_CAM_B + 2] + c[SP_CAM_S] * normal_at(key[10], base)
                 cam[n, CAM_VALID] = 1.0
             else:
                 cam[n, CAM_VALID] = 0.0
@@ -292,6 +313,9 @@ class SensorSuite:
         self.params = np.tile(sensor_row(cfg), (n, 1))
         self.seeds = np.asarray(seeds, dtype=np.int64)
         self.ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
+        self.keys = sensor_keys(self.seeds, self.ids)
+        #: the GPS fixes (5 Hz) come every ``gps_every`` control steps
+        self.gps_every = max(1, int(round(0.2 / dt)))
         # a constant GPS error per vehicle (metre level), from its own stream
         faults = cfg.sensors.faults
         for k in range(n):
@@ -373,9 +397,10 @@ class SensorSuite:
             return
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
-        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step,
-                      self._all if sample else self._none, self.imu, self.mag, self.baro,
-                      self.gps, self._cam_now, work, self.walk, active)  # fmt: skip
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, self.keys, t, step,
+                      self._all if sample else self._none, step % self.gps_every == 0,
+                      self.imu, self.mag, self.baro, self.gps, self._cam_now, work, self.walk,
+                      active)  # fmt: skip
         if sample and self.image_camera is not None:
             self._image_measurements(x, params, t, step)
         self._fixed_delay(step, sample)
@@ -391,9 +416,9 @@ class SensorSuite:
         # counter-based, so the samples taken are the same)
         due = step + self.delays - self.camera_delay
         wanted = (due >= 0) & (due % self.camera_every == 0)
-        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, t, step,
-                      wanted, self.imu, self.mag, self.baro, self.gps, self._cam_now, work,
-                      self.walk, active)  # fmt: skip
+        measure_batch(x, u_m, params, self.params, self.seeds, self.ids, self.keys, t, step,
+                      wanted, step % self.gps_every == 0, self.imu, self.mag, self.baro,
+                      self.gps, self._cam_now, work, self.walk, active)  # fmt: skip
         depth = self._ring.shape[0]
         self._ring[step % depth] = self._cam_now
         arrive = step >= self.camera_delay and (step - self.camera_delay) % self.camera_every == 0
