@@ -13,6 +13,7 @@ from buoyland._files import write_text_atomic
 from buoyland.campaign import CampaignSpec, run_campaign
 from buoyland.campaign.core import campaign_lock
 from buoyland.cli import main
+from buoyland.cli.campaign import default_workers
 
 
 @pytest.fixture(scope="module")
@@ -71,6 +72,35 @@ def test_resume_does_not_write_through_linked_outputs(done, tmp_path):
     for name in ("stats.json", "stats.csv"):
         assert (tmp_path / f"victim-{name}").read_text() == "keep me"
         assert not (out / name).is_symlink()
+
+
+@pytest.mark.slow
+def test_resume_keeps_the_campaigns_own_chunk_size(done, tmp_path):
+    """`montecarlo --resume` without --chunk-size completes a campaign made in chunks of 1
+    (not the default 250, which would make it another campaign): the missing chunk is flown
+    and the table equals the uninterrupted one."""
+    src, spec, runs = done
+    out = tmp_path / "resumed"
+    shutil.copytree(src, out)
+    (out / "chunks" / "bks-000001.parquet").unlink()
+    r = CliRunner().invoke(main, ["montecarlo", "--samples", "2", "--controllers", "bks",
+                                  "--seed", "3", "--no-report", "--resume", "--workers", "1",
+                                  "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert (out / "chunks" / "bks-000001.parquet").exists()
+    again = pq.read_table(out / "runs.parquet")
+    assert again.equals(runs.drop_columns(["chunk_wall_s"]))
+
+
+def test_default_workers_one_per_core_and_chunk():
+    """`--workers` left out: as many processes as cores, but none without a chunk to fly."""
+    spec = CampaignSpec()  # 200 samples, BKS and IBKS, chunks of 250: two chunks
+    assert spec.chunk_size == 250
+    assert default_workers(spec, 2) == 2
+    assert default_workers(spec, 16) == 2
+    assert default_workers(CampaignSpec(samples=1000, controllers=("ibks",)), 16) == 4
+    assert default_workers(CampaignSpec(samples=1000, controllers=("ibks",)), 2) == 2
+    assert default_workers(CampaignSpec(samples=3, controllers=("lin",)), 8) == 1
 
 
 @pytest.mark.slow

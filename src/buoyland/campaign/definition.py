@@ -170,7 +170,11 @@ class CampaignSpec:
     seed : int
         Campaign seed.
     chunk_size : int
-        Samples per chunk (one batch of the engine).
+        Samples per chunk (one batch of the engine). A chunk's Python work per control step
+        is the same whatever its size, so fewer, larger chunks are faster (1000 IBKS missions
+        with the estimators, 2 workers: 45.8 s in chunks of 50, 39.2 s in chunks of 250); each
+        is saved when done, so a killed campaign loses at most the chunks in flight (one of
+        250 such missions is about 20 s of a worker's time on the 2-core machine).
     uncertainty : dict
         Plant uncertainty multipliers (``mass``, ``inertia``, ...).
     sea_state : int
@@ -188,7 +192,7 @@ class CampaignSpec:
     controllers: tuple[str, ...] = ("bks", "ibks")
     estimator: str = "perfect"
     seed: int = 0
-    chunk_size: int = 50
+    chunk_size: int = 250
     uncertainty: dict[str, float] = field(default_factory=dict)
     sea_state: int = 4
     distributions: dict[str, Distribution] = field(default_factory=dict)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
@@ -25,6 +27,9 @@ from ._common import (
     uncertainty_option,
 )
 from ._main import main
+
+if TYPE_CHECKING:
+    from ..campaign import CampaignSpec
 
 
 @main.command(short_help="Fly the mission over sampled conditions.")
@@ -64,14 +69,13 @@ from ._main import main
     "--chunk-size",
     type=click.IntRange(min=1),
     help="Samples per chunk (one batch of the engine; each chunk is saved when done). "
-    "[default: 50]",
+    "[default: 250; with --resume, the campaign's own]",
 )
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
-    default=1,
-    show_default=True,
-    help="Local worker processes (or local Dask workers with --scheduler local).",
+    help="Local worker processes (or local Dask workers with --scheduler local). "
+    "[default: one per core, at most one per chunk]",
 )
 @click.option(
     "--scheduler",
@@ -97,7 +101,7 @@ def montecarlo(
     sea_state: int | None,
     world: str | None,
     chunk_size: int | None,
-    workers: int,
+    workers: int | None,
     scheduler: str | None,
     uncertainty: dict[str, float],
     config_path: Path | None,
@@ -123,6 +127,8 @@ def montecarlo(
 
     try:
         base_spec = load_campaign(campaign_path) if campaign_path else CampaignSpec()
+        if resume and chunk_size is None:  # the chunks already written are the campaign's
+            chunk_size = _stored_chunk_size(out)
         overrides = {
             "samples": samples, "controllers": controllers, "estimator": estimator,
             "seed": seed, "sea_state": sea_state, "chunk_size": chunk_size, "world": world,
@@ -137,7 +143,9 @@ def montecarlo(
         _fail(str(exc))
     _writable_folder(out)
     cores = os.cpu_count() or 1
-    if workers > cores and not scheduler:
+    if workers is None:
+        workers = default_workers(spec, cores)
+    elif workers > cores and not scheduler:
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
         workers = cores
     started = time.perf_counter()
@@ -190,6 +198,22 @@ def montecarlo(
         f"wrote runs.parquet, stats.json, stats.csv, summary.json"
         f"{'' if no_report else ', report.html'} to {out}/"
     )
+
+
+def default_workers(spec: CampaignSpec, cores: int) -> int:
+    """``--workers`` left out: one process per core, none idle for want of a chunk (1: the
+    campaign runs in this process, on numba's threads)."""
+    chunks = len(spec.controllers) * math.ceil(spec.samples / spec.chunk_size)
+    return max(1, min(cores, chunks))
+
+
+def _stored_chunk_size(out: Path) -> int | None:
+    """The chunk size of the campaign in ``out`` (its ``campaign.json``), or None."""
+    try:
+        size = json.loads((out / "campaign.json").read_text())["spec"]["chunk_size"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return size if isinstance(size, int) and not isinstance(size, bool) else None
 
 
 def _num(v: float | None) -> str:
