@@ -43,6 +43,7 @@ STAGES = {
     "heave_frame_batch": "heave filters (at the frames)",
     "allocate_nonlinear_batch": "control allocation",
     "track_peak_tilt": "peak tilt",
+    "gust_step": "turbulence (Dryden filters)",
 }
 
 

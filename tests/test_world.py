@@ -546,6 +546,38 @@ def test_the_mission_step_resolves_the_contact():
     assert (coarse[1] + 0.5 + gear).max() == pytest.approx((fine[1] + 0.5 + gear).max(), rel=0.03)
 
 
+@pytest.mark.slow
+def test_touchdown_on_feet_does_not_depend_on_the_step():
+    """Five Beaufort 4 sea-world missions (IBKS, the estimators; campaign seed 1, samples 0,
+    1, 5, 9 and 24) at two and at eight RK4 steps per control step:
+
+    * the sink rate at the first touch agrees within 1e-3 m/s (the flight before it agrees
+      to 1e-4 m/s over 40 such missions, the closed loop's own spread). Before the feet's
+      forces were kept out of the flight, the stages that reached past the deck felt their
+      damping (c v at zero depth): samples 1 and 24 came down at 0.4365 and 1.0928 m/s at two
+      steps, 0.4403 and 1.1017 at eight;
+    * the largest tilt on the feet agrees within 0.3 deg (40 missions: within 0.26 deg). The
+      feet's touches and lifts are jumps in the force that RK4 steps across, first order in
+      the step there, so the contact phase takes four RK4 steps per plant step; at the plant's
+      own step samples 0, 5 and 9 tilted 29.4, 15.8 and 27.3 deg, against 30.0, 16.3 and 29.0
+      at sixteen."""
+    from buoyland.campaign import CampaignSpec
+    from buoyland.campaign.core import run_chunk
+    from buoyland.config import to_dict
+
+    spec = CampaignSpec(samples=100, controllers=("ibks",), estimator="ekf", seed=1, world="sea")
+    runs = []
+    for nsub in (2, 8):
+        base = to_dict(Config())
+        base["simulation"]["plant_substeps"] = nsub
+        rows = run_chunk(spec.as_dict(), base, "ibks", [0, 1, 5, 9, 24], 1)
+        assert all(r["status"] == "landed" for r in rows)
+        runs.append(rows)
+    for a, b in zip(*runs, strict=True):
+        assert a["ZDTD_mps"] == pytest.approx(b["ZDTD_mps"], abs=1e-3), a["sample"]
+        assert a["peak_tilt_deg"] == pytest.approx(b["peak_tilt_deg"], abs=0.3), a["sample"]
+
+
 def test_touching_down_near_the_edge_at_speed_slides_off_and_tipping_is_seen():
     """2 m/s sideways 15 cm inside the deck edge: friction (mu 0.5, about 4.9 m/s^2) cannot stop
     it within the 0.41 m it would need, and it slides off. Rolled 40 deg onto one foot it

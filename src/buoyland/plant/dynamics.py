@@ -36,6 +36,7 @@ from .environment import (
     wind_ned,
 )
 from .layout import (
+    CONTACT_PHASE,
     NX,
     P_ARM,
     P_CDAD,
@@ -100,6 +101,11 @@ STATUS_NAMES = (
 ON_DECK = (LANDED, CONTACT, BOUNCED, TIPPED, SLID)
 #: attitude beyond which a vehicle is recorded as flipped (the Euler model is singular at 90 deg)
 FLIP_LIMIT = math.radians(85.0)
+#: RK4 steps of the contact phase per plant step: each foot's touch and lift is a jump in
+#: the forces that RK4 steps across, so its error there is of the step's first order; 40
+#: Beaufort 4 sea-world landings' peak tilt at 5 ms steps was up to 1.75 deg under that at
+#: 0.3 ms, at 1.25 ms within 0.26 deg (docs/design.md, "Touchdown on feet, converged")
+CONTACT_REFINE = 4
 
 
 @njit(cache=True)
@@ -218,7 +224,11 @@ def derivative_on(
     xd[7] = qr * cf - rr * sf
     xd[8] = (qr * sf + rr * cf) / ct
 
-    if p[P_CONTACT] != 0.0 and out_of_reach(x, p) <= 0.0:  # the landing-gear feet on the deck
+    # the landing-gear feet on the deck, in the contact phase only: in flight the first touch
+    # is the event that ends the flight (found by bisection), and a stage past it must not
+    # feel the spring-damper's force (its damping jumps to c v at zero depth), which would
+    # move the state the event is found at by up to h / 6 c v / m
+    if p[P_CONTACT] == CONTACT_PHASE and out_of_reach(x, p) <= 0.0:
         cfx, cfy, cfz, cmx, cmy, cmz = contact_wrench_on(x, t, p, plane)
         xd[3] += cfx / m
         xd[4] += cfy / m
@@ -411,6 +421,7 @@ def step_one(
             event_x[:] = xn
             if over_deck and p[P_CONTACT] != 0.0:
                 p[P_LIFT] = 0.0
+                p[P_CONTACT] = CONTACT_PHASE
                 return CONTACT, t + h * hi
             return (LANDED if over_deck else SEA), t + h * hi
         x[:] = xn
@@ -499,7 +510,8 @@ def step_batch(
     """
     for n in prange(x.shape[0]):
         if status[n] == CONTACT:
-            status[n] = contact_phase(x[n], params[n], t0, dt, nsub, work[n], event_t[n])
+            status[n] = contact_phase(x[n], params[n], t0, dt, nsub * CONTACT_REFINE, work[n],
+                                      event_t[n])  # fmt: skip
             continue
         if status[n] != FLYING:
             continue

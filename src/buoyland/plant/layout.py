@@ -15,6 +15,7 @@ import numpy as np
 from ..config import Config
 
 __all__ = [
+    "CONTACT_PHASE",
     "NX",
     "X_POS",
     "X_VEL",
@@ -72,10 +73,14 @@ P_DECK_TILT = P_GUST + 14
 P_WAVE_DIR = P_GUST + 15
 P_DECK_WN = P_GUST + 16
 P_DECK_ZETA = P_GUST + 17
-# touchdown contact (:mod:`buoyland.plant.contact`): 1 when the feet meet the deck, their
-# stiffness (N/m per foot), damping (N s/m), friction coefficient, the time the contact phase
-# lasts before the outcome is judged (s); then the phase's bookkeeping for each vehicle
+# touchdown contact (:mod:`buoyland.plant.contact`): 1 when the feet meet the deck (in
+# flight: the first touch ends the flight, so no contact force acts before it), 2 once a
+# vehicle is in the contact phase (the feet's forces act); their stiffness (N/m per foot),
+# damping (N s/m), friction coefficient, the time the contact phase lasts before the outcome
+# is judged (s); then the phase's bookkeeping for each vehicle
 P_CONTACT = P_GUST + 18
+#: :data:`P_CONTACT` of a vehicle on its feet: the contact forces act
+CONTACT_PHASE = 2.0
 P_FOOT_K = P_GUST + 19
 P_FOOT_C = P_GUST + 20
 P_FOOT_MU = P_GUST + 21
