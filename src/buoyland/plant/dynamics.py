@@ -225,9 +225,10 @@ def derivative_on(
     xd[8] = (qr * sf + rr * cf) / ct
 
     # the landing-gear feet on the deck, in the contact phase only: in flight the first touch
-    # is the event that ends the flight (found by bisection), and a stage past it must not
-    # feel the spring-damper's force (its damping jumps to c v at zero depth), which would
-    # move the state the event is found at by up to h / 6 c v / m
+    # is the event that ends the flight (found by bisection), and a stage state past the deck
+    # must not feel the spring-damper's force (its damping jumps to c v at zero depth): it
+    # moved the state the touch was found at, the sink rate by up to 0.024 m/s in 1000
+    # sea-world missions (docs/design.md, "Touchdown on feet, converged")
     if p[P_CONTACT] == CONTACT_PHASE and out_of_reach(x, p) <= 0.0:
         cfx, cfy, cfz, cmx, cmy, cmz = contact_wrench_on(x, t, p, plane)
         xd[3] += cfx / m
