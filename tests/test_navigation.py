@@ -119,6 +119,7 @@ def test_gps_fixes_at_5_hz_from_their_streams():
         x[:, 0] += 0.01  # moving, so a held fix differs from a new one
         s.measure(x, np.zeros((2, 4)), p, k * 0.01, k, np.zeros((2, 6, NX)))
         fixes.append(s.gps.copy())
+        assert s.gps_fresh == (k % 20 == 0)  # what the filter reads to fuse a fix
         if k % 20 == 0:
             for v, (seed, vid) in enumerate(((9, 7), (4, 2))):
                 for i in range(3):

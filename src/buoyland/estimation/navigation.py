@@ -917,15 +917,14 @@ class Navigator:
         n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
         row[N_RMAG] = max(s.magnetometer.noise_std, 1e-6) ** 2
         row[N_LEVEL] = 1.0 if e.camera_fix_linearisation == "level" else 0.0
+        # the gyros' white noise, sampled every dt, integrated by the complementary filter
         gyro_q = s.gyroscope.noise_std**2 * dt
+        row[N_TILT_Q] = gyro_q
         row[N_QGYRO] = gyro_q if e.velocity_rate_noise == "gyro" else 0.0
         row[N_CFTRAP] = 1.0 if e.rate_integration == "trapezoid" else 0.0
         row[N_NS] = n_states
-        # the gyros' white noise, sampled every dt, integrated by the complementary filter
-        row[N_TILT_Q] = s.gyroscope.noise_std**2 * dt
         self.n_states = n_states
         self.params = np.tile(row, (n, 1))
-        self.gps_every = self.sensors.gps_every  # 5 Hz
         self.state = np.zeros((n, NNS))
         self.state[:, O_ATT : O_ATT + 3] = x0[:, 6:9]
         self.state[:, O_X : O_X + 6] = x0[:, 0:6]
@@ -985,7 +984,7 @@ class Navigator:
         sen.measure(truth, u_m, params, t, k, work, active)
         navigate_batch(
             self.state, self.history, self.params, sen.imu, sen.mag, sen.baro, sen.camera,
-            sen.camera_valid_steps, k, sen.gps, k % self.gps_every == 0, self.xh, self.work,
+            sen.camera_valid_steps, k, sen.gps, sen.gps_fresh, self.xh, self.work,
             active,
         )  # fmt: skip
         self.step_index += 1

@@ -257,9 +257,10 @@ def measure_batch(
             dm, db = _mag_baro_errors(s, c, params[n], t, plane)
             mag[n] += dm
             baro[n] += db
-        for i in range(3 if gps_due else 0):
-            bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
-            gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal_at(key[11 + i], base)
+        if gps_due:
+            for i in range(3):
+                bias = c[SP_GPS_B + i] if c[SP_GPS_B + i] != 0.0 else 0.0
+                gps[n, i] = s[i] + bias + c[SP_GPS_S] * normal_at(key[11 + i], base)
         if cam_mask[n]:
             # target: the deck centre; relative position in NED, then body axes (Eq. 3-50)
             pr = params[n]
@@ -314,8 +315,10 @@ class SensorSuite:
         self.seeds = np.asarray(seeds, dtype=np.int64)
         self.ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, np.int64)
         self.keys = sensor_keys(self.seeds, self.ids)
-        #: the GPS fixes (5 Hz) come every ``gps_every`` control steps
+        #: the GPS fixes (5 Hz) come every ``gps_every`` control steps; ``gps_fresh`` says
+        #: whether the last :meth:`measure` took one (``gps`` holds it until the next)
         self.gps_every = max(1, int(round(0.2 / dt)))
+        self.gps_fresh = False
         # a constant GPS error per vehicle (metre level), from its own stream
         faults = cfg.sensors.faults
         for k in range(n):
@@ -392,13 +395,14 @@ class SensorSuite:
         earlier (the camera is sampled on the steps whose frames will be delivered, kept
         ``max delay`` steps)."""
         active = self._all if active is None else active
+        self.gps_fresh = step % self.gps_every == 0
         if self.drawn_delays:
             self._measure_drawn(x, u_m, params, t, step, work, active)
             return
         sample = step % self.camera_every == 0
         self._cam_now[:, CAM_VALID] = 0.0
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, self.keys, t, step,
-                      self._all if sample else self._none, step % self.gps_every == 0,
+                      self._all if sample else self._none, self.gps_fresh,
                       self.imu, self.mag, self.baro, self.gps, self._cam_now, work, self.walk,
                       active)  # fmt: skip
         if sample and self.image_camera is not None:
@@ -417,7 +421,7 @@ class SensorSuite:
         due = step + self.delays - self.camera_delay
         wanted = (due >= 0) & (due % self.camera_every == 0)
         measure_batch(x, u_m, params, self.params, self.seeds, self.ids, self.keys, t, step,
-                      wanted, step % self.gps_every == 0, self.imu, self.mag, self.baro,
+                      wanted, self.gps_fresh, self.imu, self.mag, self.baro,
                       self.gps, self._cam_now, work, self.walk, active)  # fmt: skip
         depth = self._ring.shape[0]
         self._ring[step % depth] = self._cam_now
