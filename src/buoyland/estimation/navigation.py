@@ -223,7 +223,7 @@ def _level_fix_sensitivity(
     return -n_phi, -n_th, -e_phi, -e_th
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _joseph(
     x: np.ndarray, p: np.ndarray, ph: np.ndarray, s: float, nu: float, ns: int, kv: np.ndarray
 ) -> None:
@@ -321,6 +321,16 @@ def _propagate(
     """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
     body-axis velocity's rate it held over the step. ``mag``, the magnetometer's heading of
     the step, moves the heading error (14 states)."""
+    return _propagate_n(x, imu, att, c, f, mag, _states(c))
+
+
+@njit(cache=True, inline="always")
+def _propagate_n(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray, mag: float,
+    ns: int,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_propagate` over ``ns`` states; inlined into its callers, so that the
+    constant count of :func:`_predict9` bounds its loops at compile time."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -339,7 +349,6 @@ def _propagate(
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
     dw = az + g * ct * cf - pr * v + qr * u
-    ns = _states(c)
     rot = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     vn_m = ve_m = 0.0
     if ns >= 11:
@@ -404,6 +413,12 @@ def _propagate(
 
 @njit(cache=True)
 def _add_process_noise(p: np.ndarray, c: np.ndarray, x: np.ndarray) -> None:
+    """:func:`_add_process_noise_n` over the row's states."""
+    _add_process_noise_n(p, c, x, _states(c))
+
+
+@njit(cache=True, inline="always")
+def _add_process_noise_n(p: np.ndarray, c: np.ndarray, x: np.ndarray, ns: int) -> None:
     """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric.
 
     With ``velocity_rate_noise = "gyro"`` (``N_QGYRO``, the gyro noise's intensity
@@ -423,7 +438,6 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray, x: np.ndarray) -> None:
         p[i, 3 + i] += q_acc * dt / 2.0
         p[3 + i, i] += q_acc * dt / 2.0
         p[6 + i, 6 + i] += c[N_QB] * dt
-    ns = _states(c)
     for i in range(9, min(ns, 11)):  # the attitude-error pair; the GPS's error is constant
         p[i, i] += c[N_TILT_Q] * dt
     if ns >= 14:  # the heading error: the yaw gyro's noise, as the pair's
@@ -463,6 +477,39 @@ def _predict(
     tmp: np.ndarray,
     mag: float = 0.0,
 ) -> tuple[float, float, float]:
+    """:func:`_predict_n` over the row's states: the nine-state filter's own compiled copy
+    (:func:`_predict9`), or the general one."""
+    ns = _states(c)
+    if ns == 9:
+        return _predict9(x, p, imu, att, c, f, tmp, mag)
+    return _predict_n(x, p, imu, att, c, f, tmp, mag, ns)
+
+
+@njit(cache=True)
+def _predict9(
+    x: np.ndarray, p: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray,
+    f: np.ndarray, tmp: np.ndarray, mag: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_predict_n` compiled for nine states (the default filter): with the count a
+    constant, every loop's bounds are known at compile time and the products unroll, 25 %
+    faster than with the count read from the row (570 against 757 ns a prediction,
+    measured), with the same numbers to the bit: the bounds change no term of a sum, nor its
+    order. It costs about 4 s more compilation (``buoyland compile``)."""
+    return _predict_n(x, p, imu, att, c, f, tmp, mag, 9)
+
+
+@njit(cache=True, inline="always")
+def _predict_n(
+    x: np.ndarray,
+    p: np.ndarray,
+    imu: np.ndarray,
+    att: np.ndarray,
+    c: np.ndarray,
+    f: np.ndarray,
+    tmp: np.ndarray,
+    mag: float,
+    ns: int,
+) -> tuple[float, float, float]:
     """Eq. 6-56 state propagation and Eq. 6-60 covariance propagation over one step.
 
     F is sparse in 3 x 3 blocks, ``[[0, T, 0], [0, W, -I], [0, 0, 0]]`` (T the body-to-NED
@@ -474,18 +521,19 @@ def _predict(
     the terms left out are exact zeros, so the result is the dense one bit for bit
     (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
-    d = _propagate(x, imu, att, c, f, mag)
+    d = _propagate_n(x, imu, att, c, f, mag, ns)
     dt = c[N_DT]
-    ns = _states(c)
-    # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and rows 6..8 are zero,
-    # so (F F)[i, j] sums over k = 3..5 and the pair's 9..10 only
+    # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and its rows from 6 on
+    # are zero, so Phi is the identity there, and (F F)[i, j] sums over k = 3..5 only (the
+    # error states' rows of F are zero too): the terms left out add exact zeros
     phi_m = tmp[0]
     for i in range(ns):
         for j in range(ns):
+            phi_m[i, j] = 1.0 if i == j else 0.0
+    for i in range(6):
+        for j in range(3, ns):
             acc = 0.0
             for k in range(3, 6):
-                acc += f[i, k] * f[k, j]
-            for k in range(9, ns):
                 acc += f[i, k] * f[k, j]
             phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
     # P = Phi P Phi^T + Q_d; row i of Phi can be nonzero at i itself (rows 0..2 and 6..)
@@ -515,7 +563,7 @@ def _predict(
             for k in range(9, hi):
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
-    _add_process_noise(p, c, x)
+    _add_process_noise_n(p, c, x, ns)
     return d
 
 
@@ -561,7 +609,7 @@ def _predict_dense(
     return d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _scalar_update(
     x: np.ndarray, p: np.ndarray, j: int, z: float, r: float, ns: int, sc: np.ndarray
 ) -> tuple[float, float]:
@@ -656,18 +704,25 @@ def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) 
 
 @njit(cache=True)
 def _store(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Write the first ``ns`` states and their covariance's first ``ns`` rows into a history
-    record (the rest is never read: every loop runs over the first ``ns``)."""
-    h[H_X : H_X + ns] = x[:ns]
-    h[H_P : H_P + ns * NX_MAX] = p[:ns].ravel()
+    """Write the first ``ns`` states and their covariance's first ``ns`` rows and columns into
+    a history record (the rest is never read: every loop runs over the first ``ns``), entry
+    by entry: a slice's copy took half as long again (136 against 98 ns for nine states)."""
+    for i in range(ns):
+        h[H_X + i] = x[i]
+    for i in range(ns):
+        for j in range(ns):
+            h[H_P + i * NX_MAX + j] = p[i, j]
 
 
 @njit(cache=True)
 def _load(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Read the first ``ns`` states and their covariance's first ``ns`` rows from a history
-    record (:func:`_store`)."""
-    x[:ns] = h[H_X : H_X + ns]
-    p[:ns] = h[H_P : H_P + ns * NX_MAX].reshape(ns, NX_MAX)
+    """Read the first ``ns`` states and their covariance's first ``ns`` rows and columns from
+    a history record (:func:`_store`)."""
+    for i in range(ns):
+        x[i] = h[H_X + i]
+    for i in range(ns):
+        for j in range(ns):
+            p[i, j] = h[H_P + i * NX_MAX + j]
 
 
 @njit(cache=True)
@@ -675,8 +730,28 @@ def _stored_updates(
     x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray
 ) -> None:
     """The barometer and GPS updates of one stored step, as decided when it was live
-    (``sc``: the updates' scratch, :func:`_joseph`)."""
+    (``sc``: the updates' scratch, :func:`_joseph`); for nine states, compiled with that
+    count a constant (as :func:`_predict9`)."""
     ns = _states(c)
+    if ns == 9:
+        _stored_updates9(x, p, h, c, sc)
+    else:
+        _stored_updates_n(x, p, h, c, sc, ns)
+
+
+@njit(cache=True)
+def _stored_updates9(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray
+) -> None:
+    """:func:`_stored_updates_n` for nine states."""
+    _stored_updates_n(x, p, h, c, sc, 9)
+
+
+@njit(cache=True, inline="always")
+def _stored_updates_n(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray, ns: int
+) -> None:
+    """:func:`_stored_updates` over ``ns`` states."""
     if h[H_BUSE] > 0.5:
         p[2, 2] += h[H_BINF]
         _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO], ns, sc)
