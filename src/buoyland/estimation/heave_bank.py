@@ -73,6 +73,16 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
         sq += 1
     if sq:
         m *= 0.5**sq
+    # M holds 10 nonzeros of 64: each column's are listed once, and the series' products
+    # visit those alone, in the order of the dense sums (the terms left out are exact zeros,
+    # so the sums are the dense ones to the bit; five times fewer multiplications)
+    rows = np.empty((8, 8), dtype=np.int64)
+    count = np.zeros(8, dtype=np.int64)
+    for j in range(8):
+        for l in range(8):
+            if m[l, j] != 0.0:
+                rows[j, count[j]] = l
+                count[j] += 1
     e = np.eye(8)
     term = np.eye(8)
     nxt = np.zeros((8, 8))
@@ -80,7 +90,8 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
         for i in range(8):
             for j in range(8):
                 acc = 0.0
-                for l in range(8):
+                for u in range(count[j]):
+                    l = rows[j, u]
                     acc += term[i, l] * m[l, j]
                 nxt[i, j] = acc / k
         term[:, :] = nxt
