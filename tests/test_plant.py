@@ -11,6 +11,7 @@ from buoyland.config import Config, Platform, Vehicle, Wave, Wind, with_override
 from buoyland.control.allocation import NominalActuator
 from buoyland.plant.dynamics import FLYING, LANDED, SEA, clearance, derivative
 from buoyland.plant.environment import (
+    NO_PLANE,
     density_at,
     gravity,
     hover_state,
@@ -484,3 +485,82 @@ def test_vehicle_defaults_table_a1():
     assert (v.drag_coefficient, v.drag_area, v.thrust_coefficient, v.moment_coefficient) == (
         0.5, 0.0025, 0.08, 0.02)  # fmt: skip
     assert (v.rotor_radius, v.arm_length, v.rotor_inertia) == (0.1, 0.15, 6e-7)
+
+
+def _scattered_batch(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` vehicles in a 4 m/s wind about a heaving deck: some over it and sinking
+    onto it, some beside it, some tumbling toward the flip limit; their rows, states and
+    motor inputs."""
+    cfg = with_overrides(heaving_config(amplitude=0.3, period=5.0), {
+        "environment.wind.speed_ref": 4.0, "uncertainty.mass": 1.1,
+    })  # fmt: skip
+    rng = np.random.default_rng(seed)
+    params = pack_plant_params(cfg, n)
+    params[:, P_MASS] *= 1.0 + 0.05 * rng.standard_normal(n)
+    x = np.tile(hover_state(cfg, 0.0, 0.0, 1.5), (n, 1))
+    x[:, 0:2] = rng.uniform(-1.6, 1.6, (n, 2))  # the deck's radius is 1 m
+    x[:, 2] = -rng.uniform(0.7, 3.0, n)
+    x[:, 3:6] = rng.normal(0.0, 0.8, (n, 3))
+    x[:, 6:9] = rng.normal(0.0, 0.3, (n, 3))
+    x[:, 9:12] = rng.normal(0.0, 1.0, (n, 3))
+    x[: n // 8, 9] = 25.0  # rolling hard: these flip within the run
+    x[:, 12:16] *= rng.uniform(0.9, 1.05, (n, 4))
+    u = np.full((n, 4), steady_motor_input(params[0], x[0, X_OMEGA], 1.5))
+    u *= rng.uniform(0.85, 1.05, (n, 4))
+    return params, x, u
+
+
+def test_derivative_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
+    """The plant's derivative for a block of vehicles stored with the vehicles innermost
+    (the batch step's fast path) gives derivative_on's numbers exactly, over the deck (its
+    plane given, as step_one gives it) and beside it."""
+    from buoyland.plant.dynamics import _BLOCK_COLS, _derivative_block, derivative_on
+    from buoyland.plant.environment import deck_plane_p, over_deck_p
+
+    params, x, u = _scattered_batch(64, 3)
+    t = 1.37
+    near = np.array([over_deck_p(r[0], r[1], p) for r, p in zip(x, params, strict=True)])
+    assert 10 < near.sum() < 54  # both kinds in the block
+    plane = np.array([deck_plane_p(t, p) for p in params]).T
+    want = np.zeros((64, NX))
+    for n in range(64):
+        given = tuple(plane[:, n]) if near[n] else NO_PLANE
+        derivative_on(x[n], u[n], params[n], t, want[n], given)
+    got = np.zeros((NX, 64))
+    _derivative_block(np.ascontiguousarray(x.T), np.ascontiguousarray(u.T),
+                      np.ascontiguousarray(params[:, _BLOCK_COLS].T), params, np.arange(64), 64,
+                      t, near, plane, np.zeros((10, 64)), got)  # fmt: skip
+    np.testing.assert_array_equal(got.T, want)
+
+
+def test_batch_step_is_the_one_at_a_time_step_to_the_bit():
+    """150 vehicles (three blocks, the last part full) stepped as a batch, the vehicles
+    innermost, end as each does stepped alone by step_one: the same states, outcomes, event
+    times and event states to the bit, through touchdowns on the deck and in the sea, and
+    flips, found inside a control step."""
+    from buoyland.plant.dynamics import FLIPPED, step_batch, step_one
+
+    n, dt, nsub = 150, 0.01, 2
+    params, x0, u = _scattered_batch(n, 4)
+    x = x0.copy()
+    status = np.zeros(n, dtype=np.int64)
+    ev_t, ev_x = np.full(n, np.nan), np.full((n, NX), np.nan)
+    work = np.zeros((n, 6, NX))
+    ref_x, ref_status = x0.copy(), np.zeros(n, dtype=np.int64)
+    ref_t, ref_ev = np.full(n, np.nan), np.full((n, NX), np.nan)
+    w1 = np.zeros((6, NX))
+    for k in range(150):
+        step_batch(x, u, params, k * dt, dt, nsub, status, ev_t, ev_x, work)
+        for i in range(n):
+            if ref_status[i] == FLYING:
+                ref_status[i], te = step_one(ref_x[i], u[i], params[i], k * dt, dt, nsub, w1,
+                                             ref_ev[i])  # fmt: skip
+                if ref_status[i] != FLYING:
+                    ref_t[i] = te
+    np.testing.assert_array_equal(status, ref_status)
+    np.testing.assert_array_equal(x, ref_x)
+    np.testing.assert_array_equal(ev_t, ref_t)
+    np.testing.assert_array_equal(ev_x, ref_ev)
+    outcomes = {int(c): int((status == c).sum()) for c in np.unique(status)}
+    assert outcomes.get(LANDED, 0) > 10 and outcomes.get(SEA, 0) > 10, outcomes
+    assert outcomes.get(FLIPPED, 0) > 5 and outcomes.get(FLYING, 0) > 0, outcomes

@@ -33,6 +33,7 @@ from .environment import (
     over_deck_p,
     surface_below,
     surface_from,
+    surface_on,
     wind_ned,
 )
 from .layout import (
@@ -392,7 +393,16 @@ def step_one(
     found by bisection on the step length (to ~1e-12 of the step); ``x`` and ``event_x``
     then hold the state at that instant.
     """
-    h = dt / nsub
+    return _substeps(x, u_m, p, t0, dt / nsub, nsub, work, event_x)
+
+
+@njit(cache=True)
+def _substeps(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t0: float, h: float, nsub: int,
+    work: np.ndarray, event_x: np.ndarray,
+) -> tuple[int, float]:  # fmt: skip
+    """:func:`step_one`'s ``nsub`` RK4 steps of length ``h`` from time ``t0``: also the rest
+    of a control step that :func:`_step_block` began with the vehicles innermost."""
     t = t0
     xn = work[5]
     # over the deck, its plane (a function of time) is evaluated once for each distinct time
@@ -475,6 +485,244 @@ def track_peak_tilt(x: np.ndarray, t: float, peak: np.ndarray, peak_t: np.ndarra
             peak_t[n] = t
 
 
+#: the parameter columns of :func:`_derivative_block`, gathered with the vehicles innermost
+_BLOCK_COLS = np.array([
+    P_RE, P_G0, P_R, P_CT, P_CMQ, P_ROTOR_H, P_TAU, P_KM, P_ETA_R3_JT, P_ARM, P_UMAX,
+    P_GSIGN, P_GSIGN + 1, P_GSIGN + 2, P_GSIGN + 3, P_GYRO, P_JR, P_MDIST, P_MDIST + 1,
+    P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ,
+])  # fmt: skip
+(Q_RE, Q_G0, Q_R, Q_CT, Q_CMQ, Q_ROTOR_H, Q_TAU, Q_KM, Q_ETA, Q_ARM, Q_UMAX, Q_GSIGN) = range(12)
+Q_GYRO, Q_JR, Q_MDIST, Q_CDAD, Q_MASS, Q_IXX, Q_IYY, Q_IZZ = 15, 16, 17, 20, 21, 22, 23, 24
+#: vehicles stepped together with the vehicles innermost (:func:`_step_block`)
+BLOCK = 64
+
+
+@njit(cache=True)
+def _derivative_block(
+    xs: np.ndarray, um: np.ndarray, q: np.ndarray, params: np.ndarray, idx: np.ndarray,
+    m: int, t: float, near: np.ndarray, plane: np.ndarray, tr: np.ndarray, xd: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`derivative_on` for ``m`` vehicles at once, stored with the vehicles innermost
+    (``xs`` (NX, B) states, ``um`` (4, B) inputs, ``q`` (25, B) their :data:`_BLOCK_COLS`,
+    ``idx`` their rows of ``params``; the deck's ``plane`` (3, B) of time ``t`` where ``near``,
+    as :func:`step_one` gives it; ``tr`` (10, B) scratch, ``xd`` (NX, B) out), for
+    vehicles without turbulence or landing-gear feet. The library calls (the angles' sines
+    and cosines, the density's and the wind's power laws, the surface below) come first, a
+    vehicle at a time; then the arithmetic, the same expressions as :func:`derivative_on`
+    term for term, in a loop over the vehicles that the compiler runs four at a time. The
+    numbers are :func:`derivative_on`'s to the bit (``tests/test_plant.py``)."""
+    for j in range(m):
+        p = params[idx[j]]
+        tr[0, j], tr[1, j] = math.cos(xs[6, j]), math.sin(xs[6, j])
+        tr[2, j], tr[3, j] = math.cos(xs[7, j]), math.sin(xs[7, j])
+        tr[4, j], tr[5, j] = math.cos(xs[8, j]), math.sin(xs[8, j])
+        h = -xs[2, j]
+        tr[6, j] = density_at(h, p)
+        tr[7, j], tr[8, j] = wind_ned(h, p)
+        if near[j]:
+            tr[9, j], _ = surface_on(xs[0, j], xs[1, j], p, (plane[0, j], plane[1, j], plane[2, j]))
+        else:
+            tr[9, j], _ = surface_below(t, xs[0, j], xs[1, j], p)
+    for j in range(m):
+        cf, sf, ct, st, cp, sp = tr[0, j], tr[1, j], tr[2, j], tr[3, j], tr[4, j], tr[5, j]
+        rho = tr[6, j]
+        u, v, w = xs[3, j], xs[4, j], xs[5, j]
+        pr, qr, rr = xs[9, j], xs[10, j], xs[11, j]
+        h = -xs[2, j]
+        k = q[Q_RE, j] / (q[Q_RE, j] + h)
+        g = q[Q_G0, j] * k * k  # gravity()
+        radius = q[Q_R, j]
+        area_r2 = math.pi * radius**4
+        b = q[Q_CT, j] * rho * area_r2
+        d = q[Q_CMQ, j] * rho * area_r2 * radius
+        z = max(h + q[Q_ROTOR_H, j] * ct * cf - tr[9, j], 0.5 * radius)
+        kg = radius / (4.0 * z)
+        ge = 1.0 / (1.0 - kg * kg)  # ground_effect_ratio()
+        tau = q[Q_TAU, j]
+        km = q[Q_KM, j]
+        load = d / q[Q_ETA, j]
+        arm = q[Q_ARM, j]
+        umax = q[Q_UMAX, j]
+        fz = 0.0
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        om_r = 0.0
+        om_r_dot = 0.0
+        for i in range(4):
+            om = xs[12 + i, j]
+            ui = min(max(um[i, j], 0.0), umax)
+            omd = -om / tau - load * om * om + ui / (km * tau)
+            xd[12 + i, j] = omd
+            thrust = b * om * om * ge
+            fz += thrust
+            mx -= ROTOR_Y[i] * arm * thrust
+            my += ROTOR_X[i] * arm * thrust
+            mz -= SPIN[i] * d * om * om
+            om_r += q[Q_GSIGN + i, j] * om
+            om_r_dot += q[Q_GSIGN + i, j] * omd
+        jr = q[Q_GYRO, j] * q[Q_JR, j]
+        mx += jr * qr * om_r + q[Q_MDIST, j]
+        my += -jr * pr * om_r + q[Q_MDIST + 1, j]
+        mz += jr * om_r_dot + q[Q_MDIST + 2, j]
+        wn, we = tr[7, j], tr[8, j]
+        ur = u - (cp * ct * wn + sp * ct * we)
+        vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
+        wr = w - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
+        kd = 0.5 * q[Q_CDAD, j] * rho
+        mass = q[Q_MASS, j]
+        xd[3, j] = rr * v - qr * w - g * st - kd * ur * abs(ur) / mass
+        xd[4, j] = pr * w - rr * u + g * ct * sf - kd * vr * abs(vr) / mass
+        xd[5, j] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / mass
+        xd[0, j] = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
+        xd[1, j] = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
+        xd[2, j] = -st * u + ct * sf * v + ct * cf * w
+        xd[6, j] = pr + st / ct * (qr * sf + rr * cf)
+        xd[7, j] = qr * cf - rr * sf
+        xd[8, j] = (qr * sf + rr * cf) / ct
+        ixx, iyy, izz = q[Q_IXX, j], q[Q_IYY, j], q[Q_IZZ, j]
+        xd[9, j] = ((iyy - izz) * qr * rr + mx) / ixx
+        xd[10, j] = ((izz - ixx) * rr * pr + my) / iyy
+        xd[11, j] = ((ixx - iyy) * pr * qr + mz) / izz
+
+
+@njit(cache=True)
+def _rk4_block(
+    x: np.ndarray, um: np.ndarray, q: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int,
+    t: float, h: float, near: np.ndarray, planes: np.ndarray, k: np.ndarray, xs: np.ndarray,
+    tr: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`rk4_on` for a block (:func:`_derivative_block`), ``k`` (4, NX, B) the stages,
+    ``planes`` (3, 3, B) the deck's at ``t``, ``t + h / 2`` and ``t + h`` where ``near``."""
+    k1, k2, k3, k4 = k[0], k[1], k[2], k[3]
+    _derivative_block(x, um, q, params, idx, m, t, near, planes[0], tr, k1)
+    for i in range(NX):
+        for j in range(m):
+            xs[i, j] = x[i, j] + 0.5 * h * k1[i, j]
+    _derivative_block(xs, um, q, params, idx, m, t + 0.5 * h, near, planes[1], tr, k2)
+    for i in range(NX):
+        for j in range(m):
+            xs[i, j] = x[i, j] + 0.5 * h * k2[i, j]
+    _derivative_block(xs, um, q, params, idx, m, t + 0.5 * h, near, planes[1], tr, k3)
+    for i in range(NX):
+        for j in range(m):
+            xs[i, j] = x[i, j] + h * k3[i, j]
+    _derivative_block(xs, um, q, params, idx, m, t + h, near, planes[2], tr, k4)
+    for i in range(NX):
+        for j in range(m):
+            out[i, j] = x[i, j] + h / 6.0 * (k1[i, j] + 2.0 * k2[i, j] + 2.0 * k3[i, j] + k4[i, j])
+
+
+@njit(cache=True)
+def _step_block(
+    x: np.ndarray, u_m: np.ndarray, params: np.ndarray, t0: float, dt: float, nsub: int,
+    status: np.ndarray, event_t: np.ndarray, event_x: np.ndarray, work: np.ndarray,
+    lo: int, hi: int,
+) -> None:  # fmt: skip
+    """:func:`step_batch` for the vehicles ``lo..hi``: those flying without turbulence or
+    feet together, with the vehicles innermost (:func:`_rk4_block`), the others one at a
+    time. A vehicle of the block whose RK4 step ends at or below the surface, or not
+    finite, goes on from that step's start through :func:`_substeps`, which takes the same
+    step again (the same numbers) and finds the touchdown; one whose attitude passes the
+    flip limit ends there, as in :func:`_substeps`."""
+    b = hi - lo
+    idx = np.empty(b, dtype=np.int64)
+    m = 0
+    for n in range(lo, hi):
+        if status[n] == CONTACT:
+            status[n] = contact_phase(x[n], params[n], t0, dt, nsub * CONTACT_REFINE, work[n],
+                                      event_t[n])  # fmt: skip
+        elif status[n] == FLYING:
+            if params[n, P_TURB] == 0.0 and params[n, P_CONTACT] == 0.0:
+                idx[m] = n
+                m += 1
+            else:
+                code, te = step_one(x[n], u_m[n], params[n], t0, dt, nsub, work[n], event_x[n])
+                if code != FLYING:
+                    status[n] = code
+                    event_t[n] = te
+    if m == 0:
+        return
+    xb = np.empty((NX, b))
+    xn = np.empty((NX, b))
+    xs = np.empty((NX, b))
+    k = np.empty((4, NX, b))
+    um = np.empty((4, b))
+    q = np.empty((_BLOCK_COLS.shape[0], b))
+    tr = np.empty((10, b))
+    near = np.empty(b, dtype=np.bool_)
+    planes = np.empty((3, 3, b))  # the deck's at a step's start, middle and end
+    for j in range(m):
+        n = idx[j]
+        # over the deck, its plane once for each distinct time of the stages (step_one)
+        near[j] = over_deck_p(x[n, 0], x[n, 1], params[n])
+        if near[j]:
+            planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = deck_plane_p(t0, params[n])
+        for i in range(NX):
+            xb[i, j] = x[n, i]
+        for i in range(4):
+            um[i, j] = u_m[n, i]
+        for c in range(_BLOCK_COLS.shape[0]):
+            q[c, j] = params[n, _BLOCK_COLS[c]]
+    h = dt / nsub
+    t = t0
+    for s in range(nsub):
+        for j in range(m):
+            if near[j]:
+                p = params[idx[j]]
+                planes[1, 0, j], planes[1, 1, j], planes[1, 2, j] = deck_plane_p(t + 0.5 * h, p)
+                planes[2, 0, j], planes[2, 1, j], planes[2, 2, j] = deck_plane_p(t + h, p)
+        _rk4_block(xb, um, q, params, idx, m, t, h, near, planes, k, xs, tr, xn)
+        keep = 0
+        for j in range(m):  # the vehicles that go on together
+            n = idx[j]
+            ok = True
+            for i in range(NX):
+                if not math.isfinite(xn[i, j]):
+                    ok = False
+            if ok:  # clearance() of the point gear, the underside above the surface
+                if near[j]:
+                    end = (planes[2, 0, j], planes[2, 1, j], planes[2, 2, j])
+                    hs, _ = surface_on(xn[0, j], xn[1, j], params[n], end)
+                else:
+                    hs, _ = surface_below(t + h, xn[0, j], xn[1, j], params[n])
+                h_under = -xn[2, j] - params[n, P_GEAR] * math.cos(xn[6, j]) * math.cos(xn[7, j])
+                ok = h_under - hs > 0.0
+            if not ok:  # from this step's start, one vehicle at a time
+                for i in range(NX):
+                    x[n, i] = xb[i, j]
+                code, te = _substeps(x[n], u_m[n], params[n], t, h, nsub - s, work[n],
+                                     event_x[n])  # fmt: skip
+                if code != FLYING:
+                    status[n] = code
+                    event_t[n] = te
+                continue
+            if abs(xn[6, j]) > FLIP_LIMIT or abs(xn[7, j]) > FLIP_LIMIT:
+                for i in range(NX):
+                    x[n, i] = xn[i, j]
+                    event_x[n, i] = xn[i, j]
+                status[n] = FLIPPED
+                event_t[n] = t + h
+                continue
+            idx[keep] = n
+            for i in range(NX):
+                xb[i, keep] = xn[i, j]
+            for i in range(4):
+                um[i, keep] = um[i, j]
+            for c in range(q.shape[0]):
+                q[c, keep] = q[c, j]
+            near[keep] = near[j]
+            for i in range(3):  # the end's plane is the next step's start's
+                planes[0, i, keep] = planes[2, i, j]
+            keep += 1
+        m = keep
+        t += h
+    for j in range(m):
+        n = idx[j]
+        for i in range(NX):
+            x[n, i] = xb[i, j]
+
+
 @njit(parallel=True, cache=True)
 def step_batch(
     x: np.ndarray,
@@ -509,14 +757,7 @@ def step_batch(
     work : (N, 6, NX) array
         Scratch space.
     """
-    for n in prange(x.shape[0]):
-        if status[n] == CONTACT:
-            status[n] = contact_phase(x[n], params[n], t0, dt, nsub * CONTACT_REFINE, work[n],
-                                      event_t[n])  # fmt: skip
-            continue
-        if status[n] != FLYING:
-            continue
-        code, te = step_one(x[n], u_m[n], params[n], t0, dt, nsub, work[n], event_x[n])
-        if code != FLYING:
-            status[n] = code
-            event_t[n] = te
+    n = x.shape[0]
+    for blk in prange((n + BLOCK - 1) // BLOCK):
+        _step_block(x, u_m, params, t0, dt, nsub, status, event_t, event_x, work,
+                    blk * BLOCK, min(n, (blk + 1) * BLOCK))  # fmt: skip
