@@ -11,24 +11,36 @@ foot needs it too. Run on demand:
 Prints microseconds per vehicle-step (one vehicle advanced by one 10 ms control step with its
 two RK4 sub-steps), the best of ``--repeat`` runs, for each world and place: over the deck at
 ``--height`` above the sea, away from it, and (with feet) just within their reach of the
-deck's highest point, where each foot looks for the surface. Not a test: nothing here asserts
-a time.
+deck's highest point, where each foot looks for the surface. Then, for Section 8-1's world,
+nanoseconds per derivative three ways: ``derivative_on`` one vehicle at a time, the batch
+step's ``_derivative_block`` with the vehicles innermost (blocks of 64), and that block's
+library calls alone (its first loop: the sines and cosines, the power laws, the surface).
+Not a test: nothing here asserts a time.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
 import numpy as np
+from numba import njit
 
 from buoyland.campaign import CampaignSpec
 from buoyland.campaign.core import build_chunk
 from buoyland.config import Config
 from buoyland.plant.contact import out_of_reach
-from buoyland.plant.dynamics import FLYING, step_batch
-from buoyland.plant.environment import density_at
+from buoyland.plant.dynamics import (
+    _BLOCK_COLS,
+    BLOCK,
+    FLYING,
+    _derivative_block,
+    derivative_on,
+    step_batch,
+)
+from buoyland.plant.environment import NO_PLANE, density_at, surface_below, wind_ned
 from buoyland.plant.layout import (
     NX,
     P_CMQ,
@@ -70,6 +82,76 @@ def per_vehicle_step(params: np.ndarray, x0: np.ndarray, steps: int, repeat: int
     return best / steps / n * 1e6
 
 
+@njit(cache=True)
+def _one_at_a_time(x: np.ndarray, u: np.ndarray, params: np.ndarray, xd: np.ndarray,
+                   reps: int) -> None:  # fmt: skip
+    for _ in range(reps):
+        for n in range(x.shape[0]):
+            derivative_on(x[n], u[n], params[n], 100.0, xd[n], NO_PLANE)
+
+
+@njit(cache=True)
+def _blocks(xs: np.ndarray, us: np.ndarray, q: np.ndarray, params: np.ndarray, reps: int,
+            calls_only: bool) -> None:  # fmt: skip
+    """``_derivative_block`` over blocks of BLOCK vehicles (``xs``, ``us``, ``q`` each
+    (blocks, rows, BLOCK)), or only the library calls of its first loop."""
+    near = np.zeros(BLOCK, dtype=np.bool_)
+    plane = np.zeros((3, BLOCK))
+    tr = np.empty((10, BLOCK))
+    xd = np.empty((16, BLOCK))
+    idx = np.empty(BLOCK, dtype=np.int64)
+    for _ in range(reps):
+        for b in range(xs.shape[0]):
+            for j in range(BLOCK):
+                idx[j] = b * BLOCK + j
+            if calls_only:
+                x = xs[b]
+                for j in range(BLOCK):
+                    p = params[idx[j]]
+                    tr[0, j], tr[1, j] = math.cos(x[6, j]), math.sin(x[6, j])
+                    tr[2, j], tr[3, j] = math.cos(x[7, j]), math.sin(x[7, j])
+                    tr[4, j], tr[5, j] = math.cos(x[8, j]), math.sin(x[8, j])
+                    tr[6, j] = density_at(-x[2, j], p)
+                    tr[7, j], tr[8, j] = wind_ned(-x[2, j], p)
+                    tr[9, j], _ = surface_below(100.0, x[0, j], x[1, j], p)
+            else:
+                _derivative_block(xs[b], us[b], q[b], params, idx, BLOCK, 100.0, near, plane,
+                                  tr, xd)  # fmt: skip
+
+
+def derivative_split(params: np.ndarray, x0: np.ndarray, reps: int = 200) -> None:
+    """Nanoseconds per derivative: one vehicle at a time, in blocks, the block's library
+    calls alone (Section 8-1's world; the vehicles a multiple of BLOCK)."""
+    n = (x0.shape[0] // BLOCK) * BLOCK
+    if n == 0:
+        return
+    params, x = params[:n], x0[:n].copy()
+    rng = np.random.default_rng(1)  # attitudes and rates away from the hover's zeros
+    x[:, 3:12] += rng.normal(0.0, 0.2, (n, 9))
+    u = hover_inputs(params, x)
+    nb = n // BLOCK
+
+    def blocked(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a.reshape(nb, BLOCK, -1).transpose(0, 2, 1))
+
+    xs, us, q = blocked(x), blocked(u), blocked(params[:, _BLOCK_COLS])
+    xd = np.zeros_like(x)
+    runs = {
+        "one vehicle at a time": lambda r: _one_at_a_time(x, u, params, xd, r),
+        "vehicles innermost, blocks of 64": lambda r: _blocks(xs, us, q, params, r, False),
+        "  of which the library calls": lambda r: _blocks(xs, us, q, params, r, True),
+    }
+    times = {}
+    for name, run in runs.items():
+        run(1)  # compile or load
+        t0 = time.perf_counter()
+        run(reps)
+        times[name] = (time.perf_counter() - t0) / reps / n * 1e9
+    print(f"derivatives, Section 8-1's world, {n} vehicles, one thread:")
+    for name, ns in times.items():
+        print(f"  {name:<34} {ns:7.0f} ns")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -103,6 +185,9 @@ def main() -> None:
             x0[:, 0], x0[:, 1], x0[:, 2] = north, 0.0, z
             us = per_vehicle_step(params, x0, args.steps, args.repeat)
             print(f"{world:>7} {place:>10} {us:>20.2f}")
+        if world == "thesis":
+            thesis = params.copy(), x0.copy()
+    derivative_split(*thesis)
 
 
 if __name__ == "__main__":

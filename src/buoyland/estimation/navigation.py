@@ -492,10 +492,10 @@ def _predict9(
     f: np.ndarray, tmp: np.ndarray, mag: float,
 ) -> tuple[float, float, float]:  # fmt: skip
     """:func:`_predict_n` compiled for nine states (the default filter): with the count a
-    constant, every loop's bounds are known at compile time and the products unroll, 25 %
-    faster than with the count read from the row (570 against 757 ns a prediction,
-    measured), with the same numbers to the bit: the bounds change no term of a sum, nor its
-    order. It costs about 4 s more compilation (``buoyland compile``)."""
+    constant, every loop's bounds are known at compile time and the products unroll, 30 %
+    faster than with the count read from the row (450 against 638 ns a prediction,
+    ``benchmarks/bench_filter.py``), with the same numbers to the bit: the bounds change no
+    term of a sum, nor its order. It costs about 4 s more compilation (``buoyland compile``)."""
     return _predict_n(x, p, imu, att, c, f, tmp, mag, 9)
 
 
