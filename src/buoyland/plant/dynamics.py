@@ -491,8 +491,18 @@ _BLOCK_COLS = np.array([
     P_GSIGN, P_GSIGN + 1, P_GSIGN + 2, P_GSIGN + 3, P_GYRO, P_JR, P_MDIST, P_MDIST + 1,
     P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ,
 ])  # fmt: skip
-(Q_RE, Q_G0, Q_R, Q_CT, Q_CMQ, Q_ROTOR_H, Q_TAU, Q_KM, Q_ETA, Q_ARM, Q_UMAX, Q_GSIGN) = range(12)
-Q_GYRO, Q_JR, Q_MDIST, Q_CDAD, Q_MASS, Q_IXX, Q_IYY, Q_IZZ = 15, 16, 17, 20, 21, 22, 23, 24
+
+
+def _block_row(col: int) -> int:
+    """The row of the gathered block that holds parameter column ``col``."""
+    return int(np.flatnonzero(_BLOCK_COLS == col)[0])
+
+
+Q_RE, Q_G0, Q_R, Q_CT, Q_CMQ = (_block_row(c) for c in (P_RE, P_G0, P_R, P_CT, P_CMQ))
+Q_ROTOR_H, Q_TAU, Q_KM, Q_ETA = (_block_row(c) for c in (P_ROTOR_H, P_TAU, P_KM, P_ETA_R3_JT))
+Q_ARM, Q_UMAX, Q_GSIGN, Q_GYRO = (_block_row(c) for c in (P_ARM, P_UMAX, P_GSIGN, P_GYRO))
+Q_JR, Q_MDIST, Q_CDAD, Q_MASS = (_block_row(c) for c in (P_JR, P_MDIST, P_CDAD, P_MASS))
+Q_IXX, Q_IYY, Q_IZZ = (_block_row(c) for c in (P_IXX, P_IYY, P_IZZ))
 #: vehicles stepped together with the vehicles innermost (:func:`_step_block`)
 BLOCK = 64
 
@@ -676,18 +686,11 @@ def _step_block(
         keep = 0
         for j in range(m):  # the vehicles that go on together
             n = idx[j]
-            ok = True
-            for i in range(NX):
-                if not math.isfinite(xn[i, j]):
-                    ok = False
-            if ok:  # clearance() of the point gear, the underside above the surface
-                if near[j]:
-                    end = (planes[2, 0, j], planes[2, 1, j], planes[2, 2, j])
-                    hs, _ = surface_on(xn[0, j], xn[1, j], params[n], end)
-                else:
-                    hs, _ = surface_below(t + h, xn[0, j], xn[1, j], params[n])
-                h_under = -xn[2, j] - params[n, P_GEAR] * math.cos(xn[6, j]) * math.cos(xn[7, j])
-                ok = h_under - hs > 0.0
+            ok = _finite(xn[:, j])
+            if ok:  # the underside above the surface, the deck's plane as step_one has it
+                end = (planes[2, 0, j], planes[2, 1, j], planes[2, 2, j]) if near[j] else NO_PLANE
+                c1, _ = clearance_on(xn[:, j], t + h, params[n], end)
+                ok = c1 > 0.0
             if not ok:  # from this step's start, one vehicle at a time
                 for i in range(NX):
                     x[n, i] = xb[i, j]
