@@ -6,12 +6,15 @@ that compiles or loads the numba kernels, so the figures are steady-state campai
 
     python benchmarks/bench_campaign.py [--samples 1000] [--controller ibks]
         [--estimator ekf] [--workers 1 2] [--chunk-size 250] [--world thesis|sea]
+        [--config FILE]
 
 Prints samples, workers, wall time, CPU time (this process and its finished workers),
 missions per second, the simulated flight time per wall second and the vehicle-steps per
 second (one vehicle flown one control step: the steps of each mission until its touchdown).
 ``--stages K`` first profiles one chunk of K missions on one thread (cProfile) and prints
 each compiled stage's time per vehicle-step, and the Python and NumPy work between them.
+``--config`` times another parameter set, for example one RK4 plant step per control step
+(``[simulation] plant_substeps = 1``, docs/design.md, "What the numbers' last bits cost").
 Not a test: nothing here asserts a time.
 """
 
@@ -22,6 +25,7 @@ import cProfile
 import math
 import os
 import pstats
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -30,7 +34,7 @@ import numpy as np
 
 from buoyland.campaign import CampaignSpec, run_campaign
 from buoyland.campaign.core import run_chunk
-from buoyland.config import Config, to_dict
+from buoyland.config import Config, ConfigError, load_config, to_dict
 
 #: the compiled stages of a control step, by the kernel that runs them
 STAGES = {
@@ -60,10 +64,9 @@ def vehicle_steps(rows: list[dict], rate_hz: float, max_time: float) -> int:
     return int(sum(math.ceil(t * rate_hz) for t in ends))
 
 
-def stage_split(k: int, controller: str, estimator: str, world: str) -> None:
+def stage_split(k: int, controller: str, estimator: str, world: str, cfg: Config) -> None:
     """Profile one chunk of ``k`` missions on one thread; print each stage's time per
     vehicle-step (cProfile's own time of the kernel; the rest is Python and NumPy)."""
-    cfg = Config()
     spec = CampaignSpec(samples=k, controllers=(controller,), estimator=estimator, seed=1,
                         world=world)  # fmt: skip
     sd, bd = spec.as_dict(), to_dict(cfg)
@@ -104,16 +107,25 @@ def main() -> None:
                     help="Section 8-1's world, or the Beaufort 4 sea (issue 14)")
     ap.add_argument("--stages", type=int, default=0, metavar="K",
                     help="first, the time per vehicle-step of each stage of a K-mission chunk")
+    ap.add_argument("--config", metavar="FILE",
+                    help="TOML parameter file (as `buoyland montecarlo --config`): for example "
+                         "[simulation] plant_substeps = 1")  # fmt: skip
     args = ap.parse_args()
+    try:
+        cfg = load_config(args.config)
+    except ConfigError as exc:  # it names the file and the field
+        print(f"bench_campaign: --config: {exc}", file=sys.stderr)
+        sys.exit(2)
     print(f"buoyland campaign benchmark: {args.samples} missions, {args.controller}, "
-          f"{args.estimator}, {args.world} world; cores: {os.cpu_count()}")  # fmt: skip
+          f"{args.estimator}, {args.world} world; cores: {os.cpu_count()}"
+          + (f"; config {args.config}" if args.config else ""))  # fmt: skip
     if args.stages:
-        stage_split(args.stages, args.controller, args.estimator, args.world)
-    rate, max_time = Config().simulation.control_rate_hz, Config().simulation.max_time
+        stage_split(args.stages, args.controller, args.estimator, args.world, cfg)
+    rate, max_time = cfg.simulation.control_rate_hz, cfg.simulation.max_time
     with tempfile.TemporaryDirectory() as tmp:
         warm = CampaignSpec(samples=2, controllers=(args.controller,), estimator=args.estimator,
                             chunk_size=2, world=args.world)  # fmt: skip
-        run_campaign(warm, Path(tmp) / "warm")
+        run_campaign(warm, Path(tmp) / "warm", base=cfg)
         print(f"{'workers':>8} {'chunk':>6} {'wall (s)':>9} {'CPU (s)':>8} {'missions/s':>11} "
               f"{'flight s/s':>11} {'vehicle-steps/s':>16}")  # fmt: skip
         for w in args.workers:
@@ -122,7 +134,7 @@ def main() -> None:
                                 estimator=args.estimator, chunk_size=chunk, seed=1,
                                 world=args.world)  # fmt: skip
             t0, c0 = time.perf_counter(), _cpu()
-            runs = run_campaign(spec, Path(tmp) / f"w{w}", workers=w)
+            runs = run_campaign(spec, Path(tmp) / f"w{w}", base=cfg, workers=w)
             wall, cpu = time.perf_counter() - t0, _cpu() - c0
             flown = float(np.nansum(runs["touchdown_time_s"].to_numpy(zero_copy_only=False)))
             steps = vehicle_steps(runs.to_pylist(), rate, max_time)
