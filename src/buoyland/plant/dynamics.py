@@ -539,15 +539,12 @@ def _derivative_block(
         u, v, w = xs[3, j], xs[4, j], xs[5, j]
         pr, qr, rr = xs[9, j], xs[10, j], xs[11, j]
         h = -xs[2, j]
-        k = q[Q_RE, j] / (q[Q_RE, j] + h)
-        g = q[Q_G0, j] * k * k  # gravity()
+        g = gravity(h, q[Q_G0, j], q[Q_RE, j])
         radius = q[Q_R, j]
         area_r2 = math.pi * radius**4
         b = q[Q_CT, j] * rho * area_r2
         d = q[Q_CMQ, j] * rho * area_r2 * radius
-        z = max(h + q[Q_ROTOR_H, j] * ct * cf - tr[9, j], 0.5 * radius)
-        kg = radius / (4.0 * z)
-        ge = 1.0 / (1.0 - kg * kg)  # ground_effect_ratio()
+        ge = ground_effect_ratio(h + q[Q_ROTOR_H, j] * ct * cf - tr[9, j], radius)
         tau = q[Q_TAU, j]
         km = q[Q_KM, j]
         load = d / q[Q_ETA, j]
