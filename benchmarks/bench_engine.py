@@ -19,10 +19,12 @@ import numpy as np
 
 from buoyland.config import Config, with_overrides
 from buoyland.control.allocation import NonlinearAllocation
-from buoyland.control.linear import NR, LinearController
+from buoyland.control.base import NR
+from buoyland.control.linear import LinearController
 from buoyland.control.registry import CONTROLLERS, make_allocation, make_controller
 from buoyland.plant.dynamics import step_batch
-from buoyland.plant.layout import NX, pack_plant_params
+from buoyland.plant.layout import NX
+from buoyland.plant.params import pack_plant_params
 from buoyland.sim.engine import run_batch
 from buoyland.sim.scenarios import Preliminary
 

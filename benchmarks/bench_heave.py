@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from buoyland.estimation.heave import HeaveEstimator, HeaveSettings, narrow_band_sea
-from buoyland.estimation.heave_bank import run_record
+from buoyland.estimation.deck.bank import run_record
+from buoyland.estimation.deck.heave import HeaveEstimator, HeaveSettings, narrow_band_sea
 
 
 def _timed(fn):  # type: ignore[no-untyped-def]

@@ -18,10 +18,11 @@ import numba
 import numpy as np
 
 from buoyland.config import Config
-from buoyland.control.linear import NR
+from buoyland.control.base import NR
 from buoyland.control.registry import make_allocation, make_controller
 from buoyland.plant.dynamics import ideal_imu_batch, step_batch
-from buoyland.plant.layout import NX, pack_plant_params
+from buoyland.plant.layout import NX
+from buoyland.plant.params import pack_plant_params
 from buoyland.sim.scenarios import Preliminary
 
 

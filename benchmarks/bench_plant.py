@@ -50,8 +50,8 @@ from buoyland.plant.layout import (
     P_KM,
     P_R,
     P_TAU,
-    steady_input,
 )
+from buoyland.plant.params import steady_input
 
 
 def hover_inputs(params: np.ndarray, x0: np.ndarray) -> np.ndarray:
@@ -171,8 +171,8 @@ def main() -> None:
     for world in ("thesis", "sea"):
         spec = CampaignSpec(samples=args.n, controllers=("ibks",), estimator="perfect",
                             chunk_size=args.n, seed=1, world=world)  # fmt: skip
-        b = build_chunk(spec, Config(), "ibks", list(range(args.n)))
-        params, x0 = b["params"], b["x0"].copy()
+        loop, _ = build_chunk(spec, Config(), "ibks", list(range(args.n)))
+        params, x0 = loop.params, loop.x0.copy()
         x0[:, 2] = -args.height
         per_vehicle_step(params, x0, 2, 1)  # compile or load the kernels
         places = [("over deck", 0.0, x0[:, 2].copy()), ("away", 5.0, x0[:, 2].copy())]

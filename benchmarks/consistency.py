@@ -33,10 +33,12 @@ from scipy.stats import chi2
 from buoyland.config import load_config
 from buoyland.config.io import with_overrides
 from buoyland.estimation import navigation as nav
+from buoyland.estimation import registry
+from buoyland.mission import autoland as msn
+from buoyland.mission import conditions
 from buoyland.plant.environment import platform_height, platform_rate
 from buoyland.plant.layout import P_PLAT_H
-from buoyland.sim import api
-from buoyland.sim import mission as msn
+from buoyland.sim import api, assembly
 
 
 class Recorder:
@@ -200,24 +202,24 @@ def main() -> None:
                                   sea=Sea(spectrum="jonswap", significant_height=hs,
                                           peak_period=tp))  # fmt: skip
         cfg = dataclasses.replace(cfg, environment=env)
-        drawn = msn.drawn_conditions
+        drawn = conditions.drawn_conditions
 
         def own_sea(c, seed):  # type: ignore[no-untyped-def]
             sea = dataclasses.replace(c.environment.sea, seed=seed % 10**9)
             c = dataclasses.replace(c, environment=dataclasses.replace(c.environment, sea=sea))
             return drawn(c, seed)
 
-        msn.drawn_conditions = own_sea  # each mission its own realisation
+        api.drawn_conditions = own_sea  # each mission its own realisation
     BARO_BIAS[0] = cfg.sensors.barometer.bias
-    nav.Navigator = RecordingNavigator  # type: ignore[misc]
+    registry.Navigator = RecordingNavigator  # type: ignore[misc]
     msn.Mission.references = _recording_references  # type: ignore[method-assign]
-    run_batch = api.run_batch
+    run_batch = assembly.run_batch
 
     def recording_run_batch(params, *a, **k):  # type: ignore[no-untyped-def]
         REC.params = params
         return run_batch(params, *a, **k)
 
-    api.run_batch = recording_run_batch  # type: ignore[assignment]
+    assembly.run_batch = recording_run_batch  # type: ignore[assignment]
     wall, cpu = time.perf_counter(), time.process_time()
     seeds = list(range(args.seed, args.seed + args.samples))
     res = api.simulate_batch("mission", controller=args.controller, seeds=seeds,

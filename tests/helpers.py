@@ -9,7 +9,8 @@ import numpy as np
 from buoyland.config import Config
 from buoyland.plant.dynamics import FLYING, step_batch
 from buoyland.plant.environment import density_at
-from buoyland.plant.layout import NX, P_CMQ, P_ETA_R3_JT, P_KM, P_R, P_TAU, pack_plant_params
+from buoyland.plant.layout import NX, P_CMQ, P_ETA_R3_JT, P_KM, P_R, P_TAU
+from buoyland.plant.params import pack_plant_params
 
 
 def steady_motor_input(p: np.ndarray, omega: float, altitude: float) -> float:

@@ -4,9 +4,8 @@ The one flow (see ``docs/architecture.md``): plant -> sensors -> estimators -> m
 controller -> control allocation -> plant, stepped for a batch of vehicles at once.
 """
 
-__version__ = "0.1.0"
-
-from ._jitcache import configure_cache  # noqa: E402
+from .core.jitcache import configure_cache
+from .core.version import __version__
 
 configure_cache()  # before any kernel is compiled
 

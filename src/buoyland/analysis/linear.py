@@ -1,4 +1,6 @@
-"""Linear analysis: the linearised hover model (Eq. 7-95), the closed-loop poles of the designed
+"""Linear analysis of the designed loops: hover model, closed-loop poles, margins (Section 9-8).
+
+Linear analysis: the linearised hover model (Eq. 7-95), the closed-loop poles of the designed
 gains, Bode plots and stability margins, the delay margin included (Section 9-8).
 
 Everything goes through python-control: margins come from :func:`control.stability_margins`,

@@ -1,4 +1,6 @@
-"""Monte-Carlo campaigns of the autoland mission (chapter 8): sampling, chunked batched runs,
+"""Monte-Carlo campaigns of the mission (chapter 8): chunked batched runs, storage, statistics.
+
+Monte-Carlo campaigns of the autoland mission (chapter 8): sampling, chunked batched runs,
 storage that survives interruption, and statistics.
 
 * **Sampling** (Section 8-1): each sample's conditions come from its own random stream,
@@ -36,10 +38,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..config import Config, ConfigError, Wave, from_dict, to_dict
-from ..control.registry import make_allocation, make_controller
+from ..core.files import replacing, write_text_atomic
+from ..estimation.navigation import GATED
+from ..mission.autoland import LULL_KINDS, MODES, Mission, MissionSettings
 from ..plant.dynamics import SEA, STATUS_NAMES
-from ..plant.environment import hover_state
-from ..plant.layout import P_DECK_TILT, P_NOISE_ID, P_NOISE_SEED, pack_plant_params
+from ..plant.layout import P_DECK_TILT
+from ..plant.params import hover_state
+from ..sim.api import mission_outcome, touchdown_criteria
+from ..sim.assembly import Loop, assemble
 from .definition import (
     CampaignSpec,
     Distribution,
@@ -107,10 +113,9 @@ def _sample_config(base: Config, c: dict[str, float], uncertainty: dict[str, flo
 
 def build_chunk(
     spec: CampaignSpec, base: Config, controller: str, indices: list[int]
-) -> dict[str, Any]:
-    """The stages of one chunk, ready for :func:`~..sim.engine.run_batch`: a dict with the
-    sampled ``conditions``, plant ``params``, initial states ``x0``, ``controller``,
-    ``allocation``, ``mission`` (the scenario), ``estimator``, ``dt`` and ``nsub``.
+) -> tuple[Loop, list[dict[str, Any]]]:
+    """The loop of one chunk (:func:`~..sim.assembly.assemble`) and its sampled conditions,
+    one dict per sample.
 
     Parameters
     ----------
@@ -123,14 +128,6 @@ def build_chunk(
     indices : list of int
         Sample indices of the chunk.
     """
-    from ..sim.mission import (
-        Mission,
-        MissionSettings,
-        PerfectWithCamera,
-        PerfectWithDeck,
-        PerfectWithSensors,
-    )
-
     dists = spec.conditions()
     conds = [sample_conditions(spec.seed, i, dists) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
@@ -140,10 +137,8 @@ def build_chunk(
         for c, cfg in zip(conds, cfgs, strict=True):
             c["sea_hs_m"] = cfg.environment.sea.significant_height
             c["sea_tp_s"] = cfg.environment.sea.peak_period
-    n = len(indices)
     mission = Mission(cfgs[0], MissionSettings.from_config(cfgs[0], start=(0.0, 0.0, 30.0),
                                                            anchors=((0.0, 0.0),)))  # fmt: skip
-    params = np.vstack([pack_plant_params(c) for c in cfgs])
     x0 = np.vstack(
         [
             hover_state(c, cd["x0_m"], cd["y0_m"], cd["h0_m"])
@@ -154,30 +149,8 @@ def build_chunk(
     seeds = np.array(
         [int(np.random.SeedSequence([spec.seed, i, 7]).generate_state(1)[0]) for i in indices]
     )
-    params[:, P_NOISE_SEED] = seeds  # the turbulence's noise key: the sensors' one
-    params[:, P_NOISE_ID] = indices
-    if spec.estimator == "ekf":
-        from ..estimation.navigation import Navigator
-
-        est: Any = Navigator(base, n, seeds, x0, ids=np.array(indices))
-    elif spec.estimator == "camera":
-        est = PerfectWithCamera(base, n, seeds, ids=np.array(indices))
-    elif spec.estimator == "deck":
-        est = PerfectWithDeck(base, n, seeds, ids=np.array(indices))
-    else:
-        est = PerfectWithSensors(base, n, seeds, ids=np.array(indices))
-    mission.bind(est, n)
-    return {
-        "conditions": conds,
-        "params": params,
-        "x0": x0,
-        "controller": make_controller(controller, base, n),
-        "allocation": make_allocation(base, n, controller),
-        "mission": mission,
-        "estimator": est,
-        "dt": 1.0 / base.simulation.control_rate_hz,
-        "nsub": base.simulation.plant_substeps,
-    }
+    ids = np.array(indices)
+    return assemble(cfgs, base, mission, controller, spec.estimator, x0, seeds, ids), conds
 
 
 def run_chunk(
@@ -216,28 +189,12 @@ def _run_chunk(
     indices: list[int],
     on_end: Callable[[int], None] | None,
 ) -> list[dict[str, Any]]:
-    from ..sim.api import mission_outcome, touchdown_criteria
-    from ..sim.engine import run_batch
-    from ..sim.mission import MODES
-
     spec = CampaignSpec.from_dict(spec_dict)
     base = from_dict(Config, base_dict)
-    b = build_chunk(spec, base, controller, indices)
-    conds, mission = b["conditions"], b["mission"]
+    loop, conds = build_chunk(spec, base, controller, indices)
+    mission = loop.scenario
     t0 = time.perf_counter()
-    log = run_batch(
-        b["params"],
-        b["x0"],
-        b["controller"],
-        b["allocation"],
-        mission,
-        b["dt"],
-        b["nsub"],
-        t_end=min(mission.t_end, base.simulation.max_time),
-        estimator=b["estimator"],
-        log_every=0,
-        on_end=on_end,
-    )
+    log = loop.run(log_every=0, on_end=on_end)
     wall = time.perf_counter() - t0
     gate = log.gate_counts  # at each vehicle's end, not after the batch's
     rows = []
@@ -250,8 +207,6 @@ def _run_chunk(
         row["status"] = STATUS_NAMES[status]
         row["landing_forced"] = bool(mission.forced[k])
         if mission.s.landing_rule == "lull":  # how the final descent was chosen
-            from ..sim.mission import LULL_KINDS
-
             row["landing_window"] = LULL_KINDS[int(mission.lull_kind[k])]
             row["lull_probability"] = float(mission.lull_p[k])
             hold = mission.lull_hold(k)
@@ -259,7 +214,7 @@ def _run_chunk(
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))
-        if b["params"][k, P_DECK_TILT] != 0.0:  # a moving deck: the criteria relative to it
+        if loop.params[k, P_DECK_TILT] != 0.0:  # a moving deck: the criteria relative to it
             for key in DECK_CRITERIA:
                 row[key] = float(crit.get(key, math.nan))
         times = {m: t for t, m in mission.switches[k]}
@@ -268,8 +223,6 @@ def _run_chunk(
         row["peak_tilt_deg"] = float(np.degrees(log.peak_tilt[k]))  # type: ignore[index]
         row["peak_tilt_time_s"] = float(log.peak_tilt_time[k])  # type: ignore[index]
         if gate is not None:
-            from ..estimation.navigation import GATED
-
             for j, sensor in enumerate(GATED):
                 row[f"rejected_{sensor}"] = int(gate[k, j])
                 row[f"recovered_{sensor}"] = int(gate[k, 3 + j])
@@ -290,8 +243,6 @@ def _fingerprint(spec_json: dict[str, Any]) -> str:
 
 
 def _write_atomic(table: pa.Table, path: Path, fingerprint: str | None = None) -> None:
-    from .._files import replacing
-
     if fingerprint is not None:
         meta = dict(table.schema.metadata or {})
         meta[FINGERPRINT_KEY] = fingerprint.encode()
@@ -529,8 +480,6 @@ def _run_campaign(
     progress: Callable[[int, int], None] | None,
     client: Any,
 ) -> pa.Table:
-    from .._files import write_text_atomic
-
     chunks_dir = out / "chunks"
     spec_path = out / "campaign.json"
     spec_json = {"spec": spec.as_dict(), "config": to_dict(base)}
@@ -664,7 +613,7 @@ LOSS_KINDS = {"flipped": "flip", "diverged": "divergence", "sea": "sea", "flying
 
 
 def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[str, Any]:
-    """The losses of one controller's runs and the combined risk (issue 12).
+    """The losses of one controller's runs and the combined risk.
 
     * ``loss``: the runs that never touched down on the deck, by kind (flip, divergence, sea,
       time-out: still flying at the end; with landing-gear contact also slid off the deck),

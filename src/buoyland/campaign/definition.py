@@ -1,4 +1,6 @@
-"""What a campaign samples (Section 8-1) and how a user changes it: distributions, Beaufort
+"""What a campaign samples (Section 8-1) and how a user changes it: its TOML definition.
+
+What a campaign samples (Section 8-1) and how a user changes it: distributions, Beaufort
 sea-state presets, and the campaign TOML file.
 
 Every condition has a distribution: ``uniform`` (``low``, ``high``), ``normal`` (``mean``,
@@ -13,7 +15,7 @@ components' amplitude by the upper limits of a Beaufort level (WMO Beaufort scal
 Level 4 is the thesis's campaign (Section 8-1: 0..8 m/s, 0..1 m per component), the default;
 levels 5 and 6 (10.7 and 13.8 m/s, 2 and 3 m) go beyond it.
 
-The ``sea`` world (issue 14) sets wind, turbulence, sea and camera together from the Beaufort
+The ``sea`` world sets wind, turbulence, sea and camera together from the Beaufort
 level: :func:`sea_state_distributions` and :func:`sea_world_config`.
 """
 
@@ -326,7 +328,7 @@ def _parse(data: dict[str, Any], source: str) -> CampaignSpec:
 
 def load_campaign(path: str | Path) -> CampaignSpec:
     """Read a campaign TOML file (docs/commands/montecarlo.md); errors name the file and field."""
-    from .._files import InputFileError, read_toml
+    from ..core.files import InputFileError, read_toml
 
     path = Path(path)
     try:

@@ -1,7 +1,10 @@
-"""The campaign report: Table 8-1-style statistics, boxplots (Fig. 8-1), histograms of the
+"""The campaign report: statistics tables, boxplots, histograms and risk curves in HTML.
+
+The campaign report: Table 8-1-style statistics, boxplots (Fig. 8-1), histograms of the
 conditions (Figs. F-1/F-5), empirical CDFs with fitted normals (Figs. F-2..F-7), the risk
 analysis (Table 8-13, Fig. 8-27), all in one self-contained ``report.html`` (figures embedded)
-beside the PNG files and ``stats.csv``."""
+beside the PNG files and ``stats.csv``.
+"""
 
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from .._files import replacing_folder, save_figure, write_text_atomic
+from ..core.files import replacing_folder, save_figure, write_text_atomic
 from .core import CRITERIA
 from .risk import LIMITS, ONE_SIDED, axis_risk, empirical_radius_risk
 

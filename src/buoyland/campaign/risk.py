@@ -1,9 +1,11 @@
-"""The risk analysis of Section 8-6: exceedance probabilities from fitted normals and
+"""The risk analysis of Section 8-6: exceedance probabilities and the landing radius.
+
+The risk analysis of Section 8-6: exceedance probabilities from fitted normals and
 empirically, and the landing-area radius against risk (Fig. 8-27).
 
 The thesis's Table 8-13 is the probability that a criterion fitted by a normal distribution
 exceeds its threshold, two-sided for the angles and positions (``|PHITD| > 10 deg``), one-sided
-for the sink rate (``ZDTD > 2 m/s``): ``tests/test_campaign.py`` reproduces Table 8-13 from
+for the sink rate (``ZDTD > 2 m/s``): ``tests/campaign/test_campaign.py`` reproduces Table 8-13 from
 the means and standard deviations of Table 8-7. The landing-area radius of Fig. 8-27 is the
 radius ``R`` where the worst horizontal axis of the worst controller has ``P(|XTD| > R)`` or
 ``P(|YTD| > R)`` equal to the accepted risk: 0.52 m at 1e-6 in the thesis, which is IBKS's
@@ -22,7 +24,7 @@ __all__ = ["LIMITS", "exceedance", "axis_risk", "radius_at_risk", "empirical_rad
 
 #: Section 8-6 thresholds
 LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.52, "ZDTD_mps": 2.0,
-          # relative to a moving deck (issue 14): the same limits
+          # relative to a moving deck: the same limits
           "PHITD_rel_deg": 10.0, "TTATD_rel_deg": 10.0, "ZDTD_rel_mps": 2.0}  # fmt: skip
 ONE_SIDED = {"ZDTD_mps", "ZDTD_rel_mps"}
 

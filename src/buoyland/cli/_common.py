@@ -1,5 +1,8 @@
-"""Shared pieces of the ``buoyland`` commands: errors with exit status 2, checked
-options, output checks, progress."""
+"""Shared pieces of the ``buoyland`` commands: exit-2 errors, checked options, progress.
+
+Shared pieces of the ``buoyland`` commands: errors with exit status 2, checked
+options, output checks, progress.
+"""
 
 from __future__ import annotations
 
@@ -133,13 +136,13 @@ def _compile_first(
     quiet: bool = False,
 ) -> None:
     """When the kernels must be compiled first (a fresh install or a new version), say so at
-    once and compile them in parallel processes (:mod:`buoyland._warmup`), each group's time
+    once and compile them in parallel processes (:mod:`buoyland.sim.warmup`), each group's time
     printed as it ends; the run then loads them from numba's cache.
 
     ``BUOYLAND_COMPILE_WORKERS`` sets the processes (default: the cores, at most one per
     group); 0 compiles in the run itself, one kernel after the other."""
-    from .._jitcache import cache_is_cold
-    from .._warmup import compile_kernels, default_workers
+    from ..core.jitcache import cache_is_cold
+    from ..sim.warmup import compile_kernels, default_workers
 
     if not cache_is_cold():
         return

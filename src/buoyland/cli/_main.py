@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .. import __version__
+from ..core.version import __version__
 from ._common import _fail
 
 
@@ -34,7 +34,7 @@ def main() -> None:
 
     Run `buoyland COMMAND --help` for the options of a command.
     """
-    from .._jitcache import prune_caches
+    from ..core.jitcache import prune_caches
 
     prune_caches()  # old compiled-kernel folders of earlier versions (marked ones only)
 

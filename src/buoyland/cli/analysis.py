@@ -6,11 +6,11 @@ from pathlib import Path
 
 import click
 
-from .._files import (
+from ..config import ConfigError, load_config
+from ..core.files import (
     strict_json,
     write_text_atomic,
 )
-from ..config import ConfigError, load_config
 from ._common import (
     FiniteRange,
     _fail,

@@ -11,12 +11,12 @@ from typing import TYPE_CHECKING
 
 import click
 
-from .._files import (
+from ..config import ConfigError, load_config
+from ..core.files import (
     about,
     strict_json,
     write_text_atomic,
 )
-from ..config import ConfigError, load_config
 from ._common import (
     MAX_SEED,
     _compile_first,

@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from .._files import (
+from ..core.files import (
     replacing,
     strict_json,
     write_text_atomic,
@@ -121,7 +121,7 @@ def heave_estimate(
     import dataclasses
 
     from ..estimation import HeaveSettings
-    from ..estimation.heave_io import HeaveInputError, estimate_record, read_heave_record
+    from ..field.heave_records import HeaveInputError, estimate_record, read_heave_record
     from ..report.figures import heave_figures
 
     out = out or path.parent / f"{path.stem}-heave"
@@ -283,15 +283,15 @@ def heave_predict(
     from scipy.signal import decimate, savgol_filter
 
     from ..estimation import HeaveSettings
-    from ..estimation.deck_kalman import record_forecasts
-    from ..estimation.deck_predict import (
+    from ..estimation.deck.kalman import record_forecasts
+    from ..estimation.deck.predict import (
         fit_ar,
         forecast,
         oscillator_forecasts,
         quiescent_windows,
         rolling_forecasts,
     )
-    from ..estimation.heave_io import HeaveInputError, estimate_record, read_heave_record
+    from ..field.heave_records import HeaveInputError, estimate_record, read_heave_record
     from ..report.figures import deck_prediction_figure
 
     out = out or path.parent / f"{path.stem}-predict"
@@ -424,7 +424,7 @@ def heave_example(out: Path, period: float, seed: int) -> None:
 
     A t_s,z_m record of the Fig. 6-2 sea (Eq. 6-52 stretched to --period) with 5 cm noise.
     """
-    from ..estimation.heave_io import write_example
+    from ..field.heave_records import write_example
 
     _writable_file(out)
     out.parent.mkdir(parents=True, exist_ok=True)

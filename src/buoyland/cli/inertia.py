@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from .._files import (
+from ..core.files import (
     strict_json,
     write_text_atomic,
 )

@@ -1,5 +1,8 @@
-"""``buoyland compile``: compile the numba kernels now, as the last step of the set-up, so
-that the first ``buoyland simulate`` starts at once (issue 13, cold start)."""
+"""``buoyland compile``: compile the numba kernels now, as the set-up's last step.
+
+``buoyland compile``: compile the numba kernels now, as the last step of the set-up, so
+that the first ``buoyland simulate`` starts at once.
+"""
 
 from __future__ import annotations
 
@@ -43,8 +46,8 @@ def compile_command(
 
     A cache that already holds this version's kernels is left as it is unless --force; the
     cache folder is keyed by a hash of buoyland's sources, so an edit compiles again."""
-    from .._jitcache import cache_is_cold, configure_cache
-    from .._warmup import compile_kernels, default_workers
+    from ..core.jitcache import cache_is_cold, configure_cache
+    from ..sim.warmup import compile_kernels, default_workers
 
     try:
         cfg = load_config(config_path)

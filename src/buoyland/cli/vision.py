@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from .._files import (
+from ..core.files import (
     InputFileError,
 )
 from ._common import (
@@ -178,7 +178,7 @@ def vision_detect(
 
     Frames are handled in RGB order: OpenCV's BGR frames of files, videos and cameras are
     converted as they are read."""
-    from ..vision.stream import detect_stream
+    from ..field.stream import detect_stream
 
     device = None
     camera_path = intrinsics

@@ -195,7 +195,7 @@ def load_config(path: str | Path | None) -> Config:
     """
     if path is None:
         return Config()
-    from .._files import InputFileError, read_toml
+    from ..core.files import InputFileError, read_toml
 
     p = Path(path)
     try:

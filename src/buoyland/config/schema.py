@@ -618,21 +618,21 @@ class Estimation(_Checked):
         "attitude_error_deg in the accelerations and camera_attitude_error_deg times the "
         "range in each camera fix; 'states' = two states of the EKF, the roll and pitch "
         "error of the complementary filter, driven by its known correction and the "
-        "gyro noise, entering both the accelerations and the fixes (issue 15)",
+        "gyro noise, entering both the accelerations and the fixes",
     )
     gps_error_model: str = choice(
         "white",
         ("white", "states"),
         "the GPS's constant error (sensors.gps_bias_std) in the EKF: 'white' = "
         "white noise added to each fix; 'states' = two states of the EKF, its North and "
-        "East error (needs camera_attitude_model = 'states'; issue 15)",
+        "East error (needs camera_attitude_model = 'states')",
     )
     accelerometer_integration: str = choice(
         "hold",
         ("hold", "trapezoid"),
         "the EKF's velocity over a step: 'hold' = the accelerometer sample of its "
         "start held (Eq. 6-56); 'trapezoid' = corrected at the next sample to the mean of "
-        "the two (issue 15)",
+        "the two",
     )
     heading_error_model: str = choice(
         "none",
@@ -640,8 +640,7 @@ class Estimation(_Checked):
         "the complementary filter's heading error in the EKF: 'none' = left out; "
         "'state' = a state of the EKF, moved by that filter's correction toward the "
         "magnetometer and the yaw gyro's noise, measured by the magnetometer, entering "
-        "the position's rate and the camera fixes (needs gps_error_model = 'states'; "
-        "issue 15)",
+        "the position's rate and the camera fixes (needs gps_error_model = 'states')",
     )
     camera_fix_linearisation: str = choice(
         "attitude",
@@ -650,7 +649,7 @@ class Estimation(_Checked):
         "'states'): 'attitude' = Eq. 5-13 linearised at the attitude estimate; 'level' = at "
         "the level attitude with the estimated heading, leaving out the terms of the roll "
         "and pitch times the target's offset, through which a North fix informed the roll "
-        "and an East fix the pitch (issue 15)",
+        "and an East fix the pitch",
     )
     rate_integration: str = choice(
         "adams_bashforth",
@@ -659,7 +658,7 @@ class Estimation(_Checked):
         "'adams_bashforth' = (3 e_k - e_k-1) / 2 over each step; 'trapezoid' = that step "
         "corrected at the next sample to the mean of the two samples' rates (Heun), a fifth "
         "of the error in the rates' curvature, which the IBKS's turning at 100 Hz made larger "
-        "than the attitude-error states allow (issue 15)",
+        "than the attitude-error states allow",
     )
     velocity_rate_noise: str = choice(
         "none",
@@ -668,7 +667,7 @@ class Estimation(_Checked):
         "v): 'none' = the accelerometer's alone (the reference filter); 'gyro' = the gyro "
         "noise through that cross product too, sigma_g^2 dt (|v|^2 I - v v^T), and with the "
         "attitude-error states its covariance with them, the same gyro samples being "
-        "integrated by the complementary filter (issue 15)",
+        "integrated by the complementary filter",
     )
     initial_tilt_error_deg: float = num(
         0.05,
@@ -693,7 +692,7 @@ class Estimation(_Checked):
         "error drawn for each vehicle from the EKF's initial covariance (position, body "
         "velocity, accelerometer biases about their true values, and with the error "
         "states the complementary filter's roll, pitch and heading), as a NEES test "
-        "assumes (Bar-Shalom et al. 2001, Section 5.4; issue 15)",
+        "assumes (Bar-Shalom et al. 2001, Section 5.4)",
     )
     bias_walk: float = num(1e-4, "m/s^2/sqrt(s)", "random walk of the accelerometer biases", NONNEG)
     initial_position_std: float = num(1.0, "m", "initial position standard deviation")
@@ -801,7 +800,7 @@ class MissionThresholds(_Checked):
         ("oscillator", "ar", "components"),
         "what gives the relative descent its deck height and rate: 'oscillator' = "
         "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
-        "last 60 s of deck measurements once 30 s are in (issue 15), the filter before "
+        "last 60 s of deck measurements once 30 s are in, the filter before "
         "that, and the permission to land when the filter converges or the model is "
         "ready; 'components' = the same with a Kalman filter of up to six wave components "
         "identified on that record, its measurement noise kept apart "

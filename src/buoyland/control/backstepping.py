@@ -1,4 +1,6 @@
-"""Backstepping (Section 7-1-5, simplified law Eq. 7-72) and incremental backstepping
+"""Backstepping (Section 7-1-5) and incremental backstepping (Section 7-2) controllers.
+
+Backstepping (Section 7-1-5, simplified law Eq. 7-72) and incremental backstepping
 (Section 7-2, Eq. 7-83/7-84 and 7-87/7-88).
 
 Both share the outer loops of Eq. 7-72::
@@ -56,9 +58,8 @@ from numba import njit, prange
 from ..config import Config
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
 from .allocation import NominalActuator
-from .base import BatchController
+from .base import R_PSI, R_ZMODE, BatchController
 from .filters import first_order_step, second_order_step
-from .linear import R_PSI, R_ZMODE
 
 __all__ = [
     "BacksteppingController",

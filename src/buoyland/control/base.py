@@ -1,5 +1,8 @@
-"""The contract every controller honours: forces and moments from estimates and references,
-for a batch, with the batch size checked before any compiled kernel reads parameter rows."""
+"""The contract every controller honours, and the reference row every controller reads.
+
+The contract every controller honours: forces and moments from estimates and references,
+for a batch, with the batch size checked before any compiled kernel reads parameter rows.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +10,14 @@ import numpy as np
 
 from .allocation import _check_batch
 
-__all__ = ["BatchController"]
+__all__ = ["BatchController", "NR", "R_POS", "R_PSI", "R_VFF", "R_ZMODE"]
+
+#: the reference row every controller reads, one per vehicle: the position set-point (NED, m),
+#: the velocity feed-forward (NED, m/s), the height mode (1: the height loop holds the
+#: set-point's z; 0: velocity mode, K_z = 0, Eq. 7-104, the descent follows the feed-forward)
+#: and the yaw (rad)
+R_POS, R_VFF, R_ZMODE, R_PSI = 0, 3, 6, 7
+NR = 8
 
 
 class BatchController:

@@ -37,7 +37,7 @@ def _sat(x: float, lim: float) -> float:
 
 #: a filter state below this in magnitude is zero: a state that decays towards a zero command
 #: otherwise goes subnormal (about 1e-322 after 20 s of held yaw) and every operation on it
-#: takes the slow path, tripling the backstepping kernel's time (issue 13; measured in
+#: takes the slow path, tripling the backstepping kernel's time (measured in
 #: docs/design.md). No physical signal of this vehicle comes within 190 decades of it.
 TINY = 1e-200
 

@@ -39,9 +39,8 @@ from numba import njit, prange
 
 from ..config import Config
 from .allocation import NominalActuator, prioritized_mix
-from .base import BatchController
+from .base import R_PSI, R_ZMODE, BatchController
 from .filters import second_order_step
-from .linear import R_PSI, R_ZMODE
 
 __all__ = ["HoverLoopController", "SupervisionAllocation", "SUPERVISION", "hover_loop_batch"]
 

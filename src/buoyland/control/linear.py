@@ -28,21 +28,13 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from .base import BatchController
+from .base import R_PSI, R_ZMODE, BatchController
 
 __all__ = [
     "LinearDesign",
     "LinearController",
     "linear_control_batch",
-    "R_POS",
-    "R_VFF",
-    "R_ZMODE",
-    "R_PSI",
-    "NR",
 ]
-
-R_POS, R_VFF, R_ZMODE, R_PSI = 0, 3, 6, 7
-NR = 8
 
 # controller parameter row
 (C_KP, C_KI) = (0, 12)  # 12 each: p q r phi theta psi u v w x y z

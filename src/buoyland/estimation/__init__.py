@@ -12,7 +12,7 @@ from .core import (
     nis,
     qd_trapezoid,
 )
-from .heave import (
+from .deck.heave import (
     HeaveEstimator,
     HeaveSettings,
     LinearPositionFilter,

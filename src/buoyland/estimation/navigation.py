@@ -1,4 +1,6 @@
-"""The in-loop estimators, batched over vehicles: attitude complementary filter (Appendix C) and
+"""The in-loop navigation filters, batched: complementary attitude filter and position EKF.
+
+The in-loop estimators, batched over vehicles: attitude complementary filter (Appendix C) and
 the position/velocity EKF with accelerometer biases (Section 6-3).
 
 Each control step ``k``, for each vehicle (the state held between steps is the prediction
@@ -44,9 +46,9 @@ import numba
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from .._random import normal
 from ..config import Config
-from ..frames import wrap_angle
+from ..core.frames import wrap_angle
+from ..core.streams import normal
 from ..sensors.models import CAM_VALID, SP_ACC_B, SensorSuite
 
 __all__ = [
@@ -345,7 +347,7 @@ def _propagate_n(
         (-st, ct * sf, ct * cf),
     )  # fmt: skip  T^BN
     # the rate of :func:`_body_acceleration`, written out here: called from here, it made the
-    # filter 5-20 % slower (measured); tests/test_navigation.py holds the two equal
+    # filter 5-20 % slower (measured); tests/estimation/test_navigation.py holds the two equal
     ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
     du = ax - g * st - qr * w + rr * v
     dv = ay + g * ct * sf - rr * u + pr * w
@@ -520,7 +522,7 @@ def _predict_n(
     products below visit the
     terms that can be nonzero, in the order of the dense products of :func:`_predict_dense`;
     the terms left out are exact zeros, so the result is the dense one bit for bit
-    (``tests/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
+    (``tests/estimation/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
     d = _propagate_n(x, imu, att, c, f, mag, ns)
     dt = c[N_DT]
@@ -969,7 +971,7 @@ class Navigator:
         # the attitude error's acceleration g sigma_theta is slow, given a 1 s correlation time
         row[N_QACC] = acc_std**2 * dt + (g0 * math.radians(e.attitude_error_deg)) ** 2 * 1.0
         # the attitude error's acceleration is horizontal: with the attitude-error states, the
-        # vertical axis keeps the accelerometer's own noise (issue 15); else all three axes
+        # vertical axis keeps the accelerometer's own noise; else all three axes
         # carry the same (the reference filter)
         tilt = e.camera_attitude_model == "states"
         row[N_QACCZ] = acc_std**2 * dt if tilt else row[N_QACC]
@@ -1123,7 +1125,7 @@ def position_observability(
     measured : tuple of int
         Which of x, y, z are measured: camera and barometer (0, 1, 2); barometer alone (2,).
     """
-    from ..frames import t_nb
+    from ..core.frames import t_nb
 
     f = np.zeros((9, 9))
     f[0:3, 3:6] = t_nb(*attitude).T

@@ -1,5 +1,8 @@
-"""Inertia determination (chapter 4): analytic methods, the turn-table experiment, its
-processing and test-signal design, and a virtual turn-table."""
+"""Inertia determination (chapter 4): analytic methods, the turn-table experiment, test signals.
+
+Inertia determination (chapter 4): analytic methods, the turn-table experiment, its
+processing and test-signal design, and a virtual turn-table.
+"""
 
 from .analytic import (
     Component,

@@ -180,7 +180,7 @@ def load_components(path: str | Path) -> list[Component]:
     InertiaInputError
         Naming the file, the component and the field.
     """
-    from .._files import InputFileError, read_toml
+    from ..core.files import InputFileError, read_toml
 
     p = Path(path)
     try:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from .._files import InputFileError, check_input_file, read_toml
+from ..core.files import InputFileError, check_input_file, read_toml
 from .analytic import InertiaInputError
 
 __all__ = [

@@ -1,6 +1,4 @@
-"""Data in and out of buoyland: flight logs (PX4 ULog, ArduPilot DataFlash, MAVLink
-telemetry, CSV) as time series, and the LANDING_TARGET messages an autopilot's precision
-landing reads."""
+"""Flight logs read as time series: PX4 ULog, ArduPilot DataFlash, MAVLink telemetry, CSV."""
 
 from .logs import (
     ATTITUDE_FIELDS,

@@ -1,4 +1,6 @@
-"""One field of a flight log as a time series: PX4 ULog (pyulog), ArduPilot DataFlash
+"""One field of a flight log as a time series: ULog, DataFlash, MAVLink telemetry and CSV.
+
+One field of a flight log as a time series: PX4 ULog (pyulog), ArduPilot DataFlash
 ``.bin`` and MAVLink telemetry ``.tlog`` (pymavlink), and CSV with named columns and units.
 
 The readers return the samples as logged (times in seconds, values in SI units);
@@ -9,12 +11,17 @@ extra (``pip install 'buoyland[logs]'``).
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pacsv
+
+from ..core.files import InputFileError, check_input_file
 
 __all__ = [
     "LogInputError",
@@ -223,7 +230,6 @@ def read_fields(path: str | Path, names: list[str], fmt: str = "auto") -> list[S
     fmt : str
         ``auto``, ``ulog``, ``dataflash`` or ``tlog``.
     """
-    from .._files import InputFileError, check_input_file
 
     p = Path(path)
     try:
@@ -284,7 +290,7 @@ class Trajectory:
 
 def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (ZYX, rad) of unit quaternions ``(..., 4)`` (w, x, y, z) rotating
-    body axes to NED: the angles of :func:`buoyland.frames.t_nb`."""
+    body axes to NED: the angles of :func:`buoyland.core.frames.t_nb`."""
     w, x, y, z = (q[..., i] for i in range(4))
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
@@ -319,6 +325,45 @@ def read_trajectory(path: str | Path, fmt: str = "auto", position: bool = False)
     return traj
 
 
+def read_columns(p: Path, t_col: str = "t_s", z_col: str = "z_m") -> tuple[np.ndarray, np.ndarray]:
+    """Two numeric columns of a CSV by name: parsed by pyarrow (a million rows in a fraction
+    of a second); a file it refuses is read again row by row to name the row and the rule."""
+    if t_col == z_col:
+        raise LogInputError(f"{p}: the time and height columns are both {t_col!r}")
+    try:
+        table = pacsv.read_csv(p, convert_options=pacsv.ConvertOptions(
+            include_columns=[t_col, z_col], column_types={t_col: pa.float64(), z_col: pa.float64()}
+        ))  # fmt: skip
+        if table.column(t_col).null_count == 0 and table.column(z_col).null_count == 0:
+            return table.column(t_col).to_numpy(), table.column(z_col).to_numpy()
+    except (pa.ArrowException, OSError, KeyError, ValueError):
+        pass
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = [h.strip() for h in next(reader, [])]
+            rows = list(reader)
+    except OSError as exc:
+        raise LogInputError(f"{p}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise LogInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    for col in (t_col, z_col):
+        if col not in header:
+            raise LogInputError(
+                f"{p}: missing column {col!r} (expected {t_col},{z_col}; got {','.join(header)}"
+                "; name others with --time-col and --z-col)"
+            )
+    it, iz = header.index(t_col), header.index(z_col)
+    t = np.empty(len(rows))
+    z = np.empty(len(rows))
+    for i, row in enumerate(rows):
+        try:
+            t[i], z[i] = float(row[it]), float(row[iz])
+        except (ValueError, IndexError):
+            raise LogInputError(f"{p}: row {i + 2}: not a number") from None
+    return t, z
+
+
 def read_series(
     path: str | Path,
     field_name: str | None = None,
@@ -341,7 +386,6 @@ def read_series(
         CSV only: the time column and its unit (:data:`TIME_UNITS`); logs carry their own
         (microseconds since boot, converted to seconds).
     """
-    from .._files import InputFileError, check_input_file
 
     p = Path(path)
     try:
@@ -356,8 +400,6 @@ def read_series(
     name = field_name or DEFAULT_FIELDS[kind]
     if kind != "csv":
         return read_fields(p, [name], kind)[0]
-    from ..estimation.heave_io import read_columns
-
     t, v = read_columns(p, time_col, name)
     return Series(np.asarray(t, float) * TIME_UNITS[time_unit], np.asarray(v, float), str(p),
                   name, kind)  # fmt: skip

@@ -1,4 +1,4 @@
-"""The autoland mission (chapter 2): search geometry; the mode logic is ``buoyland.sim.mission``."""
+"""The autoland mission (chapter 2): the scenario, its compiled mode logic, search geometry."""
 
 from .search import search_altitude
 

@@ -6,12 +6,12 @@ true deck), the search waypoint, the goal, the speed- and acceleration-limited p
 references and the sink-rate command of the landing (Eq. 7-104..7-107), writes the
 controller's reference row, and says which mode each vehicle asks to switch to. The
 switches themselves (their side effects on the filters, the log of switch times) and the
-once-a-frame camera work stay in :class:`buoyland.sim.mission.Mission`, in Python: they run
+once-a-frame camera work stay in :class:`buoyland.mission.autoland.Mission`, in Python: they run
 on a few steps in a thousand.
 
 The arithmetic is the NumPy form's, in the same order per vehicle (``np.where`` becomes an
 ``if``; the sum of a row of three squares is sequential in both), so a campaign's runs are
-the same to the bit (``tests/test_campaign.py``).
+the same to the bit (``tests/campaign/test_campaign.py``).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from numba import njit
 
 __all__ = ["mission_step", "limit_row", "STAY"]
 
-#: the mission's modes, in the order of ``buoyland.sim.mission.MODES``
+#: the mission's modes, in the order of ``buoyland.mission.autoland.MODES``
 SEARCH, TRACKING, OBSERVATION, LAND_INERTIAL, LAND_RELATIVE = range(5)
 #: the request of a vehicle that stays in its mode
 STAY = -1
@@ -50,7 +50,7 @@ def _maximum(a: float, b: float) -> float:
 def limit_row(pos: np.ndarray, vel: np.ndarray, goal: np.ndarray, vmax: float, amax: float,
               dt: float, e: np.ndarray, dv: np.ndarray) -> None:  # fmt: skip
     """One vehicle's speed- and acceleration-limited reference toward ``goal`` (D values
-    each), in place (:func:`buoyland.sim.mission.limited_reference`); ``e`` and ``dv`` are
+    each), in place (:func:`buoyland.mission.autoland.limited_reference`); ``e`` and ``dv`` are
     scratch of length D."""
     dims = pos.shape[0]
     d2 = 0.0

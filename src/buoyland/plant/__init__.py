@@ -1,5 +1,8 @@
-"""The quadrotor-at-sea plant: rigid body, rotors, motors, ground effect, drag, gyro effect,
-atmosphere, wind and a heaving platform (chapter 3)."""
+"""The quadrotor-at-sea plant (chapter 3): rigid body, rotors, motors, environment, platform.
+
+The quadrotor-at-sea plant: rigid body, rotors, motors, ground effect, drag, gyro effect,
+atmosphere, wind and a heaving platform (chapter 3).
+"""
 
 from .dynamics import (
     DIVERGED,
@@ -14,15 +17,9 @@ from .dynamics import (
     specific_force,
     step_batch,
 )
-from .environment import (
-    gravity,
-    hover_state,
-    isa_density,
-    platform_height,
-    platform_rate,
-    wind_ned,
-)
-from .layout import NP, NX, STATE_NAMES, pack_plant_params
+from .environment import gravity, isa_density, platform_height, platform_rate, wind_ned
+from .layout import NP, NX, STATE_NAMES
+from .params import hover_state, pack_plant_params
 from .rotors import ROTOR_X, ROTOR_Y, SPIN, allocation_matrix, ground_effect_ratio
 
 __all__ = [

@@ -1,4 +1,6 @@
-"""Touchdown contact: four landing-gear feet on the deck (an addition to the reference, whose
+"""Touchdown contact: four landing-gear feet on the deck, spring-damper with friction.
+
+Touchdown contact: four landing-gear feet on the deck (an addition to the reference, whose
 touchdown is the underside crossing the deck; :class:`buoyland.config.LandingGear`).
 
 The feet sit ``gear_height`` below the centre of mass, under the rotor arms at ``foot_radius``

@@ -287,7 +287,7 @@ def logged_rotor_thrusts(t: np.ndarray, states: np.ndarray, p: np.ndarray) -> np
     below, from the logged states ``(len(t), NX)`` and the vehicle's parameter row; the
     products in the order of the Python loop it replaced, ``b = C_T rho pi R^4`` with
     ``R^4`` by ``pow`` as NumPy's scalar power takes it, so the numbers are its own to the
-    bit (``tests/test_plant.py``)."""
+    bit (``tests/plant/test_plant.py``)."""
     out = np.empty((t.shape[0], 4))
     for i in range(t.shape[0]):
         s = states[i]
@@ -520,7 +520,7 @@ def _derivative_block(
     and cosines, the density's and the wind's power laws, the surface below) come first, a
     vehicle at a time; then the arithmetic, the same expressions as :func:`derivative_on`
     term for term, in a loop over the vehicles that the compiler runs four at a time. The
-    numbers are :func:`derivative_on`'s to the bit (``tests/test_plant.py``)."""
+    numbers are :func:`derivative_on`'s to the bit (``tests/plant/test_plant.py``)."""
     for j in range(m):
         p = params[idx[j]]
         tr[0, j], tr[1, j] = math.cos(xs[6, j]), math.sin(xs[6, j])
@@ -745,7 +745,7 @@ def step_batch(
     u_m : (N, 4) array
         Motor inputs, held constant over the step (zero-order hold).
     params : (N, NP) array
-        True plant parameters (:func:`buoyland.plant.layout.pack_plant_params`).
+        True plant parameters (:func:`buoyland.plant.params.pack_plant_params`).
     t0, dt : float
         Time at the start of the step and its length (s).
     nsub : int

@@ -11,22 +11,16 @@ import math
 import numpy as np
 from numba import njit
 
-from ..config import Config
 from .layout import (
     MAX_WAVES,
-    NX,
-    P_CT,
     P_DECK_TILT,
     P_G0,
     P_LAPSE,
-    P_MASS,
     P_NWAVES,
     P_PLAT_E,
     P_PLAT_H,
     P_PLAT_N,
     P_PLAT_R,
-    P_R,
-    P_RE,
     P_RGAS,
     P_RHO0,
     P_TISA,
@@ -41,9 +35,6 @@ from .layout import (
     P_WIND_P,
     P_WIND_SIN,
     P_WIND_V,
-    X_OMEGA,
-    X_POS,
-    pack_plant_params,
 )
 
 __all__ = [
@@ -63,7 +54,6 @@ __all__ = [
     "density_at",
     "platform_height_p",
     "platform_rate_p",
-    "hover_state",
 ]
 
 
@@ -151,7 +141,7 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     The buoy follows that slope through ``H(w) = 1 / (1 - r^2 + 2 j zeta r)``, ``r = w / w_n``
     (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`). Each
     component's gain ``a k |H(w)|`` and lag ``arg H(w)`` are constants of the row
-    (:func:`buoyland.plant.layout.wave_slope_terms`)."""
+    (:func:`buoyland.plant.params.wave_slope_terms`)."""
     if p[P_DECK_TILT] == 0.0:
         return 0.0, 0.0, 0.0, 0.0
     slope = 0.0
@@ -265,16 +255,3 @@ def platform_rate(t: np.ndarray | float, params: np.ndarray) -> np.ndarray:
     amp, omega, phase = _wave_columns(params)
     tt = t_arr[..., None, None]
     return -np.sum(amp * omega * np.sin(omega * tt + phase), axis=-1)
-
-
-def hover_state(cfg: Config, north: float, east: float, altitude: float) -> np.ndarray:
-    """A state at rest at ``altitude`` (m above MSL) with every rotor at the hover speed of
-    the *true* plant there, out of ground effect (Eq. 7-113 with b at the local density)."""
-    p = pack_plant_params(cfg, 1)[0]
-    rho = isa_density(altitude, p[P_TMSL], p[P_RHO0], p[P_TISA], p[P_LAPSE], p[P_RGAS], p[P_G0])
-    g = gravity(altitude, p[P_G0], p[P_RE])
-    b = p[P_CT] * rho * math.pi * p[P_R] ** 4
-    x = np.zeros(NX)
-    x[X_POS : X_POS + 3] = (north, east, -altitude)
-    x[X_OMEGA : X_OMEGA + 4] = math.sqrt(p[P_MASS] * g / (4.0 * b))
-    return x

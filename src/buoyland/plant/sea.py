@@ -1,4 +1,6 @@
-"""Seas drawn from a wave spectrum, for the deck's heave (an addition to the reference, whose
+"""Seas drawn from a wave spectrum (Pierson-Moskowitz, JONSWAP) as heave components.
+
+Seas drawn from a wave spectrum, for the deck's heave (an addition to the reference, whose
 Eq. 3-55 sums three sinusoids).
 
 Spectra (one-sided, m^2 s/rad, DNV-RP-C205 (2010) Section 3.5.5, with ``w_p = 2 pi / T_p``)::

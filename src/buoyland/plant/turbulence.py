@@ -1,4 +1,6 @@
-"""Atmospheric turbulence: the Dryden model of MIL-F-8785C at low altitude (an addition to the
+"""Atmospheric turbulence: the Dryden model of MIL-F-8785C at low altitude.
+
+Atmospheric turbulence: the Dryden model of MIL-F-8785C at low altitude (an addition to the
 reference, whose Section 3-10-2 leaves gusts to further research).
 
 Intensities and scale lengths at height ``h`` (ft, clamped to 10..1000 ft; MIL-F-8785C
@@ -20,7 +22,7 @@ wind (u), across it (v) and down (w). One-sided temporal spectra at the convecti
 A hovering vehicle has no airspeed of its own, so the frozen turbulence is carried past it by
 the mean wind: ``V`` is the speed relative to the mean wind, at least ``min_airspeed``. Each
 filter is discretised exactly for the control step (the gust is held over the step), its
-white noise drawn from the vehicle's own counter-based streams (:mod:`buoyland._random`,
+white noise drawn from the vehicle's own counter-based streams (:mod:`buoyland.core.streams`,
 streams 40-45), so a result does not depend on batch, chunk or thread.
 
 How the gusts act (:func:`buoyland.plant.dynamics.derivative`): the linear gust adds to the
@@ -43,7 +45,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._random import normal
+from ..core.streams import normal
 from .environment import ned_velocity_p, wind_ned
 from .layout import (
     P_GUST,

@@ -14,7 +14,7 @@ from typing import Any  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .._files import save_figure  # noqa: E402
+from ..core.files import save_figure  # noqa: E402
 
 __all__ = [
     "flight_figure",
@@ -317,7 +317,7 @@ def heave_figures(t: np.ndarray, z: np.ndarray, result: dict, folder: Path) -> l
     t, z : arrays
         The measured record.
     result : dict
-        As from :func:`buoyland.estimation.heave_io.estimate_record`.
+        As from :func:`buoyland.field.heave_records.estimate_record`.
     folder : Path
         Output folder.
     """
@@ -446,8 +446,8 @@ def deck_prediction_figure(
     t, z : arrays
         The record (s, m).
     rolling : dict
-        :func:`buoyland.estimation.deck_predict.rolling_forecasts` or
-        :func:`buoyland.estimation.deck_kalman.record_forecasts` (``index`` into ``t``).
+        :func:`buoyland.estimation.deck.predict.rolling_forecasts` or
+        :func:`buoyland.estimation.deck.kalman.record_forecasts` (``index`` into ``t``).
     ahead : float
         Its prediction lead (s).
     final : DeckForecast

@@ -30,8 +30,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .._random import normal, normal_at, stream_key
 from ..config import Config
+from ..core.streams import normal, normal_at, stream_key
 from ..plant.dynamics import specific_force_on
 from ..plant.environment import (
     NO_PLANE,
@@ -177,9 +177,9 @@ NKEYS = 14
 
 @njit(cache=True)
 def sensor_keys(seeds: np.ndarray, ids: np.ndarray) -> np.ndarray:
-    """The keys of each vehicle's sensor streams 0..13 (:func:`buoyland._random.stream_key`),
+    """The keys of each vehicle's sensor streams 0..13 (:func:`buoyland.core.streams.stream_key`),
     ``(N, NKEYS)``: hashed once, not at every draw; the draws are those of
-    :func:`buoyland._random.normal` to the bit."""
+    :func:`buoyland.core.streams.normal` to the bit."""
     keys = np.empty((seeds.shape[0], NKEYS), dtype=np.uint64)
     for n in range(seeds.shape[0]):
         for j in range(NKEYS):

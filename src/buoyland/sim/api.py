@@ -10,8 +10,14 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, with_overrides
-from ..control.registry import CONTROLLERS, make_allocation, make_controller
+from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, load_config, with_overrides
+from ..control.registry import CONTROLLERS
+from ..estimation.core import innovation_tests
+from ..estimation.navigation import GATED, NAV_LOG
+from ..estimation.registry import ESTIMATORS
+from ..mission.autoland import Mission
+from ..mission.conditions import drawn_conditions
+from ..plant.contact import deck_tilt
 from ..plant.dynamics import (
     BOUNCED,
     LANDED,
@@ -22,17 +28,15 @@ from ..plant.dynamics import (
     TIPPED,
     logged_rotor_thrusts,
 )
-from ..plant.environment import platform_rate
+from ..plant.environment import deck_slope_p, platform_rate, platform_rate_p
 from ..plant.layout import (
     P_DECK_TILT,
-    P_NOISE_ID,
-    P_NOISE_SEED,
     P_PLAT_E,
     P_PLAT_N,
     STATE_NAMES,
-    pack_plant_params,
 )
-from .engine import BatchLog, run_batch
+from .assembly import assemble
+from .engine import BatchLog
 from .scenarios import get_scenario
 
 __all__ = [
@@ -201,7 +205,7 @@ def touchdown_criteria(log: BatchLog, vehicle: int = 0) -> dict[str, Any]:
         "ZDTD_mps": vd + plat_rate,
         "touchdown_time_s": te,
     }
-    if p[P_DECK_TILT] != 0.0:  # relative to the moving deck (issue 14), beside the thesis's
+    if p[P_DECK_TILT] != 0.0:  # relative to the moving deck, beside the thesis's
         out.update(deck_relative_criteria(xe, te, p))
     return out
 
@@ -211,9 +215,6 @@ def deck_relative_criteria(xe: np.ndarray, te: float, p: np.ndarray) -> dict[str
     the deck's in the vehicle's heading frame, its tilt from the deck's normal (deg), and the
     sink rate relative to the deck point below the centre of mass (m/s, closing positive:
     heave plus the tilt rates times the offset)."""
-    from ..plant.contact import deck_tilt
-    from ..plant.environment import deck_slope_p, platform_rate_p
-
     roll_d, pitch_d, tilt = deck_tilt(xe, te, p)
     _, _, gn_dot, ge_dot = deck_slope_p(te, p)
     up = platform_rate_p(te, p) + gn_dot * (xe[0] - p[P_PLAT_N]) + ge_dot * (xe[1] - p[P_PLAT_E])
@@ -259,21 +260,16 @@ def _timeseries(log: BatchLog, vehicle: int = 0) -> dict[str, np.ndarray]:
         for j, name in enumerate(STATE_NAMES[:12]):
             ts[f"{name}_est"] = log.estimate[:, vehicle, j].copy()
     if log.navigation is not None:
-        from ..estimation.navigation import NAV_LOG
-
         for j, name in enumerate(NAV_LOG):
             ts[name] = log.navigation[:, vehicle, j].copy()
     return ts
 
 
-ESTIMATORS = ("perfect", "ekf")
 
 
 def estimation_statistics(log: BatchLog, vehicle: int = 0, settle: float = 5.0) -> dict[str, Any]:
     """Errors of the estimates against the truth (mean and std per state, as Table 6-2) after
     ``settle`` seconds, and the reliability tests of the camera and barometer innovations."""
-    from ..estimation.core import innovation_tests
-
     out: dict[str, Any] = {}
     if log.estimate is None:
         return out
@@ -310,8 +306,6 @@ def _config_argument(config: Any) -> Config:
     if isinstance(config, Config):
         return config
     if isinstance(config, str | os.PathLike):
-        from ..config import load_config
-
         return load_config(config)
     raise TypeError(
         f"config: must be a Config, a path to a TOML file or None, got {type(config).__name__}"
@@ -441,8 +435,6 @@ def _run(
     mission = None
     drawn: list[dict[str, Any]] = [{} for _ in seeds]
     if scenario == "mission":
-        from .mission import Mission, drawn_conditions
-
         missions = []
         for k, seed in enumerate(seeds):
             c, drawn[k] = drawn_conditions(base, seed)
@@ -454,31 +446,13 @@ def _run(
         scen = get_scenario(scenario)
         cfgs = [base] * n
     cfg = cfgs[0]
-    dt = 1.0 / cfg.simulation.control_rate_hz
-    params = np.vstack([pack_plant_params(c, 1) for c in cfgs])
-    ctrl = make_controller(controller, cfg, n)
-    alloc = make_allocation(cfg, n, controller)
     # each vehicle's own trim: the rotor speed of hover depends on the drawn temperature
     x0 = np.vstack([scen.initial_states(c, 1) for c in cfgs])
     seed_arr, ids = np.array(seeds, dtype=np.int64), np.zeros(n, dtype=np.int64)
-    params[:, P_NOISE_SEED] = seed_arr  # the turbulence's noise key: the sensors' one
-    params[:, P_NOISE_ID] = ids
-    est: Any = None
-    if estimator == "ekf":
-        from ..estimation.navigation import Navigator
-
-        est = Navigator(cfg, n, seed_arr, x0, ids=ids)
-    if mission is not None:
-        from .mission import PerfectWithSensors
-
-        est = est or PerfectWithSensors(cfg, n, seed_arr, ids=ids)
-        mission.bind(est, n)
+    loop = assemble(cfgs, cfg, scen, controller, estimator, x0, seed_arr, ids)
+    ctrl, dt = loop.controller, loop.dt
     wall = time.perf_counter()
-    t_end = min(scen.t_end, cfg.simulation.max_time)  # simulation.max_time: the hard stop
-    log = run_batch(
-        params, x0, ctrl, alloc, scen, dt, cfg.simulation.plant_substeps, t_end=t_end,
-        estimator=est,
-    )  # fmt: skip
+    log = loop.run()
     wall = time.perf_counter() - wall
     results = []
     for k, seed in enumerate(seeds):
@@ -511,8 +485,6 @@ def _run(
             summary["drawn_conditions"] = drawn[k]  # what the seed drew (the config the rest)
         if estimator != "perfect":
             summary["estimation"] = estimation_statistics(log, k)
-            from ..estimation.navigation import GATED
-
             g = log.gate_counts[k]  # type: ignore[index]
             summary["estimation"]["gate"] = {
                 "rejected": {s: int(v) for s, v in zip(GATED, g[:3], strict=True)},

@@ -27,8 +27,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .._threads import ThreadGovernor
-from ..control.linear import NR
+from ..control.base import NR
+from ..core.threads import ThreadGovernor
 from ..plant.dynamics import CONTACT, FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
 from ..plant.layout import NX, P_CONTACT, P_TURB

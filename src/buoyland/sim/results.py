@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from .._files import strict_json
 from ..config import dumps
+from ..core.files import strict_json
 from ..report.figures import flight_figure
 from .api import SimulationResult
 
@@ -31,7 +31,7 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
     down) are removed, so the folder never mixes two runs; other files there are kept.
     Returns the written paths.
     """
-    from .._files import about
+    from ..core.files import about
 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

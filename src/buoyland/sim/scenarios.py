@@ -1,4 +1,6 @@
-"""Scenarios: initial conditions, the reference the vehicle follows, and the figures that
+"""Fixed scenarios: initial conditions, references and the figures that judge the flight.
+
+Scenarios: initial conditions, the reference the vehicle follows, and the figures that
 judge the flight.
 
 ``preliminary`` (Section 7-6, Fig. 7-2): start in hover with a horizontal offset, regulate x
@@ -17,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
-from ..control.linear import R_POS, R_PSI, R_VFF, R_ZMODE
-from ..plant.environment import hover_state
+from ..control.base import R_POS, R_PSI, R_VFF, R_ZMODE
+from ..plant.params import hover_state
 
 __all__ = ["Preliminary", "Descent", "SCENARIOS", "get_scenario"]
 

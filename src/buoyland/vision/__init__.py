@@ -1,5 +1,8 @@
-"""Vision (chapter 5): red-target detection on camera frames, relative position, integrity
-monitor, a near/far target and a synthetic downward camera."""
+"""Vision (chapter 5): red-target detection, relative position, integrity, synthetic camera.
+
+Vision (chapter 5): red-target detection on camera frames, relative position, integrity
+monitor, a near/far target and a synthetic downward camera.
+"""
 
 from .detector import Detection, Detector, IntegrityMonitor, TargetDesign
 from .pipeline import (

@@ -1,4 +1,6 @@
-"""Target detection with the integrity monitor (Section 5-3) and a target for near and far
+"""Target detection with the integrity monitor (Section 5-3), for a near and far target.
+
+Target detection with the integrity monitor (Section 5-3) and a target for near and far
 (Section 2-3).
 
 The default target is the thesis's single red circle (10 cm). :class:`TargetDesign` also
@@ -25,7 +27,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..frames import t_nb
+from ..core.frames import t_nb
 from .pipeline import (
     CASPA_VL,
     Blob,

@@ -1,4 +1,6 @@
-"""A labelled set of rendered frames with distractors, for the detector's tests and
+"""A labelled set of rendered frames with distractors, for the detector's tests.
+
+A labelled set of rendered frames with distractors, for the detector's tests and
 ``benchmarks/bench_vision.py``.
 
 Each case is a family of frames drawn from its own seed, so the set is the same on every
@@ -27,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames import t_nb
+from ..core.frames import t_nb
 from .detector import Detection, Detector, TargetDesign
 from .pipeline import BODY_FROM_CAMERA, CASPA_VL, PinholeCamera
 from .render import Scene, render, true_relative_position

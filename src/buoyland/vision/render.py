@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..frames import t_nb
+from ..core.frames import t_nb
 from .detector import TargetDesign
 from .pipeline import BODY_FROM_CAMERA, CASPA_VL, PinholeCamera
 

@@ -1,0 +1,3 @@
+"""The package's version, in a leaf module that everything may import."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Field tools: the toolkit's algorithms on real logs, video, cameras and autopilot links."""

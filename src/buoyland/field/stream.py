@@ -1,0 +1,215 @@
+"""The detector over a stream of frames: integrity monitor, log attitude, MAVLink output.
+
+``buoyland vision detect``: the detector over a stream of frames, with the integrity
+monitor, JSON lines, an annotated video or folder, and LANDING_TARGET messages.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..core.files import read_toml, strict_json
+from ..io.logs import read_trajectory
+from ..vision.detector import Detection, Detector, IntegrityMonitor, TargetDesign
+from ..vision.pipeline import CASPA_VL, MAX_PIXELS, PinholeCamera, RedCondition, VisionInputError
+from ..vision.video import VideoSink, frames
+from .mavlink import LandingTargetSender
+
+__all__ = ["read_camera", "annotate_frame", "detect_stream"]
+
+#: a sequence reuses its last accepted range as the expected range for this long (s)
+EXPECT_FOR_S = 1.0
+
+
+def read_camera(path: Path) -> PinholeCamera:
+    """Camera intrinsics from a TOML file (width, height, fx, fy, cx, cy [, distortion])."""
+    d = read_toml(path)
+    try:
+        return PinholeCamera(
+            int(d["width"]), int(d["height"]), float(d["fx"]), float(d["fy"]), float(d["cx"]),
+            float(d["cy"]), tuple(d.get("distortion", ())),
+        )  # fmt: skip
+    except VisionInputError as exc:
+        raise VisionInputError(f"{path}: {exc}") from None
+    except (KeyError, ValueError, TypeError) as exc:
+        raise VisionInputError(
+            f"{path}: not a camera file (width, height, fx, fy, cx, cy): {exc}"
+        ) from None
+
+
+def annotate_frame(rgb: np.ndarray, det: Detection, accepted: bool | None = None) -> np.ndarray:
+    """A copy of the frame with the detection drawn: green when accepted, orange when the
+    integrity monitor rejected it."""
+    out = rgb.copy()
+    if det.detected and det.center_px is not None:
+        colour = (0, 220, 0) if accepted in (None, True) else (255, 140, 0)
+        c = (int(round(det.center_px[0])), int(round(det.center_px[1])))
+        cv2.circle(out, c, max(1, int(round((det.diameter_px or 2) / 2))), colour, 2)
+        cv2.drawMarker(out, c, colour, cv2.MARKER_CROSS, 12, 2)
+        cv2.putText(out, f"{det.range_m:.2f} m", (c[0] + 8, c[1] - 8), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.5, colour, 1, cv2.LINE_AA)  # fmt: skip
+    return out
+
+
+def detect_stream(
+    sources: Sequence[Path | int],
+    *,
+    camera_path: Path | None = None,
+    near_far: bool = False,
+    target_diameter: float = 0.10,
+    attitude_deg: tuple[float, float, float] | None = None,
+    condition: str = "ratio",
+    expected_range: float | None = None,
+    fps: float | None = None,
+    max_frames: int | None = None,
+    as_json: bool = False,
+    jsonl: Path | None = None,
+    annotate: Path | None = None,
+    mavlink: str | None = None,
+    mavlink_frame: str = "body",
+    position: tuple[float, float, float] | None = None,
+    realtime: bool = False,
+    log: Path | None = None,
+    log_start: float | None = None,
+    echo: Callable[..., Any] = print,
+) -> int:
+    """Run the detector over ``sources``; returns the number of frames that could not be
+    read. Outputs are written through temporary names and renamed at the end (also when
+    the stream is stopped with Ctrl-C: the frames done are kept)."""
+    cam = CASPA_VL if camera_path is None else read_camera(camera_path)
+    target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
+    det = Detector(
+        target=target,
+        camera=cam,
+        condition=RedCondition(
+            kind=condition,
+            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0,
+                       "chroma": 30.0}[condition],  # fmt: skip
+        ),
+    )
+    att = tuple(math.radians(a) for a in attitude_deg) if attitude_deg else None
+    traj = None
+    if log is not None:  # the attitude (and local position) of each frame from a flight log
+        traj = read_trajectory(log, position=mavlink_frame == "local_ned" and bool(mavlink))
+        log_start = float(traj.t[0]) if log_start is None else log_start
+        echo(f"{log}: attitude over {traj.t[0]:.2f}..{traj.t[-1]:.2f} s of the log; "
+             f"frame 0 at {log_start:.2f} s", err=True)  # fmt: skip
+    sender = None
+    if mavlink:
+        try:
+            sender = LandingTargetSender(mavlink, cam, mavlink_frame)
+        except ImportError:
+            raise VisionInputError(
+                "--mavlink needs pymavlink: pip install 'buoyland[logs]'"
+            ) from None
+    video_out = annotate is not None and annotate.suffix.lower() in (".mp4", ".avi", ".mkv", ".mov")
+    folder_out = annotate if annotate is not None and not video_out else None
+    if folder_out is not None:
+        folder_out.mkdir(parents=True, exist_ok=True)
+    sink: VideoSink | None = None
+    monitor = IntegrityMonitor()
+    failed = 0
+    ok = False
+    done = 0
+    out = None
+    if jsonl is not None:  # written as it goes, renamed over jsonl at the end
+        out_tmp = jsonl.with_name(f".{jsonl.name}.partial")
+        out = out_tmp.open("w", encoding="utf-8")
+    start = time.monotonic()
+    first_t: float | None = None
+    try:
+        for fr in frames(sources, fps=fps, max_frames=max_frames,
+                         max_pixels=max(MAX_PIXELS, 64 * cam.width * cam.height)):  # fmt: skip
+            if fr.error is not None:
+                failed += 1
+                echo(f"buoyland: error: {fr.error}", err=True)
+                continue
+            assert fr.image is not None
+            if realtime and fr.t is not None:
+                first_t = fr.t if first_t is None else first_t
+                wait = (fr.t - first_t) - (time.monotonic() - start)
+                if wait > 0:
+                    time.sleep(wait)
+            expect = expected_range
+            last = monitor.last
+            if fr.t is not None and last is not None and fr.t - last[0] <= EXPECT_FOR_S:
+                expect = float(last[1][2])  # the last accepted range
+            frame_att, frame_pos = att, position
+            if traj is not None:
+                lt = (log_start or 0.0) + (fr.t or 0.0)
+                frame_att = traj.attitude_at(lt)  # type: ignore[assignment]
+                frame_pos = traj.position_at(lt) if traj.position is not None else None
+            res = det.detect(fr.image, frame_att, expected_range=expect)  # type: ignore[arg-type]
+            accepted = monitor.update(fr.t, res) if fr.t is not None else None
+            rec = {"source": fr.source, "frame": fr.index, "t_s": fr.t, **res.as_dict(),
+                   "accepted": accepted}  # fmt: skip
+            if traj is not None:
+                rec["attitude_rad"] = frame_att
+                rec["position_m"] = frame_pos
+            line = strict_json(rec, indent=None)
+            done += 1
+            if out is not None:
+                out.write(line + "\n")
+                out.flush()
+            if as_json:
+                echo(line)
+            elif res.detected:
+                x, y, _ = res.body_m  # type: ignore[misc]
+                where = fr.source
+                if fr.t is not None:
+                    where += f" frame {fr.index} ({fr.t:.2f} s)"
+                echo(
+                    f"{where}: {res.feature} at ({res.center_px[0]:.1f}, "  # type: ignore[index]
+                    f"{res.center_px[1]:.1f}) px, diameter {res.diameter_px:.1f} px, range "  # type: ignore[index]
+                    f"{res.range_m:.3f} m, body x {x:+.3f} y {y:+.3f} m"
+                    + ("" if res.flags.get("shape_resolved", True) else " (too small to tell "
+                       "a circle from a square)")
+                    + ("" if accepted in (None, True) else " (rejected by the integrity monitor)")
+                )  # fmt: skip
+            else:
+                echo(f"{fr.source}" + (f" frame {fr.index}" if fr.t is not None else "")
+                     + f": no target ({res.flags})")  # fmt: skip
+            ready = mavlink_frame == "body" or (res.ned_m is not None and frame_pos is not None)
+            if sender is not None and accepted in (None, True) and ready:
+                t_us = fr.system_time_us if fr.system_time_us is not None else int(
+                    round((fr.t or 0.0) * 1e6)
+                )
+                sender.send(res, t_us, frame_pos)
+            if annotate is not None:
+                img = annotate_frame(fr.image, res, accepted)
+                if folder_out is not None:
+                    stem = Path(fr.source).stem + (f"_{fr.index:05d}" if fr.t is not None else "")
+                    bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+                    out_png = folder_out / f"{stem}_annotated.png"
+                    if not cv2.imwrite(str(out_png), bgr):  # the CLI turns this into exit 2
+                        raise OSError(0, "could not write the image", str(out_png))
+                else:
+                    if sink is None:
+                        sink = VideoSink(annotate, fps or fr.fps or 10.0)
+                    sink.write(img)
+        ok = True
+    except KeyboardInterrupt:
+        echo(f"stopped after {done} frames; keeping what was done", err=True)
+        ok = True
+    finally:
+        if sink is not None:
+            sink.close(keep=ok)
+        if sender is not None:
+            sender.close()
+        if out is not None:
+            out.close()
+            if ok:
+                os.replace(out_tmp, jsonl)  # type: ignore[arg-type]
+            else:
+                out_tmp.unlink(missing_ok=True)
+    if sender is not None:
+        echo(f"sent {sender.sent} LANDING_TARGET messages to {mavlink}", err=True)
+    return failed

@@ -1,0 +1,73 @@
+"""Rotations and Euler kinematics, Eq. 3-1..3-7."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+from buoyland.core.frames import (
+    body_rates_matrix,
+    euler_rates_matrix,
+    rot_x,
+    rot_y,
+    rot_z,
+    t_nb,
+    wrap_angle,
+)
+
+angle = st.floats(-math.pi, math.pi, allow_nan=False)
+pitch = st.floats(-1.4, 1.4, allow_nan=False)  # away from the Eq. 3-7 singularity at 90 deg
+
+
+@pytest.mark.slow
+@settings(max_examples=200, deadline=None)
+@given(angle, pitch, angle)
+def test_t_nb_is_orthonormal_and_the_3_2_1_product(phi, theta, psi):
+    """Eq. 3-4 entry by entry equals R_x(phi) R_y(theta) R_z(psi) (Eq. 3-1..3-3), and is a
+    proper rotation. Tolerance 1e-12: round-off of a handful of products of unit numbers."""
+    t = t_nb(phi, theta, psi)
+    assert_allclose(t, rot_x(phi) @ rot_y(theta) @ rot_z(psi), atol=1e-12)
+    assert_allclose(t @ t.T, np.eye(3), atol=1e-12)
+    assert math.isclose(np.linalg.det(t), 1.0, abs_tol=1e-12)
+
+
+def test_t_nb_known_rotation():
+    """A pure yaw of +90 deg: North in NED is body -y (the nose points East)."""
+    t = t_nb(0.0, 0.0, math.pi / 2)
+    assert_allclose(t @ np.array([1.0, 0.0, 0.0]), [0.0, -1.0, 0.0], atol=1e-15)
+    # a pure pitch-up of 30 deg: gravity (NED +z) has a body x component of -g sin(theta)
+    t = t_nb(0.0, math.radians(30), 0.0)
+    assert_allclose(
+        t @ np.array([0.0, 0.0, 1.0]), [-0.5, 0.0, math.cos(math.radians(30))], atol=1e-15
+    )
+
+
+@pytest.mark.slow
+@settings(max_examples=200, deadline=None)
+@given(angle, pitch)
+def test_eq_3_6_inverts_eq_3_7(phi, theta):
+    """Eq. 3-6 (Euler rates -> body rates) times Eq. 3-7 (body rates -> Euler rates) is I."""
+    assert_allclose(
+        body_rates_matrix(phi, theta) @ euler_rates_matrix(phi, theta), np.eye(3), atol=1e-9
+    )
+
+
+def test_eq_3_6_from_eq_3_5():
+    """Eq. 3-6 is Eq. 3-5 written out: [phi_dot,0,0] + R_x(phi)[0,theta_dot,0] +
+    R_x(phi)R_y(theta)[0,0,psi_dot]."""
+    phi, theta = 0.3, -0.2
+    rates = np.array([0.1, -0.4, 0.7])
+    eq35 = (
+        np.array([rates[0], 0, 0])
+        + rot_x(phi) @ np.array([0, rates[1], 0])
+        + rot_x(phi) @ rot_y(theta) @ np.array([0, 0, rates[2]])
+    )
+    assert_allclose(body_rates_matrix(phi, theta) @ rates, eq35, atol=1e-15)
+
+
+def test_wrap_angle():
+    assert math.isclose(wrap_angle(3 * math.pi / 2), -math.pi / 2)
+    assert math.isclose(wrap_angle(-3 * math.pi / 2), math.pi / 2)
