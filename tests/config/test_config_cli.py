@@ -181,3 +181,21 @@ def test_mission_thresholds_come_from_the_config(tmp_path):
     path.write_text("[mission]\nacquire_frames = 0\n")
     r = CliRunner().invoke(main, ["config", "check", str(path)])
     assert r.exit_code == 2 and "mission.acquire_frames" in r.output
+
+
+def test_the_retired_filter_switches_are_refused_naming_the_named_filter(tmp_path):
+    """The seven navigation switches of earlier versions are one named filter now: a file or an
+    override that still sets one is refused with exit 2, naming the key and
+    ``estimation.filter``; the named filter ``error-state`` carries every part."""
+    from buoyland.config import ConfigError, with_overrides
+    from buoyland.estimation.navigation_model import FILTERS
+
+    with pytest.raises(ConfigError, match=r"estimation.rate_integration.*estimation.filter"):
+        with_overrides(Config(), {"estimation.rate_integration": "trapezoid"})
+    path = tmp_path / "old.toml"
+    path.write_text('[estimation]\ncamera_attitude_model = "states"\n')
+    r = CliRunner().invoke(main, ["config", "check", str(path)])
+    assert r.exit_code == 2
+    assert "estimation.camera_attitude_model" in r.output and "estimation.filter" in r.output
+    model = FILTERS[with_overrides(Config(), {"estimation.filter": "error-state"}).estimation.filter]
+    assert model.n_states == 14 and model.rate_trapezoid and model.gyro_velocity_noise

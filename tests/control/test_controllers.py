@@ -3,12 +3,12 @@
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 import buoyland
+import control as ct
 from buoyland.analysis import (
     CHAINS,
     axis_loop,

@@ -4,15 +4,61 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 import buoyland
 from buoyland.config import Config, with_overrides
+from buoyland.estimation import navigation as nav
 from buoyland.estimation.core import is_psd
 from buoyland.estimation.navigation import Navigator, position_observability
+from buoyland.estimation.navigation_model import FilterModel
 from buoyland.plant.layout import NX
 from buoyland.plant.params import hover_state, pack_plant_params
 from buoyland.sensors import CAM_VALID, SensorSuite, normal
 from buoyland.sensors.models import SP_GPS_B
+
+
+@njit(cache=False)
+def _predict_dense(
+    x: np.ndarray,
+    p: np.ndarray,
+    imu: np.ndarray,
+    att: np.ndarray,
+    c: np.ndarray,
+    f: np.ndarray,
+    tmp: np.ndarray,
+    mag: float = 0.0,
+) -> tuple[float, float, float]:
+    """The oracle of the sparse prediction: :func:`~buoyland.estimation.navigation._predict`
+    with dense products over every state."""
+    d = nav._propagate(x, imu, att, c, f, mag)
+    dt = c[nav.N_DT]
+    ns = nav._states(c)
+    # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
+    phi_m = tmp[0]
+    for i in range(ns):
+        for j in range(ns):
+            acc = 0.0
+            for k in range(ns):
+                acc += f[i, k] * f[k, j]
+            phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
+    # P = Phi P Phi^T + Q_d
+    a = tmp[1]
+    for i in range(ns):
+        for j in range(ns):
+            acc = 0.0
+            for k in range(ns):
+                acc += phi_m[i, k] * p[k, j]
+            a[i, j] = acc
+    for i in range(ns):
+        for j in range(ns):
+            acc = 0.0
+            for k in range(ns):
+                acc += a[i, k] * phi_m[j, k]
+            p[i, j] = acc
+    nav._add_process_noise(p, c, x)
+    return d
+
 
 
 def test_counter_rng_is_standard_normal_and_keyed():
@@ -223,7 +269,6 @@ def test_sparse_covariance_propagation_is_the_dense_one():
         N_QB,
         NNP,
         _predict,
-        _predict_dense,
     )
 
     rng = np.random.default_rng(6)
@@ -273,7 +318,7 @@ def test_the_error_state_covariance_step_is_the_dense_one(ns: int) -> None:
     """With the attitude-error states (whose gravity and rotation terms reach F's rows 0..5)
     and the GPS's error states, the sparse covariance step still equals the dense one bit for
     bit (the terms it leaves out are exact zeros)."""
-    from buoyland.estimation.navigation import _predict, _predict_dense
+    from buoyland.estimation.navigation import _predict
 
     rng = np.random.default_rng(7)
     c = _error_state_row(ns)
@@ -293,7 +338,7 @@ def test_the_error_state_covariance_step_is_the_dense_one(ns: int) -> None:
 
 
 def test_the_attitude_error_states_follow_the_complementary_filter() -> None:
-    """``camera_attitude_model = "states"`` (issue 15): the pair is the complementary
+    """``FilterModel.attitude_states``: the pair is the complementary
     filter's roll and pitch error (estimate minus truth). (1) Its mean moves by the filter's
     own correction toward the accelerometer's tilt, the term :func:`_attitude` adds (equal to
     1e-15: the same expression), and the true attitude does not. (2) Alone it is a random walk
@@ -456,7 +501,7 @@ def test_a_camera_fix_under_the_error_states_is_eq_5_13_linearised() -> None:
 
 
 def test_the_heading_error_state() -> None:
-    """``heading_error_model = "state"`` (issue 15), the complementary filter's heading error
+    """``FilterModel.heading_state``, the complementary filter's heading error
     (estimate minus truth) as state 13. (1) Its mean moves by that filter's correction toward
     the magnetometer, the term :func:`_attitude` adds (1e-15), and alone it is the yaw
     gyro's random walk (1e-12). (2) The position's rate is the body velocity turned with the
@@ -562,7 +607,7 @@ def test_the_heading_error_state() -> None:
 
 
 def test_trapezoid_integration_of_the_accelerometer() -> None:
-    """``accelerometer_integration = "trapezoid"``: a step predicted with the rate of its
+    """``FilterModel.accel_trapezoid``: a step predicted with the rate of its
     start held, then corrected at the next sample, moves the velocity by the trapezoid rule,
     ``dt (d_k + d_k+1) / 2``: exact for an accelerometer ramp (to 1e-15); a constant reading
     is left as it was."""
@@ -590,23 +635,19 @@ def test_trapezoid_integration_of_the_accelerometer() -> None:
 
 
 def test_the_gps_error_states_need_the_attitude_error_states() -> None:
-    """``gps_error_model = "states"`` sits after the attitude-error pair: asked for alone it is
-    refused, naming the field."""
-    from buoyland.config import ConfigError
-
-    with pytest.raises(ConfigError, match="estimation.gps_error_model"):
-        with_overrides(Config(), {"estimation.gps_error_model": "states"})
-    cfg = with_overrides(Config(), {"estimation.gps_error_model": "states",
-                                    "estimation.camera_attitude_model": "states"})  # fmt: skip
-    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)))
+    """The GPS's error states sit after the attitude-error pair: asked for alone they are
+    refused, naming the part; the heading state sits after the GPS's pair."""
+    with pytest.raises(ValueError, match="gps_states needs attitude_states"):
+        FilterModel(gps_states=True)
+    cfg = Config()
+    model = FilterModel(attitude_states=True, gps_states=True)
+    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)), model=model)
     assert nav.covariance().shape == (2, 13, 13)
     assert nav.covariance()[0, 11, 11] == pytest.approx(cfg.sensors.gps_bias_std**2)
-    # the heading error sits after the GPS's pair: refused without it, naming the field
-    with pytest.raises(ConfigError, match="estimation.heading_error_model"):
-        with_overrides(Config(), {"estimation.heading_error_model": "state",
-                                  "estimation.camera_attitude_model": "states"})  # fmt: skip
-    cfg = with_overrides(cfg, {"estimation.heading_error_model": "state"})
-    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)))
+    with pytest.raises(ValueError, match="heading_state needs gps_states"):
+        FilterModel(attitude_states=True, heading_state=True)
+    model = FilterModel(attitude_states=True, gps_states=True, heading_state=True)
+    nav = Navigator(cfg, 2, np.array([1, 2]), np.zeros((2, NX)), model=model)
     assert nav.covariance().shape == (2, 14, 14)
     assert nav.covariance()[0, 13, 13] == pytest.approx(np.radians(0.05) ** 2)
 
@@ -644,12 +685,11 @@ def test_the_gps_gate_takes_the_estimated_gps_error_away(heading: str) -> None:
     and rejected it), and its position does not move by more than the fix's noise."""
     from buoyland.estimation.navigation import NP_MAX, NX_MAX, O_P, O_X, navigate_batch
 
-    cfg = with_overrides(Config(), {"estimation.camera_attitude_model": "states",
-                                    "estimation.gps_error_model": "states",
-                                    "estimation.heading_error_model": heading})  # fmt: skip
+    cfg = Config()
+    model = FilterModel(attitude_states=True, gps_states=True, heading_state=heading == "state")
     x0 = np.zeros((1, NX))
     x0[0, 2] = -10.0
-    nav = Navigator(cfg, 1, np.array([1]), x0)
+    nav = Navigator(cfg, 1, np.array([1]), x0, model=model)
     nav.set_gps(np.array([True]))
     st = nav.state[0]
     st[O_X + 11], st[O_X + 12] = 3.0, -2.0
@@ -678,8 +718,7 @@ def test_drawn_initial_errors_follow_the_initial_covariance() -> None:
 
     n = 4000
     cfg = with_overrides(Config(), {
-        "estimation.camera_attitude_model": "states", "estimation.gps_error_model": "states",
-        "estimation.heading_error_model": "state", "estimation.initial_error": "drawn",
+        "estimation.filter": "error-state", "estimation.initial_error": "drawn",
         "estimation.initial_position_std": 0.1, "estimation.initial_velocity_std": 0.05,
     })  # fmt: skip
     x0 = np.zeros((n, NX))
@@ -701,7 +740,7 @@ def test_drawn_initial_errors_follow_the_initial_covariance() -> None:
 
 
 def test_the_level_fix_linearisation() -> None:
-    """``camera_fix_linearisation = "level"`` (issue 15): the fix's sensitivities are those of
+    """``FilterModel.level_fix``: the fix's sensitivities are those of
     :func:`_fix_sensitivity` at the level attitude with the estimated heading, exactly; at zero
     heading the North fix's roll term and the East fix's pitch term are zero and the direct
     ones are the target's depth below the camera (-b_z for the North fix's pitch, +b_z for the
@@ -709,7 +748,6 @@ def test_the_level_fix_linearisation() -> None:
     side gives the North fix a roll term of about -pitch x offset (-0.35 m here, to 1 %). The
     option reaches the filter's row, and without the attitude-error states it is refused,
     naming the field."""
-    from buoyland.config import ConfigError
     from buoyland.estimation.navigation import N_LEVEL, _fix_sensitivity, _level_fix_sensitivity
 
     rng = np.random.default_rng(12)
@@ -720,16 +758,16 @@ def test_the_level_fix_linearisation() -> None:
     assert (n9, e10) == (0.0, 0.0) and (n10, e9) == (-20.0, 20.0)
     full = _fix_sensitivity(np.array([0.0, math.radians(5.0), 0.0]), 1.0, 4.0, 20.0)
     assert full[0] == pytest.approx(-math.sin(math.radians(5.0)) * 4.0, rel=0.01)
-    cfg = with_overrides(Config(), {"estimation.camera_attitude_model": "states",
-                                    "estimation.camera_fix_linearisation": "level"})  # fmt: skip
-    assert Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0, N_LEVEL] == 1.0
+    level = FilterModel(attitude_states=True, level_fix=True)
+    assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX)),
+                     model=level).params[0, N_LEVEL] == 1.0  # fmt: skip
     assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_LEVEL] == 0.0
-    with pytest.raises(ConfigError, match="camera_fix_linearisation"):
-        with_overrides(Config(), {"estimation.camera_fix_linearisation": "level"})
+    with pytest.raises(ValueError, match="level_fix needs attitude_states"):
+        FilterModel(level_fix=True)
 
 
 def test_the_gyro_noise_in_the_velocity_is_its_sampled_covariance() -> None:
-    """``velocity_rate_noise = "gyro"`` (issue 15): Eq. 6-56 turns the body velocity by the
+    """``FilterModel.gyro_velocity_noise``: Eq. 6-56 turns the body velocity by the
     measured rates (``-omega x v``), so the gyro's noise reaches the velocity. Over 40000
     draws of one step's gyro noise (0.5 deg/s, Appendix A-1) at a body velocity of (2, -1,
     0.5) m/s, the velocity the filter propagates, less the noise-free one, has the covariance
@@ -777,13 +815,14 @@ def test_the_gyro_noise_in_the_velocity_is_its_sampled_covariance() -> None:
     assert np.all(np.abs(sampled - model) <= 5.0 * se), (sampled - model) / se
     assert added[3, 3] == pytest.approx(sigma**2 * dt * dt * (1.0 + 0.25))
     assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_QGYRO] == 0.0
-    cfg = with_overrides(Config(), {"estimation.velocity_rate_noise": "gyro"})
-    row = Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0]
+    cfg = Config()
+    row = Navigator(cfg, 1, np.array([1]), np.zeros((1, NX)),
+                    model=FilterModel(gyro_velocity_noise=True)).params[0]  # fmt: skip
     assert row[N_QGYRO] == pytest.approx(sigma**2 * dt)
 
 
 def test_the_trapezoid_rate_integration_is_a_fifth_of_adams_bashforth_error() -> None:
-    """``rate_integration = "trapezoid"`` (issue 15): the complementary filter's roll through
+    """``FilterModel.rate_trapezoid``: the complementary filter's roll through
     a fast rocking, ``phi = 0.2 sin(2 pi 2 t)`` (the IBKS turns at up to a few rad/s), sampled
     at 100 Hz with the accelerometer's pull switched off, against the exact angle: the
     Adams-Bashforth rule's error over 1 s, 5/12 dt^3 of the rates' curvature a step, is
@@ -794,10 +833,10 @@ def test_the_trapezoid_rate_integration_is_a_fifth_of_adams_bashforth_error() ->
     amp, w, dt, steps = 0.2, 2.0 * math.pi * 2.0, 0.01, 101
 
     def errors(rule: str) -> np.ndarray:
-        cfg = with_overrides(Config(), {"estimation.rate_integration": rule})
         x0 = np.zeros((1, NX))
         x0[0, 2] = -10.0
-        nav = Navigator(cfg, 1, np.array([1]), x0)
+        model = FilterModel(rate_trapezoid=rule == "trapezoid")
+        nav = Navigator(Config(), 1, np.array([1]), x0, model=model)
         nav.params[:, N_TCF] = nav.params[:, N_TPSI] = 1e12  # the rates alone
         out = []
         for k in range(steps):
@@ -813,8 +852,9 @@ def test_the_trapezoid_rate_integration_is_a_fifth_of_adams_bashforth_error() ->
     ab2, trap = errors("adams_bashforth"), errors("trapezoid")
     assert ab2.max() > 1e-4
     assert trap.max() < 0.3 * ab2.max()
-    cfg = with_overrides(Config(), {"estimation.rate_integration": "trapezoid"})
     from buoyland.estimation.navigation import N_CFTRAP
 
-    assert Navigator(cfg, 1, np.array([1]), np.zeros((1, NX))).params[0, N_CFTRAP] == 1.0
+    trap = FilterModel(rate_trapezoid=True)
+    assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX)),
+                     model=trap).params[0, N_CFTRAP] == 1.0  # fmt: skip
     assert Navigator(Config(), 1, np.array([1]), np.zeros((1, NX))).params[0, N_CFTRAP] == 0.0

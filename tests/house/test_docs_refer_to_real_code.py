@@ -41,5 +41,6 @@ def test_every_named_object_exists():
 
 def test_every_named_file_exists():
     missing = [f"{doc.relative_to(ROOT)}: {m.group(1)}" for doc in DOCS
-               for m in PATH.finditer(doc.read_text()) if not (ROOT / m.group(1)).is_file()]  # fmt: skip
+               for m in PATH.finditer(doc.read_text())
+               if not (ROOT / m.group(1)).is_file()]  # fmt: skip
     assert not missing, missing

@@ -67,6 +67,18 @@ def _field_default(f: dataclasses.Field) -> Any:
     return None
 
 
+_FILTER = ("retired: the navigation filter's parts are chosen together by name, "
+           "estimation.filter = 'thesis' | 'error-state' (docs/design.md, 'Consistency of "
+           "the filters')")  # fmt: skip
+#: keys of earlier versions, each refused with what replaces it
+RETIRED = {
+    f"estimation.{k}": _FILTER
+    for k in ("camera_attitude_model", "gps_error_model", "heading_error_model",
+              "camera_fix_linearisation", "accelerometer_integration", "rate_integration",
+              "velocity_rate_noise")
+}  # fmt: skip
+
+
 def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = None) -> T:
     """Build the dataclass ``cls`` from a plain dict, checking keys, types and rules.
 
@@ -97,6 +109,8 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = 
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     for key in data:
+        if f"{prefix}{key}" in RETIRED:
+            raise ConfigError(f"{prefix}{key}", RETIRED[f"{prefix}{key}"])
         if key not in fields:
             known = ", ".join(sorted(fields))
             raise ConfigError(f"{prefix}{key}", f"unknown key (known keys here: {known})")
@@ -227,6 +241,8 @@ def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
             if part not in node or not isinstance(node[part], dict):
                 raise ConfigError(dotted, "unknown section")
             node = node[part]
+        if dotted in RETIRED:
+            raise ConfigError(dotted, RETIRED[dotted])
         if parts[-1] not in node:
             raise ConfigError(dotted, "unknown key")
         node[parts[-1]] = value

@@ -611,69 +611,20 @@ class Estimation(_Checked):
         0.3, "deg", "attitude error in the camera's attitude compensation (Eq. 5-13)", NONNEG
     )
     camera_noise_floor: float = num(0.02, "m", "smallest camera position noise the EKF assumes")
-    camera_attitude_model: str = choice(
-        "white",
-        ("white", "states"),
-        "the attitude estimate's error in the EKF: 'white' = white noise, "
-        "attitude_error_deg in the accelerations and camera_attitude_error_deg times the "
-        "range in each camera fix; 'states' = two states of the EKF, the roll and pitch "
-        "error of the complementary filter, driven by its known correction and the "
-        "gyro noise, entering both the accelerations and the fixes",
-    )
-    gps_error_model: str = choice(
-        "white",
-        ("white", "states"),
-        "the GPS's constant error (sensors.gps_bias_std) in the EKF: 'white' = "
-        "white noise added to each fix; 'states' = two states of the EKF, its North and "
-        "East error (needs camera_attitude_model = 'states')",
-    )
-    accelerometer_integration: str = choice(
-        "hold",
-        ("hold", "trapezoid"),
-        "the EKF's velocity over a step: 'hold' = the accelerometer sample of its "
-        "start held (Eq. 6-56); 'trapezoid' = corrected at the next sample to the mean of "
-        "the two",
-    )
-    heading_error_model: str = choice(
-        "none",
-        ("none", "state"),
-        "the complementary filter's heading error in the EKF: 'none' = left out; "
-        "'state' = a state of the EKF, moved by that filter's correction toward the "
-        "magnetometer and the yaw gyro's noise, measured by the magnetometer, entering "
-        "the position's rate and the camera fixes (needs gps_error_model = 'states')",
-    )
-    camera_fix_linearisation: str = choice(
-        "attitude",
-        ("attitude", "level"),
-        "the camera fix's sensitivity to the attitude-error states (camera_attitude_model = "
-        "'states'): 'attitude' = Eq. 5-13 linearised at the attitude estimate; 'level' = at "
-        "the level attitude with the estimated heading, leaving out the terms of the roll "
-        "and pitch times the target's offset, through which a North fix informed the roll "
-        "and an East fix the pitch",
-    )
-    rate_integration: str = choice(
-        "adams_bashforth",
-        ("adams_bashforth", "trapezoid"),
-        "the complementary filter's integration of the Euler rates (Appendix C): "
-        "'adams_bashforth' = (3 e_k - e_k-1) / 2 over each step; 'trapezoid' = that step "
-        "corrected at the next sample to the mean of the two samples' rates (Heun), a fifth "
-        "of the error in the rates' curvature, which the IBKS's turning at 100 Hz made larger "
-        "than the attitude-error states allow",
-    )
-    velocity_rate_noise: str = choice(
-        "none",
-        ("none", "gyro"),
-        "process noise of the body velocity (Eq. 6-56 turns it by the measured rates, -omega x "
-        "v): 'none' = the accelerometer's alone (the reference filter); 'gyro' = the gyro "
-        "noise through that cross product too, sigma_g^2 dt (|v|^2 I - v v^T), and with the "
-        "attitude-error states its covariance with them, the same gyro samples being "
-        "integrated by the complementary filter",
+    filter: str = choice(
+        "thesis",
+        ("thesis", "error-state"),
+        "the navigation filter: 'thesis' = the nine-state EKF of Section 6-3 (Eq. 6-56); "
+        "'error-state' = that EKF with the complementary filter's roll, pitch and heading "
+        "error, the GPS's constant error as states, trapezoid integration of the "
+        "accelerometer and of the Euler rates, and the gyro noise in the velocity's rate: "
+        "every NEES and NIS inside its bounds (docs/design.md, 'Consistency of the filters')",
     )
     initial_tilt_error_deg: float = num(
         0.05,
         "deg",
         "initial standard deviation of the EKF's attitude-error states "
-        "(camera_attitude_model = 'states'; the filters start at the truth unless "
+        "(filter = 'error-state'; the filters start at the truth unless "
         "initial_error = 'drawn')",
         NONNEG,
     )
@@ -681,7 +632,7 @@ class Estimation(_Checked):
         0.05,
         "deg",
         "initial standard deviation of the EKF's heading-error state "
-        "(heading_error_model = 'state'; the filters start at the truth unless "
+        "(filter = 'error-state'; the filters start at the truth unless "
         "initial_error = 'drawn')",
         NONNEG,
     )
@@ -710,27 +661,6 @@ class Estimation(_Checked):
         "consecutive rejections of one sensor after which the filter takes it, widened",
         Rule(ge=1, le=100000),
     )
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.gps_error_model == "states" and self.camera_attitude_model != "states":
-            raise ConfigError(
-                "gps_error_model",
-                "'states' needs camera_attitude_model = 'states' (the GPS's error states "
-                f"follow the attitude-error pair), got {self.camera_attitude_model!r}",
-            )
-        if self.camera_fix_linearisation == "level" and self.camera_attitude_model != "states":
-            raise ConfigError(
-                "camera_fix_linearisation",
-                "'level' needs camera_attitude_model = 'states' (it linearises the fix in the "
-                f"attitude-error states), got {self.camera_attitude_model!r}",
-            )
-        if self.heading_error_model == "state" and self.gps_error_model != "states":
-            raise ConfigError(
-                "heading_error_model",
-                "'state' needs gps_error_model = 'states' (the heading error is the state "
-                f"after the GPS's error pair), got {self.gps_error_model!r}",
-            )
 
 
 @dataclass(frozen=True)

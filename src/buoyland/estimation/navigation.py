@@ -50,6 +50,7 @@ from ..config import Config
 from ..core.frames import wrap_angle
 from ..core.streams import normal
 from ..sensors.models import CAM_VALID, SP_ACC_B, SensorSuite
+from .navigation_model import FILTERS, FilterModel
 
 __all__ = [
     "Navigator",
@@ -64,11 +65,11 @@ __all__ = [
  N_TGT_N, N_TGT_E, N_GATE1, N_GATE2, N_MAXREJ, N_NS, N_TILT_Q, N_QACCZ,
  N_TRAP, N_RMAG, N_LEVEL, N_QGYRO, N_CFTRAP) = range(25)  # fmt: skip
 NNP = 25
-#: states held: the nine of Eq. 6-56, then (``camera_attitude_model = "states"``) the
+#: states held: the nine of Eq. 6-56, then (``FilterModel.attitude_states``) the
 #: complementary filter's roll and pitch error (estimate minus truth, rad), which enters both
-#: the accelerations and the camera fixes (:func:`_propagate`), and with them (``gps_error_model
-#: = "states"``) the GPS's constant error in North and East (m), and with those
-#: (``heading_error_model = "state"``) that filter's heading error (rad), in the position's
+#: the accelerations and the camera fixes (:func:`_propagate`), and with them
+#: (``FilterModel.gps_states``) the GPS's constant error in North and East (m), and with those
+#: (``FilterModel.heading_state``) that filter's heading error (rad), in the position's
 #: rate and the fixes, measured by the magnetometer
 NX_MAX = 14
 NP_MAX = NX_MAX * NX_MAX
@@ -216,7 +217,7 @@ def _level_fix_sensitivity(
     psi: float, bx: float, by: float, bz: float
 ) -> tuple[float, float, float, float]:
     """:func:`_fix_sensitivity` at the level attitude with heading ``psi``
-    (``camera_fix_linearisation = "level"``): ``(-sin(psi) bz, -cos(psi) bz, cos(psi) bz,
+    (``FilterModel.level_fix``): ``(-sin(psi) bz, -cos(psi) bz, cos(psi) bz,
     -sin(psi) bz)`` for ``(n9, n10, e9, e10)``. The terms of the roll and pitch times the
     target's offset (``bx``, ``by``) are left out, so a North fix does not inform the roll,
     nor an East fix the pitch, at zero heading."""
@@ -306,7 +307,7 @@ def _body_acceleration(
 def _trapezoid(
     x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, d_prev: np.ndarray
 ) -> None:
-    """``accelerometer_integration = "trapezoid"``: the velocity predicted over the last step
+    """``FilterModel.accel_trapezoid``: the velocity predicted over the last step
     with the rate then held (``d_prev``) is corrected to the mean of that rate and this
     step's, from this step's IMU: ``v += dt (d_now - d_prev) / 2``."""
     du, dv, dw = _body_acceleration(x, imu, att, c)
@@ -424,7 +425,7 @@ def _add_process_noise(p: np.ndarray, c: np.ndarray, x: np.ndarray) -> None:
 def _add_process_noise_n(p: np.ndarray, c: np.ndarray, x: np.ndarray, ns: int) -> None:
     """Q_d of Eq. 6-60 added to the propagated covariance, which is then made symmetric.
 
-    With ``velocity_rate_noise = "gyro"`` (``N_QGYRO``, the gyro noise's intensity
+    With ``FilterModel.gyro_velocity_noise`` (``N_QGYRO``, the gyro noise's intensity
     sigma_g^2 dt), the body velocity ``x[3:6]`` adds the gyro noise ``n`` that its rate's
     ``-omega x v`` carries: ``dt M n`` with ``M = [v]_x`` (rows u, v, w; columns p, q, r),
     whose covariance is ``M M^T = |v|^2 I - v v^T``. The complementary filter integrates the
@@ -519,10 +520,10 @@ def _predict_n(
     rotation, W the rates' cross-product matrix), so Phi's first and last block columns hold
     the identity only; with the error states, rows 0..5 also reach their columns (the
     position's rate through the true attitude, gravity), and their own rows are zero. The
-    products below visit the
-    terms that can be nonzero, in the order of the dense products of :func:`_predict_dense`;
-    the terms left out are exact zeros, so the result is the dense one bit for bit
-    (``tests/estimation/test_navigation.py``), at about a third of the multiplications (3 x 81 + 2 x 378
+    products below visit the terms that can be nonzero, in the order of the dense products
+    (the oracle ``_predict_dense`` of ``tests/estimation/test_navigation.py``); the terms left
+    out are exact zeros, so the result is the dense one bit for bit, at about a third of the
+    multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
     d = _propagate_n(x, imu, att, c, f, mag, ns)
     dt = c[N_DT]
@@ -567,48 +568,6 @@ def _predict_n(
                 acc += a[i, k] * phi_m[j, k]
             p[i, j] = acc
     _add_process_noise_n(p, c, x, ns)
-    return d
-
-
-@njit(cache=True)
-def _predict_dense(
-    x: np.ndarray,
-    p: np.ndarray,
-    imu: np.ndarray,
-    att: np.ndarray,
-    c: np.ndarray,
-    f: np.ndarray,
-    tmp: np.ndarray,
-    mag: float = 0.0,
-) -> tuple[float, float, float]:
-    """:func:`_predict` with dense 9 x 9 products: the reference its sparse products are
-    tested against."""
-    d = _propagate(x, imu, att, c, f, mag)
-    dt = c[N_DT]
-    ns = _states(c)
-    # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]
-    phi_m = tmp[0]
-    for i in range(ns):
-        for j in range(ns):
-            acc = 0.0
-            for k in range(ns):
-                acc += f[i, k] * f[k, j]
-            phi_m[i, j] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
-    # P = Phi P Phi^T + Q_d
-    a = tmp[1]
-    for i in range(ns):
-        for j in range(ns):
-            acc = 0.0
-            for k in range(ns):
-                acc += phi_m[i, k] * p[k, j]
-            a[i, j] = acc
-    for i in range(ns):
-        for j in range(ns):
-            acc = 0.0
-            for k in range(ns):
-                acc += a[i, k] * phi_m[j, k]
-            p[i, j] = acc
-    _add_process_noise(p, c, x)
     return d
 
 
@@ -668,7 +627,7 @@ def _attitude(
 def _attitude_trapezoid(
     att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray
 ) -> None:
-    """``rate_integration = "trapezoid"``: the complementary filter's last step, taken with the
+    """``FilterModel.rate_trapezoid``: the complementary filter's last step, taken with the
     Adams-Bashforth rates ``used``, is corrected with this step's sample to the mean of the
     last sample's Euler rates (``prev``) and this one's, evaluated at the attitude so
     predicted (Heun's rule): ``a += dt ((e_k + e_k+1) / 2 - used)``. The rule's error over a
@@ -950,6 +909,9 @@ class Navigator:
         (:meth:`_draw_initial_error`).
     ids : array of int, optional
         Vehicle numbers of the sensor-noise key (:class:`~..sensors.models.SensorSuite`).
+    model : FilterModel, optional
+        The filter's parts; default the named filter ``estimation.filter``
+        (:data:`~.navigation_model.FILTERS`).
     """
 
     def __init__(
@@ -959,8 +921,11 @@ class Navigator:
         seeds: np.ndarray,
         x0: np.ndarray,
         ids: np.ndarray | None = None,
+        model: FilterModel | None = None,
     ) -> None:
         e, s = cfg.estimation, cfg.sensors
+        m = FILTERS[e.filter] if model is None else model
+        self.model = m
         dt = 1.0 / cfg.simulation.control_rate_hz
         self.sensors = SensorSuite(cfg, n, seeds, ids)
         row = np.zeros(NNP)
@@ -973,7 +938,7 @@ class Navigator:
         # the attitude error's acceleration is horizontal: with the attitude-error states, the
         # vertical axis keeps the accelerometer's own noise; else all three axes
         # carry the same (the reference filter)
-        tilt = e.camera_attitude_model == "states"
+        tilt = m.attitude_states
         row[N_QACCZ] = acc_std**2 * dt if tilt else row[N_QACC]
         row[N_QB] = e.bias_walk**2
         row[N_RBARO] = max(s.barometer.noise_std, 1e-4) ** 2
@@ -981,7 +946,7 @@ class Navigator:
         row[N_CATT] = math.radians(e.camera_attitude_error_deg)
         row[N_G], row[N_DT] = g0, dt
         row[N_DELAY] = self.sensors.camera_delay
-        gps_states = e.gps_error_model == "states"
+        gps_states = m.gps_states
         # the GPS's constant error as white noise of each fix, or as two states of its own
         row[N_RGPS] = s.gps_noise_std**2 + (0.0 if gps_states else s.gps_bias_std**2)
         row[N_GPSON] = 0.0
@@ -992,17 +957,17 @@ class Navigator:
         row[N_GATE1] = float(chi2.ppf(e.gate_probability, 1))
         row[N_GATE2] = float(chi2.ppf(e.gate_probability, 2))
         row[N_MAXREJ] = e.max_rejections
-        row[N_TRAP] = 1.0 if e.accelerometer_integration == "trapezoid" else 0.0
+        row[N_TRAP] = 1.0 if m.accel_trapezoid else 0.0
         sigma_tilt = math.radians(e.initial_tilt_error_deg)
-        heading = e.heading_error_model == "state"
-        n_states = 14 if heading else (13 if gps_states else (11 if tilt else 9))
+        heading = m.heading_state
+        n_states = m.n_states
         row[N_RMAG] = max(s.magnetometer.noise_std, 1e-6) ** 2
-        row[N_LEVEL] = 1.0 if e.camera_fix_linearisation == "level" else 0.0
+        row[N_LEVEL] = 1.0 if m.level_fix else 0.0
         # the gyros' white noise, sampled every dt, integrated by the complementary filter
         gyro_q = s.gyroscope.noise_std**2 * dt
         row[N_TILT_Q] = gyro_q
-        row[N_QGYRO] = gyro_q if e.velocity_rate_noise == "gyro" else 0.0
-        row[N_CFTRAP] = 1.0 if e.rate_integration == "trapezoid" else 0.0
+        row[N_QGYRO] = gyro_q if m.gyro_velocity_noise else 0.0
+        row[N_CFTRAP] = 1.0 if m.rate_trapezoid else 0.0
         row[N_NS] = n_states
         self.n_states = n_states
         self.params = np.tile(row, (n, 1))

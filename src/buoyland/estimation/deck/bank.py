@@ -9,8 +9,8 @@ sliding spectral re-estimate every ``spectrum_every`` seconds, both needing an F
 The prediction matches ``ExtendedKalmanFilter.predict``: RK4 on Eq. 6-42 (two sub-steps), Phi
 and Q_d from the Van Loan exponential of the Jacobian at x(k|k), here summed as a Taylor
 series (the 8x8 matrix's norm is below 0.5 for any saturated state at 10 Hz, so 14 terms leave
-an error below 1e-16). ``tests/estimation/test_estimation.py`` checks the bank against the single-vehicle
-estimator sample by sample.
+an error below 1e-16). ``tests/estimation/test_estimation.py`` checks the bank against the
+single-vehicle estimator sample by sample.
 """
 
 from __future__ import annotations
@@ -350,8 +350,8 @@ def _record_segment(
 def run_record(z: np.ndarray, dt: float, settings: HeaveSettings | None = None) -> dict:
     """The heave estimator over a whole uniformly sampled record, compiled: the same
     estimates, sample by sample, as feeding :meth:`.heave.HeaveEstimator.step` each sample
-    (``tests/estimation/test_estimation.py`` checks it to 1e-9), about 25 times faster (5.6 us a sample,
-    ``benchmarks/bench_heave.py``), so a record of a million samples takes seconds.
+    (``tests/estimation/test_estimation.py`` checks it to 1e-9), about 25 times faster
+    (``benchmarks/bench_heave.py``), so a record of a million samples takes seconds.
 
     Parameters
     ----------
