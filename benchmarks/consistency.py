@@ -6,7 +6,7 @@ navigation EKF's a-priori error against the truth normalised by its covariance (
 position and body velocity, 6 degrees of freedom) and its innovations (NIS of camera x, y and
 barometer); and every camera frame, the heave filters' NEES of deck height and rate (2 degrees
 of freedom) and their NIS: the thesis's Section 6-2 filter and the component Kalman filter of
-``heave_model = "components"``.
+``mission.deck_strategy = "components"``.
 
 For ``N`` runs the mean of ``N`` draws of a chi-square of ``d`` degrees of freedom lies within
 ``[chi2(0.025, N d), chi2(0.975, N d)] / N`` 95 % of the time (Bar-Shalom's test): the script
@@ -17,7 +17,7 @@ initial error is a draw from the filter's initial covariance: ``estimation.initi
 filters start at the truth, and the script says so.
 
     python benchmarks/consistency.py --samples 200 [--jonswap HS,TP] [--config FILE]
-        [--heave-model oscillator] [--deck-measurement arrival|validity] [--seed 1000]
+        [--deck-strategy thesis] [--deck-measurement arrival|validity] [--seed 1000]
         [--initial-error none|drawn]
 """
 
@@ -157,10 +157,10 @@ def main() -> None:
     ap.add_argument("--config", default=None)
     ap.add_argument("--seed", type=int, default=1000)
     ap.add_argument(
-        "--heave-model",
+        "--deck-strategy",
         default="components",
-        choices=("components", "oscillator"),
-        help="oscillator: the thesis's filter alone gives the permission, so its "
+        choices=("components", "thesis"),
+        help="thesis: the Section 6-2 filter alone gives the permission, so its "
         "statistics cover the whole observation",
     )
     ap.add_argument(
@@ -184,7 +184,7 @@ def main() -> None:
         from buoyland.config import Config
 
         cfg = Config()
-    overrides = {"mission.heave_model": args.heave_model}
+    overrides = {"mission.deck_strategy": args.deck_strategy}
     if args.deck_measurement:
         overrides["mission.deck_measurement"] = args.deck_measurement
     if args.initial_error:
@@ -227,7 +227,7 @@ def main() -> None:
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     ended = np.array([r.summary["event_time_s"] or np.inf for r in res])
     print(f"{args.samples} missions ({args.controller}, {world}, EKF, heave model "
-          f"{args.heave_model}) in {wall:.1f} s wall, {cpu:.1f} s CPU")  # fmt: skip
+          f"{args.deck_strategy}) in {wall:.1f} s wall, {cpu:.1f} s CPU")  # fmt: skip
     names = ("t", "mode", "nees6", "nees_pos", "nees_vel", "nis_cam", "nis_baro")
     cols = {k: np.array([r[i] for r in REC.nav]) for i, k in enumerate(names)}
     alive = cols["t"][:, None] < ended[None, :]

@@ -197,5 +197,6 @@ def test_the_retired_filter_switches_are_refused_naming_the_named_filter(tmp_pat
     r = CliRunner().invoke(main, ["config", "check", str(path)])
     assert r.exit_code == 2
     assert "estimation.camera_attitude_model" in r.output and "estimation.filter" in r.output
-    model = FILTERS[with_overrides(Config(), {"estimation.filter": "error-state"}).estimation.filter]
+    cfg = with_overrides(Config(), {"estimation.filter": "error-state"})
+    model = FILTERS[cfg.estimation.filter]
     assert model.n_states == 14 and model.rate_trapezoid and model.gyro_velocity_noise

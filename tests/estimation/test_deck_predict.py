@@ -131,7 +131,7 @@ def test_heave_predict_cli(jonswap_record, tmp_path) -> None:
 
 
 def test_the_in_loop_ar_bank_tracks_a_three_component_sea() -> None:
-    """The mission's AR bank (``heave_model = "ar"``) fed one frame at a time (10 Hz) a
+    """The mission's AR bank (``deck_strategy = "ar"``) fed one frame at a time (10 Hz) a
     Section 8-1 sea (three components of 0.8, 0.6 and 0.5 m at 13, 9 and 6 s) with 2 cm noise
     and one frame in 37 without a measurement (held): ready after 30 s; then its deck rate one
     frame ahead of the last measurement is 0.094 m/s RMS from the truth over the next 90 s
@@ -275,7 +275,7 @@ def test_the_damping_chosen_by_likelihood_makes_pure_sinusoids_consistent(monkey
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_component_filter_is_consistent_on_a_sea_it_was_not_tuned_on(seed: int) -> None:
-    """The component Kalman filter (``heave_model = "components"``) on a JONSWAP sea of
+    """The component Kalman filter (``deck_strategy = "components"``) on a JONSWAP sea of
     T_p 7 s (no parameter of it was chosen on this sea), H_s 1 m, 2 cm white noise, 300 s at
     10 Hz: ready after 30 s; then the mean NEES of height and rate one frame ahead (2 degrees
     of freedom, with their covariance) is 1.75-2.21 on four seeds and the mean NIS 1.01-1.11

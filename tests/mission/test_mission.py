@@ -274,14 +274,14 @@ def _group_deck(t: float) -> tuple[float, float]:
 @pytest.mark.slow
 @pytest.mark.parametrize("rate, accel, kind", [(0.3, 0.5, "quiescent"), (0.01, 0.01, "best")])
 def test_the_lull_rule_holds_over_the_deck_until_it_predicts_a_lull(rate, accel, kind) -> None:
-    """``landing_rule = "lull"`` (issue 15): at relative_height the vehicle holds, its sink
+    """``deck_strategy = "lull"``: at relative_height the vehicle holds, its sink
     command following the deck (``-z_dot + 0.5 (height - 2 m)``), until the component filter
     predicts the deck's rate and acceleration inside the limits with 0.8 over the touchdown
     window; then the relative descent of Eq. 7-107 (``sink - z_dot``). On the wave group with
     0.3 m/s and 0.5 m/s^2 it commits on a predicted lull (the probability recorded is at
     least 0.8, and the true deck rate there is under 0.5 m/s); with limits of 0.01 no lull
     comes, and after ``lull_wait`` (20 s here) it takes the best window, recorded as such."""
-    h = Harness(acquire_frames=2, heave_model="components", landing_rule="lull",
+    h = Harness(acquire_frames=2, deck_strategy="lull",
                 lull_rate_limit=rate, lull_accel_limit=accel, lull_wait=20.0)  # fmt: skip
     _to_observation(h)
     while h.mode == OBSERVATION and h.t < 120.0:
@@ -312,26 +312,36 @@ def test_the_lull_rule_holds_over_the_deck_until_it_predicts_a_lull(rate, accel,
     assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - h.m.ar.z_dot[0], abs=1e-9)
 
 
-def test_the_lull_rule_needs_the_component_filter() -> None:
-    """A lull needs forecast bands: with any other heave model the config is refused, naming
-    the field and the rule."""
+def test_the_deck_strategy_is_one_choice_and_the_old_switches_are_refused() -> None:
+    """The deck model and the landing rule are one choice, ``mission.deck_strategy``: each
+    strategy builds its model and rule, and the retired ``heave_model`` and ``landing_rule``
+    keys are refused naming the new one."""
     from buoyland.config import ConfigError
 
-    with pytest.raises(ConfigError, match="mission.landing_rule.*components"):
-        from_dict(Config, {"mission": {"landing_rule": "lull"}})
+    expect = {"thesis": ("oscillator", "permission"), "ar": ("ar", "permission"),
+              "components": ("components", "permission"),
+              "lull": ("components", "lull")}  # fmt: skip
+    for strategy, (model, rule) in expect.items():
+        cfg = from_dict(Config, {"mission": {"deck_strategy": strategy}})
+        s = MissionSettings.from_config(cfg)
+        assert (s.heave_model, s.landing_rule) == (model, rule)
+    for key in ("heave_model", "landing_rule"):
+        with pytest.raises(ConfigError, match=rf"mission.{key}.*mission.deck_strategy"):
+            from_dict(Config, {"mission": {key: "lull"}})
 
 
 def test_a_deck_lead_needs_the_component_filter() -> None:
-    """``deck_lead`` is a forecast of the component filter: with any other heave model a lead
-    is refused, naming the field and the rule; without one every model is accepted."""
+    """``deck_lead`` is a forecast of the component filter: with any other strategy a lead
+    is refused, naming the field and the rule; without one every strategy is accepted."""
     from buoyland.config import ConfigError
 
     with pytest.raises(ConfigError, match="mission.deck_lead.*components"):
-        from_dict(Config, {"mission": {"deck_lead": 0.1, "heave_model": "ar"}})
-    for model in ("oscillator", "ar", "components"):
-        from_dict(Config, {"mission": {"heave_model": model}})
-    assert from_dict(Config, {"mission": {"heave_model": "components",
-                                          "deck_lead": 0.1}}).mission.deck_lead == 0.1  # fmt: skip
+        from_dict(Config, {"mission": {"deck_lead": 0.1, "deck_strategy": "ar"}})
+    for strategy in ("thesis", "ar", "components", "lull"):
+        from_dict(Config, {"mission": {"deck_strategy": strategy}})
+    for strategy in ("components", "lull"):
+        cfg = from_dict(Config, {"mission": {"deck_strategy": strategy, "deck_lead": 0.1}})
+        assert cfg.mission.deck_lead == 0.1
 
 
 def test_the_shipped_deck_lead_file_loads_and_builds_its_filter() -> None:
@@ -356,7 +366,7 @@ def test_the_relative_descent_follows_the_deck_lead_ahead() -> None:
     component filter's rate forecast three frames after its estimate of the deck now, not the
     estimate: equal to the bank's own forecast (1e-12), and different from the estimate on the
     wave group (by more than 1 cm/s at some frame)."""
-    h = Harness(acquire_frames=2, heave_model="components", deck_lead=0.3)
+    h = Harness(acquire_frames=2, deck_strategy="components", deck_lead=0.3)
     _to_observation(h)
     while h.mode == OBSERVATION and h.t < 120.0:
         h.frame(True, deck=_group_deck(h.t)[0], altitude=5.0)
@@ -382,7 +392,7 @@ def test_the_lull_rule_lands_on_a_calm_deck_after_lull_wait() -> None:
     never ready and forecasts nothing; the lull rule must not hold for ever: after
     ``lull_wait`` (10 s here) the vehicle commits to the relative descent, recorded as
     ``unassessed`` without a probability. (Found on review: it held to the time-out.)"""
-    h = Harness(acquire_frames=2, heave_model="components", landing_rule="lull",
+    h = Harness(acquire_frames=2, deck_strategy="lull",
                 lull_wait=10.0, max_observation=40.0)  # fmt: skip
     _to_observation(h)
     while h.mode == OBSERVATION and h.t < 120.0:

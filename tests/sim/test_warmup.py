@@ -72,8 +72,8 @@ print(json.dumps(signatures()))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("heave_model", ["oscillator", "components"])
-def test_the_groups_hold_every_kernel_the_mission_calls(heave_model):
+@pytest.mark.parametrize("strategy", ["thesis", "components"])
+def test_the_groups_hold_every_kernel_the_mission_calls(strategy):
     """Every group's work, one after the other in one process, then the whole mission (94 s
     simulated, to touchdown): the mission asks for no kernel signature the groups did not
     (a missing one would compile in the run, after the workers)."""
@@ -81,7 +81,7 @@ def test_the_groups_hold_every_kernel_the_mission_calls(heave_model):
 from buoyland.sim.warmup import GROUPS, _work
 from buoyland.config import load_config, with_overrides
 from buoyland.sim import simulate
-cfg = with_overrides(load_config(None), {{"mission.heave_model": "{heave_model}"}})
+cfg = with_overrides(load_config(None), {{"mission.deck_strategy": "{strategy}"}})
 for g in GROUPS:
     assert _work(g, "mission", ("ibks",), "ekf", cfg)[2] is None, g
 before = signatures()

@@ -77,6 +77,11 @@ RETIRED = {
               "camera_fix_linearisation", "accelerometer_integration", "rate_integration",
               "velocity_rate_noise")
 }  # fmt: skip
+RETIRED.update({
+    f"mission.{k}": ("retired: the deck model and the landing rule are one choice, "
+                     "mission.deck_strategy = 'thesis' | 'ar' | 'components' | 'lull'")
+    for k in ("heave_model", "landing_rule")
+})
 
 
 def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = None) -> T:

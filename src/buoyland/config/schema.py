@@ -73,6 +73,9 @@ class ConfigError(ValueError):
 MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
 
 
+#: mission.deck_strategy -> (the deck model of the relative descent, the landing rule)
+DECK_STRATEGIES = ("thesis", "ar", "components", "lull")
+
 @dataclass(frozen=True)
 class Rule:
     """The admissible range of a number. ``gt``/``lt`` are exclusive, ``ge``/``le`` inclusive."""
@@ -725,17 +728,6 @@ class MissionThresholds(_Checked):
         0.05, "m", "a jump of the position estimate beyond this in one step is a navigation "
         "reset, which the references follow",
     )  # fmt: skip
-    heave_model: str = choice(
-        "oscillator",
-        ("oscillator", "ar", "components"),
-        "what gives the relative descent its deck height and rate: 'oscillator' = "
-        "the Section 6-2 filter (the thesis); 'ar' = an AR(40) model identified on the "
-        "last 60 s of deck measurements once 30 s are in, the filter before "
-        "that, and the permission to land when the filter converges or the model is "
-        "ready; 'components' = the same with a Kalman filter of up to six wave components "
-        "identified on that record, its measurement noise kept apart "
-        "(estimation/deck_kalman.py)",
-    )
     deck_measurement: str = choice(
         "arrival",
         ("arrival", "validity"),
@@ -743,13 +735,16 @@ class MissionThresholds(_Checked):
         "barometer and attitude of the step the fix arrives at (as the thesis's mission "
         "forms it); 'validity' = those of the step the image was taken at",
     )
-    landing_rule: str = choice(
-        "permission",
-        ("permission", "lull"),
-        "when the final descent starts: 'permission' = at relative_height over the "
-        "deck, at once (the thesis); 'lull' = the vehicle holds there, following the deck, "
-        "until the component filter predicts a quiescent period for its touchdown "
-        "(needs heave_model = 'components'; docs/design.md)",
+    deck_strategy: str = choice(
+        "thesis",
+        DECK_STRATEGIES,
+        "how the landing uses the deck: 'thesis' = the Section 6-2 filter gives the "
+        "permission and the relative descent's deck; 'ar' = an AR(40) model identified on "
+        "the last 60 s of deck measurements, once 30 s are in, gives the descent its deck "
+        "(the filter before that) and its readiness the permission; 'components' = the same "
+        "with a Kalman filter of up to six wave components, its measurement noise kept apart; "
+        "'lull' = the component filter, and the vehicle holds at relative_height until it "
+        "predicts a quiescent deck for the touchdown (docs/design.md, 'Deck models in the loop')",
     )
     lull_rate_limit: float = num(
         0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)
@@ -772,23 +767,17 @@ class MissionThresholds(_Checked):
     deck_lead: float = num(
         0.0, "s", "how far ahead of its estimate of the deck now the component filter's "
         "forecast is handed to the relative descent (Eq. 7-107): a lead for the vehicle's "
-        "own lag; 0 = the estimate itself (needs heave_model = 'components' when not 0; "
+        "own lag; 0 = the estimate itself (needs deck_strategy 'components' or 'lull'; "
         "docs/design.md)", Rule(ge=0, le=2),
     )  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.landing_rule == "lull" and self.heave_model != "components":
-            raise ConfigError(
-                "landing_rule",
-                "'lull' needs heave_model = 'components' (its forecast has the bands the "
-                f"decision weighs), got heave_model = {self.heave_model!r}",
-            )
-        if self.deck_lead != 0.0 and self.heave_model != "components":
+        if self.deck_lead != 0.0 and self.deck_strategy not in ("components", "lull"):
             raise ConfigError(
                 "deck_lead",
-                "a lead needs heave_model = 'components' (its forecast carries the deck "
-                f"ahead), got heave_model = {self.heave_model!r}",
+                "a lead needs deck_strategy 'components' or 'lull' (the component filter's "
+                f"forecast carries the deck ahead), got deck_strategy = {self.deck_strategy!r}",
             )
 
 

@@ -72,7 +72,7 @@ __all__ = [
 
 
 MODES = ("search", "tracking", "observation", "land_inertial", "land_relative")
-#: landing_rule 'lull': how the final descent was chosen (none: touchdown during the hold)
+#: deck_strategy 'lull': how the final descent was chosen (none: touchdown during the hold)
 LULL_KINDS = ("none", "quiescent", "best", "unassessed")
 LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
 #: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
@@ -134,29 +134,27 @@ class MissionSettings:
         mission uses it: a climb of v m/s biases it by v times the delay); ``validity``: both
         of the step the image was taken at, and the heave estimate, which is then of that
         time, carried to the current step along the filter's oscillator.
-    heave_model : str
-        ``oscillator``: the relative descent follows the Section 6-2 filter; ``ar``: an AR
-        model of the deck identified online (:class:`~..estimation.deck_predict.ArDeckBank`)
-        once it has 30 s of measurements, the filter before that; the permission to land is
-        then the filter's convergence or the AR model's readiness, whichever comes first (a
-        landing is forced only when neither came within ``max_observation``); ``components``:
-        the same with the Kalman filter of wave components
-        (:class:`~..estimation.deck_kalman.SpectralDeckBank`) in place of the AR model.
-    landing_rule : str
-        ``permission``: the final descent starts at ``relative_height`` at once (the thesis);
-        ``lull``: the vehicle holds at ``relative_height`` over the deck, following it, until
-        the component filter's forecast keeps the deck's rate under ``lull_rate_limit`` and its
-        acceleration under ``lull_accel_limit``, both with ``lull_probability``, over the
-        touchdown window (the predicted touchdown ``+- lull_window``); after ``lull_wait`` s it
-        takes the best window (the first frame whose probability is at least the best seen so
-        far, at most ``lull_wait`` later), and the run records which it was; a deck in which
-        the filter finds no wave component (a calm sea) lands after ``lull_wait``, recorded
-        as unassessed.
+    deck_strategy : str
+        ``thesis``: the relative descent follows the Section 6-2 filter, whose convergence is
+        the permission to land; ``ar``: an AR model of the deck identified online
+        (:class:`~..estimation.deck.predict.ArDeckBank`) once it has 30 s of measurements,
+        the filter before that, and the permission is the filter's convergence or the AR
+        model's readiness, whichever comes first (a landing is forced only when neither came
+        within ``max_observation``); ``components``: the same with the Kalman filter of wave
+        components (:class:`~..estimation.deck.kalman.SpectralDeckBank`); ``lull``: the
+        component filter, and the vehicle holds at ``relative_height`` over the deck,
+        following it, until the filter's forecast keeps the deck's rate under
+        ``lull_rate_limit`` and its acceleration under ``lull_accel_limit``, both with
+        ``lull_probability``, over the touchdown window (the predicted touchdown
+        ``+- lull_window``); after ``lull_wait`` s it takes the best window (the first frame
+        whose probability is at least the best seen so far, at most ``lull_wait`` later), and
+        the run records which it was; a deck in which the filter finds no wave component (a
+        calm sea) lands after ``lull_wait``, recorded as unassessed.
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
     deck_lead : float
-        With ``heave_model = "components"``: the relative descent follows the filter's
+        With the component filter: the relative descent follows the filter's
         forecast of the deck this many seconds after its estimate of the deck now (whole
         camera frames), a lead for the vehicle's own lag; 0 (default): the estimate.
     """
@@ -180,14 +178,24 @@ class MissionSettings:
     settle_time: float = 1.0
     reset_threshold: float = 0.05
     deck_measurement: str = "arrival"
-    heave_model: str = "oscillator"
-    landing_rule: str = "permission"
+    deck_strategy: str = "thesis"
     lull_rate_limit: float = 0.3
     lull_accel_limit: float = 0.5
     lull_probability: float = 0.8
     lull_window: float = 1.0
     lull_wait: float = 30.0
     deck_lead: float = 0.0
+
+    @property
+    def heave_model(self) -> str:
+        """The deck model of the relative descent: ``oscillator`` (the Section 6-2 filter),
+        ``ar`` or ``components``."""
+        return {"thesis": "oscillator", "ar": "ar"}.get(self.deck_strategy, "components")
+
+    @property
+    def landing_rule(self) -> str:
+        """When the final descent starts: ``permission`` (at once) or ``lull``."""
+        return "lull" if self.deck_strategy == "lull" else "permission"
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -334,7 +342,7 @@ class Mission:
         self.ever_seen = np.zeros(n, dtype=bool)
         self.forced = np.zeros(n, dtype=bool)  # landed after max_observation, unconverged
         self.t_observe = np.zeros(n)
-        # landing_rule = 'lull': the hold at relative_height, its start, the decision taken
+        # deck_strategy 'lull': the hold at relative_height, its start, the decision taken
         # (0 none yet, LULL_QUIESCENT, LULL_BEST), its probability and the best seen
         self.committed = np.zeros(n, dtype=bool)
         self.t_hold = np.full(n, np.nan)
@@ -350,7 +358,7 @@ class Mission:
             # perfect knowledge includes the platform's position: its anchor plus its drift
             self.target += np.asarray(self.s.drift, dtype=float)
         self.heave = HeaveBank(n, 0.1, HeaveSettings(measurement_std=self.heave_std))
-        # the deck model of the relative descent beside the thesis's filter (heave_model)
+        # the deck model of the relative descent beside the thesis's filter (deck_strategy)
         self.ar: ArDeckBank | SpectralDeckBank | None = None
         if self.s.heave_model == "ar":
             self.ar = ArDeckBank(n, 0.1, order=40)
@@ -517,7 +525,7 @@ class Mission:
         return out
 
     def _decide_lull(self, holding: np.ndarray, height: np.ndarray, t: float) -> None:
-        """The quiescent-period decision for the vehicles ``holding`` (landing_rule 'lull')."""
+        """The quiescent-period decision for the vehicles ``holding`` (deck_strategy 'lull')."""
         s, bank = self.s, self.ar
         assert isinstance(bank, SpectralDeckBank)
         self.t_hold = np.where(holding & np.isnan(self.t_hold), t, self.t_hold)

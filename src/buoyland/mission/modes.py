@@ -118,7 +118,7 @@ def mission_step(
 
     ``mode`` is each vehicle's mode at the start of the step; ``request`` gets the mode it
     asks for (:data:`STAY` for none), ``height`` its height above the deck estimate and
-    ``holding`` whether it holds for a lull (``landing_rule = 'lull'``), ``goal`` where its
+    ``holding`` whether it holds for a lull (``deck_strategy = 'lull'``), ``goal`` where its
     references go (NED; the height its own in the landing); ``forced`` is set
     where the observation timed out unconverged, ``waypoint`` advanced in search. ``cols``
     holds the reference row's columns (position, yaw, velocity feed-forward, height mode).

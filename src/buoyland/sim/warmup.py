@@ -98,11 +98,12 @@ def _fly_heave(cfg: Any) -> None:
     from ..estimation.deck.heave import HeaveSettings
     from ..estimation.deck.kalman import SpectralDeckBank
     from ..estimation.deck.predict import ArDeckBank
+    from ..mission.autoland import MissionSettings
 
     dt = 0.1
     z = _sea(900, dt)  # 90 s: past every filter's start (at most 60 s of data)
     banks: list[Any] = [HeaveBank(1, dt, HeaveSettings())]
-    model = cfg.mission.heave_model
+    model = MissionSettings.from_config(cfg).heave_model
     if model == "ar":
         banks.append(ArDeckBank(1, dt, order=40))
     elif model == "components":

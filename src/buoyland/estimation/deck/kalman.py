@@ -280,7 +280,7 @@ def forecast_bands(x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, r
 
 
 class SpectralDeckBank:
-    """The component Kalman filter in the loop, one per vehicle (the mission's ``heave_model =
+    """The component Kalman filter in the loop, one per vehicle (the mission's ``deck_strategy =
     "components"``; module docstring).
 
     Each frame the ``active`` vehicles add their deck measurement (or none) to a ring of the

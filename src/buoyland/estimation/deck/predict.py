@@ -202,7 +202,7 @@ def carry_oscillator(
 
 
 class ArDeckBank:
-    """AR deck models in the loop, one per vehicle (the mission's ``heave_model = "ar"``).
+    """AR deck models in the loop, one per vehicle (the mission's ``deck_strategy = "ar"``).
 
     Each frame the vehicles that are ``active`` add their deck measurement (or hold the last
     one when the frame has none) to a ring of the last ``window`` s; once ``min_time`` s are
