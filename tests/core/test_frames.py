@@ -10,7 +10,10 @@ from numpy.testing import assert_allclose
 
 from buoyland.core.frames import (
     body_rates_matrix,
+    body_to_ned,
+    body_to_ned_rows,
     euler_rates_matrix,
+    ned_to_body,
     rot_x,
     rot_y,
     rot_z,
@@ -71,3 +74,21 @@ def test_eq_3_6_from_eq_3_5():
 def test_wrap_angle():
     assert math.isclose(wrap_angle(3 * math.pi / 2), -math.pi / 2)
     assert math.isclose(wrap_angle(-3 * math.pi / 2), math.pi / 2)
+
+
+@settings(max_examples=200, deadline=None)
+@given(angle, pitch, angle, st.floats(-50, 50), st.floats(-50, 50), st.floats(-50, 50))
+def test_the_one_rotation_is_the_transpose_of_eq_3_4(phi, theta, psi, bx, by, bz):
+    """``body_to_ned`` is T^BN = (T^NB)^T of Eq. 3-4 applied to a body vector, ``ned_to_body``
+    its inverse, and the batched rows the same per row. Tolerance 1e-12 (relative to the
+    vector's size): round-off of a handful of products of unit numbers."""
+    cs = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi),
+          math.sin(psi))  # fmt: skip
+    b = np.array([bx, by, bz])
+    n = np.array(body_to_ned(*cs, bx, by, bz))
+    scale = 1.0 + np.abs(b).max()
+    assert_allclose(n, t_nb(phi, theta, psi).T @ b, atol=1e-12 * scale)
+    assert_allclose(ned_to_body(*cs, *n), b, atol=1e-12 * scale)
+    x = np.zeros((1, 16))
+    x[0, 6:9] = phi, theta, psi
+    assert np.array_equal(body_to_ned_rows(x, b[None, :])[0], n)

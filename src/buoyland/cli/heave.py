@@ -277,21 +277,10 @@ def heave_predict(
     Section 6-2 single-component filter's own oscillator. Writes deck_prediction.png and
     prediction.json.
     """
-    import dataclasses
-
     import numpy as np
-    from scipy.signal import decimate, savgol_filter
 
-    from ..estimation import HeaveSettings
-    from ..estimation.deck.kalman import record_forecasts
-    from ..estimation.deck.predict import (
-        fit_ar,
-        forecast,
-        oscillator_forecasts,
-        quiescent_windows,
-        rolling_forecasts,
-    )
-    from ..field.heave_records import HeaveInputError, estimate_record, read_heave_record
+    from ..field.deck_forecast import DeckPredictionError, predict_record
+    from ..field.heave_records import HeaveInputError, read_heave_record
     from ..report.figures import deck_prediction_figure
 
     out = out or path.parent / f"{path.stem}-predict"
@@ -302,77 +291,26 @@ def heave_predict(
             path, field, fmt, time_col=time_col, z_col=z_col, time_unit=time_unit,
             z_unit=z_unit, z_down=z_down, max_gap=max_gap,
         )  # fmt: skip
-    except HeaveInputError as exc:
+        pred = predict_record(rec, horizon, ahead, memory, window, rate_limit, accel_limit,
+                              probability, noise, model)  # fmt: skip
+    except (HeaveInputError, DeckPredictionError) as exc:
         _fail(str(exc))
-    t, z = rec.t, rec.z
-    dt = float(t[1] - t[0])
-    factor = max(1, int(round(0.1 / dt)))  # the predictor works at about 10 Hz
-    if factor > 1:
-        z = decimate(z, factor, zero_phase=True)
-        t = t[::factor][: len(z)]
-        dt *= factor
-    order = max(2, int(round(memory / dt)))
-    if t[-1] - t[0] < window + ahead + 1.0:
-        _fail(
-            f"{path}: the record lasts {t[-1] - t[0]:.1f} s; prediction needs --window "
-            f"{window:g} s plus --ahead {ahead:g} s"
-        )
-    if window / dt <= 3 * order:
-        _fail(f"--window {window:g} s: must hold more than three times --memory {memory:g} s")
-    rolling = rolling_forecasts(z, dt, ahead, window, order)
-    k = rolling["index"]
-    n_ahead = int(round(ahead / dt))
-    win = max(5, int(round(1.0 / dt)) | 1)  # a 1 s Savitzky-Golay window for the record's rate
-    rate = savgol_filter(z, win, 3, deriv=1, delta=dt)
-    truth_z, truth_v = z[k + n_ahead], rate[k + n_ahead]
-    res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
-    start = len(t) - len(res["history"]["t"])
-    osc_z, osc_v = oscillator_forecasts(res["history"], start, k, ahead)
-    scored = np.isfinite(osc_z)
-
-    def rms(e: np.ndarray) -> float:
-        return float(np.sqrt(np.mean(e[scored] ** 2)))
-
-    kf_rolling, kf_final = record_forecasts(z, dt, noise, ahead, horizon)
-    at = {int(i): j for j, i in enumerate(kf_rolling["index"])}  # the filter's instants
-    kf_on = np.array([int(i) in at for i in k], dtype=bool)
-    scored &= kf_on
-    take = [at[int(i)] for i in k[kf_on]]
-    kf_z, kf_v, kf_std = (np.full(len(k), np.nan) for _ in range(3))
-    kf_z[kf_on] = kf_rolling["z"][take]
-    kf_v[kf_on] = kf_rolling["z_dot"][take]
-    kf_std[kf_on] = kf_rolling["z_std"][take]
-    if not scored.any():
-        _fail(f"{path}: no instant where every predictor runs; a longer record is needed")
-    table = {
-        "components": (rms(kf_z - truth_z), rms(kf_v - truth_v)),
-        "ar": (rms(rolling["z"] - truth_z), rms(rolling["z_dot"] - truth_v)),
-        "single_component": (rms(osc_z - truth_z), rms(osc_v - truth_v)),
-        "persistence": (rms(z[k] - truth_z), rms(rate[k] - truth_v)),
-    }
-    coverage = float(np.mean(np.abs(rolling["z"] - truth_z)[scored]
-                             < 1.96 * rolling["z_std"][scored]))  # fmt: skip
-    kf_coverage = float(np.mean(np.abs(kf_z - truth_z)[scored] < 1.96 * kf_std[scored]))
-    final = forecast(z, dt, horizon, *fit_ar(z[-int(round(window / dt)) :], order))
-    if model == "components":
-        if kf_final is None:
-            _fail(f"{path}: the component filter identified no wave component in the record")
-        final = kf_final
-    windows = quiescent_windows(final, rate_limit, accel_limit, probability)
+    final, windows = pred.final, pred.windows
     click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
     click.echo(
-        f"  AR({order}) at {1 / dt:.3g} Hz on the last {window:g} s; scored {ahead:g} s ahead "
-        f"at {int(scored.sum())} instants (rate of the record: 1 s Savitzky-Golay)"
+        f"  AR({pred.order}) at {1 / pred.dt:.3g} Hz on the last {window:g} s; scored "
+        f"{ahead:g} s ahead at {pred.scored} instants (rate of the record: 1 s Savitzky-Golay)"
     )
     click.echo(f"  {'RMS error':26}{'height (m)':>12}{'rate (m/s)':>12}")
     for name, label in (("components", "component filter"), ("ar", "AR model"),
                         ("single_component", "Section 6-2 filter"),
                         ("persistence", "persistence")):  # fmt: skip
-        ez, ev = table[name]
+        ez, ev = pred.rms[name]
         click.echo(f"  {label:26}{ez:12.3f}{ev:12.3f}")
-    click.echo(f"  95 % height band held: component filter {100 * kf_coverage:.1f} %, AR model "
-               f"{100 * coverage:.1f} % of the time")  # fmt: skip
-    click.echo(f"  forecast from t = {t[-1]:.1f} s over {horizon:g} s ({model}):")
+    click.echo(f"  95 % height band held: component filter "
+               f"{100 * pred.coverage['components']:.1f} %, AR model "
+               f"{100 * pred.coverage['ar']:.1f} % of the time")  # fmt: skip
+    click.echo(f"  forecast from t = {pred.t[-1]:.1f} s over {horizon:g} s ({model}):")
     for i in np.linspace(0, len(final.t) - 1, 6).astype(int):
         click.echo(
             f"    +{final.t[i]:4.1f} s: height {final.z[i]:+.3f} +- {1.96 * final.z_std[i]:.3f} m,"
@@ -385,14 +323,15 @@ def heave_predict(
     else:
         click.echo(f"  no quiescent window within {horizon:g} s at probability {probability:g}")
     out.mkdir(parents=True, exist_ok=True)
-    shown = kf_rolling if model == "components" else rolling
-    deck_prediction_figure(t, z, shown, ahead, final, windows, out / "deck_prediction.png")
+    deck_prediction_figure(pred.t, pred.z, pred.rolling, ahead, final, windows,
+                           out / "deck_prediction.png")  # fmt: skip
     summary = {
         "source": {"file": str(path), "format": rec.format, "field": rec.field},
-        "model": {"forecast": model, "order": order, "rate_hz": 1 / dt, "window_s": window},
+        "model": {"forecast": model, "order": pred.order, "rate_hz": 1 / pred.dt,
+                  "window_s": window},
         "scored_ahead_s": ahead,
-        "rms_error": {k_: {"height_m": v[0], "rate_mps": v[1]} for k_, v in table.items()},
-        "band95_coverage": {"components": kf_coverage, "ar": coverage},
+        "rms_error": {k_: {"height_m": v[0], "rate_mps": v[1]} for k_, v in pred.rms.items()},
+        "band95_coverage": pred.coverage,
         "forecast": {"t_s": final.t, "z_m": final.z, "z_std_m": final.z_std,
                      "z_dot_mps": final.z_dot, "z_dot_std_mps": final.z_dot_std},
         "quiescent_windows_s": windows,

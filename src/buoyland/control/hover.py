@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
+from ..core.frames import body_to_ned
 from .allocation import NominalActuator, prioritized_mix
 from .base import R_PSI, R_ZMODE, BatchController
 from .filters import second_order_step
@@ -83,9 +84,7 @@ def hover_loop_batch(
         ct, sth = math.cos(th), math.sin(th)
         cps, sps = math.cos(psi), math.sin(psi)
         u, v, w = s[3], s[4], s[5]
-        vn = cps * ct * u + (cps * sth * sf - sps * cf) * v + (cps * sth * cf + sps * sf) * w
-        ve = sps * ct * u + (sps * sth * sf + cps * cf) * v + (sps * sth * cf - cps * sf) * w
-        vd = -sth * u + ct * sf * v + ct * cf * w
+        vn, ve, vd = body_to_ned(cf, sf, ct, sth, cps, sps, u, v, w)
         zmode = r[R_ZMODE] > 0.5
         if st[HS_INIT] < 0.5:
             for i in range(3):

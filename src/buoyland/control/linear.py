@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
+from ..core.frames import body_to_ned
 from .base import R_PSI, R_ZMODE, BatchController
 
 __all__ = [
@@ -115,9 +116,7 @@ def linear_control_batch(
         ct, st = math.cos(s[7]), math.sin(s[7])
         cps, sps = math.cos(s[8]), math.sin(s[8])
         u, v, w = s[3], s[4], s[5]
-        vn = cps * ct * u + (cps * st * sf - sps * cf) * v + (cps * st * cf + sps * sf) * w
-        ve = sps * ct * u + (sps * st * sf + cps * cf) * v + (sps * st * cf - cps * sf) * w
-        vd = -st * u + ct * sf * v + ct * cf * w
+        vn, ve, vd = body_to_ned(cf, sf, ct, st, cps, sps, u, v, w)
 
         # position loop, Eq. 7-100 (+ feed-forward; K_z = 0 in velocity mode, Eq. 7-104)
         vn_ref = _loop(r[0] - s[0], c[C_KP + 9], c[C_KI + 9], ig, 9, dt, imax) + r[3]

@@ -91,7 +91,7 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def body_to_ned(
     cf: float, sf: float, ct: float, st: float, cp: float, sp: float,
     bx: float, by: float, bz: float,
@@ -108,7 +108,7 @@ def body_to_ned(
     return n, e, d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ned_to_body(
     cf: float, sf: float, ct: float, st: float, cp: float, sp: float,
     n: float, e: float, d: float,

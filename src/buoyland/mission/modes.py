@@ -21,6 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..core.frames import body_to_ned
+
 __all__ = ["mission_step", "limit_row", "STAY"]
 
 #: the mission's modes, in the order of ``buoyland.mission.autoland.MODES``
@@ -183,9 +185,7 @@ def mission_step(
         ct, st = math.cos(xh[i, 7]), math.sin(xh[i, 7])
         cp, sp = math.cos(xh[i, 8]), math.sin(xh[i, 8])
         bx, by, bz = xh[i, 3], xh[i, 4], xh[i, 5]
-        vn = cp * ct * bx + (cp * st * sf - sp * cf) * by + (cp * st * cf + sp * sf) * bz
-        ve = sp * ct * bx + (sp * st * sf + cp * cf) * by + (sp * st * cf - cp * sf) * bz
-        vd = -st * bx + ct * sf * by + ct * cf * bz
+        vn, ve, vd = body_to_ned(cf, sf, ct, st, cp, sp, bx, by, bz)
         if flags[F_STARTED]:  # a navigation reset (a jump in the estimate) moves the references
             j0 = xh[i, 0] - (prev_pos[i, 0] + prev_vel[i, 0] * dt)
             j1 = xh[i, 1] - (prev_pos[i, 1] + prev_vel[i, 1] * dt)

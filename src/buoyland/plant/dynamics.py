@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..core.frames import body_to_ned
 from .contact import contact_wrench_on, feet_clearance_on, judge_contact_on, out_of_reach
 from .environment import (
     NO_PLANE,
@@ -217,9 +218,7 @@ def derivative_on(
     xd[4] = pr * w - rr * u + g * ct * sf - kd * vr * abs(vr) / m
     xd[5] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / m
 
-    xd[0] = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-    xd[1] = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-    xd[2] = -st * u + ct * sf * v + ct * cf * w
+    xd[0], xd[1], xd[2] = body_to_ned(cf, sf, ct, st, cp, sp, u, v, w)
 
     xd[6] = pr + st / ct * (qr * sf + rr * cf)  # Eq. 3-7
     xd[7] = qr * cf - rr * sf
@@ -581,9 +580,7 @@ def _derivative_block(
         xd[3, j] = rr * v - qr * w - g * st - kd * ur * abs(ur) / mass
         xd[4, j] = pr * w - rr * u + g * ct * sf - kd * vr * abs(vr) / mass
         xd[5, j] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / mass
-        xd[0, j] = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-        xd[1, j] = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-        xd[2, j] = -st * u + ct * sf * v + ct * cf * w
+        xd[0, j], xd[1, j], xd[2, j] = body_to_ned(cf, sf, ct, st, cp, sp, u, v, w)
         xd[6, j] = pr + st / ct * (qr * sf + rr * cf)
         xd[7, j] = qr * cf - rr * sf
         xd[8, j] = (qr * sf + rr * cf) / ct

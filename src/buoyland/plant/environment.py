@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..core.frames import body_to_ned
 from .layout import (
     MAX_WAVES,
     P_DECK_TILT,
@@ -124,10 +125,7 @@ def ned_velocity_p(x: np.ndarray) -> tuple[float, float, float]:
     ct, st = math.cos(x[7]), math.sin(x[7])
     cp, sp = math.cos(x[8]), math.sin(x[8])
     u, v, w = x[3], x[4], x[5]
-    vn = cp * ct * u + (cp * st * sf - sp * cf) * v + (cp * st * cf + sp * sf) * w
-    ve = sp * ct * u + (sp * st * sf + cp * cf) * v + (sp * st * cf - cp * sf) * w
-    vd = -st * u + ct * sf * v + ct * cf * w
-    return vn, ve, vd
+    return body_to_ned(cf, sf, ct, st, cp, sp, u, v, w)
 
 
 @njit(cache=True)
