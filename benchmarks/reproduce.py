@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).parent))
 
 from reproduce_chapter8 import CAMPAIGNS, markdown  # noqa: E402
@@ -95,14 +97,24 @@ def margins_table(args: argparse.Namespace) -> str:
 
 def chapter8(args: argparse.Namespace) -> str:
     """Tables 8-1, 8-2, 8-4, 8-5, 8-7 and 8-13 beside the thesis's."""
-    results = {}
+    results, flown = {}, {}
     for table, camp in CAMPAIGNS.items():
         camp = dict(camp)
-        camp["samples"] = max(10, int(round(camp["samples"] * args.scale)))
-        stats = _campaign(args, f"table{table}", camp)
-        results[table] = stats
+        camp["samples"] = flown[table] = max(10, int(round(camp["samples"] * args.scale)))
+        results[table] = _campaign(args, f"table{table}", camp)
+        results[table].pop("_rows")
     md = markdown(results)
-    return md.replace("### ", "#### ")
+    for table, n in flown.items():  # the headings name the samples flown
+        md = md.replace(f"Table {table}: {CAMPAIGNS[table]['samples']} samples",
+                        f"Table {table}: {n} samples")
+    return _quick_note(args) + md.replace("### ", "#### ")
+
+
+def _quick_note(args: argparse.Namespace) -> str:
+    if not args.quick:
+        return ""
+    return ("*Quick run (`--quick`): a fifth of the samples; the full run is "
+            "`python benchmarks/reproduce.py`.*\n\n")
 
 
 def sea(args: argparse.Namespace) -> str:
@@ -110,17 +122,21 @@ def sea(args: argparse.Namespace) -> str:
     n = max(10, int(round(1000 * args.scale)))
     camp = dict(samples=n, controllers=CONTROLLERS, estimator="ekf", world="sea", sea_state=4)
     stats = _campaign(args, "sea4", camp)
+    note = _quick_note(args)
     keys = ("ZDTD_rel_mps", "tilt_from_deck_deg", "XTD_m", "YTD_m", "peak_tilt_deg")
-    lines = [f"{n} missions per controller, seed 8, Beaufort 4, estimators in the loop. Means "
-             "(standard deviations) over the runs that touched down.", "",
+    lines = [f"{note}{n} missions per controller, seed 8, Beaufort 4, estimators in the loop. "
+             "Means (standard deviations) over the runs that touched down; the peak tilt over "
+             "every run.", "",
              "| controller | " + " | ".join(keys) + " | outcomes | lost |",
              "|---|" + "---|" * (len(keys) + 2)]  # fmt: skip
+    rows = stats.pop("_rows")
     for c, st in stats.items():
+        mine = [r for r in rows if r["controller"] == c]
         cells = []
         for k in keys:
-            s = st.get(k)
-            cells.append(f"{s['mean']:.3f} ({s['std']:.3f})" if isinstance(s, dict) and "mean" in s
-                         else "-")  # fmt: skip
+            v = np.array([r.get(k, math.nan) for r in mine], dtype=float)
+            v = v[np.isfinite(v)]
+            cells.append(f"{v.mean():.3f} ({v.std(ddof=1):.3f})" if v.size > 1 else "-")
         lines.append(f"| {c.upper()} | " + " | ".join(cells) + f" | {st['outcomes']} | "
                      f"{st['loss']['count']} |")  # fmt: skip
     return "\n".join(lines)
@@ -134,6 +150,7 @@ def _campaign(args: argparse.Namespace, name: str, camp: dict) -> dict:
     stats = campaign_statistics(runs)
     print(f"  {name}: {spec.samples} samples x {len(spec.controllers)} in "
           f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
+    stats["_rows"] = runs.to_pylist()
     return stats
 
 
@@ -141,14 +158,14 @@ SECTIONS = {"preliminary": preliminary, "descent": descent, "margins": margins_t
             "chapter8": chapter8, "sea": sea}  # fmt: skip
 
 
-def write_blocks(text: str, blocks: dict[str, str], note: str) -> str:
+def write_blocks(text: str, blocks: dict[str, str]) -> str:
     """``text`` with each generated block replaced."""
     for name, body in blocks.items():
         pat = re.compile(rf"(<!-- generated: {name} -->\n).*?(<!-- end generated: {name} -->)",
                          re.S)  # fmt: skip
         if not pat.search(text):
             raise SystemExit(f"docs/results.md: no block 'generated: {name}'")
-        text = pat.sub(lambda m, b=body: m.group(1) + note + b.rstrip() + "\n" + m.group(2), text)
+        text = pat.sub(lambda m, b=body: m.group(1) + b.rstrip() + "\n" + m.group(2), text)
     return text
 
 
@@ -168,12 +185,10 @@ def main() -> None:
         print(f"{name}...", flush=True)
         blocks[name] = SECTIONS[name](args)
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
-    note = ("*Quick run (`--quick`): a fifth of the samples; the full run is "
-            "`python benchmarks/reproduce.py`.*\n\n" if args.quick else "")
     if args.no_write:
         print(json.dumps(blocks, indent=1))
     else:
-        RESULTS.write_text(write_blocks(RESULTS.read_text(), blocks, note))
+        RESULTS.write_text(write_blocks(RESULTS.read_text(), blocks))
         print(f"wrote {RESULTS}")
     print(f"reproduce: {time.perf_counter() - wall:.0f} s wall, "
           f"{time.process_time() - cpu:.0f} s CPU in this process (workers apart)")
