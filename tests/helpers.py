@@ -137,3 +137,10 @@ def write_tlog(path, t_epoch_s, altitudes) -> None:
         for t, alt in zip(t_epoch_s, altitudes, strict=True):
             packet = mav.MAVLink_vfr_hud_message(0.0, 0.0, 0, 0, float(alt), 0.0).pack(link)
             fh.write(struct.pack(">Q", int(round(t * 1e6))) + packet)
+
+
+def step_estimator(est, t, x, u_m, params, work):
+    """One step of the loop's sensing stage and then the estimator, as the engine runs them
+    (``sim/engine.run_batch``), for an estimator driven outside the engine."""
+    est.sensors.measure(x, u_m, params, t, est.step_index, work)
+    return est.estimate(t, x, u_m, params, work)

@@ -16,6 +16,7 @@ from buoyland.plant.layout import NX
 from buoyland.plant.params import hover_state, pack_plant_params
 from buoyland.sensors import CAM_VALID, SensorSuite, normal
 from buoyland.sensors.models import SP_GPS_B
+from helpers import step_estimator
 
 
 @njit(cache=False)
@@ -227,7 +228,7 @@ def test_ekf_covariance_psd_at_every_step():
     work = np.zeros((1, 6, NX))
     seen_camera = 0
     for k in range(300):
-        nav.estimate(k * 0.01, x0, u, p, work)
+        step_estimator(nav, k * 0.01, x0, u, p, work)
         seen_camera += np.isfinite(nav.log_row()[0, 0])
         assert is_psd(nav.covariance()[0], tol=1e-9)
     assert seen_camera >= 25

@@ -35,6 +35,7 @@ from buoyland.plant.turbulence import (
     gust_step,
     inflow_factor,
 )
+from helpers import step_estimator
 
 
 def _turbulent_config(wind_at_10m: float, height: float = 10.0) -> Config:
@@ -782,7 +783,7 @@ def test_the_deck_measurement_at_the_time_of_validity_during_a_fast_climb(mode, 
     for k in range(60):
         t = 0.01 * k
         x[0, 2] = -(6.0 + 3.0 * t)
-        xh, _ = est.estimate(t, x, np.zeros((1, 4)), params, work)
+        xh, _ = step_estimator(est, t, x, np.zeros((1, 4)), params, work)
         mission.references(t, xh, out)
     frames = mission.deck_buf[0, : mission.deck_n[0]]
     assert frames.size == 5  # fixes taken at 0, 0.1, .., 0.4 s arrive by 0.59 s

@@ -15,6 +15,7 @@ from buoyland.campaign.definition import Distribution
 from buoyland.config import Config
 from buoyland.control.allocation import NonlinearAllocation, prioritized_mix
 from buoyland.plant.dynamics import FLYING
+from helpers import step_estimator
 
 TILT_LIMIT_DEG = 25.0 + 5.0  # the commanded tilt limit plus the 5 deg margin
 
@@ -76,7 +77,7 @@ def _rolling_navigator(amplitude: float, omega: float, seconds: float):
         t = k * dt
         x[0, 6] = amplitude * math.sin(omega * t)
         x[0, 9] = amplitude * omega * math.cos(omega * t)
-        nav.estimate(t, x, u_m, params, work)
+        step_estimator(nav, t, x, u_m, params, work)
         fix = nav.last_camera_fix()[0]
         if np.isfinite(fix[2]) and fix[2] != last:
             last = fix[2]
@@ -107,7 +108,7 @@ def test_fix_ten_sigma_off_is_rejected_and_counted() -> None:
     every = nav.sensors.camera_every
     k, s_x = 0, math.nan
     for k in range(300):  # converge
-        nav.estimate(k * dt, x, u_m, params, work)
+        step_estimator(nav, k * dt, x, u_m, params, work)
         if np.isfinite(nav.log_row()[0, 3]):
             s_x = nav.log_row()[0, 3]  # the innovation variance of the latest fix
     assert np.isfinite(s_x)
@@ -116,12 +117,12 @@ def test_fix_ten_sigma_off_is_rejected_and_counted() -> None:
     k_end = k_bad + every  # its delivery (the camera delay is one frame interval)
     for j in range(k + 1, k_end + 1):
         nav.sensors.params[0, SP_CAM_B] = 10.0 * math.sqrt(s_x) if j == k_bad else 0.0
-        nav.estimate(j * dt, x, u_m, params, work)
+        step_estimator(nav, j * dt, x, u_m, params, work)
     nav.sensors.params[0, SP_CAM_B] = 0.0
     assert nav.rejections()[0, 0] == before + 1
     assert abs(nav.xh[0, 0]) < 3.0 * math.sqrt(s_x)
     for j in range(k_end + 1, k_end + 5 * every):
-        nav.estimate(j * dt, x, u_m, params, work)
+        step_estimator(nav, j * dt, x, u_m, params, work)
     assert nav.rejections()[0, 0] == before + 1  # the good fixes after it pass the gate
 
 

@@ -912,6 +912,9 @@ class Navigator:
     model : FilterModel, optional
         The filter's parts; default the named filter ``estimation.filter``
         (:data:`~.navigation_model.FILTERS`).
+    sensors : SensorSuite, optional
+        The sensors the loop samples (:func:`~..sim.assembly.assemble` builds them); default
+        a suite of its own, for a filter run outside the loop.
     """
 
     def __init__(
@@ -922,12 +925,13 @@ class Navigator:
         x0: np.ndarray,
         ids: np.ndarray | None = None,
         model: FilterModel | None = None,
+        sensors: SensorSuite | None = None,
     ) -> None:
         e, s = cfg.estimation, cfg.sensors
         m = FILTERS[e.filter] if model is None else model
         self.model = m
         dt = 1.0 / cfg.simulation.control_rate_hz
-        self.sensors = SensorSuite(cfg, n, seeds, ids)
+        self.sensors = SensorSuite(cfg, n, seeds, ids) if sensors is None else sensors
         row = np.zeros(NNP)
         row[N_TCF], row[N_TPSI] = e.cf_time_constant, e.yaw_time_constant
         g0 = cfg.environment.atmosphere.g0
@@ -1024,13 +1028,13 @@ class Navigator:
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
         active: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Sample the sensors on the true state and run the filters of the vehicles where
-        ``active`` (default: all; the others' estimates are held); returns the estimate
-        (N, 12, plant layout) and the measured IMU (N, 6)."""
+        """Run the filters of the vehicles where ``active`` (default: all; the others'
+        estimates are held) on this step's measurements, which the loop has sampled
+        (``self.sensors.measure``); returns the estimate (N, 12, plant layout) and the
+        measured IMU (N, 6)."""
         k = self.step_index
         sen = self.sensors
         active = sen._all if active is None else active
-        sen.measure(truth, u_m, params, t, k, work, active)
         navigate_batch(
             self.state, self.history, self.params, sen.imu, sen.mag, sen.baro, sen.camera,
             sen.camera_valid_steps, k, sen.gps, sen.gps_fresh, self.xh, self.work,

@@ -33,12 +33,15 @@ class PerfectWithSensors:
         Seeds per vehicle.
     ids : array of int, optional
         Vehicle numbers of the sensor-noise key (:class:`~..sensors.models.SensorSuite`).
+    sensors : SensorSuite, optional
+        The sensors the loop samples; default a suite of its own.
     """
 
     def __init__(
-        self, cfg: Config, n: int, seeds: np.ndarray, ids: np.ndarray | None = None
-    ) -> None:
-        self.sensors = SensorSuite(cfg, n, seeds, ids)
+        self, cfg: Config, n: int, seeds: np.ndarray, ids: np.ndarray | None = None,
+        sensors: SensorSuite | None = None,
+    ) -> None:  # fmt: skip
+        self.sensors = SensorSuite(cfg, n, seeds, ids) if sensors is None else sensors
         self._imu = np.zeros((n, 6))
         self.step_index = 0
 
@@ -46,9 +49,7 @@ class PerfectWithSensors:
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
         active: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Sample the sensors (of the vehicles where ``active``, default all); return the true
-        state and the ideal IMU."""
-        self.sensors.measure(truth, u_m, params, t, self.step_index, work, active)
+        """The true state and the ideal IMU (the loop has sampled the sensors)."""
         ideal_imu_batch(truth, u_m, params, t, self._imu, work)
         self.step_index += 1
         return truth[:, :12], self._imu
@@ -64,7 +65,7 @@ class PerfectWithDeck(PerfectWithSensors):
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
         active: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Sample the sensors; the truth, and the true deck for the mission."""
+        """The truth, and the true deck for the mission."""
         self.deck_truth = (platform_height(t, params), platform_rate(t, params))
         return super().estimate(t, truth, u_m, params, work, active)
 
@@ -85,6 +86,8 @@ class PerfectWithCamera(PerfectWithSensors):
         ``valid``: the fix is rotated with the attitude of its time of validity (an exact
         camera gives the true position of that time); ``current``: with the attitude of the
         step it arrives at, as the mission forms its deck measurement.
+    sensors : SensorSuite, optional
+        The sensors the loop samples; default a suite of its own.
     """
 
     def __init__(
@@ -94,10 +97,11 @@ class PerfectWithCamera(PerfectWithSensors):
         seeds: np.ndarray,
         ids: np.ndarray | None = None,
         attitude: str = "valid",
+        sensors: SensorSuite | None = None,
     ) -> None:
         if attitude not in ("valid", "current"):
             raise ValueError(f"attitude: must be 'valid' or 'current', got {attitude!r}")
-        super().__init__(cfg, n, seeds, ids)
+        super().__init__(cfg, n, seeds, ids, sensors)
         self.attitude = attitude
         self._est = np.zeros((n, 12))
         self._pos = np.full((n, 2), np.nan)  # position from the latest fix (NED, m)
@@ -107,7 +111,7 @@ class PerfectWithCamera(PerfectWithSensors):
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
         active: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Sample the sensors; the truth with the camera's horizontal position."""
+        """The truth with the camera's horizontal position."""
         step = self.step_index
         xh, imu = super().estimate(t, truth, u_m, params, work, active)
         sen = self.sensors

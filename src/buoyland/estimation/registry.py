@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
+from ..sensors.models import SensorSuite
 from .navigation import Navigator
 from .perfect import PerfectWithCamera, PerfectWithDeck, PerfectWithSensors
 
@@ -30,6 +31,7 @@ def make_estimator(
     seeds: np.ndarray,
     x0: np.ndarray,
     ids: np.ndarray,
+    sensors: SensorSuite | None = None,
 ) -> Any:
     """The estimator ``name`` for a batch of ``n`` vehicles.
 
@@ -45,13 +47,15 @@ def make_estimator(
         Each vehicle's noise key (:class:`~..sensors.models.SensorSuite`).
     x0 : array (n, NX)
         Initial true states (the navigation filter starts from them).
+    sensors : SensorSuite, optional
+        The sensors the loop samples, which the estimator reads.
     """
     if name == "ekf":
-        return Navigator(cfg, n, seeds, x0, ids=ids)
+        return Navigator(cfg, n, seeds, x0, ids=ids, sensors=sensors)
     if name == "camera":
-        return PerfectWithCamera(cfg, n, seeds, ids=ids)
+        return PerfectWithCamera(cfg, n, seeds, ids=ids, sensors=sensors)
     if name == "deck":
-        return PerfectWithDeck(cfg, n, seeds, ids=ids)
+        return PerfectWithDeck(cfg, n, seeds, ids=ids, sensors=sensors)
     if name == "perfect":
-        return PerfectWithSensors(cfg, n, seeds, ids=ids)
+        return PerfectWithSensors(cfg, n, seeds, ids=ids, sensors=sensors)
     raise ValueError(f"unknown estimator {name!r}; known: {', '.join(ESTIMATORS)}")

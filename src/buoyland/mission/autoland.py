@@ -331,9 +331,11 @@ class Mission:
         sx, sy, sh = self.s.start
         return np.tile(hover_state(cfg, sx, sy, sh), (n, 1))
 
-    def bind(self, estimator: Any, n: int) -> None:
-        """Attach the estimator whose sensors the mission reads (and whose GPS it switches)."""
+    def bind(self, estimator: Any, n: int, sensors: Any = None) -> None:
+        """Attach the estimator (whose GPS fusion the mission switches) and the sensors the
+        mission reads (default the estimator's)."""
         self.estimator = estimator
+        self.sensors = getattr(estimator, "sensors", None) if sensors is None else sensors
         self.n = n
         self.mode = np.full(n, SEARCH, dtype=np.int64)
         self.seen = np.zeros(n, dtype=np.int64)
@@ -440,7 +442,7 @@ class Mission:
 
     def references(self, t: float, xh: np.ndarray, out: np.ndarray) -> np.ndarray:
         s = self.s
-        sen = self.estimator.sensors
+        sen = self.sensors
         if s.deck_measurement == "validity":  # this step's barometer and attitude estimate
             if self.recent is None:
                 depth = int(getattr(sen, "delays", np.zeros(1, dtype=np.int64)).max()) + 1

@@ -13,6 +13,7 @@ from ..control.registry import make_allocation, make_controller
 from ..estimation.registry import make_estimator
 from ..plant.layout import P_NOISE_ID, P_NOISE_SEED
 from ..plant.params import pack_plant_params
+from ..sensors.models import SensorSuite
 from .engine import BatchLog, run_batch
 
 __all__ = ["Loop", "assemble"]
@@ -24,7 +25,8 @@ class Loop:
 
     ``params`` and ``x0`` hold one row per vehicle (its true plant and initial state);
     ``scenario`` gives the references (a :class:`~..mission.autoland.Mission` or a fixed
-    scenario); ``estimator`` is ``None`` where the controller reads the truth itself.
+    scenario); ``estimator`` is ``None`` where the controller reads the truth itself; the
+    sensors the loop samples each step are ``estimator.sensors``, shared with the mission.
     """
 
     params: np.ndarray
@@ -80,11 +82,12 @@ def assemble(
     params[:, P_NOISE_SEED] = seeds  # the turbulence's noise key: the sensors' one
     params[:, P_NOISE_ID] = ids
     binds = hasattr(scenario, "bind")
-    est = None
-    if estimator != "perfect" or binds:
-        est = make_estimator(estimator, shared, n, seeds, x0, ids)
+    est = sensors = None
+    if estimator != "perfect" or binds:  # the stages that read the sensors
+        sensors = SensorSuite(shared, n, seeds, ids)
+        est = make_estimator(estimator, shared, n, seeds, x0, ids, sensors)
     if binds:
-        scenario.bind(est, n)
+        scenario.bind(est, n, sensors)
     return Loop(
         params=params,
         x0=x0,

@@ -2,6 +2,7 @@
 
 Each control step, for the whole batch at once::
 
+    sensors.measure(truth, u_m, params, t, k, work)                   # IMU, baro, GPS, camera
     estimate, imu = estimator.estimate(t, truth, u_m, params, work)  # or (t, truth) alone
     reference = scenario.references(t, estimate, out)                 # mission / scenario logic
     fm        = controller.command(estimate, ref, dt, out, imu, u_m)  # forces and moments
@@ -9,10 +10,11 @@ Each control step, for the whole batch at once::
     gusts     = turbulence.step(truth, params)         # Dryden filters, when configured
     truth     = plant.step(truth, u_m)                 # nsub RK4 steps, touchdown in-step
 
-The stage contracts below are the calls the loop makes: an estimator that samples its own
-sensors (:class:`SensingEstimator`) is told the motor inputs and returns the IMU the
-controller uses; one that sees the truth alone (:class:`Estimator`) gets the ideal IMU
-computed for it when the controller ``needs_imu``. Gate counts (:class:`GatedEstimator`) and
+The stage contracts below are the calls the loop makes: the sensors are sampled by the loop
+itself, on the true state and the motor inputs held over the last step, and an estimator that
+reads them (:class:`SensingEstimator`) returns the estimate and the IMU the controller uses;
+one that sees the truth alone (:class:`Estimator`) gets the ideal IMU computed for it when
+the controller ``needs_imu``. Gate counts (:class:`GatedEstimator`) and
 navigation logs (:class:`LoggingEstimator`) are kept when the estimator offers them.
 
 Every stage is a compiled or vectorised kernel over the batch axis; the only Python-level
@@ -57,11 +59,11 @@ class Estimator(Protocol):
 
 @runtime_checkable
 class SensingEstimator(Protocol):
-    """An estimator that samples its own ``sensors`` (the navigation filters,
-    ``PerfectWithSensors``): given the motor inputs held over the last step, the plant rows,
-    the engine's work array and the vehicles still flying (``active``; the others need not be
-    sensed or filtered), it returns the estimate ``(N, >=12)`` and the IMU ``(N, 6)`` the
-    controller uses."""
+    """An estimator that reads the ``sensors`` the loop samples each step before it (the
+    navigation filters, ``PerfectWithSensors``): given the motor inputs held over the last
+    step, the plant rows, the engine's work array and the vehicles still flying (``active``;
+    the others need not be filtered), it returns the estimate ``(N, >=12)`` and the IMU
+    ``(N, 6)`` the controller uses."""
 
     sensors: Any
 
@@ -243,7 +245,7 @@ def run_batch(
         lt[used], lx[used], lr[used], lf[used], lu[used] = t, x, ref, fm, u_m
         used += 1
 
-    sensing = isinstance(estimator, SensingEstimator)  # it samples its own sensors
+    sensing = isinstance(estimator, SensingEstimator)  # it reads the sensors the loop samples
     logging = isinstance(estimator, LoggingEstimator)
     nav_log = np.full((n_cap, n, 6), np.nan) if logs and logging else None
     est_log = np.zeros((n_cap, n, 12)) if logs else None
@@ -257,6 +259,7 @@ def run_batch(
             t = k * dt
             if sensing:  # ended vehicles are neither sensed nor filtered
                 est_s: Any = estimator
+                est_s.sensors.measure(x, u_m, params, t, k, work, alive)
                 xh, imu = est_s.estimate(t, x, u_m, params, work, alive)
             else:
                 xh = estimator.estimate(t, x)
