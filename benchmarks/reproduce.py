@@ -101,8 +101,7 @@ def chapter8(args: argparse.Namespace) -> str:
     for table, camp in CAMPAIGNS.items():
         camp = dict(camp)
         camp["samples"] = flown[table] = max(10, int(round(camp["samples"] * args.scale)))
-        results[table] = _campaign(args, f"table{table}", camp)
-        results[table].pop("_rows")
+        results[table], _ = _campaign(args, f"table{table}", camp)
     md = markdown(results)
     for table, n in flown.items():  # the headings name the samples flown
         md = md.replace(f"Table {table}: {CAMPAIGNS[table]['samples']} samples",
@@ -121,7 +120,7 @@ def sea(args: argparse.Namespace) -> str:
     """The sea world at Beaufort 4: touchdown against the deck, estimators in the loop."""
     n = max(10, int(round(1000 * args.scale)))
     camp = dict(samples=n, controllers=CONTROLLERS, estimator="ekf", world="sea", sea_state=4)
-    stats = _campaign(args, "sea4", camp)
+    stats, rows = _campaign(args, "sea4", camp)
     note = _quick_note(args)
     keys = ("ZDTD_rel_mps", "tilt_from_deck_deg", "XTD_m", "YTD_m", "peak_tilt_deg")
     lines = [f"{note}{n} missions per controller, seed 8, Beaufort 4, estimators in the loop. "
@@ -129,7 +128,6 @@ def sea(args: argparse.Namespace) -> str:
              "every run.", "",
              "| controller | " + " | ".join(keys) + " | outcomes | lost |",
              "|---|" + "---|" * (len(keys) + 2)]  # fmt: skip
-    rows = stats.pop("_rows")
     for c, st in stats.items():
         mine = [r for r in rows if r["controller"] == c]
         cells = []
@@ -142,7 +140,8 @@ def sea(args: argparse.Namespace) -> str:
     return "\n".join(lines)
 
 
-def _campaign(args: argparse.Namespace, name: str, camp: dict) -> dict:
+def _campaign(args: argparse.Namespace, name: str, camp: dict) -> tuple[dict, list[dict]]:
+    """The statistics and the rows of one campaign (resumed when its folder exists)."""
     spec = CampaignSpec(seed=8, chunk_size=250, **camp)
     out = args.out / ("quick" if args.quick else "full") / name
     t0 = time.perf_counter()
@@ -150,8 +149,7 @@ def _campaign(args: argparse.Namespace, name: str, camp: dict) -> dict:
     stats = campaign_statistics(runs)
     print(f"  {name}: {spec.samples} samples x {len(spec.controllers)} in "
           f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
-    stats["_rows"] = runs.to_pylist()
-    return stats
+    return stats, runs.to_pylist()
 
 
 SECTIONS = {"preliminary": preliminary, "descent": descent, "margins": margins_table,

@@ -8,6 +8,7 @@ the destination; a rename replaces a symbolic link itself, never the file it poi
 from __future__ import annotations
 
 import contextlib
+import csv
 import datetime
 import functools
 import json
@@ -21,6 +22,7 @@ from typing import Any
 from .version import __version__
 
 __all__ = [
+    "read_csv_rows",
     "write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json",
     "InputFileError", "read_toml", "check_input_file", "about",
 ]  # fmt: skip
@@ -187,6 +189,22 @@ def check_input_file(path: str | Path, max_bytes: int | None = None) -> Path:
             p, f"{p.stat().st_size / 2**20:.1f} MiB; at most {max_bytes / 2**20:g} MiB are read"
         )
     return p
+
+
+def read_csv_rows(path: str | Path) -> tuple[list[str], list[list[str]]]:
+    """A CSV input file's header (names stripped) and rows, as text, checked as
+    :func:`check_input_file` and decoded as UTF-8; every failure is an
+    :class:`InputFileError` naming the file and the rule."""
+    p = check_input_file(path)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = [h.strip() for h in next(reader, [])]
+            return header, list(reader)
+    except OSError as exc:
+        raise InputFileError(p, f"cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputFileError(p, f"not UTF-8 text (byte {exc.start})") from None
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:

@@ -35,7 +35,6 @@ Processing:
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,7 +43,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..core.files import InputFileError, check_input_file, read_toml
+from ..core.files import InputFileError, read_csv_rows, read_toml
 from .analytic import InertiaInputError
 
 __all__ = [
@@ -103,15 +102,7 @@ def read_log(path: str | Path) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     try:
-        check_input_file(p)
-        with p.open(newline="", encoding="utf-8") as fh:
-            reader = csv.reader(fh)
-            header = [h.strip() for h in next(reader, [])]
-            rows = list(reader)
-    except OSError as exc:
-        raise InertiaInputError(f"{p}: cannot read ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise InertiaInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+        header, rows = read_csv_rows(p)
     except InputFileError as exc:
         raise InertiaInputError(str(exc)) from None
     for col in COLUMNS:

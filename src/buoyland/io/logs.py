@@ -11,7 +11,6 @@ extra (``pip install 'buoyland[logs]'``).
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,7 +20,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 
-from ..core.files import InputFileError, check_input_file
+from ..core.files import InputFileError, check_input_file, read_csv_rows
 
 __all__ = [
     "LogInputError",
@@ -339,14 +338,9 @@ def read_columns(p: Path, t_col: str = "t_s", z_col: str = "z_m") -> tuple[np.nd
     except (pa.ArrowException, OSError, KeyError, ValueError):
         pass
     try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            reader = csv.reader(fh)
-            header = [h.strip() for h in next(reader, [])]
-            rows = list(reader)
-    except OSError as exc:
-        raise LogInputError(f"{p}: cannot read ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        raise LogInputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+        header, rows = read_csv_rows(p)
+    except InputFileError as exc:
+        raise LogInputError(str(exc)) from None
     for col in (t_col, z_col):
         if col not in header:
             raise LogInputError(
