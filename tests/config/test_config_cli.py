@@ -113,7 +113,8 @@ def test_cli_simulate_writes_results(tmp_path):
     table = pq.read_table(out / "timeseries.parquet")
     assert {"t", "x", "altitude", "platform_height", "F1"} <= set(table.column_names)
     assert (out / "flight.png").stat().st_size > 10_000
-    assert load_config(out / "config.toml") == Config()
+    # what flew: the defaults under the preset the thesis world resolved them to
+    assert load_config(out / "config.toml") == Config(preset="thesis")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".run.")]  # no staging left
 
 

@@ -1,6 +1,7 @@
 """Typed, validated parameter sets; TOML in and out."""
 
 from .io import dumps, from_dict, load_config, save_config, to_dict, with_overrides
+from .presets import PRESET_VALUES, resolve_preset
 from .schema import (
     UNCERTAINTY_FIELDS,
     Actuator,
@@ -9,6 +10,7 @@ from .schema import (
     ConfigError,
     Controller,
     ControlLimits,
+    DeckLink,
     DeckMotion,
     Environment,
     LandingGear,
@@ -28,6 +30,8 @@ from .schema import (
 )
 
 __all__ = [
+    "PRESET_VALUES",
+    "resolve_preset",
     "UNCERTAINTY_FIELDS",
     "Actuator",
     "Atmosphere",
@@ -35,6 +39,7 @@ __all__ = [
     "ConfigError",
     "ControlLimits",
     "Controller",
+    "DeckLink",
     "DeckMotion",
     "Environment",
     "LandingGear",

@@ -222,9 +222,22 @@ def load_config(path: str | Path | None) -> Config:
     except InputFileError as exc:
         raise ConfigError(exc.path, exc.message) from None
     try:
-        return from_dict(Config, data)
+        return from_dict(Config, data, base=_preset_base(data))
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc.field}", exc.message) from None
+
+
+def _preset_base(data: dict[str, Any]) -> Config | None:
+    """The preset a file names (``preset = "sea"``): the values its own keys override."""
+    from .presets import PRESET_VALUES, preset_config
+
+    name = data.get("preset", "world")
+    if name == "world":
+        return None
+    if name not in PRESET_VALUES:
+        raise ConfigError("preset", f"must be one of world, {', '.join(PRESET_VALUES)}, "
+                                    f"got {name!r}")  # fmt: skip
+    return preset_config(name)
 
 
 def save_config(cfg: Config, path: str | Path) -> None:

@@ -74,7 +74,9 @@ MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
 
 
 #: mission.deck_strategy -> (the deck model of the relative descent, the landing rule)
-DECK_STRATEGIES = ("thesis", "ar", "components", "lull")
+DECK_STRATEGIES = ("thesis", "ar", "components", "lull", "deck-state")
+#: the named presets: "world" = the preset of the world flown (thesis or sea)
+PRESETS = ("world", "thesis", "sea")
 
 @dataclass(frozen=True)
 class Rule:
@@ -563,6 +565,25 @@ class SensorFaults(_Checked):
 
 
 @dataclass(frozen=True)
+class DeckLink(_Checked):
+    """The buoy's own attitude sensor, sent to the vehicle over a telemetry link (not in the
+    reference): the deck's roll and pitch about North and East, with white noise, a rate, a
+    delay and lost packets (:mod:`buoyland.sensors.deck_link`). The defaults are a MEMS
+    attitude unit on the buoy (0.2 deg, as small AHRS units state for roll and pitch) over a
+    10 Hz radio link."""
+
+    model: str = choice(
+        "none",
+        ("none", "telemetry"),
+        "the deck's attitude sent to the vehicle: 'none' (the thesis) or 'telemetry'",
+    )
+    rate_hz: float = num(10.0, "Hz", "packets per second", Rule(gt=0, le=100))
+    delay: float = num(0.1, "s", "age of a packet when it arrives", Rule(ge=0, le=2))
+    noise_deg: float = num(0.2, "deg", "white noise of each angle", NONNEG)
+    dropout: float = num(0.05, "-", "probability that a packet is lost", Rule(ge=0, lt=1))
+
+
+@dataclass(frozen=True)
 class Sensors(_Checked):
     """Sensor errors of Appendix A-1, in SI units (deg/s and deg converted to rad)."""
 
@@ -597,6 +618,7 @@ class Sensors(_Checked):
         "camera: 'model' = the measurement model (Eq. 3-50); 'image' = render each "
         "frame and run the vision pipeline on it (ring-with-disc target; much slower)",
     )
+    deck_link: DeckLink = field(default_factory=DeckLink)
 
 
 @dataclass(frozen=True)
@@ -744,8 +766,24 @@ class MissionThresholds(_Checked):
         "(the filter before that) and its readiness the permission; 'components' = the same "
         "with a Kalman filter of up to six wave components, its measurement noise kept apart; "
         "'lull' = the component filter, and the vehicle holds at relative_height until it "
-        "predicts a quiescent deck for the touchdown (docs/design.md, 'Deck models in the loop')",
+        "predicts a quiescent deck for the touchdown (docs/design.md, 'Deck models in the loop'); "
+        "'deck-state' = 'lull' on the whole deck state: the deck's roll and pitch from "
+        "sensors.deck_link, each a component filter too, must also stay under "
+        "tilt_limit_deg over the window (docs/design.md, 'Landing on a rolling deck')",
     )
+    tilt_limit_deg: float = num(
+        4.0, "deg", "deck roll and pitch (each) a touchdown window stays under, with "
+        "'deck-state'", Rule(gt=0, le=30),
+    )  # fmt: skip
+    deck_match_height: float = num(
+        0.0, "m", "with 'deck-state': below this height over the deck, the vehicle's roll and "
+        "pitch follow the deck's forecast (it meets the deck level with it); 0 = never",
+        Rule(ge=0, le=5),
+    )  # fmt: skip
+    deck_match_lead: float = num(
+        0.2, "s", "how far ahead of now the deck's attitude is forecast for the matching: "
+        "the attitude loop's lag", Rule(ge=0, le=1),
+    )  # fmt: skip
     lull_rate_limit: float = num(
         0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)
     )
@@ -767,16 +805,19 @@ class MissionThresholds(_Checked):
     deck_lead: float = num(
         0.0, "s", "how far ahead of its estimate of the deck now the component filter's "
         "forecast is handed to the relative descent (Eq. 7-107): a lead for the vehicle's "
-        "own lag; 0 = the estimate itself (needs deck_strategy 'components' or 'lull'; "
+        "own lag; 0 = the estimate itself (needs deck_strategy 'components', 'lull' or "
+        "'deck-state'; "
         "docs/design.md)", Rule(ge=0, le=2),
     )  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.deck_lead != 0.0 and self.deck_strategy not in ("components", "lull"):
+        if self.deck_lead != 0.0 and self.deck_strategy not in ("components", "lull",
+                                                                 "deck-state"):  # fmt: skip
             raise ConfigError(
                 "deck_lead",
-                "a lead needs deck_strategy 'components' or 'lull' (the component filter's "
+                "a lead needs deck_strategy 'components', 'lull' or 'deck-state' (the "
+                "component filter's "
                 f"forecast carries the deck ahead), got deck_strategy = {self.deck_strategy!r}",
             )
 
@@ -794,9 +835,22 @@ class Config(_Checked):
     estimation: Estimation = field(default_factory=Estimation)
     simulation: Simulation = field(default_factory=Simulation)
     mission: MissionThresholds = field(default_factory=MissionThresholds)
+    preset: str = choice(
+        "world",
+        PRESETS,
+        "the named set of defaults this config starts from (buoyland.config.presets): "
+        "'thesis' = the thesis's rules; 'sea' = the best measured landing logic at sea; "
+        "'world' = the preset of the world flown (sea for --world sea, thesis otherwise)",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.mission.deck_strategy == "deck-state" and self.sensors.deck_link.model == "none":
+            raise ConfigError(
+                "mission.deck_strategy",
+                "'deck-state' needs the deck's attitude: set sensors.deck_link.model = "
+                "'telemetry'",
+            )
         rate = self.simulation.control_rate_hz
         for name in ("accelerometer", "gyroscope", "magnetometer", "barometer"):
             given = getattr(self.sensors, name).rate_hz
