@@ -9,7 +9,8 @@
 * camera, Eq. 3-50: the target's position relative to the camera in body axes, only while the
   target is inside the field of view (``fov_x`` about body x, ``fov_y`` about body y, full
   angles), every ``camera_every`` control steps (10 Hz), delivered ``camera_delay`` steps
-  later (0.1 s), with optional bias and noise.
+  later (0.1 s), with optional bias and noise;
+* the deck's attitude over the buoy's telemetry link, when declared (:mod:`.deck_link`).
 
 Faults beyond Appendix A-1 (:class:`buoyland.config.SensorFaults`, all off by default): random
 walks of the IMU biases, per-vehicle scale-factor errors and misalignments of each triad
@@ -54,6 +55,7 @@ from ..plant.layout import (
     P_TURB,
 )
 from ..plant.rotors import ground_effect_ratio
+from .deck_link import DeckLinkSensor
 
 __all__ = [
     "normal",
@@ -366,6 +368,10 @@ class SensorSuite:
         self._line_step = np.full(max(1, self.camera_delay), -1, dtype=np.int64)
         self.camera = np.zeros((n, 4))  # the measurement delivered at this step
         self.camera_valid_step = -1
+        #: the buoy's attitude over its telemetry link, when the config declares one
+        self.deck_link: DeckLinkSensor | None = None
+        if cfg.sensors.deck_link.model == "telemetry":
+            self.deck_link = DeckLinkSensor(cfg, n, self.seeds, self.ids)
         self.image_camera = None
         if cfg.sensors.camera_model == "image":
             from ..vision import Detector, Scene, TargetDesign
@@ -396,6 +402,8 @@ class SensorSuite:
         ``max delay`` steps)."""
         active = self._all if active is None else active
         self.gps_fresh = step % self.gps_every == 0
+        if self.deck_link is not None:
+            self.deck_link.measure(params, t, step)
         if self.drawn_delays:
             self._measure_drawn(x, u_m, params, t, step, work, active)
             return
