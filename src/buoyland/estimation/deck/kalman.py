@@ -307,12 +307,20 @@ class SpectralDeckBank:
     lead : float
         :attr:`z_ahead` and :attr:`z_dot_ahead` are the forecast this many seconds (whole
         frames) after :attr:`z` and :attr:`z_dot`; with 0 they are those.
+    decimate, period_range
+        The identification's block means and sea band (:func:`identify_components`).
+    damping_scales
+        The factors on the poles' damping the likelihood chooses from (module docstring).
     """
 
     def __init__(self, n: int, dt: float = 0.1, noise_std: float = 0.03, window: float = 60.0,
                  min_time: float = 30.0, refit: float = 10.0, order: int = 20,
-                 q_offset: float = 1e-6, lead: float = 0.0) -> None:  # fmt: skip
+                 q_offset: float = 1e-6, lead: float = 0.0, decimate: int = 5,
+                 period_range: tuple[float, float] = (2.0, 30.0),
+                 damping_scales: tuple[float, ...] = DAMPING_SCALES) -> None:  # fmt: skip
         self.n, self.dt, self.r = n, dt, noise_std**2
+        self.damping_scales = damping_scales
+        self.decimate, self.period_range = decimate, period_range
         self.lead_frames = int(round(lead / dt))
         self.size = int(round(window / dt))
         self.order = order
@@ -361,13 +369,15 @@ class SpectralDeckBank:
         burn_in = min(int(round(LIKELIHOOD_BURN_IN / self.dt)), length // 2)
         # the poles' own damping (unclipped above: the band's test keeps it under 1/2 s^-1)
         omega, raw, sigma2 = identify_components(filled, self.dt, self.order,
+                                                 decimate=self.decimate,
+                                                 period_range=self.period_range,
                                                  tau_range=(TAU_RANGE[0], math.inf))  # fmt: skip
         if omega.size == 0:
             return
         m = 1 + 2 * omega.size  # the states in use
         offset, offset_var = float(np.mean(y[ok])), float(np.var(y[ok])) + self.r
         best = -math.inf
-        for scale in DAMPING_SCALES:  # step 4: the factor the window's innovations favour
+        for scale in self.damping_scales:  # step 4: the factor the window's innovations favour
             alpha = scaled_damping(raw, scale)
             f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
             x = np.zeros(NS)

@@ -1,0 +1,133 @@
+"""The deck's roll and pitch as wave components: filtered, forecast, and judged for a window.
+
+Beyond the thesis, which never estimates the deck's attitude. A buoy that follows the wave
+slope tilts with the same wave components as it heaves, each through its own response, so
+each tilt angle (about North and about East, from the buoy's telemetry,
+:mod:`buoyland.sensors.deck_link`) is modelled as the heave is: an offset plus stochastic
+wave components, identified online and filtered by a
+:class:`~.kalman.SpectralDeckBank` of its own. Its forecast gives each angle's mean and
+standard deviation at any lead, and with them the probability that the deck stays level
+enough over a touchdown window (:meth:`DeckAttitudeBank.level_probability`).
+
+A deck that tilts so little that no component stands out (its angle's spread under 0.1 deg)
+is never identified; there the probability is that of the measured record itself, a
+stationary normal of its mean and spread.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kalman import SpectralDeckBank
+from .predict import inside_probability
+
+__all__ = ["DeckAttitudeBank", "TILT_IDENTIFICATION"]
+
+#: the identification of the tilt angles: block means of 2 packets (5 Hz at a 10 Hz link), an
+#: AR order spanning 6 s, periods from 0.8 s. The heave's (2 Hz, periods from 2 s) would miss
+#: the tilt's energy: a slope-following buoy's tilt spectrum is the sea's times k^2 = w^4/g^2
+#: times the buoy's response, which peaks near its own period (1.5 s by default)
+TILT_IDENTIFICATION = {"decimate": 2, "order": 30, "period_range": (0.8, 30.0)}
+
+
+class DeckAttitudeBank:
+    """One component filter per tilt angle (about North, about East) and vehicle.
+
+    Parameters
+    ----------
+    n : int
+        Vehicles.
+    dt : float
+        Packet interval (s).
+    noise_std : float
+        Each angle's measurement noise (rad).
+    identification
+        Overrides of :data:`TILT_IDENTIFICATION` (``decimate``, ``order``, ``period_range``).
+    """
+
+    def __init__(self, n: int, dt: float, noise_std: float, **identification: object) -> None:
+        self.dt = dt
+        noise = max(noise_std, math.radians(0.02))
+        options = {**TILT_IDENTIFICATION, **identification}
+        self.axes = (SpectralDeckBank(n, dt, noise_std=noise, **options),  # type: ignore[arg-type]
+                     SpectralDeckBank(n, dt, noise_std=noise, **options))  # type: ignore[arg-type]
+        self.last = np.zeros((n, 2))  # the latest packet's angles (persistence)
+        self.taken = np.full(n, -1, dtype=np.int64)  # its step
+
+    @property
+    def ready(self) -> np.ndarray:
+        """Whether both angles' filters are identified, per vehicle."""
+        return self.axes[0].ready & self.axes[1].ready
+
+    def reset(self, which: np.ndarray) -> None:
+        """Forget the vehicles ``which`` (a new observation)."""
+        for bank in self.axes:
+            bank.reset(which)
+        self.taken[which] = -1
+
+    def frame(self, active: np.ndarray, arrived: np.ndarray, angles: np.ndarray,
+              taken_step: int) -> None:  # fmt: skip
+        """One packet slot for the ``active`` vehicles: ``angles`` (n, 2, rad) where
+        ``arrived``, measured at ``taken_step``."""
+        for j, bank in enumerate(self.axes):
+            bank.frame(active, arrived, np.ascontiguousarray(angles[:, j]))
+        got = active & arrived
+        self.last[got] = angles[got]
+        self.taken[got] = taken_step
+
+    def forecast(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """Vehicle ``k``'s forecast of both angles ``1..steps`` packets after its last one:
+        means and standard deviations (rad), (steps, 2) each."""
+        mean = np.empty((steps, 2))
+        std = np.empty((steps, 2))
+        for j, bank in enumerate(self.axes):
+            m, s = bank.forecast(k, steps)
+            mean[:, j], std[:, j] = m[:, 0], s[:, 0]
+        return mean, std
+
+    def angles_ahead(self, k: int, seconds: float) -> tuple[float, float]:
+        """Vehicle ``k``'s forecast of both angles ``seconds`` after its last packet (rad;
+        the mean, linear between packets)."""
+        steps = seconds / self.dt
+        lo = int(math.floor(steps))
+        frac = steps - lo
+        out = []
+        for bank in self.axes:
+            x = bank.x[k]
+            f = bank.f[k]
+            h = bank.rows[k, 0]
+            for _ in range(lo):
+                x = f @ x
+            a = float(h @ x)
+            b = float(h @ (f @ x))
+            out.append(a + frac * (b - a))
+        return out[0], out[1]
+
+    def _record(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Vehicle ``k``'s measured angles' mean and spread (2,), noise included."""
+        mean, std = np.zeros(2), np.zeros(2)
+        for j, bank in enumerate(self.axes):
+            length = min(int(bank.count[k]), bank.size)
+            y, ok = bank._ordered(k, length)
+            if ok.any():
+                mean[j], std[j] = float(np.mean(y[ok])), float(np.std(y[ok]))
+            else:
+                std[j] = math.inf
+        return mean, std
+
+    def level_probability(self, k: int, start: float, end: float, limit: float) -> float:
+        """The probability that vehicle ``k``'s deck keeps both tilt angles under ``limit``
+        (rad) from ``start`` to ``end`` s after its last packet: at each forecast packet the
+        product of the two normal probabilities, the least over the window (the record's own
+        statistics for a deck too level to identify, module docstring)."""
+        if not self.ready[k]:
+            mean, std = self._record(k)
+            return float(np.prod(inside_probability(mean, std, limit)))
+        first = max(1, int(math.floor(start / self.dt)))
+        last = max(first, int(math.ceil(end / self.dt)))
+        mean, std = self.forecast(k, last)
+        win = slice(first - 1, last)
+        p = inside_probability(mean[win], std[win], limit)
+        return float(np.min(p[:, 0] * p[:, 1]))

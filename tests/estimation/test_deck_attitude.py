@@ -1,0 +1,65 @@
+"""The deck's tilt filter: a forecast better than persistence, and consistent innovations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from buoyland.estimation.deck.attitude import DeckAttitudeBank
+
+
+def _record(n_steps: int, dt: float, rng: np.random.Generator) -> np.ndarray:
+    """Two angles, each a sum of two narrow-band components (periods 2.2 s and 5 s, as a
+    slope-following buoy's tilt in a Beaufort-4 sea), RMS about 3 deg."""
+    t = np.arange(n_steps) * dt
+    out = np.zeros((n_steps, 2))
+    for j in range(2):
+        for period, amp in ((2.2, 0.05), (5.0, 0.03)):
+            # a slowly drifting amplitude and phase: a narrow band, not a pure sinusoid
+            drift = np.cumsum(rng.standard_normal(n_steps)) * 0.002
+            out[:, j] += amp * (1 + 0.2 * np.sin(0.05 * t + j)) * np.cos(
+                2 * math.pi * t / period + drift + rng.uniform(0, 6.3))
+    return out
+
+
+def test_forecast_one_second_ahead_beats_persistence() -> None:
+    """One second ahead (the touchdown horizon of the sea preset's hold) the filter's RMS
+    error is under half persistence's (the issue's goal); the NIS averages 1 within 15 % (the
+    filter's noise model is approximate for a drifting band; 1 dof)."""
+    dt, noise = 0.1, math.radians(0.2)
+    rng = np.random.default_rng(3)
+    n = 6
+    truth = np.stack([_record(1500, dt, rng) for _ in range(n)], axis=1)  # (steps, n, 2)
+    meas = truth + noise * rng.standard_normal(truth.shape)
+    bank = DeckAttitudeBank(n, dt, noise)
+    on = np.ones(n, dtype=bool)
+    err, pers, nis = [], [], []
+    for k in range(truth.shape[0] - 10):
+        bank.frame(on, on, meas[k], k)
+        for ax in bank.axes:
+            ok = np.isfinite(ax.nu) & ax.ready
+            nis.extend(ax.nu[ok] ** 2 / ax.s[ok])
+        if k % 10 or not bank.ready.all():
+            continue
+        for v in range(n):
+            mean, _ = bank.forecast(v, 10)
+            err.extend(mean[-1] - truth[k + 10, v])
+            pers.extend(bank.last[v] - truth[k + 10, v])
+    rms, rms_p = np.sqrt(np.mean(np.square(err))), np.sqrt(np.mean(np.square(pers)))
+    assert len(err) > 500
+    assert rms < 0.5 * rms_p
+    assert abs(np.mean(nis) - 1.0) < 0.15
+
+
+def test_a_level_deck_is_level_with_certainty() -> None:
+    """A deck that does not tilt (noise alone) identifies no component; the probability of
+    staying under 4 deg then comes from the record: 1 to 6 digits."""
+    dt, noise = 0.1, math.radians(0.2)
+    rng = np.random.default_rng(0)
+    bank = DeckAttitudeBank(1, dt, noise)
+    on = np.ones(1, dtype=bool)
+    for k in range(400):
+        bank.frame(on, on, noise * rng.standard_normal((1, 2)), k)
+    assert not bank.ready[0]
+    assert bank.level_probability(0, 1.0, 2.0, math.radians(4.0)) > 1 - 1e-6
