@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from buoyland.config import UNCERTAINTY_FIELDS, Config, with_overrides
 from buoyland.control.allocation import NominalActuator, NonlinearAllocation
-from buoyland.control.base import NR, R_POS, R_ZMODE
+from buoyland.control.base import NR, R_ATT, R_ATT_ON, R_POS, R_ZMODE
 from buoyland.control.linear import LinearController, LinearDesign
 from buoyland.plant.layout import NX, P_IXX, P_KM, P_MASS, P_TAU
 from buoyland.plant.params import hover_state, pack_plant_params
@@ -120,6 +120,27 @@ def test_velocity_mode_ignores_vertical_position(cfg):
     out = ctrl.command(x, ref, 0.01, np.zeros((1, 4)))
     k = LinearDesign.from_config(cfg).as_dict()
     assert out[0, 3] == pytest.approx(k["K_w"] * 0.5 + 0.5 * 9.80665, rel=1e-12)
+
+
+def test_attitude_override_replaces_the_velocity_loops_command(cfg):
+    """The deck matching's override (``R_ATT_ON`` = 1): at the set-point, at rest, level, a
+    commanded roll of 5 deg and pitch of -3 deg give M_x = K_p K_phi phi and M_y = K_q
+    K_theta theta (Eq. 7-97/7-98 with the velocity loop's output replaced, 1e-12), where
+    without the flag the same row gives no moment."""
+    ctrl = LinearController(cfg, 1)
+    x = np.zeros((1, NX))
+    x[0, 2] = -10.0
+    ref = np.zeros((1, NR))
+    ref[0, R_POS + 2] = -10.0
+    ref[0, R_ZMODE] = 1.0
+    ref[0, R_ATT], ref[0, R_ATT + 1] = math.radians(5.0), math.radians(-3.0)
+    off = ctrl.command(x, ref, 0.01, np.zeros((1, 4))).copy()
+    assert off[0, 0] == 0.0 and off[0, 1] == 0.0
+    ref[0, R_ATT_ON] = 1.0
+    out = LinearController(cfg, 1).command(x, ref, 0.01, np.zeros((1, 4)))
+    k = LinearDesign.from_config(cfg).as_dict()
+    assert out[0, 0] == pytest.approx(k["K_p"] * k["K_phi"] * math.radians(5.0), rel=1e-12)
+    assert out[0, 1] == pytest.approx(k["K_q"] * k["K_theta"] * math.radians(-3.0), rel=1e-12)
 
 
 def test_hover_state_trims_allocation(cfg):
