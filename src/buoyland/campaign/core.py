@@ -37,7 +37,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..config import Config, ConfigError, Wave, from_dict, to_dict
+from ..config import Config, ConfigError, Wave, from_dict, resolve_preset, to_dict
 from ..core.files import replacing, write_text_atomic
 from ..estimation.navigation import GATED
 from ..mission.autoland import LULL_KINDS, MODES, Mission, MissionSettings
@@ -128,6 +128,7 @@ def build_chunk(
     indices : list of int
         Sample indices of the chunk.
     """
+    base = resolve_preset(base, spec.world)  # the world's preset where the config names none
     dists = spec.conditions()
     conds = [sample_conditions(spec.seed, i, dists) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
@@ -211,6 +212,8 @@ def _run_chunk(
             row["lull_probability"] = float(mission.lull_p[k])
             hold = mission.lull_hold(k)
             row["lull_hold_s"] = math.nan if hold is None else float(hold)
+            if mission.tilt is not None:
+                row["lull_level_probability"] = float(mission.lull_level_p[k])
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))
@@ -560,7 +563,8 @@ def _run_campaign(
     return runs
 
 
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of ``k`` successes in ``n`` trials (95 % by default)."""
     if n == 0:
         return (math.nan, math.nan)
     p = k / n
@@ -586,7 +590,7 @@ def campaign_statistics(runs: pa.Table) -> dict[str, Any]:
         stats: dict[str, Any] = {"samples": len(rows), "touched_down": len(landed)}
         ok = sum(r["outcome"] == "landed" for r in rows)
         stats["success_rate"] = ok / len(rows)
-        stats["success_ci95"] = _wilson(ok, len(rows))
+        stats["success_ci95"] = wilson(ok, len(rows))
         outcomes: dict[str, int] = {}
         for r in rows:
             outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
@@ -641,7 +645,7 @@ def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[s
             by_kind[LOSS_KINDS[r["status"]]] += 1
     lost = sum(by_kind.values())
     p_loss = lost / n if n else math.nan
-    lo, hi = _wilson(lost, n)
+    lo, hi = wilson(lost, n)
     p_fit = [stats[k]["p_exceed_fit"] for k in CRITERIA if k in stats]
     p_any = 1.0 - float(np.prod([1.0 - p for p in p_fit])) if p_fit else None
     unsafe_obs = sum(r["outcome"] != "landed" for r in rows)
@@ -649,7 +653,7 @@ def loss_statistics(rows: list[dict[str, Any]], stats: dict[str, Any]) -> dict[s
         "loss": {"count": lost, "rate": p_loss, "ci95": (lo, hi), "by_kind": by_kind},
         "unsafe": {
             "observed": unsafe_obs / n if n else math.nan,
-            "observed_ci95": _wilson(unsafe_obs, n),
+            "observed_ci95": wilson(unsafe_obs, n),
             # no fit without touchdowns: no combined figure (None, not a number)
             "fitted_exceedance_any": p_any,
             "combined": None if p_any is None else p_loss + (1.0 - p_loss) * p_any,

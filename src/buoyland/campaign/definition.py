@@ -28,6 +28,13 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ConfigError
+from ..mission.conditions import (  # noqa: F401 - the sea world, named here too
+    BEAUFORT_WIND_10M,
+    SEA_CAMERA_DELAY,
+    SEA_CAMERA_NOISE,
+    sea_world_config,
+    sea_world_sensors,
+)
 
 __all__ = [
     "Distribution",
@@ -107,26 +114,8 @@ SEA_STATES: dict[int, tuple[float, float]] = {
     5: (10.7, 2.0),
     6: (13.8, 3.0),
 }
-#: Beaufort level: the band of the mean wind at 10 m (m/s, WMO), for the ``sea`` world
-BEAUFORT_WIND_10M: dict[int, tuple[float, float]] = {
-    0: (0.0, 0.2),
-    1: (0.3, 1.5),
-    2: (1.6, 3.3),
-    3: (3.4, 5.4),
-    4: (5.5, 7.9),
-    5: (8.0, 10.7),
-    6: (10.8, 13.8),
-}
 #: the worlds a campaign flies in: the thesis's (Section 8-1), or a sea worth landing in
 WORLDS = ("thesis", "sea")
-#: camera noise (m, each axis) of the ``sea`` world: the EKF's assumed floor
-#: (``estimation.camera_noise_floor``), where the thesis sets none (Appendix A-1)
-SEA_CAMERA_NOISE = 0.02
-#: the camera delay of the ``sea`` world, drawn per vehicle: "about 0.06 to 0.2 seconds"
-#: (Section 9-3)
-SEA_CAMERA_DELAY = (0.06, 0.2)
-
-
 def default_distributions() -> dict[str, Distribution]:
     """The Section 8-1 distributions."""
     return {k: d for k, (_, d) in CONDITIONS.items()}
@@ -336,41 +325,3 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     except InputFileError as exc:
         raise ConfigError(exc.path, exc.message) from None
     return _parse(data, str(path))
-
-
-def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
-    """The ``sea`` world for one sample: ``cfg`` (with the sample's wind already set at the
-    100 m reference) given Dryden turbulence at the intensity of that wind, a JONSWAP sea
-    (gamma 3.3, 32 components) of the Pierson-Moskowitz significant height and peak period
-    for the wind at 19.5 m (:func:`buoyland.plant.sea.pm_sea`), its phases drawn from the
-    sample's own stream, coming from the wind's direction, no heave sinusoids; the deck
-    rolling and pitching with the wave slope (:class:`~buoyland.config.DeckMotion`), the
-    vehicle on four feet (:class:`~buoyland.config.LandingGear`), camera noise
-    :data:`SEA_CAMERA_NOISE` and a camera delay drawn per vehicle (:data:`SEA_CAMERA_DELAY`)."""
-    import numpy as np
-
-    from ..config import DeckMotion, LandingGear, Sea, Turbulence
-    from ..plant.sea import pm_sea
-
-    env = cfg.environment
-    w = env.wind
-    u195 = w.speed_ref * (19.5 / w.height_ref) ** w.exponent
-    hs, tp = pm_sea(u195)
-    sea_seed = int(np.random.SeedSequence([seed, index, 14]).generate_state(1)[0]) % 10**9
-    sea = (Sea(spectrum="jonswap", significant_height=hs, peak_period=tp, seed=sea_seed)
-           if hs > 0 else Sea())  # fmt: skip
-    # the waves come from where the wind does; the deck rolls and pitches with their slope
-    motion = DeckMotion(model="slope", wave_direction_deg=w.direction_deg)
-    plat = dataclasses.replace(env.platform, waves=(), motion=motion)
-    env = dataclasses.replace(env, turbulence=Turbulence(model="dryden"), sea=sea, platform=plat)
-    veh = dataclasses.replace(cfg.vehicle, landing_gear=LandingGear(model="feet"))
-    return dataclasses.replace(cfg, environment=env, vehicle=veh,
-                               sensors=sea_world_sensors(cfg.sensors))  # fmt: skip
-
-
-def sea_world_sensors(sensors: Any) -> Any:
-    """The sensors of the ``sea`` world: the camera with :data:`SEA_CAMERA_NOISE` and each
-    vehicle's delay drawn from :data:`SEA_CAMERA_DELAY` (the thesis's 0.06-0.2 s)."""
-    cam = dataclasses.replace(sensors.camera, noise_std=SEA_CAMERA_NOISE)
-    lo, hi = SEA_CAMERA_DELAY
-    return dataclasses.replace(sensors, camera=cam, camera_delay=lo, camera_delay_max=hi)

@@ -62,6 +62,22 @@ from ._main import main
     "and position/velocity EKF in the loop (Section 6-3) [default: ekf for the mission, "
     "perfect otherwise].",
 )
+@click.option(
+    "--world",
+    type=click.Choice(["thesis", "sea"]),
+    default="thesis",
+    show_default=True,
+    help="The mission's world: thesis (Section 8-1's sea and wind, the thesis's rules) or sea "
+    "(the Beaufort level's wind and turbulence, a spectral sea, a rolling deck, and the sea "
+    "preset's landing logic).",
+)
+@click.option(
+    "--sea-state",
+    type=click.IntRange(0, 6),
+    default=4,
+    show_default=True,
+    help="Beaufort level of the sea world, 0..6.",
+)
 @click.option("--quiet", is_flag=True, help="Print nothing but errors.")
 def simulate(
     scenario: str,
@@ -71,6 +87,8 @@ def simulate(
     uncertainty: dict[str, float],
     out: Path | None,
     estimator: str | None,
+    world: str,
+    sea_state: int,
     quiet: bool,
 ) -> None:
     """Fly one scenario in closed loop and write its results.
@@ -83,6 +101,8 @@ def simulate(
     from ..sim.api import simulate as run
     from ..sim.results import format_summary, write_results
 
+    if world == "sea" and scenario != "mission":
+        _fail(f"--world sea: the sea world is the mission's; --scenario {scenario} has its own")
     out = out or Path("buoyland-out") / scenario  # controller, estimator: simulate()'s defaults
     _writable_folder(out)  # before the flight, not after it
     try:
@@ -90,9 +110,8 @@ def simulate(
         _compile_first(cfg, scenario, (controller,), estimator, quiet=quiet)
         if not quiet:  # at once: loading the kernels and the flight take a few seconds
             click.echo(f"buoyland: flying the {scenario} (seed {seed})...", err=True)
-        result = run(
-            scenario, controller, cfg, seed=seed, uncertainty=uncertainty, estimator=estimator
-        )
+        result = run(scenario, controller, cfg, seed=seed, uncertainty=uncertainty,
+                     estimator=estimator, world=world, sea_state=sea_state)  # fmt: skip
     except ConfigError as exc:
         _fail(str(exc))
     if not quiet:  # before the figures, which take longer than the flight

@@ -33,8 +33,9 @@ import numpy as np
 from numba import njit
 
 from ..config import Config
-from ..control.base import R_POS, R_PSI, R_VFF, R_ZMODE
+from ..control.base import R_ATT, R_ATT_ON, R_POS, R_PSI, R_VFF, R_ZMODE
 from ..core.frames import body_to_ned_rows
+from ..estimation.deck.attitude import DeckAttitudeBank
 from ..estimation.deck.bank import HeaveBank
 from ..estimation.deck.heave import HeaveSettings
 from ..estimation.deck.kalman import SpectralDeckBank
@@ -77,6 +78,10 @@ LULL_KINDS = ("none", "quiescent", "best", "unassessed")
 LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
 #: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
 LULL_HOLD_GAIN = 0.5
+#: deck matching: the attitude override leaves the vehicle's own attitude and moves toward the
+#: deck's forecast at most this fast (rad/s), and never beyond MATCH_TILT (rad): a step in the
+#: command (the start of the matching, a refit of the filter) overshot to 22 deg in a trial
+MATCH_RATE, MATCH_TILT = math.radians(60.0), math.radians(10.0)
 
 
 @dataclass(frozen=True)
@@ -149,10 +154,20 @@ class MissionSettings:
         ``+- lull_window``); after ``lull_wait`` s it takes the best window (the first frame
         whose probability is at least the best seen so far, at most ``lull_wait`` later), and
         the run records which it was; a deck in which the filter finds no wave component (a
-        calm sea) lands after ``lull_wait``, recorded as unassessed.
+        calm sea) lands after ``lull_wait``, recorded as unassessed; ``deck-state``: ``lull``
+        on the whole deck state: the deck's roll and pitch, from the buoy's telemetry
+        (``sensors.deck_link``) through a component filter each
+        (:class:`~..estimation.deck.attitude.DeckAttitudeBank`), must also stay under
+        ``tilt_limit_deg`` over the window, and the probability is the product of the two;
+        below ``deck_match_height`` over the deck, the vehicle's roll and pitch follow the
+        deck's forecast ``deck_match_lead`` s ahead (an attitude override in the reference
+        row, :data:`~..control.base.R_ATT`), so that it meets the deck level with it.
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
+    tilt_limit_deg, deck_match_height, deck_match_lead : float
+        ``deck-state``'s tilt limit (deg), the height under which the attitude follows the
+        deck's (m; 0: never) and the lead of that forecast (s).
     deck_lead : float
         With the component filter: the relative descent follows the filter's
         forecast of the deck this many seconds after its estimate of the deck now (whole
@@ -185,6 +200,9 @@ class MissionSettings:
     lull_window: float = 1.0
     lull_wait: float = 30.0
     deck_lead: float = 0.0
+    tilt_limit_deg: float = 4.0
+    deck_match_height: float = 0.0
+    deck_match_lead: float = 0.2
 
     @property
     def heave_model(self) -> str:
@@ -195,7 +213,7 @@ class MissionSettings:
     @property
     def landing_rule(self) -> str:
         """When the final descent starts: ``permission`` (at once) or ``lull``."""
-        return "lull" if self.deck_strategy == "lull" else "permission"
+        return "lull" if self.deck_strategy in ("lull", "deck-state") else "permission"
 
     @classmethod
     def from_config(cls, cfg: Config, **overrides: Any) -> MissionSettings:
@@ -371,6 +389,13 @@ class Mission:
             white = math.hypot(sn.barometer.noise_std, sn.camera.noise_std)
             self.ar = SpectralDeckBank(n, 0.1, noise_std=max(white, 0.005),
                                        lead=self.s.deck_lead)  # fmt: skip
+        # deck_strategy 'deck-state': the deck's roll and pitch from the buoy's telemetry
+        self.tilt: DeckAttitudeBank | None = None
+        link = getattr(self.sensors, "deck_link", None)
+        if self.s.deck_strategy == "deck-state" and link is not None:
+            self.tilt = DeckAttitudeBank(n, link.interval, link.noise)
+        self.lull_level_p = np.full(n, np.nan)  # the tilt's share of lull_p
+        self.match_cmd = np.full((n, 2), np.nan)  # the deck matching's override (roll, pitch)
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -426,6 +451,8 @@ class Mission:
             self.heave.stop(which)
             if self.ar is not None:
                 self.ar.reset(which)
+            if self.tilt is not None:
+                self.tilt.reset(which)
             self.heave_valid[idx] = False
             self.deck_n[idx] = 0
             self.deck_buf[idx] = 0.0  # slots beyond deck_n must read zero (the mean below)
@@ -481,6 +508,9 @@ class Mission:
                 if s.deck_measurement == "validity":  # the estimate's time and frequency
                     self.heave_taken[run] = sen.camera_valid_steps[run]
                     self.heave_omega2[run] = est["omega"][run]
+        link = getattr(sen, "deck_link", None)
+        if self.tilt is not None and link is not None and link.fresh:
+            self.tilt.frame(self.heave.active, link.arrived, link.angles, link.taken_step)
         if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
             n_deck = np.minimum(self.deck_n, self.deck_window)
             self.deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1),
@@ -509,6 +539,8 @@ class Mission:
         )  # fmt: skip
         if s.landing_rule == "lull" and frame and self._holding.any():
             self._decide_lull(self._holding, self._height, t)
+        if self.tilt is not None and s.deck_match_height > 0.0:
+            self._match_deck(xh, out)
         request = self._request
         if (request != STAY).any():  # a few steps in a thousand: the switches, in Python
             self._switch(request == TRACKING, TRACKING, t)
@@ -518,6 +550,8 @@ class Mission:
                 self.heave.reset(aligned)
                 if self.ar is not None:
                     self.ar.reset(aligned)
+                if self.tilt is not None:
+                    self.tilt.reset(aligned)
                 self.heave_valid[aligned] = False
                 self.t_observe[aligned] = t
                 self._switch(aligned, OBSERVATION, t)
@@ -533,6 +567,10 @@ class Mission:
         self.t_hold = np.where(holding & np.isnan(self.t_hold), t, self.t_hold)
         for k in np.flatnonzero(holding & bank.ready):
             p = self.lull_probability(int(k), float(height[k]))
+            if self.tilt is not None:  # the deck level enough too (deck_strategy 'deck-state')
+                level = self.level_probability(int(k), float(height[k]))
+                self.lull_level_p[k] = level
+                p *= level
             waited = t - self.t_hold[k]
             if p > self.lull_best[k]:
                 self.lull_best[k] = p
@@ -560,6 +598,49 @@ class Mission:
         t_td = max(height, 0.0) / s.sink_rate
         return self.ar.quiescent_probability(k, t_td - s.lull_window, t_td + s.lull_window,
                                              s.lull_rate_limit, s.lull_accel_limit)  # fmt: skip
+
+    def _match_deck(self, xh: np.ndarray, out: np.ndarray) -> None:
+        """The attitude override of the vehicles in their last descent below
+        ``deck_match_height``: the deck's roll and pitch in each one's heading frame,
+        forecast ``deck_match_lead`` s ahead (the others: no override). Short, as
+        the horizontal position is not held meanwhile: over 0.5 m at 0.5 m/s and up to 12
+        deg a vehicle drifted 0.8 m and tipped over the deck's edge in a trial; an offset
+        on the velocity loop's command instead kept the position and left the tilt (the
+        loop cancels it)."""
+        tilt = self.tilt
+        assert tilt is not None
+        last = (self.mode == LAND_RELATIVE) & (self._height < self.s.deck_match_height)
+        if self.s.landing_rule == "lull":
+            last &= self.committed
+        last &= tilt.ready
+        self.match_cmd[~last] = np.nan
+        step = MATCH_RATE * self.dt
+        for k in np.flatnonzero(last):
+            age = max(self.step - int(tilt.taken[k]), 0) * self.dt
+            a_n, a_e = tilt.angles_ahead(int(k), age + self.s.deck_match_lead)
+            gn, ge = math.tan(a_n), math.tan(a_e)
+            c, s = math.cos(xh[k, 8]), math.sin(xh[k, 8])
+            gx, gy = c * gn + s * ge, -s * gn + c * ge  # the slopes in the heading frame
+            cmd = self.match_cmd[k]
+            if np.isnan(cmd[0]):  # the matching starts from the vehicle's own attitude
+                cmd[0], cmd[1] = xh[k, 6], xh[k, 7]
+            for j, goal in enumerate((-math.atan(gy), math.atan(gx))):
+                goal = min(max(goal, -MATCH_TILT), MATCH_TILT)
+                cmd[j] += min(max(goal - cmd[j], -step), step)
+        out[:, R_ATT : R_ATT + 2] = np.where(last[:, None], self.match_cmd, 0.0)
+        out[:, R_ATT_ON] = last
+
+    def level_probability(self, k: int, height: float) -> float:
+        """Vehicle ``k``'s probability that the deck's roll and pitch stay under
+        ``tilt_limit_deg`` over its touchdown window (as :meth:`lull_probability`), counted
+        from its last telemetry packet."""
+        s = self.s
+        assert self.tilt is not None
+        t_td = max(height, 0.0) / s.sink_rate
+        age = max(self.step - int(self.tilt.taken[k]), 0) * self.dt
+        return self.tilt.level_probability(k, t_td - s.lull_window + age,
+                                           t_td + s.lull_window + age,
+                                           math.radians(s.tilt_limit_deg))  # fmt: skip
 
     def lull_hold(self, k: int) -> float | None:
         """How long vehicle ``k`` held for its lull (s; None if it never held)."""

@@ -9,7 +9,36 @@ import numpy as np
 
 from ..config import Atmosphere, Config, Wave, Wind
 
-__all__ = ["draw_conditions", "drawn_conditions"]
+__all__ = [
+    "draw_conditions",
+    "drawn_conditions",
+    "BEAUFORT_WIND_10M",
+    "SEA_CAMERA_NOISE",
+    "SEA_CAMERA_DELAY",
+    "sea_world_config",
+    "sea_world_sensors",
+    "draw_sea_world",
+]
+
+#: Beaufort level: the band of the mean wind at 10 m (m/s, WMO), for the ``sea`` world
+BEAUFORT_WIND_10M: dict[int, tuple[float, float]] = {
+    0: (0.0, 0.2),
+    1: (0.3, 1.5),
+    2: (1.6, 3.3),
+    3: (3.4, 5.4),
+    4: (5.5, 7.9),
+    5: (8.0, 10.7),
+    6: (10.8, 13.8),
+}
+#: camera noise (m, each axis) of the ``sea`` world: the EKF's assumed floor
+#: (``estimation.camera_noise_floor``), where the thesis sets none (Appendix A-1)
+SEA_CAMERA_NOISE = 0.02
+#: the camera delay of the ``sea`` world, drawn per vehicle: "about 0.06 to 0.2 seconds"
+#: (Section 9-3)
+SEA_CAMERA_DELAY = (0.06, 0.2)
+
+
+
 
 
 def draw_conditions(cfg: Config, seed: int) -> Config:
@@ -59,4 +88,72 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
     new = dataclasses.replace(
         cfg, environment=dataclasses.replace(env, platform=plat, wind=wind, atmosphere=atm)
     )
+    return new, drawn
+
+
+def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
+    """The ``sea`` world for one sample: ``cfg`` (with the sample's wind already set at the
+    100 m reference) given Dryden turbulence at the intensity of that wind, a JONSWAP sea
+    (gamma 3.3, 32 components) of the Pierson-Moskowitz significant height and peak period
+    for the wind at 19.5 m (:func:`buoyland.plant.sea.pm_sea`), its phases drawn from the
+    sample's own stream, coming from the wind's direction, no heave sinusoids; the deck
+    rolling and pitching with the wave slope (:class:`~buoyland.config.DeckMotion`), the
+    vehicle on four feet (:class:`~buoyland.config.LandingGear`), camera noise
+    :data:`SEA_CAMERA_NOISE` and a camera delay drawn per vehicle (:data:`SEA_CAMERA_DELAY`)."""
+    import numpy as np
+
+    from ..config import DeckMotion, LandingGear, Sea, Turbulence
+    from ..plant.sea import pm_sea
+
+    env = cfg.environment
+    w = env.wind
+    u195 = w.speed_ref * (19.5 / w.height_ref) ** w.exponent
+    hs, tp = pm_sea(u195)
+    sea_seed = int(np.random.SeedSequence([seed, index, 14]).generate_state(1)[0]) % 10**9
+    sea = (Sea(spectrum="jonswap", significant_height=hs, peak_period=tp, seed=sea_seed)
+           if hs > 0 else Sea())  # fmt: skip
+    # the waves come from where the wind does; the deck rolls and pitches with their slope
+    motion = DeckMotion(model="slope", wave_direction_deg=w.direction_deg)
+    plat = dataclasses.replace(env.platform, waves=(), motion=motion)
+    env = dataclasses.replace(env, turbulence=Turbulence(model="dryden"), sea=sea, platform=plat)
+    veh = dataclasses.replace(cfg.vehicle, landing_gear=LandingGear(model="feet"))
+    return dataclasses.replace(cfg, environment=env, vehicle=veh,
+                               sensors=sea_world_sensors(cfg.sensors))  # fmt: skip
+
+
+def sea_world_sensors(sensors: Any) -> Any:
+    """The sensors of the ``sea`` world: the camera with :data:`SEA_CAMERA_NOISE` and each
+    vehicle's delay drawn from :data:`SEA_CAMERA_DELAY` (the thesis's 0.06-0.2 s)."""
+    cam = dataclasses.replace(sensors.camera, noise_std=SEA_CAMERA_NOISE)
+    lo, hi = SEA_CAMERA_DELAY
+    return dataclasses.replace(sensors, camera=cam, camera_delay=lo, camera_delay_max=hi)
+
+
+def draw_sea_world(cfg: Config, seed: int, level: int = 4) -> tuple[Config, dict[str, Any]]:
+    """The ``sea`` world of one mission at Beaufort ``level`` (``buoyland simulate --world
+    sea``): the wind at 10 m uniform in the level's WMO band (given at the reference height
+    through the power law) from a uniform direction, the MSL temperature of Section 8-1
+    (0..30 C), and the rest of :func:`sea_world_config`; the values drawn, by name. What
+    ``cfg`` sets itself (its wind, its temperature) is kept, as :func:`drawn_conditions`
+    does."""
+    if level not in BEAUFORT_WIND_10M:
+        raise ValueError(f"sea_state: Beaufort level must be one of {sorted(BEAUFORT_WIND_10M)}")
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 8_2, level]))
+    lo, hi = BEAUFORT_WIND_10M[level]
+    env = cfg.environment
+    w = env.wind
+    speed = float(rng.uniform(lo, hi)) * (w.height_ref / 10.0) ** w.exponent
+    direction, temperature = float(rng.uniform(0, 360)), float(rng.uniform(0, 30))
+    drawn: dict[str, Any] = {}
+    if w == Wind():
+        w = dataclasses.replace(w, speed_ref=speed, direction_deg=direction)
+        drawn["wind_mps"], drawn["wind_dir_deg"] = speed, direction
+    atm = env.atmosphere
+    if atm.msl_temperature_c == Atmosphere().msl_temperature_c:
+        atm = dataclasses.replace(atm, msl_temperature_c=temperature)
+        drawn["temperature_c"] = temperature
+    new = dataclasses.replace(cfg, environment=dataclasses.replace(env, wind=w, atmosphere=atm))
+    new = sea_world_config(new, seed, 0)
+    drawn["sea_hs_m"] = new.environment.sea.significant_height
+    drawn["sea_tp_s"] = new.environment.sea.peak_period
     return new, drawn

@@ -10,13 +10,20 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from ..config import UNCERTAINTY_FIELDS, Config, ConfigError, load_config, with_overrides
+from ..config import (
+    UNCERTAINTY_FIELDS,
+    Config,
+    ConfigError,
+    load_config,
+    resolve_preset,
+    with_overrides,
+)
 from ..control.registry import CONTROLLERS
 from ..estimation.core import innovation_tests
 from ..estimation.navigation import GATED, NAV_LOG
 from ..estimation.registry import ESTIMATORS
 from ..mission.autoland import Mission
-from ..mission.conditions import drawn_conditions
+from ..mission.conditions import draw_sea_world, drawn_conditions
 from ..plant.contact import deck_tilt
 from ..plant.dynamics import (
     BOUNCED,
@@ -164,11 +171,14 @@ RISK_LIMITS = {"PHITD_deg": 10.0, "TTATD_deg": 10.0, "XTD_m": 0.52, "YTD_m": 0.5
 def mission_outcome(status: int, figures: dict[str, Any]) -> str:
     """landed, outside the landing area, tipped, too fast, sea, crashed or timed out/lost;
     with landing-gear contact also bounced, tipped over and slid off (what the contact phase
-    ended in, before the Section 8-6 limits are applied)."""
+    ended in, before the Section 8-6 limits are applied). On a rolling and pitching deck the
+    attitude limit holds for the attitude relative to the deck (``PHITD_rel_deg``,
+    ``TTATD_rel_deg``): a vehicle level with a deck tilted 12 deg has not tipped."""
     if status in (BOUNCED, TIPPED, SLID):
         return STATUS_NAMES[status]
     if status == LANDED:
-        if abs(figures["PHITD_deg"]) > 10 or abs(figures["TTATD_deg"]) > 10:
+        rel = "_rel" if "PHITD_rel_deg" in figures else ""
+        if abs(figures[f"PHITD{rel}_deg"]) > 10 or abs(figures[f"TTATD{rel}_deg"]) > 10:
             return "tipped"
         if abs(figures["XTD_m"]) > 0.52 or abs(figures["YTD_m"]) > 0.52:
             return "outside the landing area"
@@ -319,6 +329,8 @@ def simulate(
     seed: int = 0,
     uncertainty: dict[str, float] | None = None,
     estimator: str | None = None,
+    world: str = "thesis",
+    sea_state: int = 4,
 ) -> SimulationResult:
     """Fly one vehicle through a scenario in closed loop, with the defaults of ``buoyland
     simulate``: the autoland mission with incremental backstepping and the estimators.
@@ -345,6 +357,12 @@ def simulate(
         ``"perfect"`` (perfect state knowledge) or ``"ekf"``: Appendix A sensors, the attitude
         complementary filter and the position/velocity EKF in the loop (Section 6-3); default
         ``"ekf"`` for the mission, ``"perfect"`` otherwise.
+    world : str
+        The mission's world: ``"thesis"`` (Section 8-1's sea and wind, the thesis's rules) or
+        ``"sea"`` (the Beaufort level's wind, turbulence, spectral sea and rolling deck, and
+        the sea preset's landing logic, :mod:`buoyland.config.presets`).
+    sea_state : int
+        The Beaufort level of the ``sea`` world (0..6).
 
     Returns
     -------
@@ -358,7 +376,8 @@ def simulate(
     >>> round(r.summary["figures"]["sink_rate_mean_mps"], 2)
     0.5
     """
-    return _run(scenario, controller, config, [seed], uncertainty, estimator)[0]
+    return _run(scenario, controller, config, [seed], uncertainty, estimator, world,
+                sea_state)[0]
 
 
 def simulate_batch(
@@ -368,6 +387,8 @@ def simulate_batch(
     config: Config | str | Path | None = None,
     uncertainty: dict[str, float] | None = None,
     estimator: str | None = None,
+    world: str = "thesis",
+    sea_state: int = 4,
 ) -> BatchResult:
     """Fly one vehicle per seed, all at once in one batch of the engine: the same runs as
     :func:`simulate` with each seed (the same streams, the same outcome), in about the time
@@ -375,7 +396,7 @@ def simulate_batch(
 
     Parameters
     ----------
-    scenario, controller, config, uncertainty, estimator
+    scenario, controller, config, uncertainty, estimator, world, sea_state
         As :func:`simulate`.
     seeds : iterable of int
         One vehicle per seed; with the mission, each seed draws its own sea, wind and
@@ -397,7 +418,8 @@ def simulate_batch(
     seeds = list(seeds)
     if not seeds:
         raise ValueError("seeds: give at least one")
-    return BatchResult(_run(scenario, controller, config, seeds, uncertainty, estimator))
+    return BatchResult(_run(scenario, controller, config, seeds, uncertainty, estimator, world,
+                            sea_state))
 
 
 def _run(
@@ -407,13 +429,19 @@ def _run(
     seeds: list[Any],
     uncertainty: dict[str, float] | None,
     estimator: str | None,
+    world: str = "thesis",
+    sea_state: int = 4,
 ) -> list[SimulationResult]:
     """The runs of :func:`simulate` and :func:`simulate_batch`: one vehicle per seed, one
     batch. Each vehicle's noise streams are keyed by its seed alone (vehicle number 0), so a
     vehicle of a batch flies as the same seed flown alone."""
     controller = controller or ("ibks" if scenario == "mission" else "lin")
     estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
-    base = _config_argument(config)
+    if world not in ("thesis", "sea"):
+        raise ValueError(f"world: must be 'thesis' or 'sea', got {world!r}")
+    if world == "sea" and scenario != "mission":
+        raise ValueError(f"world 'sea' is a world of the mission, not of {scenario!r}")
+    base = resolve_preset(_config_argument(config), world)
     for seed in seeds:
         ok = isinstance(seed, int | np.integer) and not isinstance(seed, bool)
         if not ok or not 0 <= seed < 2**32:
@@ -437,7 +465,10 @@ def _run(
     if scenario == "mission":
         missions = []
         for k, seed in enumerate(seeds):
-            c, drawn[k] = drawn_conditions(base, seed)
+            if world == "sea":
+                c, drawn[k] = draw_sea_world(base, seed, sea_state)
+            else:
+                c, drawn[k] = drawn_conditions(base, seed)
             missions.append(Mission(c))
         cfgs = [m.platform_config() for m in missions]
         mission = missions[0]  # the batch's mode logic; its settings are every vehicle's

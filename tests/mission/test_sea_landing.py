@@ -1,0 +1,49 @@
+"""Landing in the sea world: the sea preset flies with no config, judged against the deck."""
+
+from __future__ import annotations
+
+import pytest
+
+import buoyland
+from buoyland.sim.api import mission_outcome
+
+
+def test_the_sea_world_lands_level_with_the_deck() -> None:
+    """`simulate --world sea` at Beaufort 4 flies the sea preset (the deck's state from the
+    buoy's telemetry, the window and the matching) with no config: four seeds, each stays on
+    its feet (no bounce, tip-over or slide), under 1.0 m/s of relative sink, and over a sea
+    of the Beaufort-4 wind (H_s 0.74-1.53 m); at most one is 10 deg or more from the deck's
+    normal (the campaign's rate is about 1.5 %, docs/results.md: two of four would happen
+    with a probability of 0.1 %), and the median is under 5 deg (a level vehicle on this
+    deck: 5.3 deg in the mean)."""
+    runs = buoyland.simulate_batch("mission", "ibks", seeds=[1, 2, 3, 4], world="sea")
+    tilts = []
+    for r in runs:
+        s, f = r.summary, r.summary["figures"]
+        assert r.config.preset == "sea"
+        assert r.config.mission.deck_strategy == "deck-state"
+        assert s["outcome"] in ("landed", "tipped"), s["outcome"]  # tipped: over 10 deg
+        assert f["ZDTD_rel_mps"] < 1.0
+        assert 0.74 <= s["drawn_conditions"]["sea_hs_m"] <= 1.53
+        assert f["landing_window"] in ("quiescent", "best")
+        tilts.append(f["tilt_from_deck_deg"])
+    assert sum(t >= 10.0 for t in tilts) <= 1
+    assert sorted(tilts)[1] < 5.0 and sorted(tilts)[2] < 5.0
+
+
+def test_the_sea_world_is_the_missions_own() -> None:
+    with pytest.raises(ValueError, match="world 'sea' is a world of the mission"):
+        buoyland.simulate("preliminary", world="sea")
+    with pytest.raises(ValueError, match="world: must be"):
+        buoyland.simulate("mission", world="ocean")
+
+
+def test_tipping_is_judged_against_the_deck() -> None:
+    """A vehicle level with a deck tilted 12 deg is 12 deg from the level and 0.5 deg from the
+    deck: landed, not tipped (Section 8-6's 10 deg, relative to a moving deck); on a deck
+    that does not tilt the thesis's absolute angles stay the rule."""
+    base = {"TTATD_deg": 0.0, "XTD_m": 0.0, "YTD_m": 0.0, "ZDTD_mps": 0.5}
+    rolling = {**base, "PHITD_deg": 12.0, "PHITD_rel_deg": 0.5, "TTATD_rel_deg": 0.0}
+    assert mission_outcome(1, rolling) == "landed"
+    assert mission_outcome(1, {**base, "PHITD_deg": 12.0}) == "tipped"
+    assert mission_outcome(1, {**rolling, "PHITD_rel_deg": 11.0}) == "tipped"
