@@ -7,7 +7,17 @@ rule it broke, on standard error, with exit status 2, and nothing is written.
 import sys  # noqa: F401 - the tests patch sys.stderr and time through this module
 import time  # noqa: F401
 
-from . import analysis, campaign, config, flight, heave, inertia, setup, vision  # noqa: F401 - register
+from . import (  # noqa: F401 - register
+    analysis,
+    campaign,
+    config,
+    envelope,
+    flight,
+    heave,
+    inertia,
+    setup,
+    vision,
+)
 from ._common import _Progress  # noqa: F401
 from ._main import main
 
