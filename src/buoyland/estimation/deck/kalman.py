@@ -309,17 +309,13 @@ class SpectralDeckBank:
         frames) after :attr:`z` and :attr:`z_dot`; with 0 they are those.
     decimate, period_range
         The identification's block means and sea band (:func:`identify_components`).
-    damping_scales
-        The factors on the poles' damping the likelihood chooses from (module docstring).
     """
 
     def __init__(self, n: int, dt: float = 0.1, noise_std: float = 0.03, window: float = 60.0,
                  min_time: float = 30.0, refit: float = 10.0, order: int = 20,
                  q_offset: float = 1e-6, lead: float = 0.0, decimate: int = 5,
-                 period_range: tuple[float, float] = (2.0, 30.0),
-                 damping_scales: tuple[float, ...] = DAMPING_SCALES) -> None:  # fmt: skip
+                 period_range: tuple[float, float] = (2.0, 30.0)) -> None:  # fmt: skip
         self.n, self.dt, self.r = n, dt, noise_std**2
-        self.damping_scales = damping_scales
         self.decimate, self.period_range = decimate, period_range
         self.lead_frames = int(round(lead / dt))
         self.size = int(round(window / dt))
@@ -377,7 +373,7 @@ class SpectralDeckBank:
         m = 1 + 2 * omega.size  # the states in use
         offset, offset_var = float(np.mean(y[ok])), float(np.var(y[ok])) + self.r
         best = -math.inf
-        for scale in self.damping_scales:  # step 4: the factor the window's innovations favour
+        for scale in DAMPING_SCALES:  # step 4: the factor the window's innovations favour
             alpha = scaled_damping(raw, scale)
             f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
             x = np.zeros(NS)
