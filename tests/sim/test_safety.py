@@ -267,8 +267,8 @@ def test_the_wilson_interval_stays_inside_0_and_1() -> None:
     formula's c - h is 0 in exact arithmetic; rounding gave -1.4e-17, printed in a report),
     and its upper bound 0.161 (z^2 / (n + z^2) = 3.84 / 23.84); all losses: the upper bound
     is 1 exactly."""
-    from buoyland.campaign.core import _wilson
+    from buoyland.campaign.core import wilson
 
-    lo, hi = _wilson(0, 20)
+    lo, hi = wilson(0, 20)
     assert lo == 0.0 and hi == pytest.approx(1.96**2 / (20 + 1.96**2), rel=1e-12)
-    assert _wilson(20, 20)[1] == 1.0
+    assert wilson(20, 20)[1] == 1.0

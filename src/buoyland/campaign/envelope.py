@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .core import wilson
+from .core import LOSS_KINDS, wilson
 
 __all__ = ["SAFE_SINK", "SAFE_TILT", "TARGET", "safe_landings", "envelope_table",
            "operable_limit", "landing_summary", "wilson"]  # fmt: skip
@@ -46,8 +46,8 @@ def safe_landings(runs: Any) -> np.ndarray:
 
 
 def landing_summary(runs: Any) -> dict[str, Any]:
-    """The sea-landing figures of one controller's runs (pandas): missions, losses and
-    contact outcomes, forced landings, the counts over 0.8 and 1.0 m/s of relative sink and
+    """The sea-landing figures of one controller's runs (pandas): missions, losses (the
+    campaign's kinds: flipped, diverged, sea, timed out, slid off) and contact outcomes, forced landings, the counts over 0.8 and 1.0 m/s of relative sink and
     over 10 deg of tilt from the deck's normal, the safe landings, their means and the mean
     wait for a window (s; None without a window rule)."""
     n = len(runs)
@@ -58,7 +58,7 @@ def landing_summary(runs: Any) -> dict[str, Any]:
     waited = wait[np.isfinite(wait)]
     with np.errstate(invalid="ignore"):
         return {
-            "missions": n, "lost": int((runs["outcome"] == "lost").sum()),
+            "missions": n, "lost": int(status.isin(list(LOSS_KINDS)).sum()),
             "tipped_over": int((status == "tipped over").sum()),
             "bounced": int((status == "bounced").sum()),
             "slid_off": int((status == "slid off").sum()),
