@@ -47,3 +47,17 @@ def test_tipping_is_judged_against_the_deck() -> None:
     assert mission_outcome(1, rolling) == "landed"
     assert mission_outcome(1, {**base, "PHITD_deg": 12.0}) == "tipped"
     assert mission_outcome(1, {**rolling, "PHITD_rel_deg": 11.0}) == "tipped"
+
+
+def test_every_beaufort_level_draws_a_valid_sea() -> None:
+    """A calm (Beaufort 0: wind under 0.2 m/s at 10 m) draws a Pierson-Moskowitz height of
+    1e-11 m, which no config takes: it is no sea at all; Beaufort 1 draws a real one."""
+    from buoyland.config import Config
+    from buoyland.mission.conditions import draw_sea_world
+
+    calm, drawn = draw_sea_world(Config(), seed=3, level=0)
+    assert calm.environment.sea.spectrum == "none" and drawn["sea_hs_m"] == 0.0
+    for level in range(1, 7):
+        cfg, drawn = draw_sea_world(Config(), seed=3, level=level)
+        assert cfg.environment.sea.spectrum == "jonswap"
+        assert cfg.environment.sea.significant_height == drawn["sea_hs_m"] > 1e-3

@@ -136,8 +136,9 @@ def build_chunk(
         base = dataclasses.replace(base, sensors=sea_world_sensors(base.sensors))
         cfgs = [sea_world_config(c, spec.seed, i) for c, i in zip(cfgs, indices, strict=True)]
         for c, cfg in zip(conds, cfgs, strict=True):
-            c["sea_hs_m"] = cfg.environment.sea.significant_height
-            c["sea_tp_s"] = cfg.environment.sea.peak_period
+            calm = cfg.environment.sea.spectrum == "none"  # a Beaufort-0 calm: no sea
+            c["sea_hs_m"] = 0.0 if calm else cfg.environment.sea.significant_height
+            c["sea_tp_s"] = math.nan if calm else cfg.environment.sea.peak_period
     mission = Mission(cfgs[0], MissionSettings.from_config(cfgs[0], start=(0.0, 0.0, 30.0),
                                                            anchors=((0.0, 0.0),)))  # fmt: skip
     x0 = np.vstack(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,8 @@ __all__ = [
     "draw_sea_world",
 ]
 
+#: the smallest significant height of a drawn sea (m): below it the deck is calm
+MIN_SEA = 1e-3
 #: Beaufort level: the band of the mean wind at 10 m (m/s, WMO), for the ``sea`` world
 BEAUFORT_WIND_10M: dict[int, tuple[float, float]] = {
     0: (0.0, 0.2),
@@ -110,8 +113,9 @@ def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
     u195 = w.speed_ref * (19.5 / w.height_ref) ** w.exponent
     hs, tp = pm_sea(u195)
     sea_seed = int(np.random.SeedSequence([seed, index, 14]).generate_state(1)[0]) % 10**9
+    # a sea under a millimetre is none (a Beaufort-0 calm draws H_s down to 1e-11 m)
     sea = (Sea(spectrum="jonswap", significant_height=hs, peak_period=tp, seed=sea_seed)
-           if hs > 0 else Sea())  # fmt: skip
+           if hs >= MIN_SEA else Sea())  # fmt: skip
     # the waves come from where the wind does; the deck rolls and pitches with their slope
     motion = DeckMotion(model="slope", wave_direction_deg=w.direction_deg)
     plat = dataclasses.replace(env.platform, waves=(), motion=motion)
@@ -154,6 +158,8 @@ def draw_sea_world(cfg: Config, seed: int, level: int = 4) -> tuple[Config, dict
         drawn["temperature_c"] = temperature
     new = dataclasses.replace(cfg, environment=dataclasses.replace(env, wind=w, atmosphere=atm))
     new = sea_world_config(new, seed, 0)
-    drawn["sea_hs_m"] = new.environment.sea.significant_height
-    drawn["sea_tp_s"] = new.environment.sea.peak_period
+    sea = new.environment.sea
+    calm = sea.spectrum == "none"
+    drawn["sea_hs_m"] = 0.0 if calm else sea.significant_height
+    drawn["sea_tp_s"] = math.nan if calm else sea.peak_period
     return new, drawn
