@@ -1,7 +1,7 @@
 """Regenerate every table of docs/results.md from scratch.
 
     python benchmarks/reproduce.py [--quick] [--workers 2] [--out buoyland-out/reproduce]
-        [--only preliminary descent margins chapter8 sea] [--no-write]
+        [--only preliminary descent margins chapter8 sea envelope deck_attitude] [--no-write]
 
 Each table of docs/results.md sits between ``<!-- generated: NAME -->`` and
 ``<!-- end generated: NAME -->``; this script replaces what is between them with what it
@@ -21,8 +21,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).parent))
 
 from reproduce_chapter8 import CAMPAIGNS, markdown  # noqa: E402
@@ -39,7 +37,11 @@ from buoyland.campaign import CampaignSpec, campaign_statistics, run_campaign  #
 from buoyland.config import Config  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent.parent / "docs" / "results.md"
+FIGURES = RESULTS.parent / "figures"
 CONTROLLERS = ("lin", "bks", "ibks")
+#: the envelope's controllers here: IBKS alone, for machine time (7 levels x 200 missions each
+#: is about 15 minutes on the 2-core machine); `buoyland envelope` flies all three by default
+ENVELOPE_CONTROLLERS = ("ibks",)
 SCALE_QUICK = 0.2
 
 
@@ -117,32 +119,116 @@ def _quick_note(args: argparse.Namespace) -> str:
 
 
 def sea(args: argparse.Namespace) -> str:
-    """The sea world at Beaufort 4: touchdown against the deck, estimators in the loop."""
+    """The sea world at Beaufort 4 and 5 with its defaults (the sea preset): touchdown
+    against the deck, estimators in the loop."""
+    import pandas as pd
+
+    from buoyland.campaign.envelope import landing_summary, wilson
+
     n = max(10, int(round(1000 * args.scale)))
-    camp = dict(samples=n, controllers=CONTROLLERS, estimator="ekf", world="sea", sea_state=4)
-    stats, rows = _campaign(args, "sea4", camp)
     note = _quick_note(args)
-    keys = ("ZDTD_rel_mps", "tilt_from_deck_deg", "XTD_m", "YTD_m", "peak_tilt_deg")
-    lines = [f"{note}{n} missions per controller, seed 8, Beaufort 4, estimators in the loop. "
-             "Means (standard deviations) over the runs that touched down; the peak tilt over "
-             "every run.", "",
-             "| controller | " + " | ".join(keys) + " | outcomes | lost |",
-             "|---|" + "---|" * (len(keys) + 2)]  # fmt: skip
-    for c, st in stats.items():
-        mine = [r for r in rows if r["controller"] == c]
-        cells = []
-        for k in keys:
-            v = np.array([r.get(k, math.nan) for r in mine], dtype=float)
-            v = v[np.isfinite(v)]
-            cells.append(f"{v.mean():.3f} ({v.std(ddof=1):.3f})" if v.size > 1 else "-")
-        lines.append(f"| {c.upper()} | " + " | ".join(cells) + f" | {st['outcomes']} | "
-                     f"{st['loss']['count']} |")  # fmt: skip
+    lines = [f"{note}{n} missions per controller and level, seed 0, estimators in the loop, "
+             "no config (the sea preset). Shares with their 95 % intervals; relative sink "
+             "and tilt from the deck's normal are the means over the touchdowns.", "",
+             "| Beaufort | controller | lost | tipped over | bounced, slid | sink > 0.8 m/s "
+             "| sink > 1.0 m/s | tilt > 10 deg | safe | sink (m/s) | tilt (deg) | mean wait (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for level in (4, 5):
+        camp = dict(samples=n, controllers=CONTROLLERS, estimator="ekf", world="sea",
+                    sea_state=level)  # fmt: skip
+        _, rows = _campaign(args, f"sea{level}", camp, seed=0)
+        table = pd.DataFrame(rows)
+        for c in CONTROLLERS:
+            g = table[table["controller"] == c]
+            m = landing_summary(g)
+
+            def share(key: str, m: dict = m) -> str:
+                lo, hi = wilson(m[key], m["missions"])
+                return f"{100 * m[key] / m['missions']:.1f} % ({100 * lo:.1f}..{100 * hi:.1f})"
+
+            wait = "-" if m["mean_wait_s"] is None else f"{m['mean_wait_s']:.1f}"
+            lines.append(f"| {level} | {c.upper()} | {m['lost']} | {m['tipped_over']} | "
+                         f"{m['bounced']}, {m['slid_off']} | {share('sink_over_0.8')} | "
+                         f"{share('sink_over_1.0')} | {share('tilt_over_10')} | "
+                         f"{share('safe')} | {m['sink_mean']:.3f} | {m['tilt_mean']:.2f} | "
+                         f"{wait} |")  # fmt: skip
     return "\n".join(lines)
 
 
-def _campaign(args: argparse.Namespace, name: str, camp: dict) -> tuple[dict, list[dict]]:
+def envelope(args: argparse.Namespace) -> str:
+    """The operability envelope: `buoyland envelope --samples 200` (Beaufort 0-6)."""
+    from buoyland.campaign.envelope import (
+        envelope_figure,
+        envelope_table,
+        operable_limit,
+        run_envelope,
+    )
+
+    n = max(10, int(round(200 * args.scale)))
+    out = args.out / ("quick" if args.quick else "full") / "envelope"
+    t0 = time.perf_counter()
+    camps = run_envelope(tuple(range(7)), ENVELOPE_CONTROLLERS, n, out, workers=args.workers,
+                         resume=True)  # fmt: skip
+    print(f"  envelope: 7 levels x {n} samples x {len(ENVELOPE_CONTROLLERS)} in "
+          f"{time.perf_counter() - t0:.0f} s", flush=True)  # fmt: skip
+    rows = envelope_table(camps)
+    if not args.quick:  # the committed chart is the full run's
+        FIGURES.mkdir(exist_ok=True)
+        envelope_figure(rows, FIGURES / "envelope.png")
+    head = "| controller | " + " | ".join(f"B{lv}" for lv in range(7)) + " | 99 % up to |"
+    lines = [f"{_quick_note(args)}{n} missions per level and controller, seed 0, estimators "
+             "in the loop, the sea preset: safe landings in % (95 % interval); the last "
+             "column is the highest level up to which the estimate stays at or above 99 % "
+             "(its interval's lower bound: in brackets).", "", head,
+             "|---|" + "---|" * 8]  # fmt: skip
+    for c in ENVELOPE_CONTROLLERS:
+        cells = []
+        for r in (r for r in rows if r["controller"] == c):
+            lo, hi = r["p_safe_ci95"]
+            cells.append(f"{100 * r['p_safe']:.1f} ({100 * lo:.0f}..{100 * hi:.0f})")
+        lim, low = operable_limit(rows, c), operable_limit(rows, c, key="lower")
+        lines.append(f"| {c.upper()} | " + " | ".join(cells) + f" | {lim} ({low}) |")
+    waits = []
+    for c in ENVELOPE_CONTROLLERS:
+        w = [r["mean_wait_s"] for r in rows if r["controller"] == c]
+        waits.append(f"| {c.upper()} | " + " | ".join("-" if v is None else f"{v:.0f}"
+                                                      for v in w) + " | |")  # fmt: skip
+    lines += ["", "Mean wait for a touchdown window (s):", "", head.replace("99 % up to", ""),
+              "|---|" + "---|" * 8, *waits]  # fmt: skip
+    return "\n".join(lines)
+
+
+def deck_attitude(args: argparse.Namespace) -> str:
+    """The deck's attitude forecast against persistence, and its consistency
+    (benchmarks/deck_attitude.py), on the sea it was chosen on and on one it was not."""
+    from deck_attitude import evaluate
+
+    n = max(20, int(round(200 * args.scale)))
+    seas = (("JONSWAP, buoy 1.5 s / 0.15 (the settings were chosen here)", "jonswap", 1.5, 0.15),
+            ("Pierson-Moskowitz, buoy 2.0 s / 0.10 (not)", "pm", 2.0, 0.10))  # fmt: skip
+    lines = [f"{_quick_note(args)}{n} Beaufort-4 seas of the sea world, 150 s each, the "
+             "default telemetry link; RMS over seas, both axes and every second once "
+             "identified; NIS and NEES: the mean over the seas at each packet against its "
+             "chi-square 95 % bounds (1 dof per axis), and the share of packets inside.", "",
+             "| sea | tilt RMS (deg) | 1 s: filter / persistence (deg) | 2 s: filter / "
+             "persistence (deg) | NIS mean, inside | NEES mean, inside |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for label, spectrum, period, damping in seas:
+        r = evaluate(n, 4, 0, spectrum, period, damping)
+        one, two = r["leads"][1.0], r["leads"][2.0]
+        nis, nees = r["consistency"]["NIS"], r["consistency"]["NEES"]
+        lines.append(f"| {label} | {r['tilt_rms_deg']:.2f} | {one['filter_deg']:.2f} / "
+                     f"{one['persistence_deg']:.2f} (ratio {one['ratio']:.2f}) | "
+                     f"{two['filter_deg']:.2f} / {two['persistence_deg']:.2f} (ratio "
+                     f"{two['ratio']:.2f}) | {nis['mean']:.3f}, {100 * nis['inside']:.0f} % | "
+                     f"{nees['mean']:.3f}, {100 * nees['inside']:.0f} % |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def _campaign(args: argparse.Namespace, name: str, camp: dict,
+              seed: int = 8) -> tuple[dict, list[dict]]:  # fmt: skip
     """The statistics and the rows of one campaign (resumed when its folder exists)."""
-    spec = CampaignSpec(seed=8, chunk_size=250, **camp)
+    spec = CampaignSpec(seed=seed, chunk_size=250, **camp)
     out = args.out / ("quick" if args.quick else "full") / name
     t0 = time.perf_counter()
     runs = run_campaign(spec, out, workers=args.workers, resume=(out / "campaign.json").exists())
@@ -153,7 +239,8 @@ def _campaign(args: argparse.Namespace, name: str, camp: dict) -> tuple[dict, li
 
 
 SECTIONS = {"preliminary": preliminary, "descent": descent, "margins": margins_table,
-            "chapter8": chapter8, "sea": sea}  # fmt: skip
+            "chapter8": chapter8, "sea": sea, "envelope": envelope,
+            "deck_attitude": deck_attitude}  # fmt: skip
 
 
 def write_blocks(text: str, blocks: dict[str, str]) -> str:
