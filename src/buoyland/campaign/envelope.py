@@ -47,9 +47,10 @@ def safe_landings(runs: Any) -> np.ndarray:
 
 def landing_summary(runs: Any) -> dict[str, Any]:
     """The sea-landing figures of one controller's runs (pandas): missions, losses (the
-    campaign's kinds: flipped, diverged, sea, timed out, slid off) and contact outcomes, forced landings, the counts over 0.8 and 1.0 m/s of relative sink and
-    over 10 deg of tilt from the deck's normal, the safe landings, their means and the mean
-    wait for a window (s; None without a window rule)."""
+    campaign's kinds: flipped, diverged, sea, timed out, slid off) and contact outcomes,
+    forced landings, the counts over 0.8 and 1.0 m/s of relative sink and over 10 deg of
+    tilt from the deck's normal, the safe landings, their means and the mean wait for a
+    window (s; None without a window rule)."""
     n = len(runs)
     sink = runs["ZDTD_rel_mps"].to_numpy(float)
     tilt = runs["tilt_from_deck_deg"].to_numpy(float)
