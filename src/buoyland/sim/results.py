@@ -89,6 +89,15 @@ def format_summary(summary: dict) -> str:
             f"XTD {fig['XTD_m']:+.3f} m, YTD {fig['YTD_m']:+.3f} m, "
             f"PHITD {fig['PHITD_deg']:+.2f} deg, TTATD {fig['TTATD_deg']:+.2f} deg"
         )
+    if "ZDTD_rel_mps" in fig:  # a rolling deck: the touchdown against it
+        line = (f"  against the deck: sink {fig['ZDTD_rel_mps']:.3f} m/s, tilt from its normal "
+                f"{fig['tilt_from_deck_deg']:.2f} deg (the deck at roll "
+                f"{fig['deck_roll_deg']:+.1f}, pitch {fig['deck_pitch_deg']:+.1f} deg)")
+        if fig.get("landing_window"):
+            hold = fig.get("lull_hold_s")
+            line += f"; window: {fig['landing_window']}"
+            line += "" if hold is None else f" after a {hold:.1f} s hold"
+        lines.append(line)
     if "horizontal_error_max_m" in fig:
         lines += [
             f"  horizontal error in hover   {fig['horizontal_error_max_m'] * 100:8.3f} cm",
