@@ -79,19 +79,24 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
     if not waves:
         waves = sea
         drawn["waves"] = [dataclasses.asdict(w) for w in sea]
-    wind = env.wind
+    env = _air(env, speed, direction, temperature, drawn)
+    plat = dataclasses.replace(env.platform, waves=waves)
+    return dataclasses.replace(cfg, environment=dataclasses.replace(env, platform=plat)), drawn
+
+
+def _air(env: Any, speed: float, direction: float, temperature: float,
+         drawn: dict[str, Any]) -> Any:  # fmt: skip
+    """``env`` with the drawn wind (speed at the reference height, m/s; direction, deg) and
+    MSL temperature (C) where it leaves them at their defaults, each draw used named in
+    ``drawn``: a configured value is never replaced."""
+    wind, atm = env.wind, env.atmosphere
     if wind == Wind():
         wind = dataclasses.replace(wind, speed_ref=speed, direction_deg=direction)
         drawn["wind_mps"], drawn["wind_dir_deg"] = speed, direction
-    atm = env.atmosphere
     if atm.msl_temperature_c == Atmosphere().msl_temperature_c:
         atm = dataclasses.replace(atm, msl_temperature_c=temperature)
         drawn["temperature_c"] = temperature
-    plat = dataclasses.replace(env.platform, waves=waves)
-    new = dataclasses.replace(
-        cfg, environment=dataclasses.replace(env, platform=plat, wind=wind, atmosphere=atm)
-    )
-    return new, drawn
+    return dataclasses.replace(env, wind=wind, atmosphere=atm)
 
 
 def sea_world_config(cfg: Any, seed: int, index: int) -> Any:
@@ -149,15 +154,8 @@ def draw_sea_world(cfg: Config, seed: int, level: int = 4) -> tuple[Config, dict
     speed = float(rng.uniform(lo, hi)) * (w.height_ref / 10.0) ** w.exponent
     direction, temperature = float(rng.uniform(0, 360)), float(rng.uniform(0, 30))
     drawn: dict[str, Any] = {}
-    if w == Wind():
-        w = dataclasses.replace(w, speed_ref=speed, direction_deg=direction)
-        drawn["wind_mps"], drawn["wind_dir_deg"] = speed, direction
-    atm = env.atmosphere
-    if atm.msl_temperature_c == Atmosphere().msl_temperature_c:
-        atm = dataclasses.replace(atm, msl_temperature_c=temperature)
-        drawn["temperature_c"] = temperature
-    new = dataclasses.replace(cfg, environment=dataclasses.replace(env, wind=w, atmosphere=atm))
-    new = sea_world_config(new, seed, 0)
+    env = _air(env, speed, direction, temperature, drawn)
+    new = sea_world_config(dataclasses.replace(cfg, environment=env), seed, 0)
     sea = new.environment.sea
     calm = sea.spectrum == "none"
     drawn["sea_hs_m"] = 0.0 if calm else sea.significant_height
