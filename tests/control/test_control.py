@@ -122,25 +122,29 @@ def test_velocity_mode_ignores_vertical_position(cfg):
     assert out[0, 3] == pytest.approx(k["K_w"] * 0.5 + 0.5 * 9.80665, rel=1e-12)
 
 
-def test_attitude_override_replaces_the_velocity_loops_command(cfg):
-    """The deck matching's override (``R_ATT_ON`` = 1): at the set-point, at rest, level, a
-    commanded roll of 5 deg and pitch of -3 deg give M_x = K_p K_phi phi and M_y = K_q
-    K_theta theta (Eq. 7-97/7-98 with the velocity loop's output replaced, 1e-12), where
-    without the flag the same row gives no moment."""
-    ctrl = LinearController(cfg, 1)
+def test_attitude_band_holds_the_velocity_loops_command_near_the_deck(cfg):
+    """The deck matching's attitude band (``R_ATT`` its centre, ``R_ATT_ON`` its half-width):
+    at the set-point, at rest, level, the velocity loop commands no tilt; with the centre at
+    roll 5 deg, pitch -3 deg and a half-width of 2 deg the commands are held at its near edge,
+    3 and -1 deg, so M_x = K_p K_phi phi and M_y = K_q K_theta theta (Eq. 7-97/7-98; 1e-9,
+    the tiny half-width being 1e-12 rad);
+    a tiny half-width replaces the commands by the centre; a zero one (the row's default)
+    leaves them alone."""
     x = np.zeros((1, NX))
     x[0, 2] = -10.0
     ref = np.zeros((1, NR))
     ref[0, R_POS + 2] = -10.0
     ref[0, R_ZMODE] = 1.0
     ref[0, R_ATT], ref[0, R_ATT + 1] = math.radians(5.0), math.radians(-3.0)
-    off = ctrl.command(x, ref, 0.01, np.zeros((1, 4))).copy()
+    off = LinearController(cfg, 1).command(x, ref, 0.01, np.zeros((1, 4))).copy()
     assert off[0, 0] == 0.0 and off[0, 1] == 0.0
-    ref[0, R_ATT_ON] = 1.0
-    out = LinearController(cfg, 1).command(x, ref, 0.01, np.zeros((1, 4)))
     k = LinearDesign.from_config(cfg).as_dict()
-    assert out[0, 0] == pytest.approx(k["K_p"] * k["K_phi"] * math.radians(5.0), rel=1e-12)
-    assert out[0, 1] == pytest.approx(k["K_q"] * k["K_theta"] * math.radians(-3.0), rel=1e-12)
+    for half, (phi, theta) in ((math.radians(2.0), (3.0, -1.0)), (1e-12, (5.0, -3.0))):
+        ref[0, R_ATT_ON] = half
+        out = LinearController(cfg, 1).command(x, ref, 0.01, np.zeros((1, 4)))
+        assert out[0, 0] == pytest.approx(k["K_p"] * k["K_phi"] * math.radians(phi), rel=1e-9)
+        assert out[0, 1] == pytest.approx(k["K_q"] * k["K_theta"] * math.radians(theta),
+                                          rel=1e-9)  # fmt: skip
 
 
 def test_hover_state_trims_allocation(cfg):

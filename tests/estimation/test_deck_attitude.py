@@ -63,3 +63,23 @@ def test_a_level_deck_is_level_with_certainty() -> None:
         bank.frame(on, on, noise * rng.standard_normal((1, 2)), k)
     assert not bank.ready[0]
     assert bank.level_probability(0, 1.0, 2.0, math.radians(4.0)) > 1 - 1e-6
+
+
+def test_an_angle_not_identified_is_its_last_packets() -> None:
+    """A deck that rolls (the 2.2 s and 5 s components) but does not pitch: the roll's filter
+    is identified and forecasts, the pitch's finds no component, and ``angles_ahead`` gives
+    for it the last packet (persistence; the matching then still follows the roll, where it
+    waited for both before)."""
+    dt, noise = 0.1, math.radians(0.2)
+    rng = np.random.default_rng(5)
+    roll = _record(600, dt, rng)[:, 0]
+    bank = DeckAttitudeBank(1, dt, noise)
+    on = np.ones(1, dtype=bool)
+    for k in range(roll.size):
+        angles = np.array([[roll[k], 0.0]]) + noise * rng.standard_normal((1, 2))
+        bank.frame(on, on, angles, k)
+    assert bank.axes[0].ready[0] and not bank.axes[1].ready[0]
+    a_roll, a_pitch = bank.angles_ahead(0, 0.5)
+    assert a_pitch == bank.last[0, 1]
+    mean, _ = bank.forecast(0, 5)
+    assert a_roll == mean[-1, 0]  # the roll's own forecast, 5 packets on

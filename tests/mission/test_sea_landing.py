@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 import buoyland
@@ -11,11 +13,12 @@ from buoyland.sim.api import mission_outcome
 def test_the_sea_world_lands_level_with_the_deck() -> None:
     """`simulate --world sea` at Beaufort 4 flies the sea preset (the deck's state from the
     buoy's telemetry, the window and the matching) with no config: four seeds, each stays on
-    its feet (no bounce, tip-over or slide), under 1.0 m/s of relative sink, and over a sea
-    of the Beaufort-4 wind (H_s 0.74-1.53 m); at most one is 10 deg or more from the deck's
-    normal (the campaign's rate is about 1.5 %, docs/results.md: two of four would happen
-    with a probability of 0.1 %), and the median is under 5 deg (a level vehicle on this
-    deck: 5.3 deg in the mean)."""
+    its feet (no bounce, tip-over or slide), under 1.0 m/s of relative sink, over a sea of
+    the Beaufort-4 wind (H_s 0.74-1.53 m), and within 0.3 m of the deck's centre (the band
+    holds the position: the override without it tipped vehicles over the edge from 0.6 m);
+    at most one is 10 deg or more from the deck's normal (the campaign's rate is about 1 %,
+    docs/results.md), and none is farther from it than a level vehicle would be, or than the
+    band's 4 deg where the deck is flatter, by more than 1 deg (the attitude loop's lag)."""
     runs = buoyland.simulate_batch("mission", "ibks", seeds=[1, 2, 3, 4], world="sea")
     tilts = []
     for r in runs:
@@ -25,10 +28,14 @@ def test_the_sea_world_lands_level_with_the_deck() -> None:
         assert s["outcome"] in ("landed", "tipped"), s["outcome"]  # tipped: over 10 deg
         assert f["ZDTD_rel_mps"] < 1.0
         assert 0.74 <= s["drawn_conditions"]["sea_hs_m"] <= 1.53
-        assert f["landing_window"] in ("quiescent", "best")
+        assert math.hypot(f["XTD_m"], f["YTD_m"]) < 0.3
+        assert f["landing_window"] in ("quiescent", "best", "none")
+        deck = math.degrees(math.atan(math.hypot(math.tan(math.radians(f["deck_roll_deg"])),
+                                                 math.tan(math.radians(f["deck_pitch_deg"])))))
+        band = r.config.mission.deck_match_band_deg
+        assert f["tilt_from_deck_deg"] <= max(deck, band) + 1.0
         tilts.append(f["tilt_from_deck_deg"])
     assert sum(t >= 10.0 for t in tilts) <= 1
-    assert sorted(tilts)[1] < 5.0 and sorted(tilts)[2] < 5.0
 
 
 def test_the_sea_world_is_the_missions_own() -> None:
@@ -61,3 +68,22 @@ def test_every_beaufort_level_draws_a_valid_sea() -> None:
         cfg, drawn = draw_sea_world(Config(), seed=3, level=level)
         assert cfg.environment.sea.spectrum == "jonswap"
         assert cfg.environment.sea.significant_height == drawn["sea_hs_m"] > 1e-3
+
+
+def test_a_touchdown_before_the_commit_is_no_window() -> None:
+    """The mission goes on deciding for a vehicle on its feet: a commit after the touchdown
+    (a deck that heaved up into the hold) is recorded as no window ('none'), its hold as the
+    time until the touchdown; a commit before it keeps its kind and probability."""
+    from buoyland.config.presets import preset_config
+    from buoyland.mission.autoland import LULL_BEST, Mission
+
+    mission = Mission(preset_config("sea"))
+    mission.bind(None, 2)
+    mission.t_hold[:] = 40.0
+    mission.t_commit[:] = 70.0
+    mission.lull_kind[:], mission.lull_p[:] = LULL_BEST, 0.3
+    kind, p = mission.window(0, touchdown=65.0)
+    assert kind == "none" and math.isnan(p)
+    assert mission.lull_hold(0, touchdown=65.0) == 25.0
+    assert mission.window(1, touchdown=72.0) == ("best", 0.3)
+    assert mission.lull_hold(1, touchdown=72.0) == 30.0

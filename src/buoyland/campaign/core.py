@@ -40,7 +40,7 @@ import pyarrow.parquet as pq
 from ..config import Config, ConfigError, Wave, from_dict, resolve_preset, to_dict
 from ..core.files import replacing, write_text_atomic
 from ..estimation.navigation import GATED
-from ..mission.autoland import LULL_KINDS, MODES, Mission, MissionSettings
+from ..mission.autoland import MODES, Mission, MissionSettings
 from ..plant.dynamics import SEA, STATUS_NAMES
 from ..plant.layout import P_DECK_TILT
 from ..plant.params import hover_state
@@ -209,9 +209,10 @@ def _run_chunk(
         row["status"] = STATUS_NAMES[status]
         row["landing_forced"] = bool(mission.forced[k])
         if mission.s.landing_rule == "lull":  # how the final descent was chosen
-            row["landing_window"] = LULL_KINDS[int(mission.lull_kind[k])]
-            row["lull_probability"] = float(mission.lull_p[k])
-            hold = mission.lull_hold(k)
+            td = float(crit.get("touchdown_time_s", math.nan))
+            td = td if math.isfinite(td) else math.inf
+            row["landing_window"], row["lull_probability"] = mission.window(k, td)
+            hold = mission.lull_hold(k, td)
             row["lull_hold_s"] = math.nan if hold is None else float(hold)
             if mission.tilt is not None:
                 row["lull_level_probability"] = float(mission.lull_level_p[k])

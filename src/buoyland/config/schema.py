@@ -780,6 +780,11 @@ class MissionThresholds(_Checked):
         "pitch follow the deck's forecast (it meets the deck level with it); 0 = never",
         Rule(ge=0, le=5),
     )  # fmt: skip
+    deck_match_band_deg: float = num(
+        4.0, "deg", "the matching holds the velocity loop's roll and pitch commands within "
+        "this of the deck's forecast (inside the band the position is still held); a tiny "
+        "value replaces the commands", Rule(gt=0, le=30),
+    )  # fmt: skip
     deck_match_lead: float = num(
         0.2, "s", "how far ahead of now the deck's attitude is forecast for the matching: "
         "the attitude loop's lag", Rule(ge=0, le=1),

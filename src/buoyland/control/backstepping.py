@@ -59,7 +59,7 @@ from ..config import Config
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
 from .allocation import NominalActuator
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
-from .filters import first_order_step, second_order_step
+from .filters import first_order_step, near, second_order_step
 
 __all__ = [
     "BacksteppingController",
@@ -198,9 +198,9 @@ def backstepping_batch(
         th_des = math.asin(_clip(-(-c[B_KV] * zu + ucd + q * w - rr * v) / g, smax))
         ph_des = math.asin(_clip((-c[B_KV + 1] * zv + vcbd + rr * u - p * w) / (g * ct), smax))
         ps_des = r[R_PSI]
-        if r[R_ATT_ON] > 0.5:  # an attitude override replaces the commands
-            ph_des = math.asin(_clip(math.sin(r[R_ATT]), smax))
-            th_des = math.asin(_clip(math.sin(r[R_ATT + 1]), smax))
+        if r[R_ATT_ON] > 0.0:  # the attitude band holds the commands near the deck's
+            ph_des = math.asin(_clip(math.sin(near(ph_des, r[R_ATT], r[R_ATT_ON])), smax))
+            th_des = math.asin(_clip(math.sin(near(th_des, r[R_ATT + 1], r[R_ATT_ON])), smax))
 
         # attitude command filter
         if first:

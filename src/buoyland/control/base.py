@@ -15,10 +15,11 @@ __all__ = ["BatchController", "NR", "R_ATT", "R_ATT_ON", "R_POS", "R_PSI", "R_VF
 #: the reference row every controller reads, one per vehicle: the position set-point (NED, m),
 #: the velocity feed-forward (NED, m/s), the height mode (1: the height loop holds the
 #: set-point's z; 0: velocity mode, K_z = 0, Eq. 7-104, the descent follows the feed-forward)
-#: and the yaw (rad); then an attitude override, roll and pitch in the heading frame (rad),
-#: which replaces the velocity loop's command where its flag ``R_ATT_ON`` is 1 (the mission's
-#: deck matching at touchdown, docs/design.md, "Landing on a rolling deck"); 0 (a row of
-#: zeros) leaves the attitude to the velocity loop
+#: and the yaw (rad); then an attitude band, roll and pitch in the heading frame (rad), and
+#: its half-width ``R_ATT_ON`` (rad): where it is over 0 the velocity loop's roll and pitch
+#: commands are held within it of the band's centre (the mission's deck matching at
+#: touchdown, docs/design.md, "Landing on a rolling deck"; a tiny half-width replaces the
+#: commands); 0 (a row of zeros) leaves the attitude to the velocity loop
 R_POS, R_VFF, R_ZMODE, R_PSI, R_ATT, R_ATT_ON = 0, 3, 6, 7, 8, 10
 NR = 11
 

@@ -27,12 +27,24 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["first_order_step", "second_order_step", "FirstOrderFilter", "SecondOrderFilter"]
+__all__ = [
+    "first_order_step",
+    "second_order_step",
+    "near",
+    "FirstOrderFilter",
+    "SecondOrderFilter",
+]
 
 
 @njit(cache=True)
 def _sat(x: float, lim: float) -> float:
     return min(max(x, -lim), lim)
+
+
+@njit(cache=True)
+def near(x: float, centre: float, half: float) -> float:
+    """``x`` held within ``half`` of ``centre`` (the attitude band of the deck matching)."""
+    return min(max(x, centre - half), centre + half)
 
 
 #: a filter state below this in magnitude is zero: a state that decays towards a zero command

@@ -41,7 +41,7 @@ from ..config import Config
 from ..core.frames import body_to_ned
 from .allocation import NominalActuator, prioritized_mix
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
-from .filters import second_order_step
+from .filters import near, second_order_step
 
 __all__ = ["HoverLoopController", "SupervisionAllocation", "SUPERVISION", "hover_loop_batch"]
 
@@ -133,9 +133,9 @@ def hover_loop_batch(
         y_cmd = c[H_YP] * ey + c[H_YD] * (ve - xcd[1]) + c[H_YI] * st[HS_INT + 1]
         phi_sp = _clip(-sps * x_cmd + cps * y_cmd, c[H_TILT])  # Eq. 9-8
         theta_sp = _clip(-(cps * x_cmd + sps * y_cmd), c[H_TILT])
-        if r[R_ATT_ON] > 0.5:  # an attitude override replaces the set-points
-            phi_sp = _clip(r[R_ATT], c[H_TILT])
-            theta_sp = _clip(r[R_ATT + 1], c[H_TILT])
+        if r[R_ATT_ON] > 0.0:  # the attitude band holds the commands near the deck's
+            phi_sp = _clip(near(phi_sp, r[R_ATT], r[R_ATT_ON]), c[H_TILT])
+            theta_sp = _clip(near(theta_sp, r[R_ATT + 1], r[R_ATT_ON]), c[H_TILT])
         asp = (phi_sp, theta_sp, r[R_PSI])
 
         # attitude reference filters and loops (Eq. 9-9)

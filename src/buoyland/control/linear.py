@@ -30,6 +30,7 @@ from numba import njit, prange
 from ..config import Config
 from ..core.frames import body_to_ned
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
+from .filters import near
 
 __all__ = [
     "LinearDesign",
@@ -137,9 +138,9 @@ def linear_control_batch(
         ev = -sps * (vn_ref - vn) + cps * (ve_ref - ve)
         theta_ref = _clip(_loop(eu, c[C_KP + 6], c[C_KI + 6], ig, 6, dt, imax), c[C_TILT])
         phi_ref = _clip(_loop(ev, c[C_KP + 7], c[C_KI + 7], ig, 7, dt, imax), c[C_TILT])
-        if r[R_ATT_ON] > 0.5:  # an attitude override replaces the commands
-            phi_ref = _clip(r[R_ATT], c[C_TILT])
-            theta_ref = _clip(r[R_ATT + 1], c[C_TILT])
+        if r[R_ATT_ON] > 0.0:  # the attitude band holds the commands near the deck's
+            phi_ref = _clip(near(phi_ref, r[R_ATT], r[R_ATT_ON]), c[C_TILT])
+            theta_ref = _clip(near(theta_ref, r[R_ATT + 1], r[R_ATT_ON]), c[C_TILT])
         fz = _loop(vd_ref - vd, c[C_KP + 8], c[C_KI + 8], ig, 8, dt, imax) + c[C_MASS] * c[C_G]
         if c[C_TCOMP] > 0.5:
             fz /= max(cf * ct, 0.5)

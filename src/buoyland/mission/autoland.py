@@ -78,10 +78,16 @@ LULL_KINDS = ("none", "quiescent", "best", "unassessed")
 LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
 #: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
 LULL_HOLD_GAIN = 0.5
-#: deck matching: the attitude override leaves the vehicle's own attitude and moves toward the
-#: deck's forecast at most this fast (rad/s), and never beyond MATCH_TILT (rad): a step in the
-#: command (the start of the matching, a refit of the filter) overshot to 22 deg in a trial
-MATCH_RATE, MATCH_TILT = math.radians(60.0), math.radians(10.0)
+#: deck matching: the attitude band's centre leaves the vehicle's own attitude and moves toward
+#: the deck's forecast at most this fast (rad/s), and never beyond MATCH_TILT (rad): a step in
+#: the command (the start of the matching, a refit of the filter) overshot to 22 deg in a trial
+MATCH_RATE, MATCH_TILT = math.radians(60.0), math.radians(15.0)
+#: ... with the band widened by MATCH_WIDEN (rad/m) per metre of horizontal error beyond
+#: MATCH_RADIUS (m) up to MATCH_BAND (rad; Section 8-6's limit), so the position comes first
+#: off the centre (the deck's radius is 1 m: the tip-overs touched down 0.6 m or more from it);
+#: once on, kept up to MATCH_RELEASE times deck_match_height
+MATCH_RADIUS, MATCH_WIDEN, MATCH_BAND = 0.2, math.radians(20.0), math.radians(10.0)
+MATCH_RELEASE = 1.5
 
 
 @dataclass(frozen=True)
@@ -160,14 +166,16 @@ class MissionSettings:
         (:class:`~..estimation.deck.attitude.DeckAttitudeBank`), must also stay under
         ``tilt_limit_deg`` over the window, and the probability is the product of the two;
         below ``deck_match_height`` over the deck, the vehicle's roll and pitch follow the
-        deck's forecast ``deck_match_lead`` s ahead (an attitude override in the reference
-        row, :data:`~..control.base.R_ATT`), so that it meets the deck level with it.
+        deck's forecast ``deck_match_lead`` s ahead within ``deck_match_band_deg`` (an
+        attitude band in the reference row, :data:`~..control.base.R_ATT`), so that it meets
+        the deck nearly level with it and still holds its position.
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
-    tilt_limit_deg, deck_match_height, deck_match_lead : float
+    tilt_limit_deg, deck_match_height, deck_match_lead, deck_match_band_deg : float
         ``deck-state``'s tilt limit (deg), the height under which the attitude follows the
-        deck's (m; 0: never) and the lead of that forecast (s).
+        deck's (m; 0: never), the lead of that forecast (s) and the band about it the
+        velocity loop's roll and pitch are held in (deg).
     deck_lead : float
         With the component filter: the relative descent follows the filter's
         forecast of the deck this many seconds after its estimate of the deck now (whole
@@ -203,6 +211,7 @@ class MissionSettings:
     tilt_limit_deg: float = 4.0
     deck_match_height: float = 0.0
     deck_match_lead: float = 0.2
+    deck_match_band_deg: float = 4.0
 
     @property
     def heave_model(self) -> str:
@@ -395,7 +404,8 @@ class Mission:
         if self.s.deck_strategy == "deck-state" and link is not None:
             self.tilt = DeckAttitudeBank(n, link.interval, link.noise)
         self.lull_level_p = np.full(n, np.nan)  # the tilt's share of lull_p
-        self.match_cmd = np.full((n, 2), np.nan)  # the deck matching's override (roll, pitch)
+        self.match_cmd = np.full((n, 2), np.nan)  # the deck matching's band (roll, pitch)
+        self._everyone = np.ones(n, dtype=bool)
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -510,7 +520,9 @@ class Mission:
                     self.heave_omega2[run] = est["omega"][run]
         link = getattr(sen, "deck_link", None)
         if self.tilt is not None and link is not None and link.fresh:
-            self.tilt.frame(self.heave.active, link.arrived, link.angles, link.taken_step)
+            # from the start: the telemetry does not need the camera, and its record is kept
+            # through a new observation
+            self.tilt.frame(self._everyone, link.arrived, link.angles, link.taken_step)
         if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
             n_deck = np.minimum(self.deck_n, self.deck_window)
             self.deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1),
@@ -550,8 +562,6 @@ class Mission:
                 self.heave.reset(aligned)
                 if self.ar is not None:
                     self.ar.reset(aligned)
-                if self.tilt is not None:
-                    self.tilt.reset(aligned)
                 self.heave_valid[aligned] = False
                 self.t_observe[aligned] = t
                 self._switch(aligned, OBSERVATION, t)
@@ -600,19 +610,26 @@ class Mission:
                                              s.lull_rate_limit, s.lull_accel_limit)  # fmt: skip
 
     def _match_deck(self, xh: np.ndarray, out: np.ndarray) -> None:
-        """The attitude override of the vehicles in their last descent below
-        ``deck_match_height``: the deck's roll and pitch in each one's heading frame,
-        forecast ``deck_match_lead`` s ahead (the others: no override). Short, as
-        the horizontal position is not held meanwhile: over 0.5 m at 0.5 m/s and up to 12
-        deg a vehicle drifted 0.8 m and tipped over the deck's edge in a trial; an offset
-        on the velocity loop's command instead kept the position and left the tilt (the
-        loop cancels it)."""
+        """The attitude band of the vehicles in relative descent below
+        ``deck_match_height``: its centre the deck's roll and pitch in each one's heading
+        frame, forecast ``deck_match_lead`` s ahead, its half-width ``deck_match_band_deg``
+        (widened off the deck's centre); the others: no band. Inside the band the velocity
+        loop holds the position: an override that replaced its commands let a vehicle drift
+        0.8 m and tip over the deck's edge in a trial, and an offset on its command was
+        cancelled by the loop."""
         tilt = self.tilt
         assert tilt is not None
-        last = (self.mode == LAND_RELATIVE) & (self._height < self.s.deck_match_height)
-        if self.s.landing_rule == "lull":
-            last &= self.committed
-        last &= tilt.ready
+        # committed or not (a deck that heaves up into the hold is met level with it too),
+        # once a packet came (an angle not identified: its last packet's); kept up to
+        # MATCH_RELEASE times the height (it goes up and down by a few cm at each frame)
+        h = self._height
+        low = (h < self.s.deck_match_height) & (tilt.taken >= 0)
+        kept = ~np.isnan(self.match_cmd[:, 0]) & (h < MATCH_RELEASE * self.s.deck_match_height)
+        last = (self.mode == LAND_RELATIVE) & (low | kept)
+        herr = np.hypot(xh[:, 0] - self.target[:, 0], xh[:, 1] - self.target[:, 1])
+        band = math.radians(self.s.deck_match_band_deg) + MATCH_WIDEN * np.maximum(
+            herr - MATCH_RADIUS, 0.0)
+        band = np.minimum(band, max(MATCH_BAND, math.radians(self.s.deck_match_band_deg)))
         self.match_cmd[~last] = np.nan
         step = MATCH_RATE * self.dt
         for k in np.flatnonzero(last):
@@ -628,7 +645,7 @@ class Mission:
                 goal = min(max(goal, -MATCH_TILT), MATCH_TILT)
                 cmd[j] += min(max(goal - cmd[j], -step), step)
         out[:, R_ATT : R_ATT + 2] = np.where(last[:, None], self.match_cmd, 0.0)
-        out[:, R_ATT_ON] = last
+        out[:, R_ATT_ON] = np.where(last, band, 0.0)
 
     def level_probability(self, k: int, height: float) -> float:
         """Vehicle ``k``'s probability that the deck's roll and pitch stay under
@@ -642,12 +659,21 @@ class Mission:
                                            t_td + s.lull_window + age,
                                            math.radians(s.tilt_limit_deg))  # fmt: skip
 
-    def lull_hold(self, k: int) -> float | None:
-        """How long vehicle ``k`` held for its lull (s; None if it never held)."""
+    def lull_hold(self, k: int, touchdown: float = math.inf) -> float | None:
+        """How long vehicle ``k`` held for its lull (s; None if it never held): until its
+        commit, or its ``touchdown`` where that came first."""
         if np.isnan(self.t_hold[k]):
             return None
-        end = self.t_commit[k]
-        return None if np.isnan(end) else float(end - self.t_hold[k])
+        end = min(self.t_commit[k], touchdown) if not np.isnan(self.t_commit[k]) else touchdown
+        return None if math.isinf(end) else float(end - self.t_hold[k])
+
+    def window(self, k: int, touchdown: float = math.inf) -> tuple[str, float]:
+        """How vehicle ``k``'s final descent was chosen (:data:`LULL_KINDS`) and the window's
+        probability: ``none`` (nan) where its ``touchdown`` came before a commit, the deck
+        heaving up into the hold (the mission goes on deciding for a vehicle on its feet)."""
+        if not self.t_commit[k] <= touchdown:  # never committed, or after the touchdown
+            return "none", math.nan
+        return LULL_KINDS[int(self.lull_kind[k])], float(self.lull_p[k])
 
     def summarize(
         self, ts: dict[str, np.ndarray], event: dict[str, Any], vehicle: int = 0
@@ -661,7 +687,10 @@ class Mission:
         out["target_seen"] = bool(self.ever_seen[k])
         out["landing_forced"] = bool(self.forced[k])
         if self.s.landing_rule == "lull":
-            out["landing_window"] = LULL_KINDS[int(self.lull_kind[k])]
-            out["lull_probability"] = None if np.isnan(self.lull_p[k]) else float(self.lull_p[k])
-            out["lull_hold_s"] = self.lull_hold(k)
+            td = event.get("touchdown_time_s")
+            td = math.inf if td is None or not math.isfinite(td) else float(td)
+            kind, p = self.window(k, td)
+            out["landing_window"] = kind
+            out["lull_probability"] = None if math.isnan(p) else p
+            out["lull_hold_s"] = self.lull_hold(k, td)
         return out

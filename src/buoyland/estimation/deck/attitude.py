@@ -89,12 +89,16 @@ class DeckAttitudeBank:
 
     def angles_ahead(self, k: int, seconds: float) -> tuple[float, float]:
         """Vehicle ``k``'s forecast of both angles ``seconds`` after its last packet (rad;
-        the mean, linear between packets)."""
+        the mean, linear between packets); an angle whose filter is not identified (a deck
+        level about that axis, or a record too short) is its last packet's (persistence)."""
         steps = seconds / self.dt
         lo = int(math.floor(steps))
         frac = steps - lo
         out = []
-        for bank in self.axes:
+        for j, bank in enumerate(self.axes):
+            if not bank.ready[k]:
+                out.append(float(self.last[k, j]))
+                continue
             x = bank.x[k]
             f = bank.f[k]
             h = bank.rows[k, 0]
