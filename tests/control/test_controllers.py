@@ -3,12 +3,12 @@
 
 import math
 
+import control as ct
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 import buoyland
-import control as ct
 from buoyland.analysis import (
     CHAINS,
     axis_loop,
@@ -358,3 +358,18 @@ def test_velocity_loop_delay_margin_covers_the_camera_delay(cfg):
     md = margins(velocity_loop(cfg, "lateral", delay=0.1))
     assert m0.delay_margin_s > 0.1
     assert md.delay_margin_s == pytest.approx(m0.delay_margin_s - 0.1, abs=0.005)
+
+
+@pytest.mark.parametrize("delay", [0.2, 0.5, 1.0, 1.8, 1.9])
+def test_margins_past_the_delay_margin_say_unstable(cfg, delay):
+    """Issue 39: `analysis margins --camera-delay 1.9` reported +170.25 deg and a delay margin
+    left of +1.401 s, the phase wrapped past -180 deg. On the unwrapped phase the margin left
+    is the no-delay margin less the delay (the delay adds only lag, -w_c tau, at the
+    unchanged crossover; 0.02 s: the 5th-order Pade's phase error at w_c tau = 4 rad), so it
+    is negative beyond 0.338 s, and the closed loop's poles agree: stable below, unstable
+    above."""
+    m0 = margins(velocity_loop(cfg, "lateral"))
+    md = margins(velocity_loop(cfg, "lateral", delay=delay))
+    assert md.delay_margin_s == pytest.approx(m0.delay_margin_s - delay, abs=0.02)
+    assert md.stable == (delay < m0.delay_margin_s)
+    assert (md.phase_margin_deg > 0) == md.stable

@@ -3,9 +3,14 @@
 Linear analysis: the linearised hover model (Eq. 7-95), the closed-loop poles of the designed
 gains, Bode plots and stability margins, the delay margin included (Section 9-8).
 
-Everything goes through python-control: margins come from :func:`control.stability_margins`,
-never from a hand-written crossover search. The delay margin is the phase margin divided by
-the gain-crossover frequency, the extra loop delay that brings the phase margin to zero.
+Everything goes through python-control: the crossovers come from
+:func:`control.stability_margins`, never from a hand-written search. Its phase margin is of
+the phase wrapped into (-180, 180] deg, which calls a loop whose phase is -189.8 deg at the
+crossover (a long delay) stable with +170.2 deg; the phase margin here is of the unwrapped
+phase, continued from its low-frequency asymptote (``-90`` deg per integrator), and the
+closed loop's poles say whether the loop is stable. The delay margin is the phase margin
+divided by the gain-crossover frequency, the extra loop delay that brings the phase margin
+to zero (negative: the delay to take away).
 
 The loops are analysed one axis chain at a time, as they were designed (Section 7-3-2):
 
@@ -39,6 +44,7 @@ from ..control.linear import LinearDesign
 __all__ = [
     "Margins",
     "margins",
+    "unwrapped_phase_deg",
     "section_9_8_loop",
     "hover_model",
     "axis_chain",
@@ -55,8 +61,9 @@ CHAINS = ("lateral", "longitudinal", "vertical", "yaw")
 class Margins:
     """Stability margins of a loop transfer function.
 
-    Attributes: gain margin (factor, inf if none), phase margin (deg), gain-crossover and
-    phase-crossover frequencies (rad/s), delay margin (s), stability margin (min |1 + L|).
+    Attributes: gain margin (factor, inf if none), phase margin (deg, of the unwrapped
+    phase), gain-crossover and phase-crossover frequencies (rad/s), delay margin (s),
+    stability margin (min |1 + L|), and whether the closed loop is stable (its poles).
     """
 
     gain_margin: float
@@ -65,9 +72,23 @@ class Margins:
     phase_crossover_rad_s: float
     delay_margin_s: float
     stability_margin: float
+    stable: bool = True
 
-    def as_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in self.__dict__.items()}
+    def as_dict(self) -> dict[str, float | bool]:
+        return {k: v if isinstance(v, bool) else float(v) for k, v in self.__dict__.items()}
+
+
+def unwrapped_phase_deg(loop: ct.LTI, w: float, points: int = 4000) -> float:
+    """The phase (deg) of ``loop`` at ``w`` (rad/s), unwrapped along frequency from four
+    decades below, where it starts on its asymptote: ``-90`` deg per integrator (poles at 0
+    less zeros at 0) plus the angle of the remaining low-frequency gain."""
+    grid = np.geomspace(w * 1e-4, w, points)
+    phase = np.unwrap(np.angle(np.asarray(loop(1j * grid), dtype=complex).ravel()))
+    n_int = int(np.sum(np.abs(ct.poles(loop)) < 1e-9) - np.sum(np.abs(ct.zeros(loop)) < 1e-9))
+    low = complex(np.asarray(loop(1j * grid[0])).ravel()[0]) * (1j * grid[0]) ** n_int
+    expected = math.atan2(low.imag, low.real) - n_int * math.pi / 2
+    phase += 2 * math.pi * round((expected - phase[0]) / (2 * math.pi))
+    return math.degrees(float(phase[-1]))
 
 
 def margins(loop: ct.LTI) -> Margins:
@@ -79,7 +100,11 @@ def margins(loop: ct.LTI) -> Margins:
         Open-loop transfer function L(s).
     """
     gm, pm, sm, wpc, wgc, _wms = ct.stability_margins(loop)
-    delay = math.radians(pm) / wgc if wgc and np.isfinite(wgc) and wgc > 0 else math.inf
+    crossing = bool(wgc and np.isfinite(wgc) and wgc > 0)
+    if crossing:  # python-control's is of the wrapped phase (module docstring)
+        pm = 180.0 + unwrapped_phase_deg(loop, float(wgc))
+    delay = math.radians(pm) / wgc if crossing else math.inf
+    closed = ct.poles(ct.feedback(loop, 1))
     return Margins(
         gain_margin=float(gm),
         phase_margin_deg=float(pm),
@@ -87,6 +112,7 @@ def margins(loop: ct.LTI) -> Margins:
         phase_crossover_rad_s=float(wpc),
         delay_margin_s=float(delay),
         stability_margin=float(sm),
+        stable=bool(np.all(closed.real < 0.0)),
     )
 
 

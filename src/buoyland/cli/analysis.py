@@ -101,7 +101,7 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
         )
         click.echo(
             f"  {ch:13} {m.gain_margin:8.3f} {m.phase_margin_deg:9.2f} {m.crossover_rad_s:11.3f} "
-            f"{m.delay_margin_s:8.4f}  {ptxt}"
+            f"{m.delay_margin_s:8.4f}  {ptxt}{'' if m.stable else '  UNSTABLE'}"
         )
     click.echo(
         "\nHorizontal loops broken at the velocity measurement (vision), "
@@ -112,10 +112,11 @@ def analysis_margins(config_path: Path | None, camera_delay: float | None, out: 
         md = margins(velocity_loop(cfg, ch, delay=delay))
         loops[f"{ch} (velocity)"] = velocity_loop(cfg, ch)
         report["velocity_loops"][ch] = {"no_delay": m0.as_dict(), f"delay_{delay:g}s": md.as_dict()}
+        verdict = "stable" if md.stable else "UNSTABLE (a closed-loop pole in the right half-plane)"
         click.echo(
             f"  {ch:13} PM {m0.phase_margin_deg:6.2f} deg, delay margin {m0.delay_margin_s:.3f} s; "
             f"with the delay: PM {md.phase_margin_deg:6.2f} deg, "
-            f"delay margin left {md.delay_margin_s:.3f} s"
+            f"delay margin left {md.delay_margin_s:.3f} s: {verdict}"
         )
     bode_figure(loops, out / "bode_loops.png", "Open loops of the linear cascaded controller")
     write_text_atomic(out / "margins.json", strict_json(report) + "\n")

@@ -191,6 +191,8 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
     """
     import control as ct
 
+    from ..analysis.linear import margins
+
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     omega = np.logspace(-2, 3, 800)
     for j, (label, loop) in enumerate(loops.items()):
@@ -201,10 +203,11 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
             phase -= 360.0
         am.semilogx(omega, mag, color=f"C{j}", label=label)
         ap.semilogx(omega, phase, color=f"C{j}")
-        gm, pm, _sm, _wpc, wgc, _ = ct.stability_margins(loop)
+        m = margins(loop)  # on the unwrapped phase
+        wgc = m.crossover_rad_s
         if np.isfinite(wgc):
             am.axvline(wgc, color=f"C{j}", ls=":", lw=0.8)
-            ap.plot([wgc], [pm - 180.0], "o", color=f"C{j}")
+            ap.plot([wgc], [m.phase_margin_deg - 180.0], "o", color=f"C{j}")
     am.axhline(0.0, color="k", lw=0.8)
     ap.axhline(-180.0, color="k", lw=0.8)
     am.set_ylabel("magnitude (dB)")
