@@ -84,6 +84,29 @@ def test_every_output_option_is_checked_before_the_work(inputs, args):
     assert time.perf_counter() - started < 5.0  # checked first: no flight, no experiment
 
 
+@pytest.mark.parametrize("out", ["", ".", "..", "{cwd}"])
+@pytest.mark.parametrize(
+    "command",
+    [["simulate", "--scenario", "preliminary"], ["analysis", "margins"],
+     ["montecarlo", "--samples", "2"], ["inertia", "simulate-experiment"]],
+    ids=lambda a: a[0],
+)  # fmt: skip
+def test_the_current_folder_is_no_output_folder(tmp_path, monkeypatch, command, out):
+    """Issue 39: `simulate --scenario preliminary --out ""` wrote into the current folder,
+    replaced the user's own landing.png and summary.json, and exited 0. An empty `--out`, the
+    current folder or one above it is refused with exit 2 before any work, and the user's
+    files are as they were."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "landing.png").write_bytes(b"the user's own")
+    (tmp_path / "summary.json").write_text("{}")
+    r = CliRunner().invoke(main, [*command, "--out", out.replace("{cwd}", str(tmp_path))])
+    assert r.exit_code == 2, r.output
+    assert "the current folder or one above it" in r.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["landing.png", "summary.json"]
+    assert (tmp_path / "landing.png").read_bytes() == b"the user's own"
+    assert (tmp_path / "summary.json").read_text() == "{}"
+
+
 def test_render_to_a_name_opencv_cannot_write_is_refused_first(tmp_path):
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(tmp_path / "x.txt")])
     assert r.exit_code == 2 and "not an image file name OpenCV can write" in r.output

@@ -42,12 +42,19 @@ class FiniteRange(click.FloatRange):
 MAX_SEED = 2**32 - 1
 
 
-def _writable_folder(out: Path, option: str = "--out") -> None:
-    """Stop with exit 2, before any work, if ``out`` cannot be a folder we can write in. The
+def _writable_folder(out: Path, option: str = "--out", own: bool = True) -> None:
+    """Stop with exit 2, before any work, if ``out`` cannot be a folder we can write in, or
+    (``own``, an output folder) is the current folder or one above it, empty included: a
+    run replaces its files there, and ``--out ""`` replaced a user's own landing.png. The
     folders this check creates are removed again, so a run that stops later for another
     reason leaves nothing behind."""
     import tempfile
 
+    if own:
+        here, there = Path.cwd().resolve(), out.resolve()
+        if there == here or there in here.parents:
+            _fail(f"{option} {str(out)!r}: the current folder or one above it; give the run a "
+                  "folder of its own (its files there are replaced)")  # fmt: skip
     if out.exists() and not out.is_dir():
         _fail(f"{option} {out}: exists and is not a folder")
     created = [p for p in (out, *out.parents) if not p.exists()]
@@ -67,7 +74,7 @@ def _writable_file(out: Path, option: str = "--out") -> None:
     """Stop with exit 2, before any work, if ``out`` cannot be written as a regular file."""
     if out.exists() and not out.is_file():
         _fail(f"{option} {out}: exists and is not a regular file")
-    _writable_folder(out.parent if str(out.parent) else Path("."), option)
+    _writable_folder(out.parent if str(out.parent) else Path("."), option, own=False)
 
 
 def _imwrite(path: Path, bgr: np.ndarray) -> None:
