@@ -429,3 +429,62 @@ def test_vision_detect_takes_the_attitude_from_a_flight_log(tmp_path, kind):
         np.testing.assert_allclose([m.x, m.y, m.z],
                                    np.array(rec["position_m"]) + rec["ned_m"], atol=1e-5)
         np.testing.assert_allclose([m.x, m.y, m.z], plat, atol=0.03 * h)  # the deck centre
+
+
+@pytest.mark.slow
+def test_a_nan_attitude_never_reaches_the_autopilot(tmp_path):
+    """Issue 39: with a log whose roll is NaN for 1 s, `vision detect --log --mavlink
+    --mavlink-frame local_ned` sent LANDING_TARGET with x, y, z = NaN and position_valid 1,
+    and the JSON lines said `accepted: true` (and np.unwrap carried the NaN into every later
+    frame). Now the 11 frames the NaN stretch touches (log times 101.0..102.0 s, between
+    samples at 100.94 and 102.06 s) are refused (accepted false, the reason named) and not
+    sent; the other 19 are sent, every field finite."""
+    from pymavlink import mavutil
+
+    log_t = 100.0 + np.arange(0.0, 3.5, 0.02)
+    roll = np.where((log_t >= 100.95) & (log_t < 102.05), np.nan, 0.0)
+    pos = np.tile([5.0, -3.0, -3.7], (log_t.size, 1))
+    path = tmp_path / "f.bin"
+    write_dataflash_messages(path, {
+        "ATT": (["Roll", "Pitch", "Yaw"], log_t, np.column_stack([roll, 0 * roll, 0 * roll])),
+        "XKF1": (["PN", "PE", "PD"], log_t, pos),
+    })  # fmt: skip
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i in range(30):
+        img = render(0.1, -0.1, 2.5, (0.0, 0.0, 0.0), Scene(seed=i))
+        cv2.imwrite(str(folder / f"f{i:02d}.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    port = _free_port()
+    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
+                                  "--log", str(path), "--log-start", "100",
+                                  "--mavlink", f"udpout:127.0.0.1:{port}",
+                                  "--mavlink-frame", "local_ned"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
+    msgs = []
+    while (m := rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)) is not None:
+        msgs.append(m)
+    rx.close()
+    refused = [rec["frame"] for rec in recs if rec["accepted"] is False]
+    assert refused == list(range(10, 21))
+    assert all("attitude is not finite" in recs[i]["refused"] for i in refused)
+    assert len(msgs) == 19
+    for m in msgs:
+        assert np.all(np.isfinite([m.x, m.y, m.z, m.distance, m.angle_x, m.angle_y]))
+
+
+@pytest.mark.parametrize("args", [["--attitude", "nan,0,0", "--position", "0,0,0"],
+                                  ["--attitude", "0,0,0", "--position", "0,inf,0"],
+                                  ["--target-diameter", "1e308"]])  # fmt: skip
+def test_non_finite_command_line_numbers_are_refused(tmp_path, args):
+    """Issue 39: `--attitude nan,0,0`, `--position nan,0,0` and `--target-diameter 1e308`
+    sent NaN (or an infinite distance) as a valid LANDING_TARGET. They are refused, exit 2,
+    the option named."""
+    img = render(0.0, 0.0, 2.0, (0.0, 0.0, 0.0), Scene(seed=0))
+    cv2.imwrite(str(tmp_path / "f.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    r = CliRunner().invoke(main, ["vision", "detect", str(tmp_path / "f.png"), *args,
+                                  "--mavlink", "udpout:127.0.0.1:9",
+                                  "--mavlink-frame", "local_ned"])  # fmt: skip
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    assert args[0] in r.output or args[2] in r.output

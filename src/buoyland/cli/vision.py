@@ -36,6 +36,8 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
         raise click.BadParameter(f"{name}: {text!r} is not three comma-separated numbers") from None
     if len(vals) != 3:
         raise click.BadParameter(f"{name}: {text!r} needs three values")
+    if not all(math.isfinite(v) for v in vals):
+        raise click.BadParameter(f"{name}: {text!r}: every value must be a finite number")
     return vals  # type: ignore[return-value]
 
 
@@ -43,7 +45,7 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 @click.argument("sources", nargs=-1, type=click.Path(path_type=Path))
 @click.option(
     "--target-diameter",
-    type=FiniteRange(min=0, min_open=True),
+    type=FiniteRange(min=0, min_open=True, max=100.0),
     default=0.10,
     show_default=True,
     help="Diameter of the red circle (m).",
@@ -280,6 +282,8 @@ def vision_render(
         n, e = (float(v) for v in offset.split(","))
     except ValueError:
         raise click.BadParameter(f"--offset: {offset!r} is not NORTH,EAST") from None
+    if not (math.isfinite(n) and math.isfinite(e)):
+        raise click.BadParameter(f"--offset: {offset!r}: both values must be finite numbers")
     att = tuple(math.radians(a) for a in _triple(attitude, "--attitude"))  # type: ignore[union-attr]
     dist = _triple(distractor, "--distractor") or (0.0, 0.0, 0.0)
     target = TargetDesign.near_far() if near_far else TargetDesign()

@@ -32,12 +32,71 @@ import numpy as np
 from ..vision.detector import Detection
 from ..vision.pipeline import CASPA_VL, PinholeCamera
 
-__all__ = ["FRAMES", "landing_target_fields", "LandingTargetSender"]
+__all__ = [
+    "FRAMES",
+    "MAX_TARGET_M",
+    "detection_problem",
+    "landing_target_fields",
+    "landing_target_problem",
+    "LandingTargetSender",
+]
 
 #: MAV_FRAME numbers: body forward-right-down (ArduPilot), local north-east-down (PX4)
 FRAMES = {"body": 12, "local_ned": 1}
 LANDING_TARGET_TYPE_VISION_OTHER = 3
 MAV_COMP_ID_ONBOARD_COMPUTER = 191
+
+
+#: the farthest a target position may be (m): a landing target beyond it is no detection a
+#: precision landing can use (a 0.1 m circle 10 km away is a hundredth of a pixel)
+MAX_TARGET_M = 1.0e4
+
+
+def _bad_numbers(name: str, values: Any, limit: float) -> str | None:
+    vals = np.asarray(values, dtype=float).ravel()
+    if not np.all(np.isfinite(vals)):
+        return f"{name} is not finite ({', '.join(f'{v:g}' for v in vals)})"
+    if np.any(np.abs(vals) > limit):
+        return f"{name} is beyond {limit:g} ({', '.join(f'{v:g}' for v in vals)})"
+    return None
+
+
+def detection_problem(
+    det: Detection,
+    attitude: Any = None,
+    position: Any = None,
+) -> str | None:
+    """Why a detection may not be used (sent to an autopilot, or marked accepted): a
+    non-finite or out-of-range value in it, in the frame's ``attitude`` (rad) or the
+    vehicle's ``position`` (m) it was computed with (a log whose roll is NaN); None if it
+    may be."""
+    if not det.detected:
+        return None
+    checks = [("the frame's attitude", attitude, 2 * math.pi),
+              ("the vehicle's position", position, MAX_TARGET_M),
+              ("the target's image position", det.center_px, 1e6),
+              ("the target's diameter", det.diameter_px, 1e6),
+              ("the target's range", det.range_m, MAX_TARGET_M),
+              ("the target's body position", det.body_m, MAX_TARGET_M),
+              ("the target's NED offset", det.ned_m, MAX_TARGET_M)]  # fmt: skip
+    for name, values, limit in checks:
+        if values is not None:
+            problem = _bad_numbers(name, values, limit)
+            if problem is not None:
+                return problem
+    return None
+
+
+def landing_target_problem(fields: dict[str, Any]) -> str | None:
+    """Why a LANDING_TARGET may not be sent: a non-finite or out-of-range field; None if it
+    may."""
+    for key, limit in (("angle_x", math.pi), ("angle_y", math.pi), ("distance", MAX_TARGET_M),
+                       ("size_x", math.pi), ("size_y", math.pi), ("x", MAX_TARGET_M),
+                       ("y", MAX_TARGET_M), ("z", MAX_TARGET_M)):  # fmt: skip
+        problem = _bad_numbers(key, fields[key], limit)
+        if problem is not None:
+            return problem
+    return None
 
 
 def landing_target_fields(
@@ -131,6 +190,7 @@ class LandingTargetSender:
         self.camera = camera
         self.frame = frame
         self.sent = 0
+        self.refused = 0  # detections with a non-finite or out-of-range field, never sent
         self._heartbeat_us = -(10**12)
 
     def send(
@@ -139,13 +199,17 @@ class LandingTargetSender:
         time_usec: int,
         vehicle_ned: tuple[float, float, float] | None = None,
     ) -> bool:
-        """Send the detection (nothing for a frame without one); returns whether it sent."""
+        """Send the detection (nothing for a frame without one, or one with a non-finite or
+        out-of-range field: :func:`landing_target_problem`); returns whether it sent."""
         if not det.detected:
+            return False
+        f = landing_target_fields(det, time_usec, self.camera, self.frame, vehicle_ned)
+        if landing_target_problem(f) is not None:
+            self.refused += 1
             return False
         if time_usec - self._heartbeat_us >= 1_000_000:
             self.conn.mav.heartbeat_send(18, 8, 0, 0, 0)  # onboard controller, autopilot invalid
             self._heartbeat_us = time_usec
-        f = landing_target_fields(det, time_usec, self.camera, self.frame, vehicle_ned)
         self.conn.mav.landing_target_send(
             f["time_usec"], f["target_num"], f["frame"], f["angle_x"], f["angle_y"],
             f["distance"], f["size_x"], f["size_y"], f["x"], f["y"], f["z"], f["q"], f["type"],

@@ -21,7 +21,7 @@ from ..io.logs import read_trajectory
 from ..vision.detector import Detection, Detector, IntegrityMonitor, TargetDesign
 from ..vision.pipeline import CASPA_VL, MAX_PIXELS, PinholeCamera, RedCondition, VisionInputError
 from ..vision.video import VideoSink, frames
-from .mavlink import LandingTargetSender
+from .mavlink import LandingTargetSender, detection_problem
 
 __all__ = ["read_camera", "annotate_frame", "detect_stream"]
 
@@ -148,9 +148,16 @@ def detect_stream(
                 frame_att = traj.attitude_at(lt)  # type: ignore[assignment]
                 frame_pos = traj.position_at(lt) if traj.position is not None else None
             res = det.detect(fr.image, frame_att, expected_range=expect)  # type: ignore[arg-type]
-            accepted = monitor.update(fr.t, res) if fr.t is not None else None
+            used_pos = frame_pos if mavlink_frame == "local_ned" else None
+            problem = detection_problem(res, frame_att, used_pos)
+            if problem is not None:  # never accepted, never sent (nor fed to the monitor)
+                accepted: bool | None = False
+            else:
+                accepted = monitor.update(fr.t, res) if fr.t is not None else None
             rec = {"source": fr.source, "frame": fr.index, "t_s": fr.t, **res.as_dict(),
                    "accepted": accepted}  # fmt: skip
+            if problem is not None:
+                rec["refused"] = problem
             if traj is not None:
                 rec["attitude_rad"] = frame_att
                 rec["position_m"] = frame_pos
@@ -172,7 +179,8 @@ def detect_stream(
                     f"{res.range_m:.3f} m, body x {x:+.3f} y {y:+.3f} m"
                     + ("" if res.flags.get("shape_resolved", True) else " (too small to tell "
                        "a circle from a square)")
-                    + ("" if accepted in (None, True) else " (rejected by the integrity monitor)")
+                    + ("" if accepted in (None, True) else f" (refused: {problem})" if problem
+                       else " (rejected by the integrity monitor)")
                 )  # fmt: skip
             else:
                 echo(f"{fr.source}" + (f" frame {fr.index}" if fr.t is not None else "")

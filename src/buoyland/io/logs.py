@@ -272,7 +272,8 @@ class Trajectory:
     position: np.ndarray | None = None
 
     def attitude_at(self, t: float) -> tuple[float, float, float] | None:
-        """The attitude at ``t``; None outside the logged span."""
+        """The attitude at ``t``; None outside the logged span; NaN next to a sample the log
+        holds as NaN (never guessed across it)."""
         if not self.t[0] <= t <= self.t[-1]:
             return None
         a = [float(np.interp(t, self.t, self.attitude[:, j])) for j in range(3)]
@@ -314,7 +315,9 @@ def read_trajectory(path: str | Path, fmt: str = "auto", position: bool = False)
     else:
         att = np.radians(cols) if kind == "dataflash" else cols
     att = (att + math.pi) % (2 * math.pi) - math.pi  # ArduPilot logs yaw as 0..360 deg
-    att[:, 0], att[:, 2] = np.unwrap(att[:, 0]), np.unwrap(att[:, 2])
+    for j in (0, 2):  # unwrapped over the finite samples: a NaN stretch (a log's dropout)
+        ok = np.isfinite(att[:, j])  # poisoned every later sample through np.unwrap
+        att[ok, j] = np.unwrap(att[ok, j])
     if np.any(np.diff(t) <= 0):
         raise LogInputError(f"{p}: attitude times do not increase")
     traj = Trajectory(t, att)
