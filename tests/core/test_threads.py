@@ -62,9 +62,27 @@ def test_buoyland_threads_fixes_the_count_or_is_refused(monkeypatch):
     assert numba.get_num_threads() == 1 and gov.fixed == 1
     gov.close()
     assert numba.get_num_threads() == start
-    monkeypatch.setenv("BUOYLAND_THREADS", "many")
-    with pytest.raises(ValueError, match="BUOYLAND_THREADS='many': must be 'auto' or a number"):
-        ThreadGovernor()
+    for bad in ("many", "0", "-3", "1e9"):
+        monkeypatch.setenv("BUOYLAND_THREADS", bad)
+        with pytest.raises(ValueError, match=f"BUOYLAND_THREADS='{bad}': must be 'auto' or a"):
+            ThreadGovernor()
+
+
+@pytest.mark.parametrize("bad", ["abc", "1e9", "0"])
+def test_a_bad_buoyland_threads_is_exit_2_not_a_traceback(monkeypatch, bad, tmp_path):
+    """Issue 39: `BUOYLAND_THREADS=abc` (or 1e9) ended in a traceback, exit 1, and 0 was
+    taken as 1 in silence. The command line stops first, exit 2, the variable and the rule
+    named, nothing written."""
+    from click.testing import CliRunner
+
+    from buoyland.cli import main
+
+    monkeypatch.setenv("BUOYLAND_THREADS", bad)
+    r = CliRunner().invoke(main, ["simulate", "--scenario", "preliminary",
+                                  "--out", str(tmp_path / "o")])  # fmt: skip
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"BUOYLAND_THREADS='{bad}'" in r.output and "whole number of threads" in r.output
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.slow

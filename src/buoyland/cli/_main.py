@@ -35,7 +35,12 @@ def main() -> None:
     Run `buoyland COMMAND --help` for the options of a command.
     """
     from ..core.jitcache import prune_caches
+    from ..core.threads import threads_setting
 
+    try:  # an environment variable is input too: exit 2 with its rule, before any work
+        threads_setting()
+    except ValueError as exc:
+        _fail(str(exc))
     prune_caches()  # old compiled-kernel folders of earlier versions (marked ones only)
 
 

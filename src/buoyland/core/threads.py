@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import time
 
-__all__ = ["ThreadGovernor", "other_cpu_load"]
+__all__ = ["ThreadGovernor", "other_cpu_load", "threads_setting"]
 
 #: the last count a governor chose in this process and when (monotonic s): the next run starts
 #: there if it is recent, instead of a second at the full count on a busy machine
@@ -66,6 +66,29 @@ def other_cpu_load(interval: float = 0.5) -> float | None:
     return s.others()
 
 
+def threads_setting() -> int | None:
+    """``BUOYLAND_THREADS``: None for ``auto`` (the default), else the fixed count, at
+    least 1 (at most the machine's threads, where it is used).
+
+    Raises
+    ------
+    ValueError
+        For a value that is neither ``auto`` nor a whole number from 1 (the message names
+        the variable and the rule; the command line exits 2 with it).
+    """
+    setting = os.environ.get("BUOYLAND_THREADS", "auto").strip().lower()
+    if setting == "auto":
+        return None
+    try:
+        value = int(setting)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ValueError(f"BUOYLAND_THREADS={setting!r}: must be 'auto' or a whole number of "
+                         "threads from 1")  # fmt: skip
+    return value
+
+
 class ThreadGovernor:
     """Adapts numba's thread count to the free cores while a run goes on.
 
@@ -80,15 +103,10 @@ class ThreadGovernor:
 
         self.numba = numba
         self.start_threads = numba.get_num_threads()
-        setting = os.environ.get("BUOYLAND_THREADS", "auto").strip().lower()
+        wanted = threads_setting()
         self.fixed: int | None = None
-        if setting != "auto":
-            try:
-                self.fixed = max(1, min(int(setting), numba.config.NUMBA_NUM_THREADS))
-            except ValueError:
-                raise ValueError(
-                    f"BUOYLAND_THREADS={setting!r}: must be 'auto' or a number of threads"
-                ) from None
+        if wanted is not None:
+            self.fixed = min(wanted, numba.config.NUMBA_NUM_THREADS)
             numba.set_num_threads(self.fixed)
         self.period = period_s
         self.sampler = _Sampler()
