@@ -90,7 +90,7 @@ def heave() -> None:
 )
 @click.option(
     "--noise",
-    type=FiniteRange(min=0, min_open=True),
+    type=FiniteRange(min=1e-6, max=100.0),
     default=0.05,
     show_default=True,
     help="Measurement noise standard deviation (m) the filter assumes.",
@@ -223,7 +223,7 @@ def heave_estimate(
 )
 @click.option(
     "--noise",
-    type=FiniteRange(min=0, min_open=True),
+    type=FiniteRange(min=1e-6, max=100.0),
     default=0.05,
     show_default=True,
     help="Measurement noise (m) the component filter and the Section 6-2 filter assume.",

@@ -27,6 +27,10 @@ def vision() -> None:
     """Red-target vision (chapter 5): detection on frames and a synthetic camera."""
 
 
+#: the largest camera device number taken (Linux numbers /dev/video devices far below it)
+MAX_CAMERA_DEVICE = 1023
+
+
 def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     if text is None:
         return None
@@ -187,6 +191,8 @@ def vision_detect(
     if camera_arg is not None:
         if camera_arg.strip().isdigit():
             device = int(camera_arg)
+            if device > MAX_CAMERA_DEVICE:  # OpenCV takes a C int: a huge one overflowed
+                _fail(f"--camera {camera_arg}: a camera device number is 0..{MAX_CAMERA_DEVICE}")
         elif intrinsics is not None:
             _fail("--camera: give a device number with --intrinsics, or the intrinsics alone")
         else:
