@@ -29,20 +29,48 @@ __all__ = ["read_camera", "annotate_frame", "detect_stream"]
 EXPECT_FOR_S = 1.0
 
 
+#: the keys of a camera file, and the type each must be
+CAMERA_KEYS = {"width": int, "height": int, "fx": float, "fy": float, "cx": float, "cy": float,
+               "distortion": list}  # fmt: skip
+
+
 def read_camera(path: Path) -> PinholeCamera:
-    """Camera intrinsics from a TOML file (width, height, fx, fy, cx, cy [, distortion])."""
+    """Camera intrinsics from a TOML file (width, height, fx, fy, cx, cy [, distortion]),
+    checked like a config: every key known, width and height integers, the others finite
+    numbers (a string "470" or a boolean true is refused, not converted)."""
     d = read_toml(path)
+
+    def bad(key: str, rule: str) -> VisionInputError:
+        return VisionInputError(f"{path}: {key}: {rule}, got {d[key]!r}")
+
+    unknown = sorted(set(d) - set(CAMERA_KEYS))
+    if unknown:
+        raise VisionInputError(f"{path}: unknown key {unknown[0]!r}: a camera file has "
+                               f"{', '.join(CAMERA_KEYS)}")  # fmt: skip
+    missing = [k for k in CAMERA_KEYS if k != "distortion" and k not in d]
+    if missing:
+        raise VisionInputError(f"{path}: not a camera file: {missing[0]} is missing (width, "
+                               "height, fx, fy, cx, cy)")  # fmt: skip
+    for key, kind in CAMERA_KEYS.items():
+        if key not in d:
+            continue
+        v = d[key]
+        if kind is int and (isinstance(v, bool) or not isinstance(v, int)):
+            raise bad(key, "must be a whole number of pixels")
+        if kind is float and (isinstance(v, bool) or not isinstance(v, int | float)
+                              or not math.isfinite(v)):  # fmt: skip
+            raise bad(key, "must be a finite number")
+        if kind is list and (not isinstance(v, list) or any(
+                isinstance(c, bool) or not isinstance(c, int | float) or not math.isfinite(c)
+                for c in v)):  # fmt: skip
+            raise bad(key, "must be a list of finite numbers")
     try:
         return PinholeCamera(
-            int(d["width"]), int(d["height"]), float(d["fx"]), float(d["fy"]), float(d["cx"]),
-            float(d["cy"]), tuple(d.get("distortion", ())),
+            d["width"], d["height"], float(d["fx"]), float(d["fy"]), float(d["cx"]),
+            float(d["cy"]), tuple(float(c) for c in d.get("distortion", ())),
         )  # fmt: skip
     except VisionInputError as exc:
         raise VisionInputError(f"{path}: {exc}") from None
-    except (KeyError, ValueError, TypeError) as exc:
-        raise VisionInputError(
-            f"{path}: not a camera file (width, height, fx, fy, cx, cy): {exc}"
-        ) from None
 
 
 def annotate_frame(rgb: np.ndarray, det: Detection, accepted: bool | None = None) -> np.ndarray:
