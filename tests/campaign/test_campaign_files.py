@@ -4,6 +4,7 @@ time, no write through a link, and only this campaign's chunks in its table."""
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -143,3 +144,28 @@ def test_distributions_outside_the_physical_range_stop_before_any_flight(tmp_pat
     args = ["montecarlo", "--samples", "1", "--uncertainty", "mass=inf"]
     r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / "u")])
     assert r.exit_code == 2 and "mass" in r.output and not (tmp_path / "u").exists()
+
+
+@pytest.mark.slow
+def test_the_lock_is_held_to_the_last_file(tmp_path, monkeypatch):
+    """Issue 39: `montecarlo` released the folder's lock before stats.json, summary.json and
+    the report were written, and a `--resume` started then ran beside it. Now the lock is
+    held while each of them is written: a campaign started at that moment is refused."""
+    import buoyland.cli.campaign as cli_campaign
+
+    out = tmp_path / "c"
+    seen = []
+    real = cli_campaign.write_text_atomic
+
+    def write(path, text):
+        spec = CampaignSpec(samples=1, controllers=("bks",), chunk_size=1, seed=5)
+        with pytest.raises(ValueError, match="a campaign is writing here already"):
+            run_campaign(spec, out)
+        seen.append(Path(path).name)
+        return real(path, text)
+
+    monkeypatch.setattr(cli_campaign, "write_text_atomic", write)
+    r = CliRunner().invoke(main, ["montecarlo", "--samples", "2", "--controllers", "bks",
+                                  "--no-report", "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert seen == ["stats.json", "summary.json"]

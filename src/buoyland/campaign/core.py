@@ -431,6 +431,7 @@ def run_campaign(
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
     scheduler: str | None = None,
+    lock: bool = True,
 ) -> pa.Table:
     """Run (or resume) a campaign into ``out``; returns the runs table (one row per sample and
     controller, sorted). See the module docstring.
@@ -455,6 +456,9 @@ def run_campaign(
     scheduler : str, optional
         A Dask scheduler address, or ``local`` for a local Dask cluster; the chunks run there
         and are written here as they finish.
+    lock : bool
+        Hold the folder's :func:`campaign_lock` while flying (False: the caller holds it, to
+        the last file it writes from the result).
     """
     spec.validate()
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -467,7 +471,7 @@ def run_campaign(
         with _single_threaded_blas():
             client, cluster = _dask_client(scheduler, workers)
     try:
-        with campaign_lock(out):
+        with campaign_lock(out) if lock else contextlib.nullcontext():
             return _run_campaign(spec, out, base, workers, resume, progress, client)
     finally:
         if client is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -122,7 +123,7 @@ def montecarlo(
     figures/ and report.html.
     """
     from ..campaign import CampaignSpec, campaign_statistics, load_campaign, run_campaign
-    from ..campaign.core import iter_table_rows
+    from ..campaign.core import campaign_lock, iter_table_rows
     from ..campaign.report import write_report, write_stats_csv
 
     try:
@@ -149,55 +150,61 @@ def montecarlo(
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
         workers = cores
     started = time.perf_counter()
-    if scheduler in (None, "local"):  # a cluster's workers keep their own caches
-        _compile_first(cfg, "mission", tuple(spec.controllers), spec.estimator)
-    with _Progress("missions") as bar:
+    with contextlib.ExitStack() as held:  # the lock held to the last file (issue 39)
         try:
-            runs = run_campaign(spec, out, cfg, workers=workers, resume=resume,
-                                progress=bar.update, scheduler=scheduler)  # fmt: skip
-        except (ValueError, OSError) as exc:
+            held.enter_context(campaign_lock(out))
+        except ValueError as exc:
             _fail(str(exc))
-    wall = time.perf_counter() - started
-    stats = campaign_statistics(runs)
-    stamp = about()
-    write_text_atomic(out / "stats.json", strict_json({**stats, "buoyland": stamp}) + "\n")
-    write_stats_csv(stats, out / "stats.csv")
-    for line in iter_table_rows(stats):
-        click.echo(line)
-    summary = {}
-    for c, st in stats.items():
-        lo, hi = st["success_ci95"]
+        if scheduler in (None, "local"):  # a cluster's workers keep their own caches
+            _compile_first(cfg, "mission", tuple(spec.controllers), spec.estimator)
+        with _Progress("missions") as bar:
+            try:
+                runs = run_campaign(spec, out, cfg, workers=workers, resume=resume,
+                                    progress=bar.update, scheduler=scheduler,
+                                    lock=False)  # fmt: skip
+            except (ValueError, OSError) as exc:
+                _fail(str(exc))
+        wall = time.perf_counter() - started
+        stats = campaign_statistics(runs)
+        stamp = about()
+        write_text_atomic(out / "stats.json", strict_json({**stats, "buoyland": stamp}) + "\n")
+        write_stats_csv(stats, out / "stats.csv")
+        for line in iter_table_rows(stats):
+            click.echo(line)
+        summary = {}
+        for c, st in stats.items():
+            lo, hi = st["success_ci95"]
+            click.echo(
+                f"{c}: landed {st['success_rate'] * 100:.1f} % "
+                f"(95 % interval {lo * 100:.1f}..{hi * 100:.1f} %), "
+                f"outcomes {st['outcomes']}, radius at 1e-6 {st['radius_at_1e-6_m']:.3f} m"
+            )
+            ls, us = st["loss"], st["unsafe"]
+            click.echo(
+                f"{c}: lost {ls['count']} of {st['samples']} ({ls['rate']:.2e}, 95 % interval "
+                f"{ls['ci95'][0]:.1e}..{ls['ci95'][1]:.1e}); not a safe landing: observed "
+                f"{us['observed']:.2e}, combined {_num(us['combined'])}, upper 95 % "
+                f"{_num(us['combined_upper95'])}; peak tilt "
+                f"{(st.get('peak_tilt_deg') or {}).get('max', math.nan):.1f} deg"
+            )
+            summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
+                                             "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
+            summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
+        write_text_atomic(out / "summary.json", strict_json({**summary, "buoyland": stamp}) + "\n")
+        if not no_report:
+            meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
+                    "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
+                    spec.sea_state, "world": spec.world, "uncertainty": spec.uncertainty or "none",
+                    "wall time of this run": f"{wall:.1f} s, {bar.total - bar.first} of "
+                    f"{bar.total} missions flown ({bar.first} kept from an earlier run)",
+                    "buoyland version": stamp["version"],
+                    "written (UTC)": stamp["written_utc"]}  # fmt: skip
+            write_report(runs, stats, out, meta)
         click.echo(
-            f"{c}: landed {st['success_rate'] * 100:.1f} % "
-            f"(95 % interval {lo * 100:.1f}..{hi * 100:.1f} %), "
-            f"outcomes {st['outcomes']}, radius at 1e-6 {st['radius_at_1e-6_m']:.3f} m"
+            f"{spec.samples} samples x {len(spec.controllers)} controllers in {wall:.1f} s; "
+            f"wrote runs.parquet, stats.json, stats.csv, summary.json"
+            f"{'' if no_report else ', report.html'} to {out}/"
         )
-        ls, us = st["loss"], st["unsafe"]
-        click.echo(
-            f"{c}: lost {ls['count']} of {st['samples']} ({ls['rate']:.2e}, 95 % interval "
-            f"{ls['ci95'][0]:.1e}..{ls['ci95'][1]:.1e}); not a safe landing: observed "
-            f"{us['observed']:.2e}, combined {_num(us['combined'])}, upper 95 % "
-            f"{_num(us['combined_upper95'])}; peak tilt "
-            f"{(st.get('peak_tilt_deg') or {}).get('max', math.nan):.1f} deg"
-        )
-        summary[c] = {k: st[k] for k in ("samples", "success_rate", "success_ci95", "loss",
-                                         "unsafe", "radius_at_1e-6_m") if k in st}  # fmt: skip
-        summary[c]["peak_tilt_deg"] = st.get("peak_tilt_deg")
-    write_text_atomic(out / "summary.json", strict_json({**summary, "buoyland": stamp}) + "\n")
-    if not no_report:
-        meta = {"samples": spec.samples, "controllers": ", ".join(spec.controllers),
-                "estimator": spec.estimator, "seed": spec.seed, "sea state (Beaufort)":
-                spec.sea_state, "world": spec.world, "uncertainty": spec.uncertainty or "none",
-                "wall time of this run": f"{wall:.1f} s, {bar.total - bar.first} of "
-                f"{bar.total} missions flown ({bar.first} kept from an earlier run)",
-                "buoyland version": stamp["version"],
-                "written (UTC)": stamp["written_utc"]}  # fmt: skip
-        write_report(runs, stats, out, meta)
-    click.echo(
-        f"{spec.samples} samples x {len(spec.controllers)} controllers in {wall:.1f} s; "
-        f"wrote runs.parquet, stats.json, stats.csv, summary.json"
-        f"{'' if no_report else ', report.html'} to {out}/"
-    )
 
 
 def default_workers(spec: CampaignSpec, cores: int) -> int:
