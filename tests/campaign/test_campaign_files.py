@@ -169,3 +169,16 @@ def test_the_lock_is_held_to_the_last_file(tmp_path, monkeypatch):
                                   "--no-report", "--out", str(out)])  # fmt: skip
     assert r.exit_code == 0, r.output
     assert seen == ["stats.json", "summary.json"]
+
+
+@pytest.mark.slow
+def test_a_chunk_under_another_chunks_name_is_refused(done, tmp_path):
+    """Issue 39: a chunk of the same campaign copied under another chunk's name was merged
+    (samples 0, 0, 1, 1). A resume now reads each kept chunk's own samples and refuses one
+    that does not hold those of its name, naming both."""
+    out, spec, _ = done
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    shutil.copy(copy / "chunks" / "bks-000000.parquet", copy / "chunks" / "bks-000001.parquet")
+    with pytest.raises(ValueError, match=r"bks-000001.parquet: holds bks 0..0, not bks 1..1"):
+        run_campaign(spec, copy, resume=True)

@@ -16,9 +16,10 @@ def test_the_sea_world_lands_level_with_the_deck() -> None:
     its feet (no bounce, tip-over or slide), under 1.0 m/s of relative sink, over a sea of
     the Beaufort-4 wind (H_s 0.74-1.53 m), and within 0.3 m of the deck's centre (the band
     holds the position: the override without it tipped vehicles over the edge from 0.6 m);
-    at most one is 10 deg or more from the deck's normal (the campaign's rate is about 1 %,
-    docs/results.md), and none is farther from it than a level vehicle would be, or than the
-    band's 4 deg where the deck is flatter, by more than 1 deg (the attitude loop's lag)."""
+    at most one is 10 deg or more from the deck's normal (the campaign's rate is 3-6 %,
+    docs/results.md: two of four would happen with a probability of about 2 %), and none is
+    farther from it than a level vehicle would be, or than the band's 4 deg where the deck
+    is flatter, by more than 1 deg (the attitude loop's lag)."""
     runs = buoyland.simulate_batch("mission", "ibks", seeds=[1, 2, 3, 4], world="sea")
     tilts = []
     for r in runs:

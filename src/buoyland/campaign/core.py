@@ -256,19 +256,31 @@ def _write_atomic(table: pa.Table, path: Path, fingerprint: str | None = None) -
         pq.write_table(table, tmp)
 
 
-def _check_chunk(path: Path, fingerprint: str) -> None:
-    """A chunk on disk must belong to this campaign (its fingerprint) and be readable."""
+def _check_chunk(path: Path, fingerprint: str, controller: str, indices: list[int]) -> None:
+    """A chunk on disk must belong to this campaign (its fingerprint), be readable, and hold
+    the samples its name says, by its own content: a chunk copied under another's name was
+    merged as if it were that one (samples 0, 0, 1, 1)."""
     try:
         meta = pq.read_schema(path).metadata or {}
-    except (OSError, pa.ArrowInvalid) as exc:
+        got = meta.get(FINGERPRINT_KEY, b"").decode()
+        rows = pq.read_table(path, columns=["controller", "sample"]) if got == fingerprint \
+            else None
+    except (OSError, pa.ArrowInvalid, KeyError) as exc:
         raise ValueError(
             f"{path}: unreadable chunk ({exc}); delete it and --resume to recompute it"
         ) from None
-    got = meta.get(FINGERPRINT_KEY, b"").decode()
     if got != fingerprint:
         raise ValueError(
             f"{path}: belongs to another campaign (fingerprint {got or 'none'}, this one "
             f"{fingerprint}); delete it or use another --out"
+        )
+    assert rows is not None
+    held = (rows.column("controller").to_pylist(), rows.column("sample").to_pylist())
+    if held != ([controller] * len(indices), indices):
+        first = f"{held[0][0]} {held[1][0]}..{held[1][-1]}" if held[1] else "no samples"
+        raise ValueError(
+            f"{path}: holds {first}, not {controller} {indices[0]}..{indices[-1]} as its name "
+            "says; delete it and --resume to recompute it"
         )
 
 
@@ -285,6 +297,7 @@ def campaign_lock(out: Path) -> Iterator[None]:
     import fcntl
     import socket
 
+    created = [p for p in (out, *out.parents) if not p.exists()]  # deepest first
     out.mkdir(parents=True, exist_ok=True)
     fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     try:
@@ -303,6 +316,12 @@ def campaign_lock(out: Path) -> Iterator[None]:
     finally:
         fcntl.flock(fd, fcntl.LOCK_UN)
         os.close(fd)
+        # a run that stopped before writing anything leaves no folder of its own making
+        if created and {p.name for p in out.iterdir()} <= {".lock"}:
+            with contextlib.suppress(OSError):
+                (out / ".lock").unlink()
+                for p in created:
+                    p.rmdir()
 
 
 @contextlib.contextmanager
@@ -511,7 +530,7 @@ def _run_campaign(
             path = chunks_dir / f"{controller}-{start:06d}.parquet"
             expected.append(path)
             if path.exists():
-                _check_chunk(path, fingerprint)
+                _check_chunk(path, fingerprint, controller, idx)
             else:
                 jobs.append((controller, idx, path))
     total = len(spec.controllers) * spec.samples
