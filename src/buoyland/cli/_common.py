@@ -32,10 +32,10 @@ class FiniteRange(click.FloatRange):
     name = "finite float"
 
     def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
-        rv = super().convert(value, param, ctx)
-        if not math.isfinite(rv):
+        rv = click.FLOAT.convert(value, param, ctx)
+        if not math.isfinite(rv):  # before the range, which would call inf out of range
             self.fail(f"{value!r} is not a finite number", param, ctx)
-        return rv
+        return super().convert(rv, param, ctx)
 
 
 #: the largest seed: seeds key 64-bit counter-based streams and NumPy's SeedSequence

@@ -150,7 +150,7 @@ def montecarlo(
         click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
         workers = cores
     started = time.perf_counter()
-    with contextlib.ExitStack() as held:  # the lock held to the last file (issue 39)
+    with contextlib.ExitStack() as held:  # the lock held to the last file
         try:
             held.enter_context(campaign_lock(out))
         except ValueError as exc:

@@ -191,8 +191,6 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
     """
     import control as ct
 
-    from ..analysis.linear import margins
-
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     omega = np.logspace(-2, 3, 800)
     for j, (label, loop) in enumerate(loops.items()):
@@ -203,11 +201,10 @@ def bode_figure(loops: dict[str, object], path: Path, title: str = "") -> Path:
             phase -= 360.0
         am.semilogx(omega, mag, color=f"C{j}", label=label)
         ap.semilogx(omega, phase, color=f"C{j}")
-        m = margins(loop)  # on the unwrapped phase
-        wgc = m.crossover_rad_s
-        if np.isfinite(wgc):
+        _gm, _pm, _sm, _wpc, wgc, _ = ct.stability_margins(loop)
+        if np.isfinite(wgc):  # marked on the unwrapped curve (the returned margin wraps)
             am.axvline(wgc, color=f"C{j}", ls=":", lw=0.8)
-            ap.plot([wgc], [m.phase_margin_deg - 180.0], "o", color=f"C{j}")
+            ap.plot([wgc], [np.interp(np.log(wgc), np.log(omega), phase)], "o", color=f"C{j}")
     am.axhline(0.0, color="k", lw=0.8)
     ap.axhline(-180.0, color="k", lw=0.8)
     am.set_ylabel("magnitude (dB)")
