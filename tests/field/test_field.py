@@ -368,6 +368,27 @@ def _quaternion(roll, pitch, yaw):
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)  # fmt: skip
 
 
+def _detect_with_log_to_mavlink(folder, log):
+    """`vision detect FOLDER --fps 10 --json --log LOG --log-start 100 --mavlink udpout:...
+    --mavlink-frame local_ned` to a loopback port: its JSON records and the LANDING_TARGET
+    messages that arrived."""
+    from pymavlink import mavutil
+
+    port = _free_port()
+    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
+                                  "--log", str(log), "--log-start", "100",
+                                  "--mavlink", f"udpout:127.0.0.1:{port}",
+                                  "--mavlink-frame", "local_ned"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
+    msgs = []
+    while (m := rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)) is not None:
+        msgs.append(m)
+    rx.close()
+    return recs, msgs
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["ulog", "dataflash"])
 def test_vision_detect_takes_the_attitude_from_a_flight_log(tmp_path, kind):
@@ -377,7 +398,6 @@ def test_vision_detect_takes_the_attitude_from_a_flight_log(tmp_path, kind):
     is the truth within 3 % of the height (the detection's range error at 6 deg of tilt
     reaches 2.1 %); with `--mavlink-frame local_ned` the message is
     the logged local position plus that offset (the target's point in PX4's local frame)."""
-    from pymavlink import mavutil
 
     def pose(t):
         att = (0.1 * math.sin(2.0 * t), 0.06 * math.cos(1.5 * t), math.radians(170 + 6.7 * t))
@@ -407,18 +427,7 @@ def test_vision_detect_takes_the_attitude_from_a_flight_log(tmp_path, kind):
         img = render(n, e, h, att, Scene(seed=i))
         cv2.imwrite(str(folder / f"f{i:02d}.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
         truth.append(((n, e, h), att))
-    port = _free_port()
-    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
-    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
-                                  "--log", str(path), "--log-start", "100",
-                                  "--mavlink", f"udpout:127.0.0.1:{port}",
-                                  "--mavlink-frame", "local_ned"])  # fmt: skip
-    assert r.exit_code == 0, r.output
-    recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
-    msgs = []
-    while (m := rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)) is not None:
-        msgs.append(m)
-    rx.close()
+    recs, msgs = _detect_with_log_to_mavlink(folder, path)
     assert len(recs) == 30 and len(msgs) == 30
     for rec, ((n, e, h), att), m in zip(recs, truth, msgs, strict=True):
         got = np.unwrap([att[2], rec["attitude_rad"][2]])
@@ -439,7 +448,6 @@ def test_a_nan_attitude_never_reaches_the_autopilot(tmp_path):
     frame). Now the 11 frames the NaN stretch touches (log times 101.0..102.0 s, between
     samples at 100.94 and 102.06 s) are refused (accepted false, the reason named) and not
     sent; the other 19 are sent, every field finite."""
-    from pymavlink import mavutil
 
     log_t = 100.0 + np.arange(0.0, 3.5, 0.02)
     roll = np.where((log_t >= 100.95) & (log_t < 102.05), np.nan, 0.0)
@@ -454,18 +462,7 @@ def test_a_nan_attitude_never_reaches_the_autopilot(tmp_path):
     for i in range(30):
         img = render(0.1, -0.1, 2.5, (0.0, 0.0, 0.0), Scene(seed=i))
         cv2.imwrite(str(folder / f"f{i:02d}.png"), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
-    port = _free_port()
-    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
-    r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
-                                  "--log", str(path), "--log-start", "100",
-                                  "--mavlink", f"udpout:127.0.0.1:{port}",
-                                  "--mavlink-frame", "local_ned"])  # fmt: skip
-    assert r.exit_code == 0, r.output
-    recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
-    msgs = []
-    while (m := rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)) is not None:
-        msgs.append(m)
-    rx.close()
+    recs, msgs = _detect_with_log_to_mavlink(folder, path)
     refused = [rec["frame"] for rec in recs if rec["accepted"] is False]
     assert refused == list(range(10, 21))
     assert all("attitude is not finite" in recs[i]["refused"] for i in refused)
