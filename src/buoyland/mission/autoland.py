@@ -521,7 +521,7 @@ class Mission:
         link = getattr(sen, "deck_link", None)
         if self.tilt is not None and link is not None and link.fresh:
             # from the start: the telemetry does not need the camera, and its record is kept
-            # through a new observation
+            # through a new observation (a return to search resets it, in _switch)
             self.tilt.frame(self._everyone, link.arrived, link.angles, link.taken_step)
         if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
             n_deck = np.minimum(self.deck_n, self.deck_window)

@@ -62,7 +62,7 @@ class DeckAttitudeBank:
         return self.axes[0].ready & self.axes[1].ready
 
     def reset(self, which: np.ndarray) -> None:
-        """Forget the vehicles ``which`` (a new observation)."""
+        """Forget the vehicles ``which`` (the mission's return to search)."""
         for bank in self.axes:
             bank.reset(which)
         self.taken[which] = -1
