@@ -353,3 +353,41 @@ def test_the_quiescent_probability_finds_the_lull_of_a_wave_group() -> None:
     assert p_[quiet_].mean() > 2.0 * p_[~quiet_].mean()
     assert p_[int(np.argmin(worst))] > 0.5
     assert p_[int(np.argmax(worst))] < 0.2
+
+
+def test_the_decimation_keeps_the_mean_and_the_sea() -> None:
+    """``decimate_unbiased``: a record at 150 m comes out at 150 m to 1e-9 m (SciPy's default
+    IIR decimation by 5 gives 148.28 m: DC gain 0.98855), and a 0.1 Hz swell of 1 m keeps its
+    amplitude within 0.1 % (the FIR's pass band)."""
+    from buoyland.field.deck_forecast import decimate_unbiased
+
+    t = np.arange(0.0, 200.0, 0.02)
+    np.testing.assert_allclose(decimate_unbiased(np.full(t.size, 150.0), 5), 150.0, atol=1e-9)
+    swell = np.sin(2 * np.pi * 0.1 * t)
+    d = decimate_unbiased(swell, 5)
+    assert d.size == t[::5].size
+    np.testing.assert_allclose(d, swell[::5], atol=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["ar", "components"])
+def test_heave_predict_has_no_bias_on_a_record_far_from_zero(model: str) -> None:
+    """A JONSWAP deck (H_s 1 m, T_p 6 s) at 150 m, 2 cm noise, 50 Hz (a PX4 log's rate): the
+    forecasts 2 s ahead, against the true deck at the record's own rate, have a mean error
+    under 1 cm (measured -0.8 mm for the AR model; it was -1.72 m with SciPy's IIR decimation),
+    and the scored rows are against the record as given, not its decimation."""
+    from buoyland.field.deck_forecast import predict_record
+    from buoyland.field.heave_records import HeaveRecord
+
+    comps = sea_components(Sea(spectrum="jonswap", significant_height=1.0, peak_period=6.0,
+                               seed=5))  # fmt: skip
+    t = np.arange(0.0, 240.0, 0.02)
+    zt = 150.0 + sum(a * np.cos(w * t + p) for a, w, p in comps)
+    z = zt + np.random.default_rng(1).normal(0.0, 0.02, t.size)
+    pred = predict_record(HeaveRecord(t, z, "synthetic", "z", "csv", None), 10.0, 2.0, 4.0,
+                          120.0, 0.3, 1.0, 0.9, 0.02, model)  # fmt: skip
+    assert pred.dt == pytest.approx(0.1)
+    k = pred.rolling["index"]
+    err = pred.rolling["z"] - zt[(k + 20) * 5]
+    assert abs(float(np.mean(err))) < 0.01
+    assert 140.0 < float(np.mean(pred.final.z)) < 160.0

@@ -2,8 +2,13 @@
 
 What ``buoyland heave predict`` computes: an AR model and the wave-component Kalman filter
 fitted on the record at about 10 Hz, each scored ``ahead`` seconds ahead against the record
-itself beside persistence and the Section 6-2 filter's own oscillator, and the forecast from
-the record's end with its 95 % bands and the quiescent windows in it.
+as it was given (not its decimation) beside persistence and the Section 6-2 filter's own
+oscillator, and the forecast from the record's end with its 95 % bands and the quiescent
+windows in it.
+
+A faster record is decimated by a linear-phase FIR filter with unit gain at 0 Hz, about the
+record's mean: SciPy's default IIR decimation has a DC gain of 0.98855 at factor 5, which
+moved every forecast of a record at 150 m down by 1.7 m.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.signal import decimate, savgol_filter
+from scipy.signal import firwin, savgol_filter, upfirdn
 
 from ..estimation.deck.heave import HeaveSettings
 from ..estimation.deck.kalman import record_forecasts
@@ -26,10 +31,31 @@ from ..estimation.deck.predict import (
 )
 from .heave_records import HeaveRecord, estimate_record
 
-__all__ = ["DeckPrediction", "DeckPredictionError", "predict_record"]
+__all__ = ["DeckPrediction", "DeckPredictionError", "decimate_unbiased", "predict_record"]
 
 #: the predictors' rate (Hz): a faster record is decimated to about this
 PREDICTOR_RATE_HZ = 10.0
+#: taps of the decimation filter per unit of the factor (a Hamming-window FIR)
+TAPS_PER_FACTOR = 20
+
+
+def decimate_unbiased(z: np.ndarray, factor: int) -> np.ndarray:
+    """``z[::factor]`` low-passed first: zero phase, unit DC gain, no step at the ends.
+
+    The mean is taken out before the filter and put back after, and the record is mirrored
+    about its ends so that the filter's edges see a continued sea, not a step to zero.
+    """
+    if factor == 1:
+        return np.asarray(z, dtype=float).copy()
+    taps = firwin(TAPS_PER_FACTOR * factor + 1, 1.0 / factor)  # scale=True: DC gain 1
+    taps /= taps.sum()
+    half = len(taps) // 2
+    mean = float(np.mean(z))
+    x = np.asarray(z, dtype=float) - mean
+    pad = min(half, len(x) - 1)
+    x = np.concatenate([2 * x[0] - x[pad:0:-1], x, 2 * x[-1] - x[-2 : -pad - 2 : -1]])
+    y = upfirdn(taps, x)[half + pad : half + pad + len(z)]
+    return y[::factor] + mean
 
 
 class DeckPredictionError(ValueError):
@@ -97,13 +123,11 @@ def predict_record(
         A record too short for the window, a window too short for the memory, no instant
         where every predictor runs, or no wave component for ``components``.
     """
-    t, z = rec.t, rec.z
-    dt = float(t[1] - t[0])
+    dt = float(rec.t[1] - rec.t[0])
     factor = max(1, int(round(1.0 / PREDICTOR_RATE_HZ / dt)))
-    if factor > 1:
-        z = decimate(z, factor, zero_phase=True)
-        t = t[::factor][: len(z)]
-        dt *= factor
+    z = decimate_unbiased(rec.z, factor)
+    t = rec.t[::factor][: len(z)]
+    dt *= factor
     order = max(2, int(round(memory / dt)))
     if t[-1] - t[0] < window + ahead + 1.0:
         raise DeckPredictionError(
@@ -117,9 +141,11 @@ def predict_record(
     rolling = rolling_forecasts(z, dt, ahead, window, order)
     k = rolling["index"]
     n_ahead = int(round(ahead / dt))
-    win = max(5, int(round(1.0 / dt)) | 1)  # a 1 s Savitzky-Golay window for the record's rate
-    rate = savgol_filter(z, win, 3, deriv=1, delta=dt)
-    truth_z, truth_v = z[k + n_ahead], rate[k + n_ahead]
+    # the truth is the record as given, at its own rate; its rate from a 1 s Savitzky-Golay
+    dt0 = dt / factor
+    rate0 = savgol_filter(rec.z, max(5, int(round(1.0 / dt0)) | 1), 3, deriv=1, delta=dt0)
+    now, later = k * factor, (k + n_ahead) * factor
+    truth_z, truth_v = rec.z[later], rate0[later]
     res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
     start = len(t) - len(res["history"]["t"])
     osc_z, osc_v = oscillator_forecasts(res["history"], start, k, ahead)
@@ -145,7 +171,7 @@ def predict_record(
         "components": (rms(kf_z - truth_z), rms(kf_v - truth_v)),
         "ar": (rms(rolling["z"] - truth_z), rms(rolling["z_dot"] - truth_v)),
         "single_component": (rms(osc_z - truth_z), rms(osc_v - truth_v)),
-        "persistence": (rms(z[k] - truth_z), rms(rate[k] - truth_v)),
+        "persistence": (rms(rec.z[now] - truth_z), rms(rate0[now] - truth_v)),
     }
     coverage = {
         "components": float(np.mean(np.abs(kf_z - truth_z)[scored] < 1.96 * kf_std[scored])),
