@@ -4,6 +4,8 @@ out, and the batch API."""
 import json
 import math
 import socket
+import threading
+import time
 
 import cv2
 import numpy as np
@@ -258,7 +260,9 @@ def _free_port() -> int:
 @pytest.mark.slow
 def test_landing_target_messages_on_loopback(tmp_path):
     """`vision detect VIDEO --mavlink udpout:127.0.0.1:PORT`: one LANDING_TARGET per frame,
-    decoded by pymavlink; time_usec at the frame times (0.1 s apart: the frame rate); frame
+    decoded by pymavlink, paced at the frame rate (the default for a file to a link: 30
+    frames take 2.9 s or more); time_usec on the sender's monotonic clock, 0.1 s apart (the
+    frame rate); frame
     MAV_FRAME_BODY_FRD, position_valid 1; x, y, z the frame's detection (to float32) and
     within 5 % of the range of the rendered truth (the MP4 tolerance of the test above);
     distance the slant range; angle_x/angle_y the ray's angles within 1.5 px of the truth."""
@@ -276,9 +280,12 @@ def test_landing_target_messages_on_loopback(tmp_path):
     w.release()
     port = _free_port()
     rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    t0 = time.monotonic_ns() // 1000
     r = CliRunner().invoke(main, ["vision", "detect", str(tmp_path / "d.mp4"), "--json",
                                   "--mavlink", f"udpout:127.0.0.1:{port}"])  # fmt: skip
+    t1 = time.monotonic_ns() // 1000
     assert r.exit_code == 0, r.output
+    assert t1 - t0 >= 2.9e6 and "pacing the files" in r.output
     msgs = []
     while True:
         m = rx.recv_match(type="LANDING_TARGET", blocking=True, timeout=1.0)
@@ -287,7 +294,9 @@ def test_landing_target_messages_on_loopback(tmp_path):
         msgs.append(m)
     rx.close()
     assert len(msgs) == n
-    np.testing.assert_array_equal([m.time_usec for m in msgs], np.arange(n) * 100_000)
+    stamps = np.array([m.time_usec for m in msgs])
+    np.testing.assert_array_equal(stamps - stamps[0], np.arange(n) * 100_000)
+    assert t0 <= stamps[0] and stamps[-1] <= t1
     recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
     cam = CASPA_VL
     for m, tr, rec in zip(msgs, truth, recs, strict=True):
@@ -300,6 +309,63 @@ def test_landing_target_messages_on_loopback(tmp_path):
         assert m.angle_x == pytest.approx(math.atan(c[0] / c[2]), abs=1.5 / cam.fx)
         assert m.angle_y == pytest.approx(math.atan(c[1] / c[2]), abs=1.5 / cam.fy)
         assert m.size_x == pytest.approx(2 * math.atan(0.05 / c[2]), rel=0.05)
+
+
+@pytest.mark.slow
+def test_heartbeats_at_one_hertz_with_no_target_and_timesync_answered(tmp_path):
+    """10 s of sea with the deck out of view (100 frames at 10 fps) to `vision detect
+    --mavlink`: a pymavlink listener gets a HEARTBEAT each second on the sender's own timer
+    (not with the detections: there are none), from an onboard controller with
+    system_status ACTIVE, and a last one saying POWEROFF; no LANDING_TARGET. A TIMESYNC
+    request it sends is answered with its ts1 and the sender's clock in tc1. The spacing is
+    held to 1.0 +- 0.15 s: the timer is exact, the slack is the scheduler of a loaded
+    2-core machine and the listener's own polling."""
+    from pymavlink import mavutil
+
+    fps, n = 10, 100
+    w = cv2.VideoWriter(str(tmp_path / "sea.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
+                        (752, 480))  # fmt: skip
+    for i in range(n):  # the deck 30 m north: nothing red in view
+        w.write(cv2.cvtColor(render(30.0, 0.0, 3.0, (0.0, 0.0, 0.0), Scene(seed=i)),
+                             cv2.COLOR_RGB2BGR))  # fmt: skip
+    w.release()
+    port = _free_port()
+    rx = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    got: list = []
+    done = threading.Event()
+
+    def listen():
+        asked = False
+        while not done.is_set():
+            m = rx.recv_match(blocking=True, timeout=0.05)
+            if m is None:
+                continue
+            got.append((time.monotonic(), m))
+            if m.get_type() == "HEARTBEAT" and not asked and len(got) > 2:
+                rx.mav.timesync_send(0, 123_456_789)
+                asked = True
+
+    th = threading.Thread(target=listen, daemon=True)
+    th.start()
+    r = CliRunner().invoke(main, ["vision", "detect", str(tmp_path / "sea.mp4"),
+                                  "--mavlink", f"udpout:127.0.0.1:{port}"])  # fmt: skip
+    time.sleep(0.3)
+    done.set()
+    th.join(2.0)
+    rx.close()
+    assert r.exit_code == 0, r.output
+    beats = [(t, m) for t, m in got if m.get_type() == "HEARTBEAT"]
+    assert not [m for _, m in got if m.get_type() == "LANDING_TARGET"]
+    assert len(beats) >= 11  # 10 s of frames, then the POWEROFF
+    assert all(m.type == 18 and m.autopilot == 8 for _, m in beats)
+    assert beats[-1][1].system_status == 8
+    active = [t for t, m in beats if m.system_status == 4]
+    assert len(active) >= 9
+    gaps = np.diff([t for t, m in beats[:-1]])
+    assert np.all(np.abs(gaps - 1.0) < 0.15), gaps
+    sync = [m for _, m in got if m.get_type() == "TIMESYNC"]
+    assert len(sync) == 1 and sync[0].ts1 == 123_456_789
+    assert abs(sync[0].tc1 / 1e9 - time.monotonic()) < 15.0  # the sender's monotonic clock
 
 
 @pytest.mark.slow
@@ -379,7 +445,7 @@ def _detect_with_log_to_mavlink(folder, log):
     r = CliRunner().invoke(main, ["vision", "detect", str(folder), "--fps", "10", "--json",
                                   "--log", str(log), "--log-start", "100",
                                   "--mavlink", f"udpout:127.0.0.1:{port}",
-                                  "--mavlink-frame", "local_ned"])  # fmt: skip
+                                  "--mavlink-frame", "local_ned", "--no-realtime"])  # fmt: skip
     assert r.exit_code == 0, r.output
     recs = [json.loads(line) for line in r.output.splitlines() if line.startswith("{")]
     msgs = []

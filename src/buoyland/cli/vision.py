@@ -139,7 +139,10 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     help="Vehicle local position (m) for --mavlink-frame local_ned.",
 )
 @click.option(
-    "--realtime", is_flag=True, help="Pace a video file at its frame rate (to feed an autopilot)."
+    "--realtime/--no-realtime",
+    default=None,
+    help="Pace files at their frame times [default: on when --mavlink sends them to a live "
+    "link, off otherwise].",
 )
 @click.option(
     "--log",
@@ -172,7 +175,7 @@ def vision_detect(
     mavlink: str | None,
     mavlink_frame: str,
     position: str | None,
-    realtime: bool,
+    realtime: bool | None,
     log_path: Path | None,
     log_start: float | None,
 ) -> None:

@@ -1,30 +1,33 @@
 """LANDING_TARGET messages for an autopilot's precision landing, over a pymavlink link.
 
-LANDING_TARGET messages for an autopilot's precision landing, over any link pymavlink opens
-(``udpout:HOST:PORT``, ``tcp:HOST:PORT``, a serial device).
+Over any link pymavlink opens (``udpout:HOST:PORT``, ``tcp:HOST:PORT``, a serial device),
+with a heartbeat each second on its own timer and TIMESYNC requests answered.
 
 What the two open autopilots read (MAVLink developer guide, "Landing Target Protocol"):
 
 * **ArduPilot** (``PLND_ENABLED = 1``, ``PLND_TYPE = 1``, MAVLink companion): the position in
   ``MAV_FRAME_BODY_FRD`` with ``position_valid = 1`` and ``distance`` filled, or, with
   ``position_valid = 0``, the angles. Frame ``body`` sends both.
-* **PX4** (``PLD_*`` precision-land and ``LTEST_*`` landing-target-estimator parameters, the
-  ``landing_target_estimator`` module running): the position in ``MAV_FRAME_LOCAL_NED``
-  only, as a point in the vehicle's local frame; the image-relative fields are ignored.
-  Frame ``local_ned`` sends the vehicle's local position (which the caller gives) plus the
-  target's NED offset (Eq. 5-13, which needs the attitude).
+* **PX4** (``mavlink_receiver.cpp``): a ``position_valid`` target in ``MAV_FRAME_LOCAL_NED``
+  goes straight to ``landing_target_pose`` as an absolute point of the local frame, its
+  ``time_usec`` mapped through TIMESYNC (no ``LTEST_*`` estimator in that path); any other
+  frame with ``position_valid`` is refused. Frame ``local_ned`` sends the vehicle's local
+  position (which the caller gives) plus the target's NED offset (Eq. 5-13, which needs the
+  attitude).
 
-Fields sent: ``time_usec`` (the frame's time), ``angle_x`` / ``angle_y`` (rad, the ray to the
-target centre against the image's x axis, columns, and y axis, rows, lens distortion
-removed), ``distance`` (m, slant range), ``size_x`` / ``size_y`` (rad, the target's angular
-size), ``x, y, z`` (m, in the frame), ``q`` = identity, ``type`` = vision (other),
-``position_valid`` = 1. MAVLink 2 is used: the position fields are its extensions.
+Fields sent: ``time_usec`` (the frame's time on :func:`clock_us`), ``angle_x`` / ``angle_y``
+(rad, the ray to the target centre against the image's x axis, columns, and y axis, rows,
+lens distortion removed), ``distance`` (m, slant range), ``size_x`` / ``size_y`` (rad, the
+target's angular size), ``x, y, z`` (m, in the frame), ``q`` = identity, ``type`` = vision
+(other), ``position_valid`` = 1. MAVLink 2 is used: the position fields are its extensions.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import threading
+import time
 from typing import Any
 
 import numpy as np
@@ -39,6 +42,7 @@ __all__ = [
     "landing_target_fields",
     "landing_target_problem",
     "LandingTargetSender",
+    "clock_us",
 ]
 
 #: MAV_FRAME numbers: body forward-right-down (ArduPilot), local north-east-down (PX4)
@@ -153,9 +157,26 @@ def landing_target_fields(
     }
 
 
+#: MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID: what the heartbeat says this is
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+MAV_AUTOPILOT_INVALID = 8
+#: MAV_STATE values the heartbeat carries: before the first frame, while frames flow, at close
+MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_POWEROFF = 3, 4, 8
+#: the heartbeat's period (s): the MAVLink microservices expect one a second
+HEARTBEAT_S = 1.0
+
+
+def clock_us() -> int:
+    """The sender's clock (us, monotonic): the time base of ``time_usec`` in LANDING_TARGET and
+    of the answers to TIMESYNC, so that an autopilot that synchronises (PX4's
+    ``sync_stamp``) maps the frame times onto its own."""
+    return time.monotonic_ns() // 1000
+
+
 class LandingTargetSender:
-    """Sends LANDING_TARGET messages on a MAVLink link (and a HEARTBEAT each second, so that
-    ground stations and routers see the component).
+    """Sends LANDING_TARGET messages on a MAVLink link, with a HEARTBEAT each second on its
+    own timer (``system_status`` STANDBY until :meth:`activate`, ACTIVE while frames flow,
+    POWEROFF at :meth:`close`), and answers TIMESYNC requests on :func:`clock_us`.
 
     Parameters
     ----------
@@ -191,7 +212,54 @@ class LandingTargetSender:
         self.frame = frame
         self.sent = 0
         self.refused = 0  # detections with a non-finite or out-of-range field, never sent
-        self._heartbeat_us = -(10**12)
+        self.heartbeats = 0
+        self.timesyncs = 0  # TIMESYNC requests answered
+        self.state = MAV_STATE_STANDBY
+        self._lock = threading.Lock()  # one sender at a time on the link (sequence numbers)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._service, name="mavlink-heartbeat",
+                                        daemon=True)  # fmt: skip
+        self._thread.start()
+
+    def _heartbeat(self) -> None:
+        with self._lock:
+            self.conn.mav.heartbeat_send(MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID,
+                                         0, 0, self.state)  # fmt: skip
+        self.heartbeats += 1
+
+    def _answer(self, msg: Any) -> None:
+        """A TIMESYNC request (``tc1 = 0``) is answered with ``tc1`` our time (ns) and
+        ``ts1`` the request's: the sender of the request then knows our clock's offset."""
+        if msg.get_type() != "TIMESYNC" or msg.tc1 != 0:
+            return
+        extra = {}
+        if hasattr(msg, "target_system"):  # MAVLink 2's extensions: address the requester
+            extra = {"target_system": msg.get_srcSystem(),
+                     "target_component": msg.get_srcComponent()}  # fmt: skip
+        with self._lock:
+            self.conn.mav.timesync_send(clock_us() * 1000, msg.ts1, **extra)
+        self.timesyncs += 1
+
+    def _service(self) -> None:
+        """The link's own thread: a heartbeat every second, and the messages that come back
+        read between (TIMESYNC answered, the rest dropped)."""
+        due = time.monotonic()
+        while not self._stop.is_set():
+            if time.monotonic() >= due:
+                self._heartbeat()
+                due += HEARTBEAT_S
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=max(0.0, min(
+                    0.1, due - time.monotonic())))  # fmt: skip
+            except OSError:  # nobody listening yet (connection refused on UDP): try later
+                msg = None
+                self._stop.wait(0.05)
+            if msg is not None:
+                self._answer(msg)
+
+    def activate(self) -> None:
+        """Frames are flowing: the heartbeat says ACTIVE."""
+        self.state = MAV_STATE_ACTIVE
 
     def send(
         self,
@@ -200,23 +268,30 @@ class LandingTargetSender:
         vehicle_ned: tuple[float, float, float] | None = None,
     ) -> bool:
         """Send the detection (nothing for a frame without one, or one with a non-finite or
-        out-of-range field: :func:`landing_target_problem`); returns whether it sent."""
+        out-of-range field: :func:`landing_target_problem`); returns whether it sent.
+        ``time_usec`` is the frame's time on :func:`clock_us`."""
         if not det.detected:
             return False
         f = landing_target_fields(det, time_usec, self.camera, self.frame, vehicle_ned)
         if landing_target_problem(f) is not None:
             self.refused += 1
             return False
-        if time_usec - self._heartbeat_us >= 1_000_000:
-            self.conn.mav.heartbeat_send(18, 8, 0, 0, 0)  # onboard controller, autopilot invalid
-            self._heartbeat_us = time_usec
-        self.conn.mav.landing_target_send(
-            f["time_usec"], f["target_num"], f["frame"], f["angle_x"], f["angle_y"],
-            f["distance"], f["size_x"], f["size_y"], f["x"], f["y"], f["z"], f["q"], f["type"],
-            f["position_valid"],
-        )  # fmt: skip
+        with self._lock:
+            self.conn.mav.landing_target_send(
+                f["time_usec"], f["target_num"], f["frame"], f["angle_x"], f["angle_y"],
+                f["distance"], f["size_x"], f["size_y"], f["x"], f["y"], f["z"], f["q"],
+                f["type"], f["position_valid"],
+            )  # fmt: skip
         self.sent += 1
         return True
 
     def close(self) -> None:
+        """Stop the timer, say POWEROFF in a last heartbeat, close the link."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.state = MAV_STATE_POWEROFF
+        try:
+            self._heartbeat()
+        except OSError:
+            pass
         self.conn.close()

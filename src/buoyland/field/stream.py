@@ -21,7 +21,7 @@ from ..io.logs import read_trajectory
 from ..vision.detector import Detection, Detector, IntegrityMonitor, TargetDesign
 from ..vision.pipeline import CASPA_VL, MAX_PIXELS, PinholeCamera, RedCondition, VisionInputError
 from ..vision.video import VideoSink, frames
-from .mavlink import LandingTargetSender, detection_problem
+from .mavlink import LandingTargetSender, clock_us, detection_problem
 
 __all__ = ["read_camera", "annotate_frame", "detect_stream"]
 
@@ -104,14 +104,20 @@ def detect_stream(
     mavlink: str | None = None,
     mavlink_frame: str = "body",
     position: tuple[float, float, float] | None = None,
-    realtime: bool = False,
+    realtime: bool | None = None,
     log: Path | None = None,
     log_start: float | None = None,
     echo: Callable[..., Any] = print,
 ) -> int:
     """Run the detector over ``sources``; returns the number of frames that could not be
     read. Outputs are written through temporary names and renamed at the end (also when
-    the stream is stopped with Ctrl-C: the frames done are kept)."""
+    the stream is stopped with Ctrl-C: the frames done are kept).
+
+    ``realtime`` None: files are paced at their frame times when they go to a live
+    ``mavlink`` link (an autopilot takes a burst of targets as a jump), and read as fast as
+    they can be otherwise. LANDING_TARGET's ``time_usec`` is the frame's time on the sender's
+    clock (:func:`~.mavlink.clock_us`): a camera's capture instant, a file's first frame at
+    the moment it was read plus the frame's own time."""
     cam = CASPA_VL if camera_path is None else read_camera(camera_path)
     target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
     det = Detector(
@@ -130,6 +136,11 @@ def detect_stream(
         log_start = float(traj.t[0]) if log_start is None else log_start
         echo(f"{log}: attitude over {traj.t[0]:.2f}..{traj.t[-1]:.2f} s of the log; "
              f"frame 0 at {log_start:.2f} s", err=True)  # fmt: skip
+    if realtime is None:
+        realtime = bool(mavlink) and any(not isinstance(s_, int) for s_ in sources)
+        if realtime:
+            echo("pacing the files at their frame times for the MAVLink link (--no-realtime to "
+                 "send them as fast as they are read)", err=True)  # fmt: skip
     sender = None
     if mavlink:
         try:
@@ -151,8 +162,8 @@ def detect_stream(
     if jsonl is not None:  # written as it goes, renamed over jsonl at the end
         out_tmp = jsonl.with_name(f".{jsonl.name}.partial")
         out = out_tmp.open("w", encoding="utf-8")
-    start = time.monotonic()
     first_t: float | None = None
+    first_us: int | None = None  # the sender's clock at the first timed frame
     try:
         for fr in frames(sources, fps=fps, max_frames=max_frames,
                          max_pixels=max(MAX_PIXELS, 64 * cam.width * cam.height)):  # fmt: skip
@@ -161,9 +172,12 @@ def detect_stream(
                 echo(f"buoyland: error: {fr.error}", err=True)
                 continue
             assert fr.image is not None
+            if sender is not None:
+                sender.activate()
+            if fr.t is not None and first_t is None:  # the file's time on the sender's clock
+                first_t, first_us = fr.t, clock_us()
             if realtime and fr.t is not None:
-                first_t = fr.t if first_t is None else first_t
-                wait = (fr.t - first_t) - (time.monotonic() - start)
+                wait = (fr.t - first_t) - (clock_us() - first_us) / 1e6  # type: ignore[operator]
                 if wait > 0:
                     time.sleep(wait)
             expect = expected_range
@@ -215,9 +229,12 @@ def detect_stream(
                      + f": no target ({res.flags})")  # fmt: skip
             ready = mavlink_frame == "body" or (res.ned_m is not None and frame_pos is not None)
             if sender is not None and accepted in (None, True) and ready:
-                t_us = fr.system_time_us if fr.system_time_us is not None else int(
-                    round((fr.t or 0.0) * 1e6)
-                )
+                if fr.system_time_us is not None:  # a camera: stamped on clock_us at capture
+                    t_us = fr.system_time_us
+                elif fr.t is not None:  # a file: its first frame when it was read, then its times
+                    t_us = first_us + int(round((fr.t - first_t) * 1e6))  # type: ignore[operator]
+                else:  # a still image: when it was read
+                    t_us = clock_us()
                 sender.send(res, t_us, frame_pos)
             if annotate is not None:
                 img = annotate_frame(fr.image, res, accepted)
