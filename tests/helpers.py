@@ -98,8 +98,10 @@ def write_dataflash(path, name: str, field: str, t_s, values) -> None:
 
 def write_dataflash_messages(path, messages: dict) -> None:
     """A minimal ArduPilot DataFlash .bin: the FMT of FMT, one FMT per message (``TimeUS``
-    uint64 in us, then float fields) and the samples in time order. ``messages`` maps a
-    message name to ``(fields, t_s, values)``."""
+    uint64 in us, then float fields, or the struct codes given) and the samples in time order
+    (rows at one time in the order given). ``messages`` maps a message name to ``(fields,
+    t_s, values)`` or ``(fields, t_s, values, codes)``, ``codes`` the DataFlash format
+    letters of the fields (``B`` uint8, ``f`` float), e.g. ``"Bff"`` for ``I, Alt, Press``."""
     import struct
 
     def fmt(typ: int, length: int, nm: str, form: str, cols: str) -> bytes:
@@ -109,18 +111,39 @@ def write_dataflash_messages(path, messages: dict) -> None:
 
     out = bytearray(fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns"))
     items = []
-    for k, (name, (fields, t_s, values)) in enumerate(messages.items()):
+    for k, (name, spec) in enumerate(messages.items()):
+        fields, t_s, values = spec[:3]
+        codes = spec[3] if len(spec) > 3 else "f" * len(fields)
         typ = 10 + k
-        out += fmt(typ, 3 + 8 + 4 * len(fields), name, "Q" + "f" * len(fields),
+        out += fmt(typ, 3 + struct.calcsize("<Q" + codes), name, "Q" + codes,
                    ",".join(["TimeUS", *fields]))  # fmt: skip
         for t, row in zip(t_s, np.asarray(values, dtype=float), strict=True):
             us = int(round(t * 1e6))
-            body = struct.pack(f"<Q{len(row)}f", us, *row)
+            cells = [int(v) if c == "B" else float(v) for c, v in zip(codes, row, strict=True)]
+            body = struct.pack("<Q" + codes, us, *cells)
             items.append((us, k, b"\xa3\x95" + bytes([typ]) + body))
     for _, _, payload in sorted(items, key=lambda x: (x[0], x[1])):
         out += payload
     with open(path, "wb") as fh:
         fh.write(bytes(out))
+
+
+def write_tlog_messages(path, stamped) -> None:
+    """A MAVLink telemetry log of messages from any senders, written by pymavlink's own
+    encoder: ``stamped`` is ``(receive time s since the epoch, system, component, message)``
+    in the order written."""
+    import os
+    import struct
+
+    os.environ["MAVLINK20"] = "1"
+    from pymavlink.dialects.v20 import common as mav
+
+    links = {}
+    with open(path, "wb") as fh:
+        for t, system, component, msg in stamped:
+            link = links.setdefault((system, component), mav.MAVLink(
+                None, srcSystem=system, srcComponent=component))  # fmt: skip
+            fh.write(struct.pack(">Q", int(round(t * 1e6))) + msg.pack(link))
 
 
 def write_tlog(path, t_epoch_s, altitudes) -> None:

@@ -15,7 +15,7 @@ from click.testing import CliRunner
 from buoyland.cli import main
 from buoyland.estimation.deck.heave import narrow_band_sea
 from buoyland.field.heave_records import HeaveInputError, estimate_record, read_heave_record
-from buoyland.io import read_series, resample_uniform
+from buoyland.io import LogInputError, read_series, resample_uniform
 from buoyland.vision import Detector, Scene, VisionInputError, render, true_relative_position
 from helpers import (
     write_dataflash,
@@ -132,12 +132,17 @@ def test_csv_with_mapped_columns_units_and_jitter(tmp_path):
 
 
 def test_resampling_fills_gaps_linearly_and_counts_them():
-    t = np.array([0.0, 0.1, 0.2, 0.3, 0.8, 0.9, 1.0])
-    z = np.arange(7.0)
+    t = np.concatenate([[0.0, 0.1, 0.2, 0.3], 0.8 + 0.1 * np.arange(18)])  # 0.5 s of 2.5 s
+    z = np.arange(t.size, dtype=float)
     tu, zu, rep = resample_uniform(t, z, max_gap=1.0)
-    np.testing.assert_allclose(tu, np.arange(11) * 0.1, atol=1e-12)
+    np.testing.assert_allclose(tu, np.arange(26) * 0.1, atol=1e-12)
     np.testing.assert_allclose(zu[3:9], [3, 3.2, 3.4, 3.6, 3.8, 4.0], atol=1e-12)
-    assert (rep.gaps, rep.filled) == (1, 4) and rep.longest_gap_s == pytest.approx(0.5)
+    assert (rep.gaps, rep.filled, rep.grid) == (1, 4, 26)
+    assert rep.longest_gap_s == pytest.approx(0.5)
+    assert "4 of 26 samples (15.38 %)" in rep.describe()
+    # the same gap in a 1 s record is half of it: refused, not drawn as a straight line
+    with pytest.raises(LogInputError, match="50 % of the record's 1 s lies in 1 gaps"):
+        resample_uniform(t[:7], z[:7], max_gap=1.0)
     tu, zu, rep = resample_uniform(np.arange(5.0), np.arange(5.0))
     assert not rep.resampled and tu is not None
 

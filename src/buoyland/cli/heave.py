@@ -57,10 +57,20 @@ _RECORD_OPTIONS = [
     ),
     click.option(
         "--z-unit",
-        type=click.Choice(["m", "cm", "mm", "ft"]),
+        type=click.Choice(["m", "cm", "mm", "ft", "Pa", "hPa"]),
         default="m",
         show_default=True,
-        help="Unit of the heights.",
+        help="Unit of the heights, or of pressures (Pa, hPa: made heights by the ISA); a "
+        "logged pressure (SCALED_PRESSURE.press_abs, BARO.Press) is known without it.",
+    ),
+    click.option(
+        "--reference-pressure",
+        "reference_hpa",
+        type=FiniteRange(min=100.0, max=1100.0),
+        default=1013.25,
+        show_default=True,
+        help="The pressure (hPa) at height zero when the record holds pressures (the local "
+        "QNH for heights above the sea).",
     ),
     click.option(
         "--z-down", is_flag=True, help="The heights grow downward (a NED z): negate them."
@@ -70,9 +80,17 @@ _RECORD_OPTIONS = [
         type=FiniteRange(min=0, min_open=True),
         default=2.0,
         show_default=True,
-        help="Longest gap (s) filled by interpolation when the record is resampled.",
+        help="Longest gap (s) filled by interpolation when the record is resampled (gaps may "
+    "make up at most a quarter of the record).",
     ),
 ]
+
+
+def _describe_record(path: Path, rec: Any) -> None:
+    click.echo(f"{path}: {rec.format} {rec.field} (times: {rec.clock}); "
+               f"{rec.report.describe()}")  # fmt: skip
+    if rec.heights_from:
+        click.echo(f"  {rec.heights_from}")
 
 
 @main.group()
@@ -106,6 +124,7 @@ def heave_estimate(
     z_col: str,
     time_unit: str,
     z_unit: str,
+    reference_hpa: float,
     z_down: bool,
     max_gap: float,
 ) -> None:
@@ -130,13 +149,13 @@ def heave_estimate(
     try:
         rec = read_heave_record(
             path, field, fmt, time_col=time_col, z_col=z_col, time_unit=time_unit,
-            z_unit=z_unit, z_down=z_down, max_gap=max_gap,
+            z_unit=z_unit, z_down=z_down, max_gap=max_gap, reference_hpa=reference_hpa,
         )  # fmt: skip
         t, z = rec.t, rec.z
         res = estimate_record(t, z, dataclasses.replace(HeaveSettings(), measurement_std=noise))
     except HeaveInputError as exc:
         _fail(str(exc))
-    click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
+    _describe_record(path, rec)
     peak = res["spectral_peak_hz"]
     click.echo(f"{path}: {len(t)} samples at {1 / res['dt']:.3g} Hz over {t[-1] - t[0]:.1f} s")
     click.echo(
@@ -161,6 +180,7 @@ def heave_estimate(
     heave_figures(t, z, res, out)
     summary = {
         "source": {"file": str(path), "format": rec.format, "field": rec.field,
+                   "clock": rec.clock, "heights_from": rec.heights_from,
                    "resampling": rec.report.as_dict()},
         "spectral_peak_hz": peak, "initial_peak_hz": res["initial_peak_hz"],
         "final_period_s": res["final_period_s"], "converged_at_s": res["converged_at_s"],
@@ -262,6 +282,7 @@ def heave_predict(
     z_col: str,
     time_unit: str,
     z_unit: str,
+    reference_hpa: float,
     z_down: bool,
     max_gap: float,
 ) -> None:
@@ -289,14 +310,14 @@ def heave_predict(
     try:
         rec = read_heave_record(
             path, field, fmt, time_col=time_col, z_col=z_col, time_unit=time_unit,
-            z_unit=z_unit, z_down=z_down, max_gap=max_gap,
+            z_unit=z_unit, z_down=z_down, max_gap=max_gap, reference_hpa=reference_hpa,
         )  # fmt: skip
         pred = predict_record(rec, horizon, ahead, memory, window, rate_limit, accel_limit,
                               probability, noise, model)  # fmt: skip
     except (HeaveInputError, DeckPredictionError) as exc:
         _fail(str(exc))
     final, windows = pred.final, pred.windows
-    click.echo(f"{path}: {rec.format} {rec.field}; {rec.report.describe()}")
+    _describe_record(path, rec)
     click.echo(
         f"  AR({pred.order}) at {1 / pred.dt:.3g} Hz on the last {window:g} s; scored "
         f"{ahead:g} s ahead at {pred.scored} instants (rate of the record: 1 s Savitzky-Golay)"
@@ -326,7 +347,8 @@ def heave_predict(
     deck_prediction_figure(pred.t, pred.z, pred.rolling, ahead, final, windows,
                            out / "deck_prediction.png")  # fmt: skip
     summary = {
-        "source": {"file": str(path), "format": rec.format, "field": rec.field},
+        "source": {"file": str(path), "format": rec.format, "field": rec.field,
+                   "clock": rec.clock, "heights_from": rec.heights_from},
         "model": {"forecast": model, "order": pred.order, "rate_hz": 1 / pred.dt,
                   "window_s": window},
         "scored_ahead_s": ahead,

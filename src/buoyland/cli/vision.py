@@ -153,6 +153,13 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     "position for local_ned), instead of --attitude.",
 )
 @click.option(
+    "--log-instance",
+    default=None,
+    metavar="N|SYS,COMP",
+    help="Where the log holds several: the DataFlash EKF core of XKF1, the tlog system (or "
+    "system,component), the ULog topic instance.",
+)
+@click.option(
     "--log-start",
     type=FiniteRange(),
     default=None,
@@ -178,6 +185,7 @@ def vision_detect(
     realtime: bool | None,
     log_path: Path | None,
     log_start: float | None,
+    log_instance: str | None,
 ) -> None:
     """Detect the red target in each frame of SOURCES (image files, folders of images, video
     files) or of a live camera (--camera N): centre and diameter (px), range and body-axis
@@ -225,7 +233,7 @@ def vision_detect(
             attitude_deg=att, condition=condition, expected_range=expected_range, fps=fps,
             max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
             mavlink=mavlink, mavlink_frame=mavlink_frame, position=pos, realtime=realtime,
-            log=log_path, log_start=log_start, echo=click.echo,
+            log=log_path, log_start=log_start, log_instance=log_instance, echo=click.echo,
         )  # fmt: skip
     except (InputFileError, ValueError) as exc:  # VisionInputError, LogInputError included
         _fail(str(exc))

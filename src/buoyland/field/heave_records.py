@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..config import Atmosphere
 from ..estimation.core import innovation_tests
 from ..estimation.deck.bank import run_record
 from ..estimation.deck.heave import HeaveSettings, narrow_band_sea
@@ -22,8 +23,31 @@ from ..io.logs import LENGTH_UNITS, LogInputError, log_format, read_series, resa
 
 __all__ = [
     "HeaveInputError", "HeaveRecord", "read_heave_record", "read_heave_csv",
-    "estimate_record", "write_example",
+    "estimate_record", "write_example", "pressure_height", "PRESSURE_UNITS", "PRESSURE_FIELDS",
 ]  # fmt: skip
+
+#: pascals per unit of a pressure column
+PRESSURE_UNITS = {"Pa": 1.0, "hPa": 100.0}
+#: logged pressures, by the field's last name, and their unit: MAVLink SCALED_PRESSURE*
+#: ``press_abs`` (hPa), DataFlash ``BARO.Press``, ULog ``vehicle_air_data.baro_pressure_pa``
+#: and ``sensor_baro.pressure`` (Pa)
+PRESSURE_FIELDS = {"press_abs": "hPa", "Press": "Pa", "baro_pressure_pa": "Pa",
+                   "pressure": "Pa"}  # fmt: skip
+#: the ISA sea-level pressure (hPa): the default reference of a pressure record's heights
+ISA_PRESSURE_HPA = 1013.25
+
+
+ISA = Atmosphere()
+
+
+def pressure_height(p_pa: np.ndarray, reference_pa: float, atm: Atmosphere = ISA) -> np.ndarray:
+    """The ISA troposphere's height (m) of pressure ``p_pa`` above the level where the
+    pressure is ``reference_pa``: T0 / lambda (( p / p_ref) ^ (-lambda R / g0) - 1), the
+    pressure form of Eq. 3-51's atmosphere (T0 288.15 K, lambda -0.0065 K/m, R 287.05,
+    g0 9.80665): 44 331 m (1 - (p / p_ref)^0.190263)."""
+    lam = atm.lapse_rate
+    return atm.isa_temperature / lam * ((p_pa / reference_pa) ** (-lam * atm.gas_constant
+                                                                  / atm.g0) - 1.0)  # fmt: skip
 
 
 #: the limits a heave record must keep: platform heights (m) and sample steps (s)
@@ -48,6 +72,10 @@ class HeaveRecord:
     field: str
     format: str
     report: Any
+    #: how the heights were made when the log held pressures (None: logged as heights)
+    heights_from: str | None = None
+    #: the clock of the times (:attr:`~buoyland.io.logs.Series.clock`)
+    clock: str = "column"
 
 
 def read_heave_record(
@@ -60,6 +88,7 @@ def read_heave_record(
     z_unit: str = "m",
     z_down: bool = False,
     max_gap: float = 2.0,
+    reference_hpa: float = ISA_PRESSURE_HPA,
 ) -> HeaveRecord:
     """Read a platform-height record from a CSV or a flight log and put it on a uniform
     time grid.
@@ -77,11 +106,16 @@ def read_heave_record(
         CSV only: the time and height columns and the time unit (``s``, ``ms``, ``us``,
         ``ns``).
     z_unit : str
-        Unit of the heights: ``m``, ``cm``, ``mm`` or ``ft``.
+        Unit of the heights: ``m``, ``cm``, ``mm`` or ``ft``; or of pressures, ``Pa`` or
+        ``hPa``, turned into heights by :func:`pressure_height`. A logged pressure
+        (:data:`PRESSURE_FIELDS`) is known for one without it.
     z_down : bool
         The values grow downward (a NED ``z``, a depth); they are negated.
     max_gap : float
         The longest gap (s) filled by interpolation; a longer one is refused.
+    reference_hpa : float
+        The pressure (hPa) of the heights' zero when the record holds pressures: the ISA
+        sea level by default, the local QNH for heights above the sea.
 
     Raises
     ------
@@ -98,8 +132,11 @@ def read_heave_record(
                 f"{p}: {p.stat().st_size / 2**20:.0f} MiB; records up to {MAX_BYTES >> 20} MiB "
                 f"({MAX_ROWS:,} rows) are read: decimate or split the record"
             )
-    if z_unit not in LENGTH_UNITS:
-        raise HeaveInputError(f"z unit {z_unit!r}: must be one of {', '.join(LENGTH_UNITS)}")
+    if z_unit not in LENGTH_UNITS and z_unit not in PRESSURE_UNITS:
+        raise HeaveInputError(f"z unit {z_unit!r}: must be one of "
+                              f"{', '.join([*LENGTH_UNITS, *PRESSURE_UNITS])}")  # fmt: skip
+    if not (math.isfinite(reference_hpa) and 100.0 <= reference_hpa <= 1100.0):
+        raise HeaveInputError(f"reference pressure {reference_hpa!r} hPa: must be 100..1100")
     if not (math.isfinite(max_gap) and max_gap > 0):
         raise HeaveInputError(f"max gap {max_gap!r}: must be a finite number > 0 (s)")
     try:
@@ -109,7 +146,19 @@ def read_heave_record(
     except LogInputError as exc:
         raise HeaveInputError(str(exc)) from None
     t = series.t
-    z = series.values * LENGTH_UNITS[z_unit] * (-1.0 if z_down else 1.0)
+    leaf = series.field.rpartition(".")[2]
+    if z_unit == "m" and kind != "csv" and leaf in PRESSURE_FIELDS:
+        z_unit = PRESSURE_FIELDS[leaf]
+    heights_from = None
+    if z_unit in PRESSURE_UNITS:
+        pa = series.values * PRESSURE_UNITS[z_unit]
+        if np.any(pa[np.isfinite(pa)] <= 0):
+            raise HeaveInputError(f"{p}: {series.field} holds a pressure <= 0 {z_unit}")
+        z = pressure_height(pa, reference_hpa * 100.0) * (-1.0 if z_down else 1.0)
+        heights_from = (f"heights from {series.field} ({z_unit}) by the ISA troposphere, zero at "
+                        f"{reference_hpa:g} hPa")  # fmt: skip
+    else:
+        z = series.values * LENGTH_UNITS[z_unit] * (-1.0 if z_down else 1.0)
     if len(t) > MAX_ROWS:
         raise HeaveInputError(
             f"{p}: {len(t):,} rows; at most {MAX_ROWS:,} are read: decimate or split the record"
@@ -142,7 +191,8 @@ def read_heave_record(
         t, z, report = resample_uniform(t, z, max_gap, name=str(p))
     except LogInputError as exc:
         raise HeaveInputError(str(exc)) from None
-    return HeaveRecord(t, z, series.source, series.field, series.format, report)
+    return HeaveRecord(t, z, series.source, series.field, series.format, report, heights_from,
+                       series.clock)  # fmt: skip
 
 
 def read_heave_csv(path: str | Path, **options: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -107,6 +107,7 @@ def detect_stream(
     realtime: bool | None = None,
     log: Path | None = None,
     log_start: float | None = None,
+    log_instance: str | None = None,
     echo: Callable[..., Any] = print,
 ) -> int:
     """Run the detector over ``sources``; returns the number of frames that could not be
@@ -132,7 +133,8 @@ def detect_stream(
     att = tuple(math.radians(a) for a in attitude_deg) if attitude_deg else None
     traj = None
     if log is not None:  # the attitude (and local position) of each frame from a flight log
-        traj = read_trajectory(log, position=mavlink_frame == "local_ned" and bool(mavlink))
+        traj = read_trajectory(log, position=mavlink_frame == "local_ned" and bool(mavlink),
+                               instance=log_instance)  # fmt: skip
         log_start = float(traj.t[0]) if log_start is None else log_start
         echo(f"{log}: attitude over {traj.t[0]:.2f}..{traj.t[-1]:.2f} s of the log; "
              f"frame 0 at {log_start:.2f} s", err=True)  # fmt: skip

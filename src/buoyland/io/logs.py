@@ -75,12 +75,13 @@ class ResampleReport:
     longest_gap_s: float = 0.0
     filled: int = 0
     gap_times_s: list[float] = field(default_factory=list)
+    grid: int = 0  # samples on the uniform grid
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "rows": self.rows, "step_s": self.step_s, "jitter": self.jitter,
             "resampled": self.resampled, "gaps": self.gaps, "longest_gap_s": self.longest_gap_s,
-            "filled": self.filled, "gap_times_s": self.gap_times_s[:20],
+            "filled": self.filled, "grid": self.grid, "gap_times_s": self.gap_times_s[:20],
         }  # fmt: skip
 
     def describe(self) -> str:
@@ -93,7 +94,8 @@ class ResampleReport:
         if self.gaps:
             text += (
                 f"; {self.gaps} gap(s) filled, longest {self.longest_gap_s:.3g} s, "
-                f"{self.filled} samples ({100 * self.filled / max(self.rows, 1):.2f} %)"
+                f"{self.filled} of {self.grid} samples ({100 * self.filled / max(self.grid, 1):.2f}"
+                " %)"
             )
         return text
 
@@ -107,6 +109,9 @@ class Series:
     source: str
     field: str
     format: str
+    #: what the times are: ``TimeUS``, ``time_boot_ms``, ``time_usec`` (the vehicle's),
+    #: ``received`` (a telemetry log's receive stamps), ``timestamp`` (ULog), ``column``
+    clock: str = "column"
 
 
 def log_format(path: Path) -> str:
@@ -148,17 +153,21 @@ def _read_ulog(path: Path, names: list[str]) -> list[tuple[np.ndarray, np.ndarra
     wanted = []
     for field_name in names:
         topic, name = _split(field_name, path)
-        multi = 0
-        if topic.endswith("]") and "[" in topic:  # topic[1].field: another instance
-            topic, _, idx = topic[:-1].partition("[")
-            multi = int(idx)
-        wanted.append((topic, multi, name))
+        topic, key = _instance(topic, path, "ulog")  # topic[1].field: another instance
+        wanted.append((topic, None if key is None else key[0], name))
     try:
         ulog = pyulog.ULog(str(path), message_name_filter_list=sorted({w[0] for w in wanted}))
     except Exception as exc:  # noqa: BLE001 - pyulog raises many kinds on a damaged file
         raise LogInputError(f"{path}: not a ULog file pyulog can read ({exc})") from None
     out = []
     for topic, multi, name in wanted:
+        ids = sorted({d.multi_id for d in ulog.data_list if d.name == topic})
+        if multi is None and len(ids) > 1:
+            raise LogInputError(
+                f"{path}: topic {topic} has {len(ids)} instances ({', '.join(map(str, ids))}): "
+                f"name one, e.g. {topic}[{ids[0]}].{name}"
+            )
+        multi = ids[0] if multi is None and ids else multi
         match = [d for d in ulog.data_list if d.name == topic and d.multi_id == multi]
         if not match:
             everything = pyulog.ULog(str(path))
@@ -175,17 +184,97 @@ def _read_ulog(path: Path, names: list[str]) -> list[tuple[np.ndarray, np.ndarra
     return out
 
 
-def _read_mavlink(path: Path, names: list[str], fmt: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The fields ``MESSAGE.field`` of a DataFlash or telemetry log, read in one pass; times
-    from ``TimeUS`` (DataFlash, us since boot) or the telemetry log's own stamps (s)."""
+#: the fields that say which instance of a DataFlash message a row is: a sensor's ``I``,
+#: an EKF core's ``C``
+DATAFLASH_INSTANCE_FIELDS = ("I", "C")
+#: a telemetry message's own clock fields (the vehicle's), preferred over receive times
+VEHICLE_CLOCKS = (("time_boot_ms", 1e-3), ("time_usec", 1e-6))
+
+
+def _instance(topic: str, path: Path, fmt: str) -> tuple[str, tuple[int, ...] | None]:
+    """``BARO[1]`` -> ("BARO", (1,)); a tlog's ``VFR_HUD[1,191]`` -> system 1, component 191."""
+    if not (topic.endswith("]") and "[" in topic):
+        return topic, None
+    name, _, inside = topic[:-1].partition("[")
+    try:
+        key = tuple(int(x) for x in inside.split(","))
+    except ValueError:
+        key = ()
+    most = 2 if fmt == "tlog" else 1
+    if not key or len(key) > most or not name:
+        what = "[SYSTEM] or [SYSTEM,COMPONENT]" if fmt == "tlog" else "[INSTANCE]"
+        raise LogInputError(f"{path}: {topic!r}: an instance is named as MESSAGE{what}")
+    return name, key
+
+
+def _pick(path: Path, fmt: str, msg_type: str, name: str, key: tuple[int, ...] | None,
+          got: list[tuple[float, dict[str, Any], tuple[int, int]]]) -> list[int]:
+    """The rows of one instance (DataFlash ``I``/``C``; tlog system and component), or a
+    refusal when instances would be mixed or the one named is not there."""
+    if fmt == "tlog":
+        senders = sorted({r[2] for r in got})
+        if key is None:
+            if len(senders) == 1:
+                return list(range(len(got)))
+            listing = ", ".join(f"{a},{b}" for a, b in senders)
+            raise LogInputError(
+                f"{path}: {msg_type} comes from {len(senders)} senders (system,component "
+                f"{listing}): name one, e.g. {msg_type}[{senders[0][0]}].{name} or "
+                f"{msg_type}[{senders[0][0]},{senders[0][1]}].{name}"
+            )
+        rows = [i for i, r in enumerate(got) if r[2][: len(key)] == key]
+        chosen = sorted({got[i][2] for i in rows})
+        if not rows:
+            listing = ", ".join(f"{a},{b}" for a, b in senders)
+            raise LogInputError(f"{path}: no {msg_type} from system,component "
+                                f"{','.join(map(str, key))}; it comes from {listing}")  # fmt: skip
+        if len(chosen) > 1:
+            raise LogInputError(
+                f"{path}: {msg_type} from system {key[0]} comes from components "
+                f"{', '.join(str(c[1]) for c in chosen)}: name one, e.g. "
+                f"{msg_type}[{key[0]},{chosen[0][1]}].{name}"
+            )
+        return rows
+    field_ = next((f for f in DATAFLASH_INSTANCE_FIELDS if f in got[0][1]), None)
+    if field_ is None:
+        if key is not None:
+            raise LogInputError(f"{path}: {msg_type} has one instance (no field "
+                                f"{' or '.join(DATAFLASH_INSTANCE_FIELDS)}): give "
+                                f"{msg_type}.{name}")  # fmt: skip
+        return list(range(len(got)))
+    values = sorted({int(r[1][field_]) for r in got})
+    if key is None:
+        if len(values) == 1:
+            return list(range(len(got)))
+        raise LogInputError(
+            f"{path}: {msg_type} holds {len(values)} instances ({field_} = "
+            f"{', '.join(map(str, values))}): name one, e.g. {msg_type}[{values[0]}].{name}"
+        )
+    rows = [i for i, r in enumerate(got) if int(r[1][field_]) == key[0]]
+    if not rows:
+        raise LogInputError(f"{path}: no {msg_type} instance {key[0]} ({field_} = "
+                            f"{', '.join(map(str, values))} in the log)")  # fmt: skip
+    return rows
+
+
+def _read_mavlink(
+    path: Path, names: list[str], fmt: str
+) -> list[tuple[np.ndarray, np.ndarray, str]]:
+    """The fields ``MESSAGE.field`` (``MESSAGE[i].field``: one instance) of a DataFlash or
+    telemetry log, read in one pass, with the clock each came on: DataFlash ``TimeUS`` (us
+    since boot); a telemetry message's own ``time_boot_ms`` or ``time_usec`` when it has one
+    (the vehicle's clock), else the log's receive stamps."""
     mavutil = _need("pymavlink.mavutil")
-    wanted = [_split(n, path) for n in names]
+    wanted = []
+    for n in names:
+        topic, name = _split(n, path)
+        wanted.append((*_instance(topic, path, fmt), name))
     types = {w[0] for w in wanted}
     try:
         conn = mavutil.mavlink_connection(str(path), notimestamps=False, dialect="ardupilotmega")
     except Exception as exc:  # noqa: BLE001 - pymavlink raises many kinds on a damaged file
         raise LogInputError(f"{path}: not a {fmt} log pymavlink can read ({exc})") from None
-    rows: dict[str, list[tuple[float, dict[str, Any]]]] = {k: [] for k in types}
+    rows: dict[str, list[tuple[float, dict[str, Any], tuple[int, int]]]] = {k: [] for k in types}
     seen: set[str] = set()
     while True:
         try:
@@ -200,11 +289,10 @@ def _read_mavlink(path: Path, names: list[str], fmt: str) -> list[tuple[np.ndarr
         seen.add(kind)
         if kind in types:
             d = msg.to_dict()
-            stamp = float(msg._timestamp)
-            rows[kind].append((d["TimeUS"] * 1e-6 if fmt == "dataflash" and "TimeUS" in d
-                               else stamp, d))  # fmt: skip
+            sender = (msg.get_srcSystem(), msg.get_srcComponent()) if fmt == "tlog" else (0, 0)
+            rows[kind].append((float(msg._timestamp), d, sender))
     out = []
-    for msg_type, name in wanted:
+    for msg_type, key, name in wanted:
         got = rows[msg_type]
         if not got:
             kinds = ", ".join(sorted(seen - {"FMT", "FMTU", "BAD_DATA"})) or "none"
@@ -212,7 +300,15 @@ def _read_mavlink(path: Path, names: list[str], fmt: str) -> list[tuple[np.ndarr
         if name not in got[0][1]:
             fields = [k for k in got[0][1] if k != "mavpackettype"]
             raise LogInputError(f"{path}: {msg_type} has no field {name!r} ({', '.join(fields)})")
-        out.append((np.array([r[0] for r in got]), np.array([float(r[1][name]) for r in got])))
+        take = [got[i] for i in _pick(path, fmt, msg_type, name, key, got)]
+        if fmt == "dataflash" and "TimeUS" in take[0][1]:
+            clock, scale = "TimeUS", 1e-6
+        else:
+            clock, scale = next(((c, f) for c, f in VEHICLE_CLOCKS if c in take[0][1]),
+                                ("received", 1.0))  # fmt: skip
+        t = np.array([r[0] if clock == "received" else r[1][clock] * scale for r in take],
+                     dtype=float)  # fmt: skip
+        out.append((t, np.array([float(r[1][name]) for r in take]), clock))
     return out
 
 
@@ -237,12 +333,12 @@ def read_fields(path: str | Path, names: list[str], fmt: str = "auto") -> list[S
         raise LogInputError(str(exc)) from None
     kind = log_format(p) if fmt == "auto" else fmt
     if kind == "ulog":
-        got = _read_ulog(p, names)
+        got = [(t, v, "timestamp") for t, v in _read_ulog(p, names)]
     elif kind in ("dataflash", "tlog"):
         got = _read_mavlink(p, names, kind)
     else:
         raise LogInputError(f"{p}: not a ULog, DataFlash or telemetry log")
-    return [Series(t, v, str(p), n, kind) for (t, v), n in zip(got, names, strict=True)]
+    return [Series(t, v, str(p), n, kind, c) for (t, v, c), n in zip(got, names, strict=True)]
 
 
 #: attitude fields by log format: a quaternion (w, x, y, z) body to NED (PX4), or Euler
@@ -298,14 +394,30 @@ def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
-def read_trajectory(path: str | Path, fmt: str = "auto", position: bool = False) -> Trajectory:
+def _with_instance(name: str, instance: str | None) -> str:
+    topic, _, fld = name.rpartition(".")
+    return name if instance is None else f"{topic}[{instance}].{fld}"
+
+
+def read_trajectory(
+    path: str | Path, fmt: str = "auto", position: bool = False, instance: str | None = None
+) -> Trajectory:
     """The vehicle's attitude (and local position) from a flight log, with the fields of
-    :data:`ATTITUDE_FIELDS` and :data:`POSITION_FIELDS`."""
+    :data:`ATTITUDE_FIELDS` and :data:`POSITION_FIELDS`.
+
+    ``instance`` names the one to read where a log holds several: a DataFlash log's EKF core
+    (``XKF1[instance]``: ``ATT`` is the primary core's already), a telemetry log's system
+    (``"2"``) or system and component (``"1,1"``), a ULog's topic instance."""
     p = Path(path)
     kind = log_format(p) if fmt == "auto" and p.is_file() else fmt
     if kind not in ATTITUDE_FIELDS:
         raise LogInputError(f"{p}: not a ULog, DataFlash or telemetry log (attitude needed)")
-    names = list(ATTITUDE_FIELDS[kind]) + (list(POSITION_FIELDS[kind]) if position else [])
+    att_names = list(ATTITUDE_FIELDS[kind])
+    pos_names = list(POSITION_FIELDS[kind]) if position else []
+    if kind != "dataflash":
+        att_names = [_with_instance(n, instance) for n in att_names]
+    pos_names = [_with_instance(n, instance) for n in pos_names]
+    names = att_names + pos_names
     got = read_fields(p, names, kind)
     n_att = len(ATTITUDE_FIELDS[kind])
     t = got[0].t
@@ -375,8 +487,11 @@ def read_series(
     path : str or Path
         The log.
     field_name : str, optional
-        ``MESSAGE.FIELD`` for logs (a ULog topic takes ``topic[1].field`` for its second
-        instance), the column name for CSV; default :data:`DEFAULT_FIELDS`.
+        ``MESSAGE.FIELD`` for logs, the column name for CSV; default :data:`DEFAULT_FIELDS`.
+        An instance is named in brackets: a ULog ``topic[1].field``, a DataFlash
+        ``BARO[1].Alt`` or ``XKF1[0].PN`` (its ``I`` or ``C`` field), a telemetry log's
+        ``VFR_HUD[2].alt`` (system 2) or ``VFR_HUD[1,191].alt`` (system, component). A
+        message that holds several instances is refused unless one is named.
     fmt : str
         One of :data:`FORMATS`; ``auto`` looks at the file's first bytes.
     time_col, time_unit : str
@@ -402,6 +517,10 @@ def read_series(
                   name, kind)  # fmt: skip
 
 
+#: the largest share of a record's span that interpolation may fill
+MAX_FILLED_SHARE = 0.25
+
+
 def resample_uniform(
     t: np.ndarray, z: np.ndarray, max_gap: float = 2.0, name: str = "the record"
 ) -> tuple[np.ndarray, np.ndarray, ResampleReport]:
@@ -413,7 +532,10 @@ def resample_uniform(
     takes the
     linear interpolation of its neighbours; a step longer than 1.5 median steps is a gap,
     and a gap longer than ``max_gap`` seconds is refused (a straight line across a quarter of
-    a heave period is no measurement).
+    a heave period is no measurement), as are gaps that make up more than
+    :data:`MAX_FILLED_SHARE` of the span: stamps that come in bursts (a telemetry log's
+    receive times) are not sample times, and a record that is mostly straight lines is not a
+    record.
 
     Parameters
     ----------
@@ -438,12 +560,25 @@ def resample_uniform(
             f"{name}: a gap of {longest:.3g} s after t = {t[i]:.3f} s; gaps up to {max_gap:g} s "
             "are filled (raise the limit or cut the record there)"
         )
-    n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+    span = float(t[-1] - t[0])
+    in_gaps = float(dt[gap].sum())
+    if in_gaps > MAX_FILLED_SHARE * span:
+        median = float(np.median(dt))
+        why = (f"the times come in bursts (median step {median:.3g} s, mean "
+               f"{span / dt.size:.3g} s): they are receive times, not sample times; read a "
+               "message with the vehicle's own clock (time_boot_ms or time_usec)"
+               if median < span / dt.size / 3 else "cut the record to its dense part")  # fmt: skip
+        raise LogInputError(
+            f"{name}: {100 * in_gaps / span:.0f} % of the record's {span:.3g} s lies in "
+            f"{int(gap.sum())} gaps (steps over 1.5 x {median:.3g} s); at most "
+            f"{100 * MAX_FILLED_SHARE:.0f} % is filled: {why}"
+        )
+    n = int(math.floor(span / step + 1e-9)) + 1
     grid = t[0] + step * np.arange(n)
     zu = np.interp(grid, t, z)
     filled = 0
     for i in np.flatnonzero(gap):
         filled += int(np.count_nonzero((grid > t[i] + 0.5 * step) & (grid < t[i + 1] - 0.5 * step)))
     report = ResampleReport(len(t), step, jitter, True, int(gap.sum()), longest, filled,
-                            [float(t[i]) for i in np.flatnonzero(gap)])  # fmt: skip
+                            [float(t[i]) for i in np.flatnonzero(gap)], n)  # fmt: skip
     return grid, zu, report
