@@ -1,6 +1,7 @@
 """The detector on rendered frames (CASPA VL, 752 x 480). Run on demand:
 
     python benchmarks/bench_vision.py [--frames 200] [--per-case 25] [--video-frames 300]
+        [--corpus-per-case 12]
 
 Prints:
 
@@ -11,6 +12,10 @@ Prints:
   its candidates);
 * a 30 s descent at 10 fps as PNG frames and as an MP4 (mp4v, as OpenCV writes it), and the
   PNG frames with only 4:2:0 chroma subsampling applied: detection rate and range errors;
+* the codec corpus (buoyland.vision.corpus: H.264 at CRF 18 and 28, MJPG, mp4v and the
+  lossless frames; target cases and near-red look-alikes): per codec, target frames found,
+  false detections, the largest centre (px) and range errors, for the default tests and for
+  the thesis's (``--tests thesis``), and the time per frame on the decoded corpus;
 * the median and 95th-percentile time of Detector.detect at 0.5, 1 and 3 m and for the
   near/far target at 30 m, and the time of one rendered frame.
 """
@@ -29,7 +34,7 @@ from buoyland.vision.labelled import CASES, score
 def labelled(per_case: int) -> None:
     from buoyland.vision import RedCondition
 
-    thesis = Detector(max_shape_rms=1e9, shape_floor_px=1e9)  # the shape test switched off
+    thesis = Detector.thesis(max_shape_rms=1e9, shape_floor_px=1e9)  # no ellipse test
     chroma = Detector(condition=RedCondition(kind="chroma", threshold=30.0))
     print(f"labelled distractor set, {per_case} frames a case; per column: found, false "
           "positives, range off > 15 %, largest range error of the found")  # fmt: skip
@@ -115,6 +120,34 @@ def video(n: int, fps: float = 10.0) -> None:
                   f"max {100 * np.nanmax(rel):.2f} %")  # fmt: skip
 
 
+def corpus(per_case: int) -> None:
+    from buoyland.vision.corpus import corpus_frames, score_corpus, through
+
+    print(f"codec corpus, {per_case} frames a case; per codec: found/with target, false "
+          "detections, largest centre error (px), largest range error")  # fmt: skip
+    for name, det in (("best (default)", Detector()), ("thesis", Detector.thesis())):
+        t0 = time.perf_counter()
+        got = score_corpus(det, per_case=per_case)
+        print(f"  {name} ({time.perf_counter() - t0:.1f} s with encoding)")
+        for codec, rows in got.items():
+            a = rows["all"]
+            centre = "-" if a["centre_px_max"] is None else f"{a['centre_px_max']:.2f} px"
+            rng = "-" if a["range_error_max"] is None else f"{100 * a['range_error_max']:.2f} %"
+            print(f"    {codec:8} {a['found']:>4}/{a['with_target']:<4} false {a['false']:>3}  "
+                  f"centre {centre:>8}  range {rng:>7}")  # fmt: skip
+    frames = through("mjpg", corpus_frames(per_case))
+    for name, det in (("best (default)", Detector()), ("thesis", Detector.thesis())):
+        wall, cpu = [], []
+        for f in frames:
+            w0, c0 = time.perf_counter(), time.process_time()
+            det.detect(f.image, expected_range=f.expected_range)
+            wall.append(time.perf_counter() - w0)
+            cpu.append(time.process_time() - c0)
+        w, c = np.array(wall) * 1e3, np.array(cpu) * 1e3
+        print(f"  time per decoded 752 x 480 frame, {name}: wall median {np.median(w):.2f} ms, "
+              f"p95 {np.percentile(w, 95):.2f} ms; CPU median {np.median(c):.2f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -122,9 +155,11 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--per-case", type=int, default=25)
     ap.add_argument("--video-frames", type=int, default=300)
+    ap.add_argument("--corpus-per-case", type=int, default=12)
     args = ap.parse_args()
     labelled(args.per_case)
     video(args.video_frames)
+    corpus(args.corpus_per_case)
     cases = [
         ("circle, 0.5 m", Detector(), render(0.02, -0.01, 0.5, scene=Scene(seed=1))),
         ("circle, 1 m, glints + distractor", Detector(),

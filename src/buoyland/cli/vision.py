@@ -86,6 +86,16 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
     "glare on lossless frames).",
 )
 @click.option(
+    "--tests",
+    "rules",
+    type=click.Choice(["best", "thesis"]),
+    default="best",
+    show_default=True,
+    help="best: the red condition plus a hue limit, the ellipse test and the disc measured by "
+    "its coverage (found on H.264, MJPG and mp4v video); thesis: Eq. 5-12's roundness and "
+    "Eq. 5-9/5-11 from the mask, no hue limit.",
+)
+@click.option(
     "--expected-range",
     type=FiniteRange(min=0, min_open=True),
     default=None,
@@ -173,6 +183,7 @@ def vision_detect(
     intrinsics: Path | None,
     attitude: str | None,
     condition: str,
+    rules: str,
     expected_range: float | None,
     fps: float | None,
     max_frames: int | None,
@@ -230,8 +241,8 @@ def vision_detect(
         failed = detect_stream(
             [*sources, *([device] if device is not None else [])],
             camera_path=camera_path, near_far=near_far, target_diameter=target_diameter,
-            attitude_deg=att, condition=condition, expected_range=expected_range, fps=fps,
-            max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
+            attitude_deg=att, condition=condition, rules=rules, expected_range=expected_range,
+            fps=fps, max_frames=max_frames, as_json=as_json, jsonl=jsonl, annotate=annotate,
             mavlink=mavlink, mavlink_frame=mavlink_frame, position=pos, realtime=realtime,
             log=log_path, log_start=log_start, log_instance=log_instance, echo=click.echo,
         )  # fmt: skip

@@ -95,6 +95,7 @@ def detect_stream(
     target_diameter: float = 0.10,
     attitude_deg: tuple[float, float, float] | None = None,
     condition: str = "ratio",
+    rules: str = "best",
     expected_range: float | None = None,
     fps: float | None = None,
     max_frames: int | None = None,
@@ -121,15 +122,12 @@ def detect_stream(
     the moment it was read plus the frame's own time."""
     cam = CASPA_VL if camera_path is None else read_camera(camera_path)
     target = TargetDesign.near_far() if near_far else TargetDesign(disc=target_diameter)
-    det = Detector(
-        target=target,
-        camera=cam,
-        condition=RedCondition(
-            kind=condition,
-            threshold={"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0,
-                       "chroma": 30.0}[condition],  # fmt: skip
-        ),
-    )
+    threshold = {"ratio": 1.8, "sum": 0.9, "distance": 150.0, "hsv": 0.0, "chroma": 30.0}
+    red = RedCondition(kind=condition, threshold=threshold[condition])
+    if rules == "thesis":
+        det = Detector.thesis(target=target, camera=cam, condition=red)
+    else:
+        det = Detector(target=target, camera=cam, condition=red)
     att = tuple(math.radians(a) for a in attitude_deg) if attitude_deg else None
     traj = None
     if log is not None:  # the attitude (and local position) of each frame from a flight log

@@ -31,10 +31,13 @@ from ..core.frames import t_nb
 from .pipeline import (
     CASPA_VL,
     Blob,
+    Coverage,
     PinholeCamera,
     RedCondition,
     VisionInputError,
+    blob_hue,
     check_image,
+    coverage_measure,
     find_blobs,
     red_mask,
     relative_position,
@@ -171,14 +174,25 @@ class Detector:
         Camera mounting rotation R^CB (Eq. 5-13).
     max_shape_rms : float
         Largest RMS distance of the outline from its fitted ellipse, relative to the radius.
-        Measured on rendered frames: 0.01-0.04 for the circle, 0.11-0.12 for a square at any
-        size and turn.
+        Measured on the corpus (:mod:`.corpus`) from the half-coverage outline: 0.007-0.044
+        for the disc through every codec but a dark frame through H.264 at CRF 30 (up to
+        0.073), 0.088-0.110 for a square at any size and turn; the mask's outline on
+        rendered frames (:meth:`thesis`, limit 0.05): 0.01-0.04 and 0.11-0.12.
     shape_floor_px : float
         The same limit in pixels for small blobs, where pixelisation dominates (0.2-0.3 px
         for the circle). Below about 5.5 px radius (11 px across) a square cannot be told from
         a circle; such detections carry ``shape_resolved = False``.
     range_tolerance : float
         Relative tolerance of the range check against ``expected_range``.
+    shape : {"ellipse", "thesis"}
+        ``thesis``: Eq. 5-12's roundness (the outline's perimeter against the extent) within
+        ``max_roundness``, then the ellipse test, and the disc measured from its mask (Eq.
+        5-9 diameter, Eq. 5-11 centre). ``ellipse``: the ellipse test alone, and the disc
+        measured by its coverage (:func:`~.pipeline.coverage_measure`). A codec's 4:2:0
+        chroma leaves a jagged edge on the red mask: a 120 px disc's perimeter reads 435 px
+        against 396 px, so Eq. 5-12 gives 0.12-0.16 and fails, while the ellipse's residual,
+        an average over the outline, stays at 0.007-0.036 of the radius (measured,
+        ``docs/commands/vision.md``).
     """
 
     target: TargetDesign = TargetDesign()
@@ -187,11 +201,26 @@ class Detector:
     min_area: float = 12.0
     max_roundness: float = 0.12
     mount: np.ndarray | None = None
-    max_shape_rms: float = 0.05
+    max_shape_rms: float = 0.08
     shape_floor_px: float = 0.6
     range_tolerance: float = 0.35
+    shape: str = "ellipse"
+
+    @classmethod
+    def thesis(cls, **kwargs: Any) -> Detector:
+        """The thesis's tests (Section 5-1): the red condition without the hue limit, Eq.
+        5-12's roundness, the disc measured from its mask; the ellipse test stays (it
+        rejects squares, which Eq. 5-12 passes)."""
+        import dataclasses
+
+        cond = kwargs.pop("condition", RedCondition())
+        kwargs.setdefault("max_shape_rms", 0.05)
+        return cls(condition=dataclasses.replace(cond, max_hue=None), shape="thesis", **kwargs)
 
     def __post_init__(self) -> None:
+        if self.shape not in ("ellipse", "thesis"):
+            raise VisionInputError(f"detector shape {self.shape!r}: must be 'ellipse' or "
+                                   "'thesis'")  # fmt: skip
         if not self.target.disc > 0:
             raise VisionInputError("target disc: a detector needs a disc diameter > 0 (m)")
         for name in ("max_shape_rms", "shape_floor_px", "range_tolerance"):
@@ -200,9 +229,11 @@ class Detector:
                 raise VisionInputError(f"detector {name}: must be a finite number > 0, got {v!r}")
 
     def _round(self, b: Blob) -> bool:
-        return b.roundness_rel <= self.max_roundness and not b.touches_edge
+        if b.touches_edge:
+            return False
+        return self.shape == "ellipse" or b.roundness_rel <= self.max_roundness
 
-    def _shape_ok(self, b: Blob) -> bool:
+    def _shape_ok(self, b: Blob | Coverage) -> bool:
         return b.shape_rms <= max(self.shape_floor_px, self.max_shape_rms * b.ellipse_radius)
 
     def _condition(self, rgb: np.ndarray) -> RedCondition:
@@ -267,17 +298,29 @@ class Detector:
         t = self.target
         f = 0.5 * (camera.fx + camera.fy)
 
+        measured: dict[int, Coverage] = {}
+
         def passing(blobs: list[Blob], size: float, ring: bool) -> list[Blob]:
             out = []
             for b in blobs:
                 if not self._round(b):
                     continue
                 flags["round_ok"] = True
-                if not self._shape_ok(b):
+                if cond.max_hue is not None and cond.kind != "hsv":
+                    if blob_hue(rgb, mask, b) > cond.max_hue:
+                        continue
+                    flags["hue_ok"] = True
+                m = None
+                if not ring and self.shape == "ellipse":
+                    m = coverage_measure(rgb, mask, b)
+                    if m is not None:
+                        measured[id(b)] = m
+                if not self._shape_ok(b if m is None else m):
                     continue
                 flags["shape_ok"] = True
                 if expected_range is not None:
-                    d = b.diameter_extent if ring else b.diameter_area
+                    d = b.diameter_extent if ring else (b.diameter_area if m is None
+                                                        else m.diameter)  # fmt: skip
                     ok = abs(math.log(f * size / d / expected_range)) <= math.log1p(
                         self.range_tolerance
                     )
@@ -285,7 +328,11 @@ class Detector:
                     if not ok:
                         continue
                 out.append(b)
-            return sorted(out, key=lambda b: b.shape_rms / max(b.ellipse_radius, 1e-9))
+            def score(b: Blob) -> float:
+                m = measured.get(id(b), b)
+                return m.shape_rms / max(m.ellipse_radius, 1e-9)
+
+            return sorted(out, key=score)
 
         chosen, feature, size = None, "", 0.0
         if t.ring_outer > 0:
@@ -301,15 +348,21 @@ class Detector:
             return Detection(False, flags=flags)
         flags["round_ok"] = flags["shape_ok"] = True
         flags["roundness"] = chosen.roundness_rel
-        flags["shape_rms_rel"] = chosen.shape_rms / max(chosen.ellipse_radius, 1e-9)
+        outline = measured.get(id(chosen), chosen)
+        flags["shape_rms_rel"] = outline.shape_rms / max(outline.ellipse_radius, 1e-9)
         # would a square of this size have failed the shape test?
-        flags["shape_resolved"] = SQUARE_SHAPE_RMS * chosen.ellipse_radius > self.shape_floor_px
+        flags["shape_resolved"] = SQUARE_SHAPE_RMS * outline.ellipse_radius > self.shape_floor_px
         diameter = chosen.diameter_extent if feature == "ring" else chosen.diameter_area
-        rel = relative_position(chosen.center, diameter, size, camera, self.mount)
+        centre = chosen.center
+        if feature != "ring" and self.shape == "ellipse":
+            flags["coverage"] = id(chosen) in measured
+            if id(chosen) in measured:
+                diameter, centre = measured[id(chosen)].diameter, measured[id(chosen)].centre
+        rel = relative_position(centre, diameter, size, camera, self.mount)
         ned = None
         if attitude is not None:
             ned = tuple(float(v) for v in t_nb(*attitude).T @ rel.body)
-        return Detection(True, feature, chosen.center, float(diameter), rel.range,
+        return Detection(True, feature, centre, float(diameter), rel.range,
                          tuple(float(v) for v in rel.body), ned, flags)  # fmt: skip
 
 

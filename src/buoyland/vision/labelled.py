@@ -72,6 +72,17 @@ def _in_view(body: np.ndarray, radius_m: float, camera: PinholeCamera, margin: f
     )
 
 
+def draw_view(rng: np.random.Generator, highest: float) -> tuple[float, tuple, float, float, dict]:
+    """A camera over the deck as both sets draw it: height 0.8..``highest`` m, roll and
+    pitch within 5.7 deg, any yaw, north and east within a quarter of the height, and the
+    scene's seed: ``(h, attitude, north, east, scene keywords)``."""
+    h = float(rng.uniform(0.8, highest))
+    att = (float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)),
+           float(rng.uniform(-math.pi, math.pi)))  # fmt: skip
+    n, e = (float(v) for v in rng.uniform(-0.25, 0.25, 2) * h)
+    return h, att, n, e, {"seed": int(rng.integers(1 << 30)), "deck_radius": 3.0}
+
+
 def labelled_frames(per_case: int = 12, seed: int = 0) -> Iterator[LabelledFrame]:
     """``per_case`` frames of every case of :data:`CASES`."""
     cam = CASPA_VL
@@ -80,11 +91,7 @@ def labelled_frames(per_case: int = 12, seed: int = 0) -> Iterator[LabelledFrame
         rng = np.random.default_rng(np.random.SeedSequence([seed, ci]))
         made = 0
         while made < per_case:
-            h = float(rng.uniform(0.8, 4.0))
-            att = (float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)),
-                   float(rng.uniform(-math.pi, math.pi)))  # fmt: skip
-            n, e = (float(v) for v in rng.uniform(-0.25, 0.25, 2) * h)
-            kw: dict = {"seed": int(rng.integers(1 << 30)), "deck_radius": 3.0}
+            h, att, n, e, kw = draw_view(rng, 4.0)
             target = TargetDesign()
             near = 0.12 * h + 0.15  # distractors within a few target sizes, on the deck
 

@@ -65,10 +65,19 @@ class RedCondition:
     min_saturation: int = 100
     min_value: int = 60
     fraction: float = 0.5
+    #: the largest median hue (deg from pure red) a candidate blob may have, on top of
+    #: ``kind``'s test of each pixel (not in the thesis; :func:`blob_hue`): orange (RGB 250,
+    #: 130, 20) and brown (140, 70, 20) pass the ratio test and have median hues of 24-30 deg
+    #: through every codec of the corpus, the target's red 1.4-9.8 deg (a dark frame through
+    #: H.264 at CRF 30 the most). None: no hue test (the thesis's conditions alone).
+    max_hue: float | None = 15.0
 
     def __post_init__(self) -> None:
         if self.kind not in ("distance", "ratio", "sum", "hsv", "chroma"):
             raise ValueError(f"unknown red condition {self.kind!r}")
+        if self.max_hue is not None and not (math.isfinite(self.max_hue)
+                                             and 0 < self.max_hue < 60):  # fmt: skip
+            raise ValueError(f"max_hue {self.max_hue!r}: must be a number of degrees in 0..60")
 
 
 @dataclass(frozen=True)
@@ -281,7 +290,8 @@ def read_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
 
 
 def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray:
-    """The binary image (uint8 0/1) of the pixels that satisfy ``cond`` (Section 5-1-2)."""
+    """The binary image (uint8 0/1) of the pixels that satisfy ``cond`` (Section 5-1-2); the
+    hue limit is a candidate's, not a pixel's (:func:`blob_hue`)."""
     rgb = check_image(img)
     if cond.kind == "hsv":
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)  # OpenCV hue in 0..179 (2 deg units)
@@ -298,11 +308,12 @@ def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray
         return m.astype(np.uint8)
     # saturating uint8 arithmetic: where threshold x G saturates at 255, R > it is false, as it
     # should be (R <= 255 < threshold x G)
+    # (convertScaleAbs is cv2.multiply by a scalar, saturated and rounded alike, 4x faster)
     if cond.kind == "ratio":
-        m = cv2.compare(r, cv2.multiply(g, cond.threshold), cv2.CMP_GT)
-        m &= cv2.compare(r, cv2.multiply(b, cond.threshold), cv2.CMP_GT)
+        m = cv2.compare(r, cv2.convertScaleAbs(g, alpha=cond.threshold), cv2.CMP_GT)
+        m &= cv2.compare(r, cv2.convertScaleAbs(b, alpha=cond.threshold), cv2.CMP_GT)
     else:
-        m = cv2.compare(r, cv2.multiply(cv2.add(g, b), cond.threshold), cv2.CMP_GT)
+        m = cv2.compare(r, cv2.convertScaleAbs(cv2.add(g, b), alpha=cond.threshold), cv2.CMP_GT)
         m &= cv2.compare(cv2.add(g, b), 255, cv2.CMP_LT)  # G + B saturated: cannot be red
     m &= cv2.compare(r, cond.min_red, cv2.CMP_GE)
     return cv2.threshold(m, 0, 1, cv2.THRESH_BINARY)[1]
@@ -359,14 +370,24 @@ def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
     """Blobs of at least ``min_area`` pixels of a binary image, largest first, with their
     properties (OpenCV connected components for area, box and centroid; the outer contour for
     the perimeter)."""
-    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     hgt, wid = mask.shape
+    # labelled within the box of the mask's pixels only: a frame's red is a few small blobs,
+    # and OpenCV's labelling of the whole 752 x 480 frame took 1.3-2.8 ms of a 3 ms budget
+    bx, by, bw, bh = cv2.boundingRect(mask)
+    if bw == 0 or bh == 0:
+        return []
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(
+        mask[by : by + bh, bx : bx + bw], connectivity=8
+    )
+    stats[:, 0] += bx
+    stats[:, 1] += by
+    cents = cents + (bx, by)
     blobs = []
     for i in range(1, n):
         x, y, w, h, area = (int(v) for v in stats[i])
         if area < min_area:
             continue
-        sub = (labels[y : y + h, x : x + w] == i).astype(np.uint8)
+        sub = (labels[y - by : y - by + h, x - bx : x - bx + w] == i).astype(np.uint8)
         contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         outer = max(contours, key=cv2.contourArea) if contours else None
         perim = float(cv2.arcLength(outer, True)) if outer is not None else 0.0
@@ -376,6 +397,116 @@ def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
         blobs.append(Blob(float(area), perim, x, y, w, h, (float(cents[i][0]), float(cents[i][1])),
                           edge, float(area) / max(hull_area, 1.0), rms, radius))  # fmt: skip
     return sorted(blobs, key=lambda b: -b.area)
+
+
+#: the least colour contrast (grey levels, RGB distance) between a disc and its surround for
+#: the coverage measure; below it the mask's own area is used
+MIN_CONTRAST = 12.0
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """A disc measured by its coverage (:func:`coverage_measure`): diameter and centre (px),
+    and its half-coverage outline's RMS distance from the fitted ellipse and that ellipse's
+    mean semi-axis (px), as :class:`Blob` has them for the mask's outline."""
+
+    diameter: float
+    centre: tuple[float, float]
+    shape_rms: float
+    ellipse_radius: float
+
+
+def _own(mask: np.ndarray, blob: Blob, pad: int) -> tuple[int, int, np.ndarray] | None:
+    """The window of ``blob`` grown by ``pad`` px (its corner) and the blob's own pixels in
+    it (the component that fills most of its box); None if the window is cut by the image's
+    edge."""
+    hgt, wid = mask.shape
+    x0, y0, x1, y1 = blob.x - pad, blob.y - pad, blob.x + blob.w + pad, blob.y + blob.h + pad
+    if x0 < 0 or y0 < 0 or x1 > wid or y1 > hgt:
+        return None
+    n, labels = cv2.connectedComponents(mask[y0:y1, x0:x1], connectivity=8)
+    counts = np.bincount(labels[pad : pad + blob.h, pad : pad + blob.w].ravel(), minlength=n)
+    counts[0] = 0
+    return x0, y0, (labels == int(np.argmax(counts))).astype(np.uint8)
+
+
+def blob_hue(rgb: np.ndarray, mask: np.ndarray, blob: Blob) -> float:
+    """The median hue (deg from pure red, either way) of the blob's pixels one pixel in from
+    its edge (all of them for a blob too thin to have an inside): the edge's pixels mix with
+    the background, and a codec's chroma scatters single pixels' hue by 10 deg and more."""
+    got = _own(mask, blob, 1)
+    if got is None:
+        x0, y0 = blob.x, blob.y
+        own = (mask[y0 : y0 + blob.h, x0 : x0 + blob.w] > 0).astype(np.uint8)
+    else:
+        x0, y0, own = got
+    core = cv2.erode(own, np.ones((3, 3), np.uint8)) > 0
+    pick = core if core.any() else own > 0
+    step = max(1, int(math.sqrt(np.count_nonzero(pick) / 1024)))  # about 1024 pixels
+    win = rgb[y0 : y0 + own.shape[0] : step, x0 : x0 + own.shape[1] : step]
+    hue = cv2.cvtColor(np.ascontiguousarray(win), cv2.COLOR_RGB2HSV_FULL)[:, :, 0]
+    hue = hue[pick[::step, ::step]].astype(np.int32)
+    turn = np.minimum(hue, 256 - hue)  # 0..128 steps of 360/256 deg
+    return float(np.median(turn)) * 360.0 / 256.0 if turn.size else 180.0
+
+
+def _median_colour(win: np.ndarray, where: np.ndarray, most: int = 1024) -> np.ndarray:
+    """The per-channel median of the pixels of ``win`` where ``where`` holds, on a grid
+    strided so that about ``most`` of them are taken (a 100 px disc has 7000)."""
+    step = max(1, int(math.sqrt(np.count_nonzero(where) / most)))
+    pick = where[::step, ::step]
+    if not pick.any():
+        pick, step = where, 1
+    return np.median(win[::step, ::step][pick].astype(np.float32), axis=0)
+
+
+def coverage_measure(rgb: np.ndarray, mask: np.ndarray, blob: Blob) -> Coverage | None:
+    """A disc's diameter (Eq. 5-9, from an area), centre and outline measured from how much
+    of each pixel it covers, not from the pixels its mask holds.
+
+    A pixel's colour is linear in how much of it the disc covers: part disc, part deck is
+    the mix of the two. A blur, a lens or a codec's 4:2:0 chroma (averaged over 2 x 2
+    pixels, then spread back) move colour about but keep its sum. The coverage of a pixel
+    is its colour's step from the surround's (the median over a ring outside the blob)
+    toward the disc's (the median inside it, one pixel in from the mask's edge), projected
+    on that step in RGB, so that luma, which a codec keeps at full resolution, carries as
+    much as chroma. The area is the coverage summed over the blob grown by three pixels, the
+    centre its centroid, and the outline where the coverage, smoothed by a Gaussian of
+    0.7 px, is one half. Measured on the corpus (:mod:`.corpus`, 12 frames a case): range
+    errors at most 2.6 % through H.264 (CRF 18 and 28), MJPG and mp4v, against 3.5 % from
+    the mask's area; centres within 0.45 px against 1.1 px from its box (Eq. 5-11); a dark
+    disc through H.264, whose ratio-test mask is ragged (0.12 of the radius from an
+    ellipse), has a half-coverage outline within 0.073. None where the contrast is under
+    :data:`MIN_CONTRAST` or the window is cut by the image's edge.
+    """
+    got = _own(mask, blob, max(6, int(0.3 * max(blob.w, blob.h))))
+    if got is None:
+        return None
+    x0, y0, own = got
+    grown = cv2.dilate(own, np.ones((7, 7), np.uint8))
+    ring = cv2.dilate(grown, np.ones((5, 5), np.uint8)) > grown
+    core = cv2.erode(own, np.ones((3, 3), np.uint8)) > 0
+    if not ring.any():
+        return None
+    win = rgb[y0 : y0 + own.shape[0], x0 : x0 + own.shape[1]]
+    surround = _median_colour(win, ring)
+    step = _median_colour(win, core if core.any() else own > 0) - surround
+    contrast = float(np.linalg.norm(step))  # the disc's colour against its surround
+    if contrast < MIN_CONTRAST:
+        return None
+    v = step / contrast**2
+    along = np.array([[v[0], v[1], v[2], -float(v @ surround)]], np.float32)
+    cover = cv2.transform(win.astype(np.float32), along)  # (colour - surround) . v per pixel
+    cover = np.clip(cover, 0.0, 1.0) * grown
+    mom = cv2.moments(cover)
+    area = float(mom["m00"])
+    if not area > 0:
+        return None
+    centre = (x0 + mom["m10"] / area, y0 + mom["m01"] / area)
+    half = (cv2.GaussianBlur(cover, (0, 0), 0.7) >= 0.5).astype(np.uint8)
+    outlines, _ = cv2.findContours(half, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    rms, radius = _ellipse_fit(max(outlines, key=cv2.contourArea) if outlines else None)
+    return Coverage(2.0 * math.sqrt(area / math.pi), centre, rms, radius)
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,8 @@ class Scene:
         The target on the deck centre.
     deck_radius : float
         Deck radius (m).
+    deck : (r, g, b)
+        The deck's colour.
     light : float
         Lighting gain (1 = nominal).
     noise : float
@@ -52,12 +54,21 @@ class Scene:
     glare : float
         Veiling glare: a bright haze over part of the frame, the fraction of white at its
         centre (0 for none), at a place drawn from ``seed``.
+    painted : tuple of (north, east, diameter, (r, g, b))
+        Discs of any colour on the deck or the sea (m, RGB): orange, pink, brown look-alikes.
+    motion : (length, angle)
+        Motion blur: a straight smear of ``length`` pixels at ``angle`` deg from the image's
+        x axis (0 for none), applied before the noise as a moving camera's exposure does.
+    chop : float
+        Short-crested chop on the sea: the standard deviation (grey levels) of a random
+        texture 2-6 px in scale, drawn from ``seed`` (0 for the smooth swell alone).
     seed : int
         Seed of the noise, texture and glint positions.
     """
 
     target: TargetDesign = TargetDesign()
     deck_radius: float = 1.5
+    deck: tuple[int, int, int] = (150, 150, 145)
     light: float = 1.0
     noise: float = 3.0
     blur: float = 0.7
@@ -67,6 +78,9 @@ class Scene:
     discs: tuple[tuple[float, float, float], ...] = ()
     bars: tuple[tuple[float, float, float, float, float], ...] = ()
     glare: float = 0.0
+    painted: tuple[tuple[float, float, float, tuple[int, int, int]], ...] = ()
+    motion: tuple[float, float] = (0.0, 0.0)
+    chop: float = 0.0
     seed: int = 0
 
 
@@ -118,8 +132,12 @@ def render(
     # sea with a wave texture, deck, target
     wave = 0.5 + 0.5 * np.sin(0.9 * pn + 0.4 * pe) * np.cos(0.5 * pn - 1.1 * pe)
     img[...] = np.stack([20 + 15 * wave, 60 + 30 * wave, 110 + 40 * wave], axis=-1)
+    if scene.chop > 0:
+        small = rng.normal(0.0, 1.0, (camera.height // 4 + 1, camera.width // 4 + 1))
+        tex = cv2.resize(small, (camera.width, camera.height), interpolation=cv2.INTER_CUBIC)
+        img += scene.chop * tex[..., None] * np.array([0.6, 0.9, 1.0])
     deck = hits & (r <= scene.deck_radius)
-    img[deck] = (150, 150, 145)
+    img[deck] = scene.deck
     t = scene.target
     red = hits & (r <= t.disc / 2)
     if t.ring_outer > 0:
@@ -135,6 +153,8 @@ def render(
     for dn, de, diameter in scene.discs:
         red |= hits & (np.hypot(pn - dn, pe - de) <= diameter / 2)
     img[red] = (205, 25, 30)
+    for dn, de, diameter, colour in scene.painted:
+        img[hits & (np.hypot(pn - dn, pe - de) <= diameter / 2)] = colour
     img *= scene.light
     for _ in range(scene.glints):  # specular spots on the sea, in image space
         cx, cy = rng.uniform(0, camera.width), rng.uniform(0, camera.height)
@@ -152,6 +172,14 @@ def render(
         img = img * (1 - g[..., None]) + 255.0 * g[..., None]
     if scene.blur > 0:
         img = cv2.GaussianBlur(img, (0, 0), scene.blur)
+    length, angle = scene.motion
+    if length > 1:
+        k = int(math.ceil(length)) | 1
+        kernel = np.zeros((k, k), np.float32)
+        c_, s2 = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+        for a in np.linspace(-0.5 * length, 0.5 * length, 4 * k):
+            kernel[int(round(k // 2 + a * s2)), int(round(k // 2 + a * c_))] += 1.0
+        img = cv2.filter2D(img, -1, kernel / kernel.sum(), borderType=cv2.BORDER_REFLECT)
     if scene.noise > 0:
         img = img + rng.normal(0, scene.noise, img.shape)
     return np.clip(img, 0, 255).astype(np.uint8)
