@@ -169,10 +169,13 @@ def test_colour_order_is_explicit_and_checked():
 @pytest.mark.slow
 def test_the_issues_red_square_is_not_the_circle(tmp_path):
     """`vision render --height 8 --distractor 0.5,0.5,0.1` then `vision detect`: the square was
-    accepted (range 6.86 m against 7.9). Now the target is taken, within 1 % in range."""
+    accepted (range 6.86 m against 7.9). Now the target is taken, its range within 3 %: at 8 m
+    the disc is 7.6 px across, and over 40 renders at 8 m the range's RMS error is 1.7 %
+    (coverage measure; 1.8 % from the mask's area, which finds 21 of the 40), so 3 % is
+    under two of them."""
     img = render(0.0, 0.0, 8.0, scene=Scene(distractor=(0.5, 0.5, 0.1)))
     d = Detector().detect(img)
-    assert d.detected and d.range_m == pytest.approx(8.0, rel=0.01)
+    assert d.detected and d.range_m == pytest.approx(8.0, rel=0.03)
     assert abs(d.body_m[0]) < 0.02 and abs(d.body_m[1]) < 0.02
     # a square big enough to be resolved is never the circle, at any turn
     for turn in (0.0, 20.0, 45.0):
@@ -226,8 +229,9 @@ def _descent(n, fps):
 def test_a_rendered_descent_video_through_vision_detect(tmp_path):
     """A 30 s MP4 (10 fps, BGR as OpenCV writes it) and the same frames as PNG, through
     `vision detect --jsonl`: every frame detected in both; the PNG ranges within 1 % (the
-    measured worst is 0.95 %), the MP4's within 5 % (measured 3.8 %: mp4v's 4:2:0 chroma and
-    quantisation smear the red edge), times at 0.1 s steps, an annotated video written."""
+    measured worst is 0.97 %), the MP4's within 3 % (measured 1.6 % with the coverage
+    measure; 3.8 % from the mask's area, which mp4v's 4:2:0 chroma and quantisation smear),
+    times at 0.1 s steps, an annotated video written."""
     fps, n = 10, 300
     (tmp_path / "png").mkdir()
     w = cv2.VideoWriter(str(tmp_path / "d.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps, (752, 480))
@@ -239,7 +243,7 @@ def test_a_rendered_descent_video_through_vision_detect(tmp_path):
         truth.append(tr)
     w.release()
     truth = np.array(truth)
-    for src, tol in (("d.mp4", 0.05), ("png", 0.01)):
+    for src, tol in (("d.mp4", 0.03), ("png", 0.01)):
         out = tmp_path / f"{src}.jsonl"
         args = ["vision", "detect", str(tmp_path / src), "--jsonl", str(out), "--fps", "10"]
         if src == "d.mp4":
@@ -393,14 +397,26 @@ def test_simulate_batch_flies_each_seed_as_simulate_does():
             np.testing.assert_array_equal(got[name][:-1], col[:-1], err_msg=name)
         for name in ("t", "x", "y", "z", "u", "v", "w", "phi", "theta", "psi", "platform_height"):
             assert got[name][-1] == alone.timeseries[name][-1], name
-    df = runs.to_pandas()
+    df = runs.summary_pandas()
     assert list(df["seed"]) == [3, 5] and "figures.ZDTD_mps" in df.columns
     assert df["drawn_conditions.wind_mps"].between(0, 8).all()
+    assert df["event_time_s"].dtype == float and df["outcome"].dtype == "string"
+    one = runs[0].summary_pandas()
+    assert one.shape[0] == 1 and list(one.columns) == list(df.columns)
     long = runs.timeseries_pandas()
     assert len(long) == sum(len(r.timeseries["t"]) for r in runs)
-    assert runs[0].to_pandas().shape[0] == len(runs[0].timeseries["t"])
+    assert long.attrs["units"]["vd"] == "m/s" and long.attrs["units"]["phi_est"] == "rad"
+    assert runs[0].timeseries_pandas().shape[0] == len(runs[0].timeseries["t"])
+    table = runs[0].to_arrow()
+    assert table.schema.field("t").metadata == {b"unit": b"s"}
+    assert table.schema.field("F1").metadata == {b"unit": b"N"}
+    with pytest.warns(DeprecationWarning, match="summary_pandas"):
+        runs.to_pandas()
     fig = runs[0].plot()
     assert type(fig).__name__ == "Figure" and len(fig.axes) >= 6  # 3 or 4 rows of 2
+    fig = runs.plot()
+    assert type(fig).__name__ == "Figure" and len(fig.axes) == 6
+    assert len(fig.axes[2].lines) == 2 + 1  # the two vehicles' altitudes and the reference
     assert repr(runs[0]).startswith("<SimulationResult mission bks seed 3: landed at")
 
 

@@ -132,15 +132,19 @@ def flight_figure(
     return path
 
 
-def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: str = "") -> Path:
-    """Several controllers' flights of one scenario on the same axes (Section 7-6, Fig. 7-2).
+def overlay_figure(
+    runs: dict[str, dict[str, np.ndarray]], path: Path | None, title: str = ""
+) -> Any:
+    """Several flights on the same axes: controllers of one scenario (Section 7-6, Fig. 7-2),
+    or the vehicles of a batch.
 
     Parameters
     ----------
     runs : dict
-        Controller name -> time series (as from :func:`buoyland.simulate`).
-    path : Path
-        PNG file to write.
+        Name -> time series (as from :func:`buoyland.simulate`); the first one's references
+        are drawn dashed.
+    path : Path or None
+        PNG file to write (returned); None returns the Figure (a notebook's).
     title : str
         Figure title.
     """
@@ -155,8 +159,10 @@ def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: st
     )
     spans = (0.2, 0.2, 0.2, 0.2, 2.0, 2.0)  # m, m, m, m/s, deg, deg
     for ax, (col, label, k), span in zip(axes.ravel(), panels, spans, strict=True):
+        many = len(runs) > 10  # a batch: thin lines, no legend entry each
         for j, (name, ts) in enumerate(runs.items()):
-            ax.plot(ts["t"], ts[col] * k, color=f"C{j}", lw=1.3, label=name)
+            ax.plot(ts["t"], ts[col] * k, color=f"C{j % 10}", lw=0.7 if many else 1.3,
+                    alpha=0.6 if many else 1.0, label=None if many else name)  # fmt: skip
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         min_span(ax, span)
@@ -173,6 +179,8 @@ def overlay_figure(runs: dict[str, dict[str, np.ndarray]], path: Path, title: st
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    if path is None:
+        return fig
     save_figure(fig, path)
     return path
 

@@ -56,6 +56,7 @@ __all__ = [
     "ned_velocity",
     "touchdown_criteria",
     "estimation_statistics",
+    "column_unit",
 ]
 
 
@@ -71,9 +72,39 @@ def ned_velocity(state: np.ndarray) -> np.ndarray:
     return np.stack([vn, ve, vd], axis=-1)
 
 
+#: the unit of each time-series column (an ``_est`` column has its state's); the motor
+#: input ``u_m`` is the thesis's (Eq. 3-39), the mode flag ``z_mode`` a number
+_UNITS = {
+    "t": "s", "x": "m", "y": "m", "z": "m", "u": "m/s", "v": "m/s", "w": "m/s",
+    "phi": "rad", "theta": "rad", "psi": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "vn": "m/s", "ve": "m/s", "vd": "m/s", "altitude": "m", "x_ref": "m", "y_ref": "m",
+    "z_ref": "m", "vn_ff": "m/s", "ve_ff": "m/s", "vd_ff": "m/s", "z_mode": "1",
+    "psi_ref": "rad", "Mx_cmd": "N m", "My_cmd": "N m", "Mz_cmd": "N m", "Fz_cmd": "N",
+    "platform_height": "m", "nu_cam_x": "m", "nu_cam_y": "m", "nu_baro": "m",
+    "s_cam_x": "m^2", "s_cam_y": "m^2", "s_baro": "m^2",
+}  # fmt: skip
+_UNITS.update({f"omega{j}": "rad/s" for j in range(1, 5)})
+_UNITS.update({f"F{j}": "N" for j in range(1, 5)})
+_UNITS.update({f"u_m{j}": "u_m (Eq. 3-39)" for j in range(1, 5)})
+
+
+def column_unit(name: str) -> str:
+    """The unit of a time-series column (``""`` for one this table does not know)."""
+    return _UNITS.get(name.removesuffix("_est"), "")
+
+
+def _deprecated(old: str, new: str) -> None:
+    import warnings
+
+    warnings.warn(f"{old} is now {new}", DeprecationWarning, stacklevel=3)
+
+
 @dataclass
 class SimulationResult:
-    """One simulated flight: ``summary`` (JSON-ready dict) and ``timeseries`` (column -> array)."""
+    """One simulated flight: ``summary`` (JSON-ready dict) and ``timeseries`` (column -> array).
+
+    Tables: :meth:`timeseries_pandas` (one row per logged step), :meth:`summary_pandas` (one
+    row: the flight's scalars), :meth:`to_arrow` (the time series with units)."""
 
     summary: dict[str, Any]
     timeseries: dict[str, np.ndarray]
@@ -81,13 +112,29 @@ class SimulationResult:
     log: BatchLog = field(repr=False)
 
     def to_arrow(self) -> pa.Table:
-        """The time series as a :class:`pyarrow.Table` (what ``timeseries.parquet`` holds)."""
-        return pa.table({k: pa.array(v) for k, v in self.timeseries.items()})
+        """The time series as a :class:`pyarrow.Table` (what ``timeseries.parquet`` holds),
+        each column's unit in its field's metadata (``b"unit"``)."""
+        fields = [pa.field(k, pa.from_numpy_dtype(np.asarray(v).dtype),
+                           metadata={"unit": column_unit(k)})
+                  for k, v in self.timeseries.items()]  # fmt: skip
+        return pa.table({k: pa.array(v) for k, v in self.timeseries.items()},
+                        schema=pa.schema(fields))  # fmt: skip
+
+    def timeseries_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame`, the units in ``df.attrs["units"]``
+        (needs pandas: ``pip install 'buoyland[pandas]'``)."""
+        df = _pandas().DataFrame(self.timeseries)
+        df.attrs["units"] = {k: column_unit(k) for k in self.timeseries}
+        return df
+
+    def summary_pandas(self) -> Any:
+        """The flight's scalars as one row (as :meth:`BatchResult.summary_pandas` has them)."""
+        return _summary_frame([self])
 
     def to_pandas(self) -> Any:
-        """The time series as a :class:`pandas.DataFrame` (needs pandas: ``pip install
-        'buoyland[pandas]'``)."""
-        return _pandas().DataFrame(self.timeseries)
+        """Deprecated: :meth:`timeseries_pandas`."""
+        _deprecated("SimulationResult.to_pandas()", "timeseries_pandas()")
+        return self.timeseries_pandas()
 
     def plot(self) -> Any:
         """The flight figure (Figs. 7-2, 8-2) as a matplotlib Figure, for a notebook."""
@@ -129,29 +176,69 @@ def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _summary_frame(runs: list[SimulationResult]) -> Any:
+    """One row per run: every scalar of the summary, gains left out, each column typed: a
+    number missing for some runs (``event_time_s`` of a vehicle still flying) is NaN in a
+    float column, not None in an object one."""
+    pd = _pandas()
+    rows = []
+    for r in runs:
+        s = {k: v for k, v in r.summary.items() if k not in ("gains", "uncertainty")}
+        rows.append(_flat(s))
+    df = pd.DataFrame(rows)
+    for col in df.columns:
+        if df[col].dtype != object:
+            continue
+        vals = [v for v in df[col] if v is not None]
+        if vals and all(isinstance(v, int | float | np.number) and not isinstance(v, bool)
+                        for v in vals):  # fmt: skip
+            df[col] = df[col].astype(float)
+        elif vals and all(isinstance(v, str) for v in vals):
+            df[col] = df[col].astype("string")
+    return df
+
+
 class BatchResult(list):  # type: ignore[type-arg]
     """The runs of :func:`simulate_batch`: a list of :class:`SimulationResult`, one per
-    seed, with tables for pandas."""
+    seed, with the same tables as one run has (:meth:`summary_pandas`,
+    :meth:`timeseries_pandas`) and :meth:`plot`."""
 
     def summaries(self) -> list[dict[str, Any]]:
         return [r.summary for r in self]
 
-    def to_pandas(self) -> Any:
+    def summary_pandas(self) -> Any:
         """One row per vehicle: seed, outcome, times and every scalar of the summary
-        (``figures.ZDTD_mps``, ``drawn_conditions.wind_mps``...), gains left out."""
-        rows = []
-        for r in self:
-            s = {k: v for k, v in r.summary.items() if k not in ("gains", "uncertainty")}
-            rows.append(_flat(s))
-        return _pandas().DataFrame(rows)
+        (``figures.ZDTD_mps``, ``drawn_conditions.wind_mps``...), gains left out; typed
+        columns (floats with NaN where a run has none, strings)."""
+        return _summary_frame(list(self))
+
+    def to_pandas(self) -> Any:
+        """Deprecated: :meth:`summary_pandas`."""
+        _deprecated("BatchResult.to_pandas()", "summary_pandas()")
+        return self.summary_pandas()
 
     def timeseries_pandas(self) -> Any:
-        """Every vehicle's time series in one long table, with a ``seed`` column."""
+        """Every vehicle's time series in one long table, with a ``seed`` column; units in
+        ``df.attrs["units"]``."""
         pd = _pandas()
-        return pd.concat(
+        df = pd.concat(
             [pd.DataFrame(r.timeseries).assign(seed=r.summary["seed"]) for r in self],
             ignore_index=True,
         )
+        df.attrs["units"] = {k: column_unit(k) for k in df.columns if k != "seed"}
+        return df
+
+    def plot(self) -> Any:
+        """The batch's flights overlaid (position, altitude, sink rate, attitude against
+        time), one colour per vehicle, as a matplotlib Figure."""
+        from ..report.figures import overlay_figure
+
+        if not self:
+            raise ValueError("an empty batch has nothing to plot")
+        s = self[0].summary
+        runs = {f"seed {r.summary['seed']}": r.timeseries for r in self}
+        return overlay_figure(runs, None, f"{s['scenario']}, {s['controller']}: {len(self)} "
+                                          "vehicles")  # fmt: skip
 
     def __repr__(self) -> str:
         from collections import Counter
@@ -405,8 +492,8 @@ def simulate_batch(
     Returns
     -------
     BatchResult
-        A list of :class:`SimulationResult`, with ``to_pandas()`` (one row per vehicle) and
-        ``timeseries_pandas()`` (all time series, long form).
+        A list of :class:`SimulationResult`, with ``summary_pandas()`` (one row per vehicle),
+        ``timeseries_pandas()`` (all time series, long form) and ``plot()``.
 
     Examples
     --------
