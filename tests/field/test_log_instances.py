@@ -5,6 +5,8 @@ with a message that names the choices, the vehicle's clock preferred, pressures 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -156,3 +158,25 @@ def test_the_vehicles_clock_is_used_and_bursts_are_refused(two_systems, tmp_path
     with pytest.raises(LogInputError, match=r"the times come in bursts .* receive times, not "
                                             r"sample times"):  # fmt: skip
         resample_uniform(burst_t, z, max_gap=5.0)
+
+
+SAMPLE_ULOG = Path(__file__).parent.parent / "data" / "px4" / "sample_log_small.ulg"
+
+
+def test_a_public_px4_log() -> None:
+    """pyulog's own sample (6.5 s of a PX4 flight, two barometers, NOTICE.md): sensor_baro
+    is refused without an instance and read with one (6 samples, in mbar as older PX4
+    releases logged it); the heights this project makes from vehicle_air_data.baro_pressure_pa
+    with the ISA are PX4's own baro_alt_meter within 2 cm (0.02 % at 86 m: PX4 computes in
+    float32); the attitude and local position read as a trajectory."""
+    pytest.importorskip("pyulog")
+    with pytest.raises(LogInputError, match=r"sensor_baro has 2 instances \(0, 1\)"):
+        read_series(SAMPLE_ULOG, "sensor_baro.pressure")
+    baro = read_series(SAMPLE_ULOG, "sensor_baro[1].pressure")
+    assert baro.values.size == 6 and 990 < baro.values.mean() < 1010
+    alt = read_series(SAMPLE_ULOG, "vehicle_air_data.baro_alt_meter")
+    pa = read_series(SAMPLE_ULOG, "vehicle_air_data.baro_pressure_pa")
+    np.testing.assert_allclose(pressure_height(pa.values, 101325.0), alt.values, atol=0.02)
+    traj = read_trajectory(SAMPLE_ULOG, position=True)
+    assert traj.t.size > 1000 and np.all(np.isfinite(traj.attitude))
+    assert traj.position is not None and traj.position.shape[1] == 3

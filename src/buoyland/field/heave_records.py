@@ -30,9 +30,10 @@ __all__ = [
 PRESSURE_UNITS = {"Pa": 1.0, "hPa": 100.0}
 #: logged pressures, by the field's last name, and their unit: MAVLink SCALED_PRESSURE*
 #: ``press_abs`` (hPa), DataFlash ``BARO.Press``, ULog ``vehicle_air_data.baro_pressure_pa``
-#: and ``sensor_baro.pressure`` (Pa)
+#: (Pa), and ULog ``sensor_baro.pressure``, which older PX4 releases logged in mbar and newer
+#: ones in Pa: told apart by size (``auto``: a median under 2000 is hPa)
 PRESSURE_FIELDS = {"press_abs": "hPa", "Press": "Pa", "baro_pressure_pa": "Pa",
-                   "pressure": "Pa"}  # fmt: skip
+                   "pressure": "auto"}  # fmt: skip
 #: the ISA sea-level pressure (hPa): the default reference of a pressure record's heights
 ISA_PRESSURE_HPA = 1013.25
 
@@ -149,6 +150,8 @@ def read_heave_record(
     leaf = series.field.rpartition(".")[2]
     if z_unit == "m" and kind != "csv" and leaf in PRESSURE_FIELDS:
         z_unit = PRESSURE_FIELDS[leaf]
+        if z_unit == "auto":
+            z_unit = "hPa" if float(np.nanmedian(series.values)) < 2000.0 else "Pa"
     heights_from = None
     if z_unit in PRESSURE_UNITS:
         pa = series.values * PRESSURE_UNITS[z_unit]
