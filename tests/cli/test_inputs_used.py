@@ -48,20 +48,22 @@ def test_mission_keeps_the_configured_wind_and_temperature():
 def test_image_writes_that_fail_exit_2(tmp_path, monkeypatch):
     """`vision render` to a file name OpenCV cannot write, or into a folder where the file
     cannot be created, exits 2 with the path named (it printed "wrote" and exited 0); so
-    does an image write that OpenCV reports failed after the folder check passed (the
-    folder turned read-only, the disk filled)."""
-    import cv2
-
+    does an image write that fails after the folder check passed (the folder turned
+    read-only, the disk filled), and then nothing is left, not even its temporary file."""
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(tmp_path / "f.jpgx")])
     assert r.exit_code == 2 and "f.jpgx" in r.output and "Traceback" not in r.output
     target = Path("/proc/buoyland-cannot-write.png")  # no file can be created in /proc
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(target)])
     assert r.exit_code == 2 and "cannot write there" in r.output and "wrote" not in r.output
     assert not target.exists()
-    monkeypatch.setattr(cv2, "imwrite", lambda *a, **k: False)
+    def full(self, data):  # noqa: ANN001
+        raise OSError(28, "No space left on device", str(self))
+
+    monkeypatch.setattr(Path, "write_bytes", full)
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(tmp_path / "f.png")])
-    assert r.exit_code == 2 and "f.png: could not write the image" in r.output
-    assert "wrote" not in r.output
+    assert r.exit_code == 2 and "f.png: could not write the image" in r.output, r.output
+    assert "No space left on device" in r.output and "wrote" not in r.output
+    assert not [p for p in tmp_path.iterdir() if "f.png" in p.name]
 
 
 def _no_constants(name: str) -> None:

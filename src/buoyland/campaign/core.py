@@ -499,6 +499,16 @@ def run_campaign(
             cluster.close()
 
 
+def _differences(there: Any, here: Any, at: str = "") -> list[str]:
+    """Where two campaign.json documents differ: ``spec.samples 1000 there, 200 here``."""
+    if isinstance(there, dict) and isinstance(here, dict):
+        out = []
+        for key in sorted(set(there) | set(here)):
+            out += _differences(there.get(key), here.get(key), f"{at}.{key}" if at else key)
+        return out
+    return [] if there == here else [f"{at} {there!r} there, {here!r} here"]
+
+
 def _run_campaign(
     spec: CampaignSpec,
     out: Path,
@@ -511,10 +521,18 @@ def _run_campaign(
     chunks_dir = out / "chunks"
     spec_path = out / "campaign.json"
     spec_json = {"spec": spec.as_dict(), "config": to_dict(base)}
+    if chunks_dir.is_symlink():
+        raise ValueError(f"{chunks_dir}: is a link; a campaign writes its chunks only into a "
+                         "folder of its own (remove the link or use another --out)")  # fmt: skip
     if spec_path.exists() and resume:
-        if json.loads(spec_path.read_text()) != json.loads(json.dumps(spec_json)):
+        there = json.loads(spec_path.read_text())
+        here = json.loads(json.dumps(spec_json))
+        if there != here:
+            diff = _differences(there, here)
             raise ValueError(
-                f"{spec_path}: the campaign there differs from this one; use another --out"
+                f"{spec_path}: the campaign there differs from this one in "
+                f"{'; '.join(diff[:4])}{' ...' if len(diff) > 4 else ''}: resume it with the "
+                "options it was started with, or start this one in another --out"
             )
     elif spec_path.exists() and chunks_dir.exists() and any(chunks_dir.iterdir()):
         raise ValueError(

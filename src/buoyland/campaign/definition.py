@@ -52,6 +52,8 @@ __all__ = [
 
 ESTIMATORS = ("perfect", "ekf", "camera", "deck")
 KINDS = ("uniform", "normal", "fixed")
+#: the largest campaign (missions) and chunk (vehicles of one batch) a definition may ask
+MAX_SAMPLES, MAX_CHUNK = 10_000_000, 100_000
 
 
 @dataclass(frozen=True)
@@ -264,10 +266,10 @@ def _parse(data: dict[str, Any], source: str) -> CampaignSpec:
         if isinstance(v, bool) or not isinstance(v, int):
             raise _err(source, name, "must be an integer")
         out[name] = v
-    if out["samples"] < 1:
-        raise _err(source, "samples", "must be at least 1")
-    if out["chunk_size"] < 1:
-        raise _err(source, "chunk_size", "must be at least 1")
+    if not 1 <= out["samples"] <= MAX_SAMPLES:
+        raise _err(source, "samples", f"must be 1..{MAX_SAMPLES:,}")
+    if not 1 <= out["chunk_size"] <= MAX_CHUNK:
+        raise _err(source, "chunk_size", f"must be 1..{MAX_CHUNK:,} (one batch's vehicles)")
     if not 0 <= out["seed"] <= 2**32 - 1:
         raise _err(source, "seed", "must be in 0..4294967295")
     if out["sea_state"] not in SEA_STATES:

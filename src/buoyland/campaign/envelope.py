@@ -137,7 +137,7 @@ def run_envelope(
         folder = out / f"beaufort-{level}"
         keep = resume and (folder / "campaign.json").exists()
         runs = run_campaign(spec, folder, base, workers=workers, resume=keep, progress=report)
-        campaigns[level] = runs.summary_pandas()
+        campaigns[level] = runs.to_pandas()
     return campaigns
 
 

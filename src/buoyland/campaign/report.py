@@ -253,7 +253,8 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     write_stats_csv(stats, out / "stats.csv")
     images = []
-    with replacing_folder(out / "figures") as fig_dir:  # a failed write keeps the old set
+    # a failed write keeps the old set; a file of the user's in it (not a PNG) is kept
+    with replacing_folder(out / "figures", owns=lambda name: name.endswith(".png")) as fig_dir:
         for name, caption in _figures(runs, stats, fig_dir):
             b64 = base64.b64encode((fig_dir / name).read_bytes()).decode()
             images.append(

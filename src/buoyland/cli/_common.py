@@ -40,6 +40,9 @@ class FiniteRange(click.FloatRange):
 
 #: the largest seed: seeds key 64-bit counter-based streams and NumPy's SeedSequence
 MAX_SEED = 2**32 - 1
+#: the most worker processes the commands start (a campaign's and a chunk's largest sizes are
+#: the campaign definition's: MAX_SAMPLES, MAX_CHUNK)
+MAX_WORKERS = 1024
 
 
 def _writable_folder(out: Path, option: str = "--out", own: bool = True) -> None:
@@ -78,16 +81,16 @@ def _writable_file(out: Path, option: str = "--out") -> None:
 
 
 def _imwrite(path: Path, bgr: np.ndarray) -> None:
-    """Write an image, or stop with exit status 2 when OpenCV could not (it returns False
-    for a folder it cannot write and raises for an extension it does not know)."""
-    import cv2
+    """Write an image through a temporary name and a rename (never through a link), or stop
+    with exit status 2 naming the file and the reason."""
+    from ..vision.pipeline import VisionInputError, write_image
 
     try:
-        ok = cv2.imwrite(str(path), bgr)
-    except cv2.error:
-        _fail(f"{path}: not an image file name OpenCV can write (use .png or .jpg)")
-    if not ok:
-        _fail(f"{path}: could not write the image (is the folder writable?)")
+        write_image(path, bgr)
+    except VisionInputError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"{path}: could not write the image ({exc.strerror or exc})")
 
 
 class _Progress:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import click
 
+from ..campaign.definition import MAX_CHUNK, MAX_SAMPLES
 from ..config import ConfigError, load_config
 from ..core.files import (
     about,
@@ -20,6 +21,7 @@ from ..core.files import (
 )
 from ._common import (
     MAX_SEED,
+    MAX_WORKERS,
     _compile_first,
     _fail,
     _Progress,
@@ -41,7 +43,9 @@ if TYPE_CHECKING:
     help="Campaign TOML file (docs/commands/montecarlo.md); the options below override it.",
 )
 @click.option(
-    "--samples", type=click.IntRange(min=1), help="Sampled conditions (Section 8-1). [default: 200]"
+    "--samples",
+    type=click.IntRange(min=1, max=MAX_SAMPLES),
+    help="Sampled conditions (Section 8-1). [default: 200]",
 )
 @click.option("--controllers", help="Comma-separated controllers. [default: bks,ibks]")
 @click.option(
@@ -68,13 +72,13 @@ if TYPE_CHECKING:
 )
 @click.option(
     "--chunk-size",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_CHUNK),
     help="Samples per chunk (one batch of the engine; each chunk is saved when done). "
     "[default: 250; with --resume, the campaign's own]",
 )
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=MAX_WORKERS),
     help="Local worker processes (or local Dask workers with --scheduler local). "
     "[default: one per core, at most one per chunk]",
 )

@@ -9,9 +9,18 @@ from pathlib import Path
 
 import click
 
+from ..campaign.definition import MAX_SAMPLES
 from ..config import ConfigError, load_config
 from ..core.files import strict_json, write_text_atomic
-from ._common import MAX_SEED, _compile_first, _fail, _Progress, _writable_folder, config_option
+from ._common import (
+    MAX_SEED,
+    MAX_WORKERS,
+    _compile_first,
+    _fail,
+    _Progress,
+    _writable_folder,
+    config_option,
+)
 from ._main import main
 
 
@@ -31,8 +40,8 @@ def _levels(text: str) -> tuple[int, ...]:
 
 
 @main.command(short_help="Safe landings over the sea states (a SHOL chart).")
-@click.option("--samples", type=click.IntRange(min=1), default=200, show_default=True,
-              help="Missions per Beaufort level and controller.")  # fmt: skip
+@click.option("--samples", type=click.IntRange(min=1, max=MAX_SAMPLES), default=200,
+              show_default=True, help="Missions per Beaufort level and controller.")  # fmt: skip
 @click.option("--controllers", default="lin,bks,ibks", show_default=True,
               help="Comma-separated controllers.")  # fmt: skip
 @click.option("--levels", default="0-6", show_default=True,
@@ -41,7 +50,7 @@ def _levels(text: str) -> tuple[int, ...]:
               show_default=True, help="State knowledge (ekf: the estimators in the loop).")
 @click.option("--seed", type=click.IntRange(min=0, max=MAX_SEED), default=0, show_default=True,
               help="Seed of every level's campaign.")  # fmt: skip
-@click.option("--workers", type=click.IntRange(min=1), default=None,
+@click.option("--workers", type=click.IntRange(min=1, max=MAX_WORKERS), default=None,
               help="Local worker processes [default: one per core].")
 @config_option
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -110,7 +111,7 @@ def _triple(text: str | None, name: str) -> tuple[float, float, float] | None:
 )
 @click.option(
     "--max-frames",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=10**9),
     default=None,
     help="Stop each video or camera after this many frames.",
 )
@@ -211,6 +212,8 @@ def vision_detect(
     device = None
     camera_path = intrinsics
     if camera_arg is not None:
+        if re.fullmatch(r"\s*[-+]\d+\s*", camera_arg):  # -1: not a file, not a device
+            _fail(f"--camera {camera_arg}: a camera device number is 0..{MAX_CAMERA_DEVICE}")
         if camera_arg.strip().isdigit():
             device = int(camera_arg)
             if device > MAX_CAMERA_DEVICE:  # OpenCV takes a C int: a huge one overflowed
@@ -248,6 +251,8 @@ def vision_detect(
         )  # fmt: skip
     except (InputFileError, ValueError) as exc:  # VisionInputError, LogInputError included
         _fail(str(exc))
+    except KeyboardInterrupt:  # what was done is written; the status says it was stopped
+        sys.exit(130)
     if failed:
         sys.exit(2)
 

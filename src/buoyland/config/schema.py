@@ -700,7 +700,9 @@ class Simulation(_Checked):
         300.0,
         "s",
         "hard stop of one run: it ends at this time or at its scenario's own end, whichever "
-        "comes first (preliminary 40 s, descent 80 s, mission 300 s)",
+        "comes first (preliminary 40 s, descent 80 s, mission 300 s); at most an hour, which "
+        "at 100 Hz logs 360 000 steps a vehicle",
+        Rule(gt=0, le=3600.0),
     )
 
 
@@ -733,7 +735,7 @@ class MissionThresholds(_Checked):
         120.0, "s", "longest observation: then the vehicle lands on the running heave estimate, "
         "and the run records the landing as forced",
     )  # fmt: skip
-    timeout: float = num(300.0, "s", "end of the mission")
+    timeout: float = num(300.0, "s", "end of the mission (at most an hour)", Rule(gt=0, le=3600.0))
     reference_speed_horizontal: float = num(2.0, "m/s", "speed limit of the position reference")
     reference_speed_vertical: float = num(1.5, "m/s", "vertical speed limit of the reference")
     reference_accel_horizontal: float = num(

@@ -64,15 +64,21 @@ def replacing(path: str | Path) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
-def replacing_folder(path: str | Path) -> Iterator[Path]:
-    """A fresh temporary folder beside ``path`` to fill; it takes the place of ``path`` (and
-    of whatever was there) when the block ends without an error, and is removed otherwise,
-    so a full disk halfway through a set of figures leaves the earlier set, not half of one.
+def replacing_folder(
+    path: str | Path, owns: Callable[[str], bool] = lambda name: True
+) -> Iterator[Path]:
+    """A fresh temporary folder beside ``path`` to fill; it takes the place of ``path`` when
+    the block ends without an error, and is removed otherwise, so a full disk halfway
+    through a set of figures leaves the earlier set, not half of one.
 
     Parameters
     ----------
     path : str or Path
         The destination folder.
+    owns : callable
+        Whether a file name in the old folder is the writer's own (an old figure): those go
+        with the old folder; any other file (a user's note left beside the figures) is moved
+        into the new one, not deleted. A folder inside the old one is kept the same way.
     """
     import shutil
 
@@ -81,6 +87,11 @@ def replacing_folder(path: str | Path) -> Iterator[Path]:
     tmp.chmod(0o777 & ~_umask())
     try:
         yield tmp
+        if path.is_dir() and not path.is_symlink():
+            for item in path.iterdir():
+                keep = item.is_dir() or not owns(item.name)
+                if keep and not (tmp / item.name).exists():
+                    os.replace(item, tmp / item.name)
         old = None
         if path.is_symlink() or path.is_file():
             path.unlink()

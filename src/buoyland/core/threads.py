@@ -16,7 +16,32 @@ from __future__ import annotations
 import os
 import time
 
-__all__ = ["ThreadGovernor", "other_cpu_load", "threads_setting"]
+__all__ = ["ThreadGovernor", "other_cpu_load", "threads_setting", "numba_environment_problem"]
+
+#: the threading layers numba knows (``NUMBA_THREADING_LAYER``)
+NUMBA_LAYERS = ("default", "safe", "threadsafe", "forksafe", "omp", "tbb", "workqueue")
+
+
+def numba_environment_problem() -> str | None:
+    """What is wrong with numba's own environment variables, before numba reads them: it
+    raises a bare ValueError at import for ``NUMBA_NUM_THREADS=0``, at the first parallel
+    kernel for an unknown ``NUMBA_THREADING_LAYER``, and starts 99999 threads for
+    ``NUMBA_NUM_THREADS=99999``. None when they are fine or unset."""
+    most = 4 * (os.cpu_count() or 1)
+    raw = os.environ.get("NUMBA_NUM_THREADS")
+    if raw is not None and raw.strip():
+        try:
+            n = int(raw)
+        except ValueError:
+            n = 0
+        if not 1 <= n <= most:
+            return (f"NUMBA_NUM_THREADS={raw}: must be a whole number 1..{most} (four times "
+                    "this machine's cores), or unset")  # fmt: skip
+    layer = os.environ.get("NUMBA_THREADING_LAYER")
+    if layer is not None and layer.strip() and layer.strip().lower() not in NUMBA_LAYERS:
+        return (f"NUMBA_THREADING_LAYER={layer}: must be one of {', '.join(NUMBA_LAYERS)}, "
+                "or unset")  # fmt: skip
+    return None
 
 #: the last count a governor chose in this process and when (monotonic s): the next run starts
 #: there if it is recent, instead of a second at the full count on a busy machine

@@ -53,7 +53,7 @@ def pressure_height(p_pa: np.ndarray, reference_pa: float, atm: Atmosphere = ISA
 
 #: the limits a heave record must keep: platform heights (m) and sample steps (s)
 MAX_HEAVE_M = 1000.0
-MIN_STEP_S, MAX_STEP_S = 1e-3, 10.0
+MIN_STEP_S, MAX_STEP_S = 1e-4, 10.0
 #: the largest record: rows (a million take about 10 s) and file size, checked before reading
 MAX_ROWS, MAX_BYTES = 10_000_000, 1 << 30
 
@@ -184,12 +184,14 @@ def read_heave_record(
         raise HeaveInputError(f"{p}: {series.field} is constant: there is no heave to estimate")
     step = float(np.median(np.diff(t)))
     if not MIN_STEP_S <= step <= MAX_STEP_S:
-        unit = "milliseconds or microseconds" if step > MAX_STEP_S else "an unknown unit"
-        raise HeaveInputError(
-            f"{p}: {time_col if series.format == 'csv' else 'time'} has a median step of "
-            f"{step:g}: it must be seconds, with a step of {MIN_STEP_S:g}..{MAX_STEP_S:g} s "
-            f"(the column looks like {unit}; say its unit with --time-unit)"
-        )
+        col = time_col if series.format == "csv" else "time"
+        if step > MAX_STEP_S:
+            why = ("longer than 10 s: the column looks like milliseconds or microseconds; say "
+                   "its unit with --time-unit")  # fmt: skip
+        else:
+            why = ("shorter than 0.1 ms (faster than 10 kHz): decimate the record, or say the "
+                   "column's unit with --time-unit")  # fmt: skip
+        raise HeaveInputError(f"{p}: {col} has a median step of {step:.6g} s, {why}")
     try:
         t, z, report = resample_uniform(t, z, max_gap, name=str(p))
     except LogInputError as exc:

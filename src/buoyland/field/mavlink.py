@@ -173,6 +173,37 @@ def clock_us() -> int:
     return time.monotonic_ns() // 1000
 
 
+#: the network forms of a pymavlink connection string
+NETWORK_LINKS = ("udpout", "udpin", "udp", "udpbcast", "tcp", "tcpin")
+
+
+def check_link(url: str) -> None:
+    """A pymavlink connection string that can work, or a ValueError saying why:
+    ``udpout:HOST:PORT`` and the other network forms need a host that resolves and a port
+    1..65535 (pymavlink took ``udpout:999.1.1.1:1`` and dropped every message, and met
+    ``nonsense://x`` with "invalid literal for int()"); anything else must be a device or
+    file path that exists (a serial port)."""
+    import socket
+
+    kind, colon, rest = url.partition(":")
+    if colon and kind in NETWORK_LINKS:
+        host, colon, port = rest.rpartition(":")
+        if not colon or not port.isdigit() or not 1 <= int(port) <= 65535:
+            raise ValueError(f"--mavlink {url}: give {kind}:HOST:PORT with a port 1..65535")
+        if host not in ("", "0.0.0.0"):
+            try:
+                socket.getaddrinfo(host, int(port), type=socket.SOCK_DGRAM)
+            except (OSError, UnicodeError):
+                raise ValueError(f"--mavlink {url}: the host {host!r} does not resolve") from None
+        return
+    device = url.split(",")[0]  # a serial device may carry ",BAUD"
+    if not os.path.exists(device):
+        raise ValueError(
+            f"--mavlink {url}: not a link: give one of {', '.join(NETWORK_LINKS)} as "
+            "KIND:HOST:PORT (udpout:127.0.0.1:14550) or a serial device that exists"
+        )
+
+
 class LandingTargetSender:
     """Sends LANDING_TARGET messages on a MAVLink link, with a HEARTBEAT each second on its
     own timer (``system_status`` STANDBY until :meth:`activate`, ACTIVE while frames flow,
@@ -204,10 +235,14 @@ class LandingTargetSender:
         os.environ["MAVLINK20"] = "1"  # read by pymavlink when it loads a dialect
         from pymavlink import mavutil
 
+        check_link(url)
         mavutil.set_dialect("common")
-        self.conn = mavutil.mavlink_connection(
-            url, source_system=system, source_component=component, dialect="common"
-        )
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url, source_system=system, source_component=component, dialect="common"
+            )
+        except (ValueError, OSError) as exc:
+            raise ValueError(f"--mavlink {url}: pymavlink cannot open it ({exc})") from None
         self.camera = camera
         self.frame = frame
         self.sent = 0

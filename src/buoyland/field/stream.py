@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -19,7 +20,14 @@ import numpy as np
 from ..core.files import read_toml, strict_json
 from ..io.logs import read_trajectory
 from ..vision.detector import Detection, Detector, IntegrityMonitor, TargetDesign
-from ..vision.pipeline import CASPA_VL, MAX_PIXELS, PinholeCamera, RedCondition, VisionInputError
+from ..vision.pipeline import (
+    CASPA_VL,
+    MAX_PIXELS,
+    PinholeCamera,
+    RedCondition,
+    VisionInputError,
+    write_image,
+)
 from ..vision.video import VideoSink, frames
 from .mavlink import LandingTargetSender, clock_us, detection_problem
 
@@ -113,7 +121,8 @@ def detect_stream(
 ) -> int:
     """Run the detector over ``sources``; returns the number of frames that could not be
     read. Outputs are written through temporary names and renamed at the end (also when
-    the stream is stopped with Ctrl-C: the frames done are kept).
+    the stream is stopped with Ctrl-C: the frames done are kept, and KeyboardInterrupt is
+    raised again after).
 
     ``realtime`` None: files are paced at their frame times when they go to a live
     ``mavlink`` link (an autopilot takes a burst of targets as a jump), and read as fast as
@@ -156,12 +165,15 @@ def detect_stream(
     sink: VideoSink | None = None
     monitor = IntegrityMonitor()
     failed = 0
-    ok = False
+    ok = interrupted = False
     done = 0
     out = None
-    if jsonl is not None:  # written as it goes, renamed over jsonl at the end
-        out_tmp = jsonl.with_name(f".{jsonl.name}.partial")
-        out = out_tmp.open("w", encoding="utf-8")
+    if jsonl is not None:  # written as it goes under a name of its own, renamed at the end
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{jsonl.name}.", suffix=".partial",
+                                        dir=jsonl.parent)  # fmt: skip
+        out_tmp = Path(tmp_name)
+        out = os.fdopen(fd, "w", encoding="utf-8")
+    written: set[str] = set()  # annotated file names of this run: two inputs named alike
     first_t: float | None = None
     first_us: int | None = None  # the sender's clock at the first timed frame
     try:
@@ -240,10 +252,13 @@ def detect_stream(
                 img = annotate_frame(fr.image, res, accepted)
                 if folder_out is not None:
                     stem = Path(fr.source).stem + (f"_{fr.index:05d}" if fr.t is not None else "")
-                    bgr = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-                    out_png = folder_out / f"{stem}_annotated.png"
-                    if not cv2.imwrite(str(out_png), bgr):  # the CLI turns this into exit 2
-                        raise OSError(0, "could not write the image", str(out_png))
+                    base, n_ = stem, 1
+                    while stem in written:  # a.png from two folders: a_annotated, a_2_...
+                        n_ += 1
+                        stem = f"{base}_{n_}"
+                    written.add(stem)
+                    write_image(folder_out / f"{stem}_annotated.png",
+                                cv2.cvtColor(img, cv2.COLOR_RGB2BGR))  # fmt: skip
                 else:
                     if sink is None:
                         sink = VideoSink(annotate, fps or fr.fps or 10.0)
@@ -251,7 +266,7 @@ def detect_stream(
         ok = True
     except KeyboardInterrupt:
         echo(f"stopped after {done} frames; keeping what was done", err=True)
-        ok = True
+        ok = interrupted = True
     finally:
         if sink is not None:
             sink.close(keep=ok)
@@ -263,6 +278,11 @@ def detect_stream(
                 os.replace(out_tmp, jsonl)  # type: ignore[arg-type]
             else:
                 out_tmp.unlink(missing_ok=True)
+    if sink is not None and sink.resized:
+        echo(f"{sink.resized} frames of another size than the first were resized to "
+             f"{sink.size[0]} x {sink.size[1]} in {annotate}", err=True)  # type: ignore[index]
     if sender is not None:
         echo(f"sent {sender.sent} LANDING_TARGET messages to {mavlink}", err=True)
+    if interrupted:  # the work is kept; the caller still learns it was stopped
+        raise KeyboardInterrupt
     return failed

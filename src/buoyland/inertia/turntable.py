@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.files import write_text_atomic
+
 __all__ = ["TurntableSetup", "THESIS_RUNS", "simulate_experiment"]
 
 G0 = 9.80665
@@ -66,7 +68,9 @@ class TurntableSetup:
 def _log(path: Path, t: np.ndarray, f: np.ndarray, tq_nmm: np.ndarray) -> None:
     data = np.column_stack([t, f, tq_nmm])
     header = "t_s,Fx_N,Fy_N,Fz_N,Tx_Nmm,Ty_Nmm,Tz_Nmm"
-    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.6f")
+    write_text_atomic(path, writer=lambda tmp: np.savetxt(tmp, data, delimiter=",",
+                                                         header=header, comments="",
+                                                         fmt="%.6f"))  # fmt: skip
 
 
 def simulate_experiment(
@@ -165,5 +169,5 @@ def simulate_experiment(
             _log(out / name, t, force, tq)
             add_run(name, axis, amp, freq, with_vehicle, "moving")
     static("static_end.csv")
-    (out / "runs.toml").write_text("\n".join(specs) + "\n", encoding="utf-8")
+    write_text_atomic(out / "runs.toml", "\n".join(specs) + "\n")
     return out

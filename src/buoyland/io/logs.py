@@ -409,7 +409,11 @@ def read_trajectory(
     (``XKF1[instance]``: ``ATT`` is the primary core's already), a telemetry log's system
     (``"2"``) or system and component (``"1,1"``), a ULog's topic instance."""
     p = Path(path)
-    kind = log_format(p) if fmt == "auto" and p.is_file() else fmt
+    try:
+        check_input_file(p)
+    except InputFileError as exc:
+        raise LogInputError(str(exc)) from None
+    kind = log_format(p) if fmt == "auto" else fmt
     if kind not in ATTITUDE_FIELDS:
         raise LogInputError(f"{p}: not a ULog, DataFlash or telemetry log (attitude needed)")
     att_names = list(ATTITUDE_FIELDS[kind])
@@ -519,6 +523,8 @@ def read_series(
 
 #: the largest share of a record's span that interpolation may fill
 MAX_FILLED_SHARE = 0.25
+#: the most samples a uniform grid may have (checked before it is made)
+MAX_GRID = 20_000_000
 
 
 def resample_uniform(
@@ -574,6 +580,9 @@ def resample_uniform(
             f"{100 * MAX_FILLED_SHARE:.0f} % is filled: {why}"
         )
     n = int(math.floor(span / step + 1e-9)) + 1
+    if n > MAX_GRID:
+        raise LogInputError(f"{name}: {span:.3g} s at {step:.3g} s steps is {n:,} samples; at "
+                            f"most {MAX_GRID:,} are made: cut or decimate the record")  # fmt: skip
     grid = t[0] + step * np.arange(n)
     zu = np.interp(grid, t, z)
     filled = 0

@@ -522,6 +522,10 @@ def _run(
     """The runs of :func:`simulate` and :func:`simulate_batch`: one vehicle per seed, one
     batch. Each vehicle's noise streams are keyed by its seed alone (vehicle number 0), so a
     vehicle of a batch flies as the same seed flown alone."""
+    from .scenarios import SCENARIOS
+
+    if scenario != "mission" and scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; known: mission, {', '.join(SCENARIOS)}")
     controller = controller or ("ibks" if scenario == "mission" else "lin")
     estimator = estimator or ("ekf" if scenario == "mission" else "perfect")
     if world not in ("thesis", "sea"):

@@ -136,6 +136,11 @@ class PerfectState:
         return truth
 
 
+#: the most memory the time histories of one batch may take (bytes), checked before they are
+#: allocated
+MAX_LOG_BYTES = 8 * 2**30
+
+
 @dataclass
 class BatchLog:
     """What a batch run leaves: final status per vehicle and, if logged, the time histories.
@@ -233,6 +238,13 @@ def run_batch(
 
     logs = log_every > 0
     n_cap = steps // log_every + 2 if logs else 0
+    need = n_cap * n * 8 * (NX + NR + 4 + 4 + 12 + 6)  # bytes of the time histories
+    if need > MAX_LOG_BYTES:
+        raise ValueError(
+            f"logging {n} vehicles over {steps} steps needs {need / 2**30:.1f} GiB; at most "
+            f"{MAX_LOG_BYTES / 2**30:.0f} GiB are allocated: shorten the run, log every few "
+            "steps, or fly fewer vehicles at a time"
+        )
     lt = np.zeros(n_cap)
     lx = np.zeros((n_cap, n, NX))
     lr = np.zeros((n_cap, n, NR))

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 __all__ = [
+    "write_image",
     "VisionInputError",
     "RedCondition",
     "Blob",
@@ -271,7 +272,8 @@ def read_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
     """
     p = Path(path)
     if not p.is_file():
-        raise VisionInputError(f"{p}: no such file")
+        what = "not a regular file" if p.exists() else "no such file"  # /dev/zero, a fifo
+        raise VisionInputError(f"{p}: {what}")
     size = image_size(p)
     if size is not None and size[0] * size[1] > max_pixels:
         raise VisionInputError(
@@ -287,6 +289,23 @@ def read_image(path: str | Path, max_pixels: int = MAX_PIXELS) -> np.ndarray:
     except VisionInputError as exc:
         raise VisionInputError(f"{p}: {exc}") from None
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def write_image(path: str | Path, bgr: np.ndarray) -> None:
+    """Write a BGR image to ``path`` (its format from the suffix) through a temporary file
+    and a rename: a link at ``path`` is replaced, never written through, and a failed write
+    leaves nothing. :class:`VisionInputError` for a suffix OpenCV cannot encode."""
+    from ..core.files import replacing
+
+    p = Path(path)
+    try:
+        ok, buf = cv2.imencode(p.suffix, bgr)
+    except cv2.error:
+        ok = False
+    if not ok:
+        raise VisionInputError(f"{p}: not an image file name OpenCV can write (use .png or .jpg)")
+    with replacing(p) as tmp:
+        tmp.write_bytes(buf.tobytes())
 
 
 def red_mask(img: np.ndarray, cond: RedCondition = RedCondition()) -> np.ndarray:

@@ -85,8 +85,9 @@ def frames(
     max_frames: int | None = None,
     max_pixels: int = MAX_PIXELS,
 ) -> Iterator[Frame]:
-    """The frames of ``sources`` in order: image files, folders of images (sorted by name),
-    video files (by suffix, :data:`VIDEO_SUFFIXES`) and camera device numbers.
+    """The frames of ``sources`` in order: image files, folders of images (in natural name
+    order: ``frame2`` before ``frame10``), video files (by suffix, :data:`VIDEO_SUFFIXES`)
+    and camera device numbers.
 
     A still image that cannot be read is yielded with its ``error`` (the others go on); a
     video or a camera that cannot be opened raises :class:`VisionInputError`.
@@ -109,7 +110,8 @@ def frames(
             continue
         p = Path(src)
         if p.is_dir():
-            files = sorted(f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES)
+            files = sorted((f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES),
+                           key=natural_key)  # fmt: skip
             if not files:
                 raise VisionInputError(
                     f"{p}: a folder without images ({', '.join(sorted(IMAGE_SUFFIXES))})"
@@ -130,9 +132,20 @@ def frames(
             still += 1
 
 
+def natural_key(path: Path) -> tuple:
+    """A file name's sort key with its runs of digits as numbers: ``frame2.png`` before
+    ``frame10.png`` (a camera's numbering without leading zeros)."""
+    import re
+
+    return tuple(int(part) if part.isdigit() else part.lower()
+                 for part in re.split(r"(\d+)", path.name))  # fmt: skip
+
+
 class VideoSink:
     """An annotated video written frame by frame (MPEG-4, OpenCV's ``mp4v``), to a temporary
-    name beside ``path`` that replaces it when :meth:`close` is called without error.
+    name of its own beside ``path`` (two runs into one file do not share it) that replaces it
+    when :meth:`close` is called without error. A frame of another size than the first is
+    resized to it (a video has one size) and counted in :attr:`resized`.
 
     Parameters
     ----------
@@ -143,18 +156,30 @@ class VideoSink:
     """
 
     def __init__(self, path: Path, fps: float) -> None:
+        import os
+        import tempfile
+
         self.path = Path(path)
         self.fps = fps
-        self.tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix}")
+        fd, name = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=f".partial"
+                                    f"{self.path.suffix}", dir=self.path.parent)  # fmt: skip
+        os.close(fd)
+        self.tmp = Path(name)
         self.writer: cv2.VideoWriter | None = None
+        self.size: tuple[int, int] | None = None
+        self.resized = 0
 
     def write(self, rgb: np.ndarray) -> None:
         if self.writer is None:
             h, w = rgb.shape[:2]
+            self.size = (w, h)
             fourcc = cv2.VideoWriter_fourcc(*("MJPG" if self.path.suffix == ".avi" else "mp4v"))
             self.writer = cv2.VideoWriter(str(self.tmp), fourcc, self.fps, (w, h))
             if not self.writer.isOpened():
                 raise OSError(0, "OpenCV cannot write a video there", str(self.path))
+        if (rgb.shape[1], rgb.shape[0]) != self.size:
+            rgb = cv2.resize(rgb, self.size, interpolation=cv2.INTER_AREA)
+            self.resized += 1
         self.writer.write(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
 
     def close(self, keep: bool = True) -> None:
