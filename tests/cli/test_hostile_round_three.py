@@ -233,3 +233,63 @@ def test_simulate_names_every_scenario_and_sizes_are_bounded(monkeypatch) -> Non
         logs.resample_uniform(jitter, np.zeros(200))
     with pytest.raises(ConfigError, match="simulation.max_time: must be <= 3600"):
         with_overrides(Config(), {"simulation.max_time": 1e9})
+
+
+def test_a_value_the_user_set_is_never_drawn_over(tmp_path) -> None:
+    """`speed_ref = 0.0`, `waves = []` and `msl_temperature_c = 15.0` in a file were drawn
+    over by the mission (a 6.2 m/s wind, three waves, 15.19 C): the defaults' values, set on
+    purpose, are now kept and nothing is drawn for them; so is a value set to the default
+    that the world's preset would change (`mission.sink_rate = 0.5` under the sea world)."""
+    import buoyland
+    from buoyland.config import load_config, resolve_preset
+    from buoyland.mission.conditions import drawn_conditions
+
+    path = tmp_path / "calm.toml"
+    path.write_text("[environment.wind]\nspeed_ref = 0.0\n[environment.atmosphere]\n"
+                    "msl_temperature_c = 15.0\n[environment.platform]\nwaves = []\n"
+                    "[mission]\nsink_rate = 0.5\n")  # fmt: skip
+    cfg = load_config(path)
+    new, drawn = drawn_conditions(cfg, 3)
+    assert drawn == {}
+    env = new.environment
+    assert env.wind.speed_ref == 0.0 and env.atmosphere.msl_temperature_c == 15.0
+    assert env.platform.waves == ()
+    assert resolve_preset(cfg, "sea").mission.sink_rate == 0.5  # the sea preset's is 0.35
+    assert resolve_preset(load_config(None), "sea").mission.sink_rate == 0.35
+    r = buoyland.simulate(config=path, seed=3, estimator="perfect", controller="lin")
+    assert r.summary["drawn_conditions"] == {}
+    assert r.config.environment.wind.speed_ref == 0.0
+
+
+def test_the_mission_refuses_a_platform_position_it_would_not_use(tmp_path) -> None:
+    """`[environment.platform] north = 40, east = -30` was reset to 0, 0 in the mission's own
+    config.toml: the mission puts the deck at its anchor, so the value is refused (exit 2
+    naming it); the preliminary scenario, which uses it, takes it."""
+    path = tmp_path / "moved.toml"
+    path.write_text("[environment.platform]\nnorth = 40.0\neast = -30.0\n")
+    r = CliRunner().invoke(main, ["simulate", "--config", str(path), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "environment.platform.north" in r.output, r.output
+    assert "anchor" in r.output and not (tmp_path / "o").exists()
+    import buoyland
+
+    r = buoyland.simulate("preliminary", config=path)
+    assert r.config.environment.platform.north == 40.0
+
+
+def test_a_campaign_keeps_the_configured_wind(tmp_path) -> None:
+    """`montecarlo --config windy.toml` drew 0.13 and 7.65 m/s over a configured 5 m/s: the
+    chunk's conditions now carry the configured wind and temperature for every sample (the
+    sea is still drawn)."""
+    from buoyland.campaign.core import build_chunk
+    from buoyland.campaign.definition import CampaignSpec
+    from buoyland.config import load_config
+
+    path = tmp_path / "windy.toml"
+    path.write_text("[environment.wind]\nspeed_ref = 5.0\ndirection_deg = 90.0\n"
+                    "[environment.atmosphere]\nmsl_temperature_c = 20.0\n")  # fmt: skip
+    _, conds = build_chunk(CampaignSpec(samples=4, controllers=("lin",)), load_config(path),
+                           "lin", [0, 1, 2, 3])  # fmt: skip
+    assert [c["wind_mps"] for c in conds] == [5.0] * 4
+    assert [c["wind_dir_deg"] for c in conds] == [90.0] * 4
+    assert [c["temperature_c"] for c in conds] == [20.0] * 4
+    assert len({c["wave0_amp_m"] for c in conds}) == 4

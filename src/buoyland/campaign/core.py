@@ -41,6 +41,7 @@ from ..config import Config, ConfigError, Wave, from_dict, resolve_preset, to_di
 from ..core.files import replacing, write_text_atomic
 from ..estimation.navigation import GATED
 from ..mission.autoland import MODES, Mission, MissionSettings
+from ..mission.conditions import refuse_unused_in_mission
 from ..plant.dynamics import SEA, STATUS_NAMES
 from ..plant.layout import P_DECK_TILT
 from ..plant.params import hover_state
@@ -93,16 +94,34 @@ def sample_conditions(
     return c
 
 
+def _keep_configured(base: Config, c: dict[str, float]) -> dict[str, float]:
+    """The sample's conditions with those the user's config sets put back to its values (a
+    draw never replaces a configured value; the runs table then shows what flew)."""
+    out = dict(c)
+    env = base.environment
+    if any(k.startswith("environment.wind.") for k in base.given):  # one wind, as a whole
+        out["wind_mps"], out["wind_dir_deg"] = env.wind.speed_ref, env.wind.direction_deg
+    if base.sets("environment.atmosphere.msl_temperature_c"):
+        out["temperature_c"] = env.atmosphere.msl_temperature_c
+    if base.sets("environment.platform.waves"):  # the first three in the table; all fly
+        waves = list(env.platform.waves) + [Wave(amplitude=0.0, period=10.0)] * 3
+        for k in range(3):
+            out[f"wave{k}_amp_m"] = waves[k].amplitude
+            out[f"wave{k}_period_s"] = waves[k].period
+            out[f"wave{k}_phase_deg"] = waves[k].phase_deg
+    return out
+
+
 def _sample_config(base: Config, c: dict[str, float], uncertainty: dict[str, float]) -> Config:
     env = base.environment
-    waves = tuple(
+    waves = env.platform.waves if base.sets("environment.platform.waves") else tuple(
         Wave(
             amplitude=c[f"wave{k}_amp_m"],
             period=c[f"wave{k}_period_s"],
             phase_deg=c[f"wave{k}_phase_deg"],
         )
         for k in range(3)
-    )
+    )  # fmt: skip
     plat = dataclasses.replace(env.platform, waves=waves)
     wind = dataclasses.replace(env.wind, speed_ref=c["wind_mps"], direction_deg=c["wind_dir_deg"])
     atm = dataclasses.replace(env.atmosphere, msl_temperature_c=c["temperature_c"])
@@ -130,7 +149,7 @@ def build_chunk(
     """
     base = resolve_preset(base, spec.world)  # the world's preset where the config names none
     dists = spec.conditions()
-    conds = [sample_conditions(spec.seed, i, dists) for i in indices]
+    conds = [_keep_configured(base, sample_conditions(spec.seed, i, dists)) for i in indices]
     cfgs = [_sample_config(base, c, spec.uncertainty) for c in conds]
     if spec.world == "sea":  # wind, turbulence, sea and camera from the Beaufort level
         base = dataclasses.replace(base, sensors=sea_world_sensors(base.sensors))
@@ -422,12 +441,13 @@ def check_conditions(spec: CampaignSpec, base: Config) -> None:
     ConfigError
         Naming the first sample whose conditions break a rule.
     """
+    refuse_unused_in_mission(base)
     dists = spec.conditions()
     fields = {"speed_ref": "wind_mps", "direction_deg": "wind_dir_deg",
               "msl_temperature_c": "temperature_c", "amplitude": "wave_amp_m",
               "period": "wave_period_s", "phase_deg": "wave_phase_deg"}  # fmt: skip
     for i in range(spec.samples):
-        c = sample_conditions(spec.seed, i, dists)
+        c = _keep_configured(base, sample_conditions(spec.seed, i, dists))
         if not c["h0_m"] > 0.0:
             raise ConfigError(
                 "distributions.h0_m", f"sample {i} starts at {c['h0_m']:g} m: must be > 0"

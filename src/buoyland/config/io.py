@@ -112,7 +112,8 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = 
         Naming the first offending field and its rule.
     """
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    fields = {f.name: f for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+              if not f.metadata.get("internal")}  # fmt: skip
     for key in data:
         if f"{prefix}{key}" in RETIRED:
             raise ConfigError(f"{prefix}{key}", RETIRED[f"{prefix}{key}"])
@@ -143,6 +144,8 @@ def to_dict(obj: Any) -> dict[str, Any]:
     """The plain nested dict of a config dataclass (TOML-ready)."""
     out: dict[str, Any] = {}
     for f in dataclasses.fields(obj):
+        if f.metadata.get("internal"):
+            continue
         value = getattr(obj, f.name)
         if dataclasses.is_dataclass(value):
             out[f.name] = to_dict(value)
@@ -173,6 +176,8 @@ def dumps_commented(cfg: Config) -> str:
         if name:
             lines.extend(["", f"# {doc}" if doc else "", header])
         for f in dataclasses.fields(obj):
+            if f.metadata.get("internal"):
+                continue
             v = getattr(obj, f.name)
             if dataclasses.is_dataclass(v):
                 nested.append((v, f"{name}.{f.name}" if name else f.name))
@@ -222,9 +227,21 @@ def load_config(path: str | Path | None) -> Config:
     except InputFileError as exc:
         raise ConfigError(exc.path, exc.message) from None
     try:
-        return from_dict(Config, data, base=_preset_base(data))
+        cfg = from_dict(Config, data, base=_preset_base(data))
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc.field}", exc.message) from None
+    return dataclasses.replace(cfg, given=frozenset(_keys(data)) - {"preset"})
+
+
+def _keys(data: dict[str, Any], prefix: str = "") -> list[str]:
+    """The dotted keys of a nested dict (a list of tables counts as its own key)."""
+    out = []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            out += _keys(v, f"{prefix}{k}.")
+        else:
+            out.append(f"{prefix}{k}")
+    return out
 
 
 def _preset_base(data: dict[str, Any]) -> Config | None:
@@ -264,4 +281,4 @@ def with_overrides(cfg: Config, overrides: dict[str, Any]) -> Config:
         if parts[-1] not in node:
             raise ConfigError(dotted, "unknown key")
         node[parts[-1]] = value
-    return from_dict(Config, data)
+    return dataclasses.replace(from_dict(Config, data), given=cfg.given | set(overrides))

@@ -60,8 +60,8 @@ def _apply(cfg: Config, name: str, only_defaults: bool) -> Config:
     kwargs: dict[str, Any] = {}
     out = cfg
     for dotted, value in values.items():
-        if only_defaults and _get(cfg, dotted) != _get(default, dotted):
-            continue
+        if only_defaults and (_get(cfg, dotted) != _get(default, dotted) or cfg.sets(dotted)):
+            continue  # a value the user set, even to the default, is the user's
         section = dotted.split(".")[0]
         kwargs.setdefault(section, getattr(out, section))
         kwargs[section] = _replace(kwargs[section], dotted.partition(".")[2], value)

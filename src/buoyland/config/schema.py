@@ -849,6 +849,15 @@ class Config(_Checked):
         "'thesis' = the thesis's rules; 'sea' = the best measured landing logic at sea; "
         "'world' = the preset of the world flown (sea for --world sea, thesis otherwise)",
     )
+    #: the dotted keys the user set (a file's keys, ``with_overrides``'s): what no draw of a
+    #: mission or a campaign may replace, even where the value is the default. Not a
+    #: parameter: not written, not compared.
+    given: frozenset[str] = field(default=frozenset(), compare=False, repr=False,
+                                  metadata={"internal": True})  # fmt: skip
+
+    def sets(self, dotted: str) -> bool:
+        """Whether the user set ``dotted`` (``environment.wind.speed_ref``)."""
+        return dotted in self.given
 
     def __post_init__(self) -> None:
         super().__post_init__()

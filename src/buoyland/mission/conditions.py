@@ -61,6 +61,19 @@ def draw_conditions(cfg: Config, seed: int) -> Config:
     return drawn_conditions(cfg, seed)[0]
 
 
+def refuse_unused_in_mission(cfg: Config) -> None:
+    """A ConfigError for a value the mission would not use: the platform's ``north`` and
+    ``east`` (the mission places the deck at the anchor nearest the start, plus its drift,
+    and its run's config.toml said 0, 0 for a configured 40, -30)."""
+    from ..config import ConfigError
+
+    for key in ("environment.platform.north", "environment.platform.east"):
+        if cfg.sets(key):
+            raise ConfigError(key, "the mission places the platform at the anchor nearest "
+                                   "the start, plus its drift (docs/design.md); this value is "
+                                   "for the preliminary and descent scenarios")  # fmt: skip
+
+
 def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
     """:func:`draw_conditions` and the values it drew, by name (an empty dict when the config
     gave every condition). The random stream is the same whatever is kept, so a seed draws
@@ -76,24 +89,28 @@ def drawn_conditions(cfg: Config, seed: int) -> tuple[Config, dict[str, Any]]:
     temperature = float(rng.uniform(0, 30))
     drawn: dict[str, Any] = {}
     waves = env.platform.waves
-    if not waves:
+    if not waves and not cfg.sets("environment.platform.waves"):  # waves = [] is a flat sea
         waves = sea
         drawn["waves"] = [dataclasses.asdict(w) for w in sea]
-    env = _air(env, speed, direction, temperature, drawn)
+    env = _air(env, speed, direction, temperature, drawn, cfg.given)
     plat = dataclasses.replace(env.platform, waves=waves)
     return dataclasses.replace(cfg, environment=dataclasses.replace(env, platform=plat)), drawn
 
 
 def _air(env: Any, speed: float, direction: float, temperature: float,
-         drawn: dict[str, Any]) -> Any:  # fmt: skip
+         drawn: dict[str, Any], given: frozenset[str] = frozenset()) -> Any:  # fmt: skip
     """``env`` with the drawn wind (speed at the reference height, m/s; direction, deg) and
-    MSL temperature (C) where it leaves them at their defaults, each draw used named in
-    ``drawn``: a configured value is never replaced."""
+    MSL temperature (C) where it leaves them at their defaults and the user did not set them
+    (``given``: ``speed_ref = 0.0`` in a file is a calm, not a wind to draw; a wind with any
+    of its values set is the user's as a whole), each draw used named in ``drawn``: a
+    configured value is never replaced."""
     wind, atm = env.wind, env.atmosphere
-    if wind == Wind():
+    set_wind = any(k.startswith("environment.wind.") for k in given)  # one wind, as a whole
+    if wind == Wind() and not set_wind:
         wind = dataclasses.replace(wind, speed_ref=speed, direction_deg=direction)
         drawn["wind_mps"], drawn["wind_dir_deg"] = speed, direction
-    if atm.msl_temperature_c == Atmosphere().msl_temperature_c:
+    if (atm.msl_temperature_c == Atmosphere().msl_temperature_c
+            and "environment.atmosphere.msl_temperature_c" not in given):  # fmt: skip
         atm = dataclasses.replace(atm, msl_temperature_c=temperature)
         drawn["temperature_c"] = temperature
     return dataclasses.replace(env, wind=wind, atmosphere=atm)
@@ -154,7 +171,7 @@ def draw_sea_world(cfg: Config, seed: int, level: int = 4) -> tuple[Config, dict
     speed = float(rng.uniform(lo, hi)) * (w.height_ref / 10.0) ** w.exponent
     direction, temperature = float(rng.uniform(0, 360)), float(rng.uniform(0, 30))
     drawn: dict[str, Any] = {}
-    env = _air(env, speed, direction, temperature, drawn)
+    env = _air(env, speed, direction, temperature, drawn, cfg.given)
     new = sea_world_config(dataclasses.replace(cfg, environment=env), seed, 0)
     sea = new.environment.sea
     calm = sea.spectrum == "none"

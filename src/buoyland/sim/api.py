@@ -23,7 +23,7 @@ from ..estimation.core import innovation_tests
 from ..estimation.navigation import GATED, NAV_LOG
 from ..estimation.registry import ESTIMATORS
 from ..mission.autoland import Mission
-from ..mission.conditions import draw_sea_world, drawn_conditions
+from ..mission.conditions import draw_sea_world, drawn_conditions, refuse_unused_in_mission
 from ..plant.contact import deck_tilt
 from ..plant.dynamics import (
     BOUNCED,
@@ -554,6 +554,7 @@ def _run(
     mission = None
     drawn: list[dict[str, Any]] = [{} for _ in seeds]
     if scenario == "mission":
+        refuse_unused_in_mission(base)
         missions = []
         for k, seed in enumerate(seeds):
             if world == "sea":
