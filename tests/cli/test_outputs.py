@@ -345,18 +345,23 @@ def test_epoch_timestamps_are_read_as_seconds(tmp_path):
 
 def test_a_cold_kernel_cache_is_announced(tmp_path, monkeypatch):
     """Issue 17: the first run compiled for tens of seconds without a word. An empty cache
-    counts as cold (the commands print a notice), one holding the kernels does not."""
-    import numba.core.config as nb_config
+    counts as cold (the commands print a notice); so does one holding kernels that no
+    finished compile recorded (a compile stopped by Ctrl-C left 60 of 93 and was counted as
+    done); one whose compile finished does not, until a kernel it recorded is gone."""
+    from buoyland.core import jitcache
+    from buoyland.core.jitcache import cache_is_cold, mark_complete, own_subfolders
 
-    from buoyland.core.jitcache import cache_is_cold, own_subfolders
-
-    monkeypatch.setattr(nb_config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.setitem(jitcache._FOLDER, "now", tmp_path)
     assert cache_is_cold()
     sub = own_subfolders(tmp_path)[0]  # where numba files this checkout's kernels
     sub.mkdir()
-    for i in range(12):
+    for i in range(60):
         (sub / f"k{i}.nbi").write_bytes(b"")
+    assert cache_is_cold()  # 60 kernels, no finished compile
+    assert mark_complete(tmp_path) == 60
     assert not cache_is_cold()
+    (sub / "k7.nbi").unlink()
+    assert cache_is_cold()
 
 
 def test_no_command_summary_is_cut_off():

@@ -151,7 +151,7 @@ def _compile_first(
 
     ``BUOYLAND_COMPILE_WORKERS`` sets the processes (default: the cores, at most one per
     group); 0 compiles in the run itself, one kernel after the other."""
-    from ..core.jitcache import cache_is_cold
+    from ..core.jitcache import cache_is_cold, configure_cache, mark_complete
     from ..sim.warmup import compile_kernels, default_workers
 
     if not cache_is_cold():
@@ -170,7 +170,11 @@ def _compile_first(
         say(f"buoyland: compiling the numba kernels for this version, once, in {workers} "
             f"processes (about 40 s on two cores; later runs start in seconds)...")  # fmt: skip
     t0 = time.perf_counter()
-    compile_kernels(cfg, scenario, controllers, estimator, workers=workers, say=say)
+    errors: list[str] = []
+    compile_kernels(cfg, scenario, controllers, estimator, workers=workers, say=say,
+                    errors=errors)  # fmt: skip
+    if not errors:  # the next run loads them, and does not compile first again
+        mark_complete(configure_cache())
     if say:
         say(f"buoyland: kernels compiled in {time.perf_counter() - t0:.0f} s")
 

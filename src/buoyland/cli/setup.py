@@ -6,6 +6,7 @@ that the first ``buoyland simulate`` starts at once.
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def compile_command(
 
     A cache that already holds this version's kernels is left as it is unless --force; the
     cache folder is keyed by a hash of buoyland's sources, so an edit compiles again."""
-    from ..core.jitcache import cache_is_cold, configure_cache
+    from ..core.jitcache import cache_is_cold, configure_cache, mark_complete
     from ..sim.warmup import compile_kernels, default_workers
 
     try:
@@ -62,5 +63,18 @@ def compile_command(
     click.echo(f"buoyland: compiling the kernels of the mission with {', '.join(names)} in "
                f"{workers} processes into {folder} (about a minute on two cores)...")  # fmt: skip
     t0 = time.perf_counter()
-    took = compile_kernels(cfg, "mission", names, "ekf", workers=workers, say=click.echo)
-    click.echo(f"buoyland: {len(took)} groups compiled in {time.perf_counter() - t0:.0f} s")
+    errors: list[str] = []
+    try:
+        took = compile_kernels(cfg, "mission", names, "ekf", workers=workers, say=click.echo,
+                               errors=errors)  # fmt: skip
+    except KeyboardInterrupt:
+        click.echo("buoyland: stopped; the cache is not complete: the next `buoyland "
+                   "compile` (or run) compiles the rest", err=True)  # fmt: skip
+        sys.exit(130)
+    if errors:
+        click.echo(f"buoyland: {len(errors)} groups stopped short; the cache is not complete "
+                   "and the next run compiles the rest", err=True)  # fmt: skip
+        return
+    n = mark_complete(folder)
+    click.echo(f"buoyland: {len(took)} groups ({n} kernels) compiled in "
+               f"{time.perf_counter() - t0:.0f} s")  # fmt: skip

@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 __all__ = ["GROUPS", "compile_kernels", "default_workers", "group_of", "uncached_kernels"]
@@ -157,24 +157,37 @@ def compile_kernels(
     estimator: str | None = None,
     workers: int | None = None,
     say: Callable[[str], None] | None = None,
+    errors: list[str] | None = None,
 ) -> dict[str, float]:
     """Compile (into numba's cache) the kernels of a run of ``scenario`` with each of
     ``controllers``, in ``workers`` processes (default: the cores, at most one per group);
-    returns the seconds each group took. ``say`` is told when each group is done."""
+    returns the seconds each group took. ``say`` is told when each group is done; a group
+    that stopped short is added to ``errors``. Ctrl-C stops the processes at once."""
     import multiprocessing as mp
 
     workers = max(1, min(workers or default_workers(), len(GROUPS)))
     groups = GROUPS if scenario == "mission" else GROUPS[1:]  # no heave filter elsewhere
     took: dict[str, float] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        jobs = [pool.submit(_work, g, scenario, tuple(controllers), estimator, cfg)
-                for g in groups]  # fmt: skip
-        for job in as_completed(jobs):
-            group, seconds, error = job.result()
-            took[group] = seconds
-            if say is not None:
-                tail = f" (stopped: {error}; the run compiles the rest)" if error else ""
-                say(f"  {group}: {seconds:.0f} s{tail}")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    try:
+        pending = {pool.submit(_work, g, scenario, tuple(controllers), estimator, cfg)
+                   for g in groups}  # fmt: skip
+        while pending:  # waits of half a second: Ctrl-C is seen at once, not at the end
+            done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for job in done:
+                group, seconds, error = job.result()
+                took[group] = seconds
+                if error and errors is not None:
+                    errors.append(f"{group}: {error}")
+                if say is not None:
+                    tail = f" (stopped: {error}; the run compiles the rest)" if error else ""
+                    say(f"  {group}: {seconds:.0f} s{tail}")
+    except BaseException:  # Ctrl-C: stop the compiling processes now, not after their group
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
     return took
 
 
