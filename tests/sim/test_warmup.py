@@ -105,17 +105,18 @@ def test_the_compile_command_hands_the_mission_to_the_workers(monkeypatch):
 
     calls = []
 
-    def fake(cfg, scenario, controllers, estimator, workers=None, say=None):
+    def fake(cfg, scenario, controllers, estimator, workers=None, say=None, errors=None):
         calls.append((scenario, tuple(controllers), estimator, workers))
         say("  heave: 1 s")
         return {"heave": 1.0}
 
     monkeypatch.setattr(_warmup, "compile_kernels", fake)
     monkeypatch.setattr(_jitcache, "cache_is_cold", lambda: True)
+    monkeypatch.setattr(_jitcache, "mark_complete", lambda folder: 93)  # no record written
     done = CliRunner().invoke(main, ["compile", "--workers", "3"])
     assert done.exit_code == 0, done.output
     assert calls == [("mission", ("lin", "bks", "ibks"), "ekf", 3)]
-    assert "1 groups compiled" in done.output
+    assert "1 groups (93 kernels) compiled" in done.output
     done = CliRunner().invoke(main, ["compile", "--controller", "ibks"])
     assert calls[-1][:2] == ("mission", ("ibks",))
     monkeypatch.setattr(_jitcache, "cache_is_cold", lambda: False)
