@@ -182,3 +182,22 @@ def test_a_chunk_under_another_chunks_name_is_refused(done, tmp_path):
     shutil.copy(copy / "chunks" / "bks-000000.parquet", copy / "chunks" / "bks-000001.parquet")
     with pytest.raises(ValueError, match=r"bks-000001.parquet: holds bks 0..0, not bks 1..1"):
         run_campaign(spec, copy, resume=True)
+
+
+@pytest.mark.slow
+def test_resume_reads_the_campaign_from_its_folder(done, tmp_path):
+    """`montecarlo --resume --out DIR` with no other option (it needed every option repeated,
+    and then advised another --out): the campaign and config stored in DIR/campaign.json are
+    resumed, the missing chunk flown and the table the uninterrupted one's; an option that
+    differs is refused naming it."""
+    src, spec, runs = done
+    out = tmp_path / "bare"
+    shutil.copytree(src, out)
+    (out / "chunks" / "bks-000001.parquet").unlink()
+    r = CliRunner().invoke(main, ["montecarlo", "--no-report", "--resume", "--workers", "1",
+                                  "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert pq.read_table(out / "runs.parquet").equals(runs.drop_columns(["chunk_wall_s"]))
+    r = CliRunner().invoke(main, ["montecarlo", "--no-report", "--resume", "--samples", "3",
+                                  "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 2 and "spec.samples 2 there, 3 here" in r.output, r.output

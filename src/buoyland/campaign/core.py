@@ -519,6 +519,21 @@ def run_campaign(
             cluster.close()
 
 
+def stored_campaign(out: Path) -> tuple[CampaignSpec, Config] | None:
+    """The campaign and config a folder's ``campaign.json`` holds (what ``--resume`` starts
+    from), or None when there is none."""
+    path = Path(out) / "campaign.json"
+    if not path.is_file():
+        return None
+    try:
+        stored = json.loads(path.read_text())
+        spec = CampaignSpec.from_dict(stored["spec"], str(path))
+        cfg = from_dict(Config, stored["config"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a campaign this version can resume ({exc})") from None
+    return spec, dataclasses.replace(cfg, given=frozenset(stored.get("given", ())))
+
+
 def _differences(there: Any, here: Any, at: str = "") -> list[str]:
     """Where two campaign.json documents differ: ``spec.samples 1000 there, 200 here``."""
     if isinstance(there, dict) and isinstance(here, dict):
@@ -544,9 +559,11 @@ def _run_campaign(
     if chunks_dir.is_symlink():
         raise ValueError(f"{chunks_dir}: is a link; a campaign writes its chunks only into a "
                          "folder of its own (remove the link or use another --out)")  # fmt: skip
+    given = sorted(base.given)  # the keys the user set: stored beside, outside the fingerprint
     if spec_path.exists() and resume:
         there = json.loads(spec_path.read_text())
-        here = json.loads(json.dumps(spec_json))
+        there.setdefault("given", [])
+        here = {**json.loads(json.dumps(spec_json)), "given": given}
         if there != here:
             diff = _differences(there, here)
             raise ValueError(
@@ -559,7 +576,7 @@ def _run_campaign(
             f"{out}: holds a campaign already; pass --resume to complete it or use another --out"
         )
     chunks_dir.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(spec_path, json.dumps(spec_json, indent=2))
+    write_text_atomic(spec_path, json.dumps({**spec_json, "given": given}, indent=2))
     fingerprint = _fingerprint(spec_json)
     jobs, expected = [], []
     for controller in spec.controllers:

@@ -95,7 +95,9 @@ if TYPE_CHECKING:
     show_default=True,
     help="Campaign folder: chunks, tables, report (resumable with --resume).",
 )
-@click.option("--resume", is_flag=True, help="Complete an interrupted campaign in --out.")
+@click.option("--resume", is_flag=True, help="Complete an interrupted campaign in --out, with "
+              "the options and config it was started with (stored in its campaign.json); an "
+              "option given that differs is refused, naming it.")
 @click.option("--no-report", is_flag=True, help="Skip the figures and report.html.")
 def montecarlo(
     campaign_path: Path | None,
@@ -127,12 +129,14 @@ def montecarlo(
     figures/ and report.html.
     """
     from ..campaign import CampaignSpec, campaign_statistics, load_campaign, run_campaign
-    from ..campaign.core import campaign_lock, iter_table_rows
+    from ..campaign.core import campaign_lock, iter_table_rows, stored_campaign
     from ..campaign.report import write_report, write_stats_csv
 
     try:
-        base_spec = load_campaign(campaign_path) if campaign_path else CampaignSpec()
-        if resume and chunk_size is None:  # the chunks already written are the campaign's
+        stored = stored_campaign(out) if resume else None  # --resume starts from the folder's
+        base_spec = (load_campaign(campaign_path) if campaign_path
+                     else stored[0] if stored else CampaignSpec())  # fmt: skip
+        if resume and chunk_size is None and stored is None:  # a folder of chunks only
             chunk_size = _stored_chunk_size(out)
         overrides = {
             "samples": samples, "controllers": controllers, "estimator": estimator,
@@ -143,8 +147,8 @@ def montecarlo(
         if uncertainty:
             d["uncertainty"] = {**d["uncertainty"], **uncertainty}
         spec = CampaignSpec.from_dict(d, "options" if campaign_path is None else str(campaign_path))
-        cfg = load_config(config_path)
-    except ConfigError as exc:
+        cfg = load_config(config_path) if config_path or stored is None else stored[1]
+    except (ConfigError, ValueError) as exc:
         _fail(str(exc))
     _writable_folder(out)
     cores = os.cpu_count() or 1
