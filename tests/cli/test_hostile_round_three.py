@@ -293,3 +293,31 @@ def test_a_campaign_keeps_the_configured_wind(tmp_path) -> None:
     assert [c["wind_dir_deg"] for c in conds] == [90.0] * 4
     assert [c["temperature_c"] for c in conds] == [20.0] * 4
     assert len({c["wave0_amp_m"] for c in conds}) == 4
+
+
+def test_a_failed_move_leaves_the_earlier_run_whole(tmp_path, monkeypatch) -> None:
+    """A run into a folder holding an earlier run, whose third file fails to move into place
+    (a full disk): the folder holds the earlier run's files, each as it was, and none of the
+    new ones (it mixed the two runs); no staging folder is left beside it."""
+    import buoyland
+    from buoyland.sim.results import write_results
+
+    out = tmp_path / "run"
+    first = buoyland.simulate("preliminary", "lin")
+    write_results(first, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    second = buoyland.simulate("preliminary", "bks")
+    real, moves = Path.replace, []
+
+    def third_fails(self, target):  # noqa: ANN001
+        if self.parent.name.startswith(".run.") and not self.parent.name.endswith(".old"):
+            moves.append(self.name)  # a staged file going in
+            if len(moves) == 3:
+                raise OSError(28, "No space left on device", str(target))
+        return real(self, target)
+
+    monkeypatch.setattr(Path, "replace", third_fails)
+    with pytest.raises(OSError, match="No space left"):
+        write_results(second, out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]

@@ -28,7 +28,9 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
 
     Files of the same names already in ``out`` are replaced, and the result files of an
     earlier run that this one does not write (``landing.png`` after a run that did not touch
-    down) are removed, so the folder never mixes two runs; other files there are kept.
+    down) are removed, so the folder never mixes two runs; other files there are kept. The
+    earlier run's files are moved aside first and put back if a move of the new ones fails
+    (a full disk, a file made read-only), so a failure leaves the earlier run whole.
     Returns the written paths.
     """
     from ..core.files import about
@@ -54,17 +56,35 @@ def write_results(result: SimulationResult, out: str | Path) -> list[Path]:
 
             landing_figure(result.timeseries, td, stage / "landing.png")
         out.mkdir(exist_ok=True)
-        written = []
-        for f in sorted(stage.iterdir()):
-            dest = out / f.name
-            f.replace(dest)
-            written.append(dest)
-        for name in RESULT_FILES:  # an earlier run's file this run has no value for
-            if (out / name) not in written:
-                (out / name).unlink(missing_ok=True)
-        return written
+        return _swap_in(stage, out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def _swap_in(stage: Path, out: Path) -> list[Path]:
+    """Move the staged files into ``out`` in place of the earlier run's result files (those
+    this run has no value for go too), all or none: the earlier ones wait aside until every
+    new one is in."""
+    aside = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+    kept: list[str] = []
+    written: list[Path] = []
+    try:
+        for name in RESULT_FILES:
+            if (out / name).exists() or (out / name).is_symlink():
+                (out / name).replace(aside / name)
+                kept.append(name)
+        for f in sorted(stage.iterdir()):
+            f.replace(out / f.name)
+            written.append(out / f.name)
+    except BaseException:
+        for path in written:
+            path.unlink(missing_ok=True)
+        for name in kept:
+            (aside / name).replace(out / name)
+        raise
+    finally:
+        shutil.rmtree(aside, ignore_errors=True)
+    return written
 
 
 def format_summary(summary: dict) -> str:
