@@ -171,6 +171,9 @@ def detect_stream(
     if jsonl is not None:  # written as it goes under a name of its own, renamed at the end
         fd, tmp_name = tempfile.mkstemp(prefix=f".{jsonl.name}.", suffix=".partial",
                                         dir=jsonl.parent)  # fmt: skip
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 would hide the result from the group
         out_tmp = Path(tmp_name)
         out = os.fdopen(fd, "w", encoding="utf-8")
     written: set[str] = set()  # annotated file names of this run: two inputs named alike

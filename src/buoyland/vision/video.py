@@ -163,6 +163,9 @@ class VideoSink:
         self.fps = fps
         fd, name = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=f".partial"
                                     f"{self.path.suffix}", dir=self.path.parent)  # fmt: skip
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 would hide the video from the group
         os.close(fd)
         self.tmp = Path(name)
         self.writer: cv2.VideoWriter | None = None
