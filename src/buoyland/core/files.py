@@ -23,7 +23,8 @@ from .version import __version__
 
 __all__ = [
     "read_csv_rows",
-    "write_text_atomic", "replacing", "replacing_folder", "save_figure", "strict_json",
+    "write_text_atomic", "replacing", "replacing_folder", "temporary_beside", "save_figure",
+    "strict_json",
     "InputFileError", "read_toml", "check_input_file", "about",
 ]  # fmt: skip
 
@@ -38,6 +39,16 @@ def _umask() -> int:
     return mask
 
 
+def temporary_beside(path: str | Path, suffix: str = ".tmp") -> tuple[int, Path]:
+    """A fresh file of its own name beside ``path`` (``.NAME.xxxx<suffix>``), open, with the
+    mode the umask gives (mkstemp's 0600 would hide results from the group): its descriptor
+    and its path. Two writers to one destination never share it."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.fchmod(fd, 0o666 & ~_umask())
+    return fd, Path(tmp)
+
+
 @contextlib.contextmanager
 def replacing(path: str | Path) -> Iterator[Path]:
     """A temporary path beside ``path`` to write; renamed over ``path`` when the block ends
@@ -49,8 +60,7 @@ def replacing(path: str | Path) -> Iterator[Path]:
         The destination.
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would hide results from the group
+    fd, tmp = temporary_beside(path)
     os.close(fd)
     try:
         yield Path(tmp)

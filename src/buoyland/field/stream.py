@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -17,7 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..core.files import read_toml, strict_json
+from ..core.files import read_toml, strict_json, temporary_beside
 from ..io.logs import read_trajectory
 from ..vision.detector import Detection, Detector, IntegrityMonitor, TargetDesign
 from ..vision.pipeline import (
@@ -169,12 +168,7 @@ def detect_stream(
     done = 0
     out = None
     if jsonl is not None:  # written as it goes under a name of its own, renamed at the end
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{jsonl.name}.", suffix=".partial",
-                                        dir=jsonl.parent)  # fmt: skip
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 would hide the result from the group
-        out_tmp = Path(tmp_name)
+        fd, out_tmp = temporary_beside(jsonl, ".partial")
         out = os.fdopen(fd, "w", encoding="utf-8")
     written: set[str] = set()  # annotated file names of this run: two inputs named alike
     first_t: float | None = None

@@ -157,17 +157,13 @@ class VideoSink:
 
     def __init__(self, path: Path, fps: float) -> None:
         import os
-        import tempfile
+
+        from ..core.files import temporary_beside
 
         self.path = Path(path)
         self.fps = fps
-        fd, name = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=f".partial"
-                                    f"{self.path.suffix}", dir=self.path.parent)  # fmt: skip
-        mask = os.umask(0o022)
-        os.umask(mask)
-        os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 would hide the video from the group
+        fd, self.tmp = temporary_beside(self.path, f".partial{self.path.suffix}")
         os.close(fd)
-        self.tmp = Path(name)
         self.writer: cv2.VideoWriter | None = None
         self.size: tuple[int, int] | None = None
         self.resized = 0
