@@ -119,3 +119,42 @@ def test_the_corpus_is_the_same_on_every_call() -> None:
     a, b = corpus_frames(2, seed=3), corpus_frames(2, seed=3)
     assert len(a) == 2 * 11
     assert all(np.array_equal(x.image, y.image) for x, y in zip(a, b, strict=True))
+
+
+def _red_shape(sides: int, radius: float, turn: float, cx: float, cy: float) -> np.ndarray:
+    """A red regular polygon of ``sides`` (0: a disc) of circumradius ``radius`` px on a
+    sea-green frame, drawn at 4x and reduced (sharp, anti-aliased edges)."""
+    big = np.empty((480 * 4, 752 * 4, 3), np.uint8)
+    big[:] = SEA_GREEN
+    if sides == 0:
+        cv2.circle(big, (int(4 * cx), int(4 * cy)), int(4 * radius), (220, 20, 30), -1)
+    else:
+        ang = turn + np.arange(sides) * 2 * np.pi / sides
+        pts = np.stack([4 * (cx + radius * np.cos(ang)), 4 * (cy + radius * np.sin(ang))], 1)
+        cv2.fillPoly(big, [pts.astype(np.int32)], (220, 20, 30))
+    return cv2.resize(big, (752, 480), interpolation=cv2.INTER_AREA)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("codec", ["png", "h264_lo", "mjpg"])
+def test_a_red_regular_polygon_is_not_the_target(codec, tmp_path) -> None:
+    """A lone red pentagon, hexagon or octagon of the target's red, 20-40 px in radius, any
+    turn, anywhere, is refused, as the square is, as rendered, through H.264 at CRF 28 and
+    through MJPG; discs drawn the same way at the same sizes are all found. (The hexagon and
+    octagon were accepted before: their outline is within 0.06 and 0.03 of the radius from an
+    ellipse, inside the disc's allowance for a codec's jagged edge; their corners put that
+    error in one harmonic, a disc's is spread, ``CORNER_COHERENCE``.)"""
+    from buoyland.vision.corpus import decode, encode
+
+    rng = np.random.default_rng(5)
+    kinds = [0, 5, 6, 8] * 6
+    images = [_red_shape(k, rng.uniform(20, 40), rng.uniform(0, 2 * np.pi),
+                         rng.uniform(200, 550), rng.uniform(150, 330)) for k in kinds]  # fmt: skip
+    if codec != "png":
+        path = tmp_path / ("v.avi" if codec == "mjpg" else "v.mp4")
+        encode(images, path, codec)
+        images = decode(path)
+    det = Detector()
+    pairs = list(zip(kinds, (det.detect(im).detected for im in images), strict=True))
+    assert all(f for k, f in pairs if k == 0), pairs
+    assert not any(f for k, f in pairs if k != 0), pairs

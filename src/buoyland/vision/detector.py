@@ -132,6 +132,14 @@ ORDERS = ("rgb", "bgr")
 #: a square's outline RMS distance from its fitted ellipse, relative to the radius (measured
 #: on rendered frames, 0.11-0.12 at 8-70 px across and 0-45 deg of turn)
 SQUARE_SHAPE_RMS = 0.11
+#: a regular polygon of 5-12 sides (:data:`~.pipeline.CORNER_HARMONICS`) is refused where its
+#: corners' harmonic is over CORNER_FLOOR_PX (px) and CORNER_REL of the radius, and over
+#: CORNER_COHERENCE of the outline's whole error (as the amplitude sqrt(2) x RMS of one
+#: harmonic). Measured on red polygons drawn at 4x, reduced, and through every corpus codec
+#: (10-80 px across): pentagons and hexagons over 10 px in radius at 0.68 and more, octagons
+#: over 20 px over 0.6; the corpus's 327 target discs (12 frames a case) at most 0.55. A
+#: decagon passes half the time, a 12-gon always: to this camera they are discs
+CORNER_FLOOR_PX, CORNER_REL, CORNER_COHERENCE = 0.3, 0.02, 0.6
 
 
 def as_rgb(img: np.ndarray, order: str) -> np.ndarray:
@@ -234,7 +242,13 @@ class Detector:
         return self.shape == "ellipse" or b.roundness_rel <= self.max_roundness
 
     def _shape_ok(self, b: Blob | Coverage) -> bool:
-        return b.shape_rms <= max(self.shape_floor_px, self.max_shape_rms * b.ellipse_radius)
+        if b.shape_rms > max(self.shape_floor_px, self.max_shape_rms * b.ellipse_radius):
+            return False
+        # a regular polygon's corners: one harmonic of the outline's error, large and
+        # carrying most of it (CORNER_COHERENCE), where a disc's error is spread
+        corner = b.corner_amp
+        return not (corner > max(CORNER_FLOOR_PX, CORNER_REL * b.ellipse_radius)
+                    and corner > CORNER_COHERENCE * math.sqrt(2.0) * b.shape_rms)
 
     def _condition(self, rgb: np.ndarray) -> RedCondition:
         """The red test for this frame: in a dark frame (low light, a closed iris) the

@@ -189,6 +189,7 @@ class Blob:
     filled: float = 1.0
     shape_rms: float = 0.0
     ellipse_radius: float = 0.0
+    corner_amp: float = 0.0
 
     @property
     def diameter_area(self) -> float:
@@ -366,15 +367,23 @@ def count_blobs(mask: np.ndarray) -> int:
     return int(cv2.connectedComponents(mask, connectivity=8)[0]) - 1
 
 
-def _ellipse_fit(contour: np.ndarray | None) -> tuple[float, float]:
-    """RMS distance (pixels) of the contour points from the ellipse fitted to them, and the
-    ellipse's mean semi-axis; (inf, 0) for a contour too short or too thin to fit."""
+#: the harmonics of the outline's distance from its ellipse that a regular polygon of 5 to 12
+#: sides puts its corners in (a square's, 4, the RMS test already sees)
+CORNER_HARMONICS = np.arange(5, 13)
+
+
+def _ellipse_fit(contour: np.ndarray | None) -> tuple[float, float, float]:
+    """RMS distance (pixels) of the contour points from the ellipse fitted to them, the
+    ellipse's mean semi-axis, and the largest amplitude (pixels) of that distance's
+    :data:`CORNER_HARMONICS` around the ellipse (the corners of a regular polygon: a
+    hexagon's 6th is 0.06 of its radius, a circle's through a codec under 0.5 px);
+    (inf, 0, inf) for a contour too short or too thin to fit."""
     if contour is None or len(contour) < 5:
-        return math.inf, 0.0
+        return math.inf, 0.0, math.inf
     (ex, ey), (ax1, ax2), angle = cv2.fitEllipse(contour)
     a, b = 0.5 * ax1, 0.5 * ax2
     if not (a > 0.5 and b > 0.5 and math.isfinite(a) and math.isfinite(b)):
-        return math.inf, 0.0
+        return math.inf, 0.0, math.inf
     pts = contour.reshape(-1, 2).astype(float)
     th = math.radians(angle)
     dx, dy = pts[:, 0] - ex, pts[:, 1] - ey
@@ -382,7 +391,13 @@ def _ellipse_fit(contour: np.ndarray | None) -> tuple[float, float]:
     yr = -math.sin(th) * dx + math.cos(th) * dy
     r = np.sqrt((xr / a) ** 2 + (yr / b) ** 2)  # 1 on the ellipse
     radius = 0.5 * (a + b)
-    return float(np.sqrt(np.mean(((r - 1.0) * radius) ** 2))), radius
+    err = (r - 1.0) * radius
+    # the harmonics over the ellipse's own angle, each point weighted by its arc length
+    seg = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+    w = seg / max(float(seg.sum()), 1e-12)
+    phi = np.arctan2(yr / b, xr / a)
+    corner = 2.0 * np.abs(np.exp(-1j * np.outer(CORNER_HARMONICS, phi)) @ (w * err))
+    return float(np.sqrt(np.mean(err**2))), radius, float(corner.max())
 
 
 def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
@@ -412,9 +427,10 @@ def find_blobs(mask: np.ndarray, min_area: float = 4.0) -> list[Blob]:
         perim = float(cv2.arcLength(outer, True)) if outer is not None else 0.0
         hull_area = float(cv2.contourArea(outer)) if outer is not None else float(area)
         edge = x == 0 or y == 0 or x + w == wid or y + h == hgt
-        rms, radius = _ellipse_fit(outer)
+        rms, radius, corner = _ellipse_fit(outer)
         blobs.append(Blob(float(area), perim, x, y, w, h, (float(cents[i][0]), float(cents[i][1])),
-                          edge, float(area) / max(hull_area, 1.0), rms, radius))  # fmt: skip
+                          edge, float(area) / max(hull_area, 1.0), rms, radius,
+                          corner))  # fmt: skip
     return sorted(blobs, key=lambda b: -b.area)
 
 
@@ -433,6 +449,7 @@ class Coverage:
     centre: tuple[float, float]
     shape_rms: float
     ellipse_radius: float
+    corner_amp: float = 0.0
 
 
 def _own(mask: np.ndarray, blob: Blob, pad: int) -> tuple[int, int, np.ndarray] | None:
@@ -524,8 +541,8 @@ def coverage_measure(rgb: np.ndarray, mask: np.ndarray, blob: Blob) -> Coverage 
     centre = (x0 + mom["m10"] / area, y0 + mom["m01"] / area)
     half = (cv2.GaussianBlur(cover, (0, 0), 0.7) >= 0.5).astype(np.uint8)
     outlines, _ = cv2.findContours(half, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    rms, radius = _ellipse_fit(max(outlines, key=cv2.contourArea) if outlines else None)
-    return Coverage(2.0 * math.sqrt(area / math.pi), centre, rms, radius)
+    rms, radius, corner = _ellipse_fit(max(outlines, key=cv2.contourArea) if outlines else None)
+    return Coverage(2.0 * math.sqrt(area / math.pi), centre, rms, radius, corner)
 
 
 @dataclass(frozen=True)
