@@ -74,7 +74,11 @@ def _writable_folder(out: Path, option: str = "--out", own: bool = True) -> None
 
 
 def _writable_file(out: Path, option: str = "--out") -> None:
-    """Stop with exit 2, before any work, if ``out`` cannot be written as a regular file."""
+    """Stop with exit 2, before any work, if ``out`` cannot be written as a regular file
+    (a link is refused: the file is written by a rename, which would replace the link)."""
+    if out.is_symlink():
+        _fail(f"{option} {out}: a link; buoyland writes a file under a name of its own and "
+              "renames it, which would replace the link: give the file's own path")  # fmt: skip
     if out.exists() and not out.is_file():
         _fail(f"{option} {out}: exists and is not a regular file")
     _writable_folder(out.parent if str(out.parent) else Path("."), option, own=False)

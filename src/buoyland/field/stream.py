@@ -271,7 +271,7 @@ def detect_stream(
             sender.close()
         if out is not None:
             out.close()
-            if ok:
+            if ok and done > 0:  # a run whose every input failed writes nothing
                 os.replace(out_tmp, jsonl)  # type: ignore[arg-type]
             else:
                 out_tmp.unlink(missing_ok=True)
