@@ -406,3 +406,87 @@ def test_the_lull_rule_lands_on_a_calm_deck_after_lull_wait() -> None:
     summary = h.m.summarize({}, {}, 0)
     assert summary["landing_window"] == "unassessed" and summary["lull_probability"] is None
     assert summary["lull_hold_s"] == pytest.approx(10.0, abs=0.15)
+
+
+class _Tilt:
+    """A stub deck-attitude bank whose level probability the test sets."""
+
+    def __init__(self) -> None:
+        self.taken = np.zeros(1, dtype=np.int64)
+        self.p = 0.0
+        self.asked: list[tuple[float, float, float]] = []
+
+    def level_probability(self, k, start, end, limit):
+        self.asked.append((start, end, limit))
+        return self.p
+
+
+def _at_the_gate(wait: float) -> tuple[Harness, _Tilt]:
+    """A vehicle committed on a calm deck (as the test above) with a gate at 0.4 m."""
+    from buoyland.mission.modes import S_GATE_H
+
+    h = Harness(acquire_frames=2, deck_strategy="lull", lull_wait=10.0, max_observation=40.0,
+                deck_gate_height=0.4, deck_gate_wait=wait, deck_gate_probability=0.7,
+                deck_gate_tilt_deg=6.0, deck_gate_window=0.3)  # fmt: skip
+    tilt = _Tilt()
+    h.m.tilt = tilt  # the gate needs the deck's attitude: the stub stands for the telemetry's
+    h.m._settings[S_GATE_H] = 0.4
+    _to_observation(h)
+    while h.mode == OBSERVATION and h.t < 120.0:
+        h.frame(True, deck=0.0, altitude=5.0)
+    h.frame(True, deck=0.0, altitude=1.9)
+    while not h.m.committed[0] and h.t < 100.0:
+        h.frame(True, deck=0.0, altitude=2.0)
+    assert h.mode == LAND_RELATIVE and h.m.committed[0]
+    return h, tilt
+
+
+@pytest.mark.slow
+def test_the_gate_holds_a_committed_vehicle_until_the_deck_is_level() -> None:
+    """``deck_gate_height``: the committed vehicle sinks at ``sink_rate`` (0.5 m/s here)
+    until 1/s times its height over the gate is less, so it slows into the gate (0.2 m/s at
+    0.6 m) and holds there; only within 5 cm of it the deck's tilt forecast is asked, over
+    the last descent's window (0.42 m at 0.5 m/s: touchdown 0.84 s ahead, +-0.3 s, 6 deg);
+    under 0.7 it holds (0.02 m/s at 0.42 m), at 0.7 or more it is cleared and sinks at
+    ``sink_rate`` again, and the hold is recorded from the commit to the clearing."""
+    h, tilt = _at_the_gate(wait=20.0)
+    t_commit = h.m.t_commit[0]
+    h.frame(True, deck=0.0, altitude=1.0)
+    assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - h.m.ar.z_dot[0], abs=1e-9)
+    h.frame(True, deck=0.0, altitude=0.6)
+    assert h.out[0, R_VFF + 2] == pytest.approx(0.2 - h.m.ar.z_dot[0], abs=1e-9)
+    assert not tilt.asked  # above the gate: no decision yet
+    tilt.p = 0.5
+    for _ in range(3):
+        tilt.taken[0] = h.m.step  # a packet at the frame: its age 0
+        h.frame(True, deck=0.0, altitude=0.42)
+        assert h.out[0, R_VFF + 2] == pytest.approx(0.02 - h.m.ar.z_dot[0], abs=1e-9)
+    start, end, limit = tilt.asked[-1]
+    assert (start, end) == pytest.approx((0.84 - 0.3, 0.84 + 0.3), abs=1e-6)  # 0.42 m
+    assert limit == pytest.approx(math.radians(6.0))
+    assert not h.m.cleared[0]
+    tilt.p = 0.75
+    h.frame(True, deck=0.0, altitude=0.42)
+    assert h.m.cleared[0] and not h.m.gate_forced[0]
+    h.frame(True, deck=0.0, altitude=0.4)
+    assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - h.m.ar.z_dot[0], abs=1e-9)
+    summary = h.m.summarize({}, {}, 0)
+    assert summary["gate_hold_s"] == pytest.approx(h.m.t_clear[0] - t_commit)
+    assert summary["gate_forced"] is False
+
+
+@pytest.mark.slow
+def test_the_gate_takes_the_best_window_after_its_wait() -> None:
+    """A deck never level enough (0.3 at first, then 0.1, never 0.7): after
+    ``deck_gate_wait`` (3 s here) from the commit the vehicle waits for a window as good as
+    the best it saw at the gate, and is cleared at the first one (4 s, when 0.3 comes back),
+    recorded as forced; with none it would go down at twice the wait."""
+    h, tilt = _at_the_gate(wait=3.0)
+    t_commit = h.m.t_commit[0]
+    while not h.m.cleared[0] and h.t < t_commit + 10.0:
+        waited = h.t - t_commit
+        tilt.p = 0.3 if waited < 1.0 or waited >= 4.0 else 0.1
+        h.frame(True, deck=0.0, altitude=0.42)
+    assert h.m.gate_forced[0] and h.m.gate_p[0] == 0.3
+    assert h.m.t_clear[0] - t_commit == pytest.approx(4.0, abs=0.11)  # one 10 Hz frame
+    assert h.m.summarize({}, {}, 0)["gate_forced"] is True

@@ -235,6 +235,10 @@ def _run_chunk(
             row["lull_hold_s"] = math.nan if hold is None else float(hold)
             if mission.tilt is not None:
                 row["lull_level_probability"] = float(mission.lull_level_p[k])
+            if mission.tilt is not None and mission.s.deck_gate_height > 0.0:
+                held = mission.gate_hold(k, td)
+                row["gate_hold_s"] = math.nan if held is None else float(held)
+                row["gate_forced"] = bool(mission.gate_forced[k])
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))

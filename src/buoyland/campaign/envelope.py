@@ -45,6 +45,17 @@ def safe_landings(runs: Any) -> np.ndarray:
         return landed & (sink < SAFE_SINK) & (tilt < SAFE_TILT)
 
 
+def _waits(runs: Any) -> np.ndarray:
+    """Each mission's wait for its window (s): the hold for the lull plus the hold at the
+    gate (where there is one), of the missions that held."""
+    if "lull_hold_s" not in runs:
+        return np.zeros(0)
+    wait = runs["lull_hold_s"].to_numpy(float)
+    if "gate_hold_s" in runs:
+        wait = wait + np.nan_to_num(runs["gate_hold_s"].to_numpy(float))
+    return wait[np.isfinite(wait)]
+
+
 def landing_summary(runs: Any) -> dict[str, Any]:
     """The sea-landing figures of one controller's runs (pandas): missions, losses (the
     campaign's kinds: flipped, diverged, sea, timed out, slid off) and contact outcomes,
@@ -55,8 +66,7 @@ def landing_summary(runs: Any) -> dict[str, Any]:
     sink = runs["ZDTD_rel_mps"].to_numpy(float)
     tilt = runs["tilt_from_deck_deg"].to_numpy(float)
     status = runs["status"].astype(str)
-    wait = runs["lull_hold_s"].to_numpy(float) if "lull_hold_s" in runs else np.zeros(0)
-    waited = wait[np.isfinite(wait)]
+    waited = _waits(runs)
     with np.errstate(invalid="ignore"):
         return {
             "missions": n, "lost": int(status.isin(list(LOSS_KINDS)).sum()),
@@ -82,8 +92,7 @@ def envelope_table(campaigns: dict[int, Any]) -> list[dict[str, Any]]:
             n = len(g)
             k = int(safe_landings(g).sum())
             lo, hi = wilson(k, n)
-            wait = g["lull_hold_s"].to_numpy(float) if "lull_hold_s" in g else np.zeros(0)
-            waited = wait[np.isfinite(wait)]
+            waited = _waits(g)
             rows.append({
                 "beaufort": level, "controller": str(ctrl), "missions": n, "safe": k,
                 "p_safe": k / n, "p_safe_ci95": [lo, hi],

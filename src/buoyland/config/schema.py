@@ -791,6 +791,37 @@ class MissionThresholds(_Checked):
         0.2, "s", "how far ahead of now the deck's attitude is forecast for the matching: "
         "the attitude loop's lag", Rule(ge=0, le=1),
     )  # fmt: skip
+    deck_gate_height: float = num(
+        0.0, "m", "with 'deck-state': a committed vehicle holds at this height over the deck "
+        "until the forecast over its last descent keeps the deck's tilt under "
+        "deck_gate_tilt_deg (and its heave rate under deck_gate_rate_limit) with "
+        "deck_gate_probability (the tilt forecast has skill there, not at relative_height); "
+        "0 = no gate", Rule(ge=0, le=5),
+    )  # fmt: skip
+    deck_gate_tilt_deg: float = num(
+        6.0, "deg", "deck roll and pitch (each) the last descent's touchdown window stays "
+        "under, at the gate", Rule(gt=0, le=30),
+    )  # fmt: skip
+    deck_gate_probability: float = num(
+        0.8, "-", "probability with which the deck stays under deck_gate_tilt_deg over the "
+        "gate's touchdown window", Rule(gt=0, lt=1),
+    )  # fmt: skip
+    deck_gate_window: float = num(
+        0.2, "s", "half-width of the gate's touchdown window", Rule(ge=0, le=5)
+    )
+    deck_gate_rate_limit: float = num(
+        0.4, "m/s", "the deck's heave rate the gate's touchdown window stays under too, with "
+        "the tilt, the probability the product of the two (0 = the tilt alone)",
+        Rule(ge=0, le=10),
+    )  # fmt: skip
+    deck_gate_accel_limit: float = num(
+        0.0, "m/s^2", "with deck_gate_rate_limit: the deck's heave acceleration the gate's "
+        "window stays under too (0 = not judged)", Rule(ge=0, le=50),
+    )  # fmt: skip
+    deck_gate_wait: float = num(
+        15.0, "s", "longest hold at the gate; then the last descent starts, and the run "
+        "records it", Rule(gt=0, le=600),
+    )  # fmt: skip
     lull_rate_limit: float = num(
         0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)
     )

@@ -56,6 +56,7 @@ from .modes import (
     N_FLAGS,
     N_SETTINGS,
     OBSERVATION,
+    S_GATE_H,
     SEARCH,
     STAY,
     TRACKING,
@@ -78,6 +79,10 @@ LULL_KINDS = ("none", "quiescent", "best", "unassessed")
 LULL_QUIESCENT, LULL_BEST, LULL_UNASSESSED = 1, 2, 3
 #: the hold's height loop (1/s): the sink command corrects the height over the deck at this rate
 LULL_HOLD_GAIN = 0.5
+#: the gate's height loop (1/s): faster than the hold's, the gate being close to the deck
+GATE_GAIN = 1.0
+#: the gate decides once the vehicle is within this height (m) above it
+GATE_BAND = 0.05
 #: deck matching: the attitude band's centre leaves the vehicle's own attitude and moves toward
 #: the deck's forecast at most this fast (rad/s), and never beyond MATCH_TILT (rad): a step in
 #: the command (the start of the matching, a refit of the filter) overshot to 22 deg in a trial
@@ -176,6 +181,17 @@ class MissionSettings:
         ``deck-state``'s tilt limit (deg), the height under which the attitude follows the
         deck's (m; 0: never), the lead of that forecast (s) and the band about it the
         velocity loop's roll and pitch are held in (deg).
+    deck_gate_height, deck_gate_tilt_deg, deck_gate_probability, deck_gate_window : float
+        ``deck-state``'s gate (m over the deck; 0: none): a committed vehicle sinks to it
+        and holds there, following the deck, until the forecast keeps both tilt angles
+        under ``deck_gate_tilt_deg`` over the last descent's touchdown window (``+-
+        deck_gate_window`` s) with ``deck_gate_probability``; the decision is taken at the
+        gate, where the forecast spans the last descent alone.
+    deck_gate_rate_limit, deck_gate_accel_limit, deck_gate_wait : float
+        The deck's heave rate and acceleration the gate's window stays under too (m/s,
+        m/s^2; 0: the tilt alone, the rate alone), and the longest hold at the gate (s, from
+        the commit) for such a window, after which the best one seen is taken (the run
+        records the clearing as forced).
     deck_lead : float
         With the component filter: the relative descent follows the filter's
         forecast of the deck this many seconds after its estimate of the deck now (whole
@@ -212,6 +228,13 @@ class MissionSettings:
     deck_match_height: float = 0.0
     deck_match_lead: float = 0.2
     deck_match_band_deg: float = 4.0
+    deck_gate_height: float = 0.0
+    deck_gate_tilt_deg: float = 6.0
+    deck_gate_probability: float = 0.8
+    deck_gate_window: float = 0.2
+    deck_gate_rate_limit: float = 0.4
+    deck_gate_accel_limit: float = 0.0
+    deck_gate_wait: float = 15.0
 
     @property
     def heave_model(self) -> str:
@@ -379,6 +402,12 @@ class Mission:
         self.lull_p = np.full(n, np.nan)
         self.lull_best = np.zeros(n)
         self.t_commit = np.full(n, np.nan)
+        # deck_gate_height: the hold at the gate, from the commit until the deck's tilt clears
+        self.cleared = np.zeros(n, dtype=bool)
+        self.t_clear = np.full(n, np.nan)
+        self.gate_p = np.full(n, np.nan)
+        self.gate_forced = np.zeros(n, dtype=bool)
+        self.gate_best = np.zeros(n)
         self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
         self.deck_buf = np.zeros((n, self.deck_window))
         self.deck_n = np.zeros(n, dtype=np.int64)
@@ -429,7 +458,9 @@ class Mission:
                                    st.reference_speed[0], st.reference_accel[0],
                                    st.reference_speed[1], st.reference_accel[1],
                                    st.acquire_frames, st.converged_std, st.lost_frames,
-                                   st.align_tolerance, st.max_observation, LULL_HOLD_GAIN],
+                                   st.align_tolerance, st.max_observation, LULL_HOLD_GAIN,
+                                   st.deck_gate_height if self.tilt is not None else 0.0,
+                                   GATE_GAIN],
                                   dtype=float)  # fmt: skip
         assert self._settings.size == N_SETTINGS
         self._flags = np.zeros(N_FLAGS, dtype=np.int64)
@@ -543,7 +574,7 @@ class Mission:
             self.step, self.heave_taken, self.heave_omega2,
             zeros[0] if ar is None else ar.ready, zeros[1] if ar is None else ar.z_ahead,
             zeros[1] if ar is None else ar.z_dot_ahead, zeros[1] if truth is None else truth[0],
-            zeros[1] if truth is None else truth[1], self.committed,
+            zeros[1] if truth is None else truth[1], self.committed, self.cleared,
             self._no_cov if cov is None else cov(), self.heave.converged, self.heave.started,
             self.t_observe, self.forced, self.prev_pos, self.prev_vel, self.ref_h, self.ref_vh,
             self.ref_z, self.ref_vz, self.goal, self._settings, flags, self._cols, out,
@@ -551,6 +582,8 @@ class Mission:
         )  # fmt: skip
         if s.landing_rule == "lull" and frame and self._holding.any():
             self._decide_lull(self._holding, self._height, t)
+        if self._settings[S_GATE_H] > 0.0 and frame:
+            self._decide_gate(t)
         if self.tilt is not None and s.deck_match_height > 0.0:
             self._match_deck(xh, out)
         request = self._request
@@ -598,6 +631,42 @@ class Mission:
         self.committed |= blind
         self.lull_kind[blind] = LULL_UNASSESSED
         self.t_commit[blind] = t
+
+    def _decide_gate(self, t: float) -> None:
+        """Clear the committed vehicles at the gate whose deck stays under
+        ``deck_gate_tilt_deg`` (and, with ``deck_gate_rate_limit``, whose heave rate stays
+        under it) over their last descent's touchdown window with ``deck_gate_probability``;
+        after ``deck_gate_wait`` with none, the first frame at least as good as the best
+        seen at the gate, at most ``deck_gate_wait`` later (recorded as forced)."""
+        s, tilt, bank = self.s, self.tilt, self.ar
+        assert tilt is not None
+        # the decision at the gate, not above it: from there the forecast spans the last
+        # descent alone (a trial that decided from the commit's height cleared at once)
+        near = self._height <= s.deck_gate_height + GATE_BAND
+        waiting = (self.mode == LAND_RELATIVE) & self.committed & ~self.cleared & near
+        limit = math.radians(s.deck_gate_tilt_deg)
+        heave = s.deck_gate_rate_limit > 0.0 and isinstance(bank, SpectralDeckBank)
+        accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
+        for k in np.flatnonzero(waiting):
+            h = max(float(self._height[k]), 0.0)
+            t_td = h / s.sink_rate
+            age = max(self.step - int(tilt.taken[k]), 0) * self.dt
+            start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
+            p = tilt.level_probability(int(k), start + age, end + age, limit)
+            if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
+                p *= bank.quiescent_probability(int(k), start, end, s.deck_gate_rate_limit,
+                                                accel)  # fmt: skip
+            self.gate_best[k] = max(self.gate_best[k], p)
+            waited = t - self.t_commit[k]
+            if p >= s.deck_gate_probability:
+                forced = False
+            elif waited >= s.deck_gate_wait and (p >= self.gate_best[k]
+                                                 or waited >= 2 * s.deck_gate_wait):
+                forced = True  # no such window came: the best seen recurs (as the lull's)
+            else:
+                continue
+            self.cleared[k] = True
+            self.t_clear[k], self.gate_p[k], self.gate_forced[k] = t, p, forced
 
     def lull_probability(self, k: int, height: float) -> float:
         """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
@@ -667,6 +736,14 @@ class Mission:
         end = min(self.t_commit[k], touchdown) if not np.isnan(self.t_commit[k]) else touchdown
         return None if math.isinf(end) else float(end - self.t_hold[k])
 
+    def gate_hold(self, k: int, touchdown: float = math.inf) -> float | None:
+        """How long vehicle ``k`` held at the gate (s; None if it never did): from its commit
+        until it was cleared, or its ``touchdown`` where that came first."""
+        if self._settings[S_GATE_H] <= 0.0 or not self.t_commit[k] <= touchdown:
+            return None
+        end = min(self.t_clear[k], touchdown) if not np.isnan(self.t_clear[k]) else touchdown
+        return None if math.isinf(end) else float(end - self.t_commit[k])
+
     def window(self, k: int, touchdown: float = math.inf) -> tuple[str, float]:
         """How vehicle ``k``'s final descent was chosen (:data:`LULL_KINDS`) and the window's
         probability: ``none`` (nan) where its ``touchdown`` came before a commit, the deck
@@ -693,4 +770,7 @@ class Mission:
             out["landing_window"] = kind
             out["lull_probability"] = None if math.isnan(p) else p
             out["lull_hold_s"] = self.lull_hold(k, td)
+            if self._settings[S_GATE_H] > 0.0:
+                out["gate_hold_s"] = self.gate_hold(k, td)
+                out["gate_forced"] = bool(self.gate_forced[k])
         return out

@@ -32,8 +32,9 @@ STAY = -1
 
 # the settings row of mission_step (``step_settings``)
 (S_OBS_H, S_SEARCH_H, S_SINK, S_REL_H, S_RESET, S_DT, S_VH, S_AH, S_VZ, S_AZ, S_ACQUIRE,
- S_CONV_STD, S_LOST, S_ALIGN, S_MAX_OBS, S_HOLD_GAIN) = range(16)  # fmt: skip
-N_SETTINGS = 16
+ S_CONV_STD, S_LOST, S_ALIGN, S_MAX_OBS, S_HOLD_GAIN, S_GATE_H,
+ S_GATE_GAIN) = range(18)  # fmt: skip
+N_SETTINGS = 18
 
 # the flags row of mission_step
 (F_VALIDITY, F_MODEL, F_TRUTH, F_LULL, F_STARTED, F_SETTLE, F_COV) = range(7)
@@ -96,6 +97,7 @@ def mission_step(
     truth_z: np.ndarray,
     truth_z_dot: np.ndarray,
     committed: np.ndarray,
+    cleared: np.ndarray,
     cov: np.ndarray,
     heave_converged: np.ndarray,
     heave_started: np.ndarray,
@@ -120,7 +122,9 @@ def mission_step(
 
     ``mode`` is each vehicle's mode at the start of the step; ``request`` gets the mode it
     asks for (:data:`STAY` for none), ``height`` its height above the deck estimate and
-    ``holding`` whether it holds for a lull (``deck_strategy = 'lull'``), ``goal`` where its
+    ``holding`` whether it holds for a lull (``deck_strategy = 'lull'``); a committed vehicle
+    not yet ``cleared`` stops its descent at the gate (the setting ``S_GATE_H`` over the deck,
+    0: none) and holds there, following the deck; ``goal`` where its
     references go (NED; the height its own in the landing); ``forced`` is set
     where the observation timed out unconverged, ``waypoint`` advanced in search. ``cols``
     holds the reference row's columns (position, yaw, velocity feed-forward, height mode).
@@ -180,6 +184,9 @@ def mission_step(
         holding[i] = flags[F_LULL] and m == LAND_RELATIVE and not committed[i]
         if holding[i]:  # follow the deck at relative_height until the lull
             sink = -z_dot + settings[S_HOLD_GAIN] * (height[i] - rel_h)
+        elif settings[S_GATE_H] > 0.0 and m == LAND_RELATIVE and committed[i] and not cleared[i]:
+            # down at the design sink rate to the gate, then follow the deck there
+            sink = -z_dot + min(sink_rate, settings[S_GATE_GAIN] * (height[i] - settings[S_GATE_H]))
         # the velocity estimate in NED (T_BN of Eq. 3-6), for the jump test next step
         cf, sf = math.cos(xh[i, 6]), math.sin(xh[i, 6])
         ct, st = math.cos(xh[i, 7]), math.sin(xh[i, 7])
