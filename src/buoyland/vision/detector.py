@@ -138,8 +138,11 @@ SQUARE_SHAPE_RMS = 0.11
 #: harmonic). Measured on red polygons drawn at 4x, reduced, and through every corpus codec
 #: (10-80 px across): pentagons and hexagons over 10 px in radius at 0.68 and more, octagons
 #: over 20 px over 0.6; the corpus's 327 target discs (12 frames a case) at most 0.55. A
-#: decagon passes half the time, a 12-gon always: to this camera they are discs
+#: decagon passes half the time, a 12-gon always: to this camera they are discs. Under
+#: CORNER_MIN_RADIUS_PX (px) the pixels' own steps are the corners: a 7.6 px disc (the target
+#: at 8 m) was refused
 CORNER_FLOOR_PX, CORNER_REL, CORNER_COHERENCE = 0.3, 0.02, 0.6
+CORNER_MIN_RADIUS_PX = 8.0
 
 
 def as_rgb(img: np.ndarray, order: str) -> np.ndarray:
@@ -247,7 +250,8 @@ class Detector:
         # a regular polygon's corners: one harmonic of the outline's error, large and
         # carrying most of it (CORNER_COHERENCE), where a disc's error is spread
         corner = b.corner_amp
-        return not (corner > max(CORNER_FLOOR_PX, CORNER_REL * b.ellipse_radius)
+        return not (b.ellipse_radius >= CORNER_MIN_RADIUS_PX
+                    and corner > max(CORNER_FLOOR_PX, CORNER_REL * b.ellipse_radius)
                     and corner > CORNER_COHERENCE * math.sqrt(2.0) * b.shape_rms)
 
     def _condition(self, rgb: np.ndarray) -> RedCondition:
