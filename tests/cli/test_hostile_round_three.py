@@ -132,16 +132,20 @@ def test_an_interrupted_stream_keeps_its_frames_and_says_so(tmp_path, monkeypatc
 
 
 def test_images_are_written_by_rename_never_through_a_link(tmp_path) -> None:
-    """`vision render --out LINK` replaces the link with the image; the file the link pointed
-    at is untouched (it was overwritten)."""
+    """`vision render --out LINK` overwrote the file the link pointed at; then it replaced
+    the link with the image (by rename); now a link is refused, exit 2, the link and its file
+    as they were. A plain name is written by rename."""
     victim = tmp_path / "victim.txt"
     victim.write_text("mine")
     link = tmp_path / "frame.png"
     link.symlink_to(victim)
     r = CliRunner().invoke(main, ["vision", "render", "--out", str(link)])
+    assert r.exit_code == 2 and "a link" in r.output, r.output
+    assert victim.read_text() == "mine" and link.is_symlink()
+    plain = tmp_path / "plain.png"
+    r = CliRunner().invoke(main, ["vision", "render", "--out", str(plain)])
     assert r.exit_code == 0, r.output
-    assert victim.read_text() == "mine" and not link.is_symlink()
-    assert cv2.imread(str(link)) is not None
+    assert cv2.imread(str(plain)) is not None
 
 
 def test_a_users_file_among_the_figures_is_kept(tmp_path) -> None:
