@@ -448,7 +448,9 @@ def test_the_gate_holds_a_committed_vehicle_until_the_deck_is_level() -> None:
     0.6 m) and holds there; only within 5 cm of it the deck's tilt forecast is asked, over
     the last descent's window (0.42 m at 0.5 m/s: touchdown 0.84 s ahead, +-0.3 s, 6 deg);
     under 0.7 it holds (0.02 m/s at 0.42 m), at 0.7 or more it is cleared and sinks at
-    ``sink_rate`` again, and the hold is recorded from the commit to the clearing."""
+    ``sink_rate`` again, but never in a frame without the target, and after ``lost_frames``
+    without it the vehicle climbs back toward ``relative_height``; the hold is recorded
+    from the commit to the clearing."""
     h, tilt = _at_the_gate(wait=20.0)
     t_commit = h.m.t_commit[0]
     h.frame(True, deck=0.0, altitude=1.0)
@@ -465,8 +467,12 @@ def test_the_gate_holds_a_committed_vehicle_until_the_deck_is_level() -> None:
     assert (start, end) == pytest.approx((0.84 - 0.3, 0.84 + 0.3), abs=1e-6)  # 0.42 m
     assert limit == pytest.approx(math.radians(6.0))
     assert not h.m.cleared[0]
-    tilt.p = 0.75
-    h.frame(True, deck=0.0, altitude=0.42)
+    tilt.p = 0.75  # a window, but the target is lost: no clearing; from lost_frames (10) on,
+    for _ in range(10):  # back up toward relative_height (2 m here), 1/s times the error
+        h.frame(False, deck=0.0, altitude=0.42)
+        assert not h.m.cleared[0]
+    assert h.out[0, R_VFF + 2] == pytest.approx(-1.58 - h.m.ar.z_dot[0], abs=1e-9)
+    h.frame(True, deck=0.0, altitude=0.42)  # seen again: cleared
     assert h.m.cleared[0] and not h.m.gate_forced[0]
     h.frame(True, deck=0.0, altitude=0.4)
     assert h.out[0, R_VFF + 2] == pytest.approx(0.5 - h.m.ar.z_dot[0], abs=1e-9)

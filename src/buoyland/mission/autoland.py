@@ -637,7 +637,9 @@ class Mission:
         ``deck_gate_tilt_deg`` (and, with ``deck_gate_rate_limit``, whose heave rate stays
         under it) over their last descent's touchdown window with ``deck_gate_probability``;
         after ``deck_gate_wait`` with none, the first frame at least as good as the best
-        seen at the gate, at most ``deck_gate_wait`` later (recorded as forced)."""
+        seen at the gate, at most ``deck_gate_wait`` later (recorded as forced); never in a
+        frame without the target (a vehicle that lost it goes back up to
+        ``relative_height``, in :func:`~.modes.mission_step`, until it sees it again)."""
         s, tilt, bank = self.s, self.tilt, self.ar
         assert tilt is not None
         # the decision at the gate, not above it: from there the forecast spans the last
@@ -658,6 +660,8 @@ class Mission:
                                                 accel)  # fmt: skip
             self.gate_best[k] = max(self.gate_best[k], p)
             waited = t - self.t_commit[k]
+            if self.missing[k] > 0:
+                continue  # never down from the gate without the target in this frame
             if p >= s.deck_gate_probability:
                 forced = False
             elif waited >= s.deck_gate_wait and (p >= self.gate_best[k]
@@ -693,6 +697,9 @@ class Mission:
         # MATCH_RELEASE times the height (it goes up and down by a few cm at each frame)
         h = self._height
         low = (h < self.s.deck_match_height) & (tilt.taken >= 0)
+        if self._settings[S_GATE_H] > 0.0:  # with a gate, in the last descent alone: a deck
+            # heaving up into the hold, matched with the band, drove vehicles 1 m sideways
+            low &= self.cleared
         kept = ~np.isnan(self.match_cmd[:, 0]) & (h < MATCH_RELEASE * self.s.deck_match_height)
         last = (self.mode == LAND_RELATIVE) & (low | kept)
         herr = np.hypot(xh[:, 0] - self.target[:, 0], xh[:, 1] - self.target[:, 1])

@@ -124,7 +124,8 @@ def mission_step(
     asks for (:data:`STAY` for none), ``height`` its height above the deck estimate and
     ``holding`` whether it holds for a lull (``deck_strategy = 'lull'``); a committed vehicle
     not yet ``cleared`` stops its descent at the gate (the setting ``S_GATE_H`` over the deck,
-    0: none) and holds there, following the deck; ``goal`` where its
+    0: none) and holds there, following the deck (at relative_height while the target is
+    lost, ``S_LOST`` frames and more); ``goal`` where its
     references go (NED; the height its own in the landing); ``forced`` is set
     where the observation timed out unconverged, ``waypoint`` advanced in search. ``cols``
     holds the reference row's columns (position, yaw, velocity feed-forward, height mode).
@@ -185,8 +186,10 @@ def mission_step(
         if holding[i]:  # follow the deck at relative_height until the lull
             sink = -z_dot + settings[S_HOLD_GAIN] * (height[i] - rel_h)
         elif settings[S_GATE_H] > 0.0 and m == LAND_RELATIVE and committed[i] and not cleared[i]:
-            # down at the design sink rate to the gate, then follow the deck there
-            sink = -z_dot + min(sink_rate, settings[S_GATE_GAIN] * (height[i] - settings[S_GATE_H]))
+            # down at the design sink rate to the gate, then follow the deck there; with the
+            # target lost, back up to relative_height, where the camera sees farther off
+            gate_h = rel_h if missing[i] >= settings[S_LOST] else settings[S_GATE_H]
+            sink = -z_dot + min(sink_rate, settings[S_GATE_GAIN] * (height[i] - gate_h))
         # the velocity estimate in NED (T_BN of Eq. 3-6), for the jump test next step
         cf, sf = math.cos(xh[i, 6]), math.sin(xh[i, 6])
         ct, st = math.cos(xh[i, 7]), math.sin(xh[i, 7])
