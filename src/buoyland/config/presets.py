@@ -32,9 +32,11 @@ PRESET_VALUES: dict[str, dict[str, Any]] = {
         "mission.deck_lead": 0.2,
         "mission.relative_height": 1.0,
         "mission.lull_window": 0.5,
+        "mission.lull_wait": 10.0,
         "mission.sink_rate": 0.35,
         "mission.tilt_limit_deg": 8.0,
         "mission.deck_match_height": 0.3,
+        "mission.deck_gate_height": 0.6,
         "sensors.deck_link.model": "telemetry",
     },
 }
