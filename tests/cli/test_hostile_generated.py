@@ -181,3 +181,14 @@ def test_a_detection_run_whose_every_input_fails_writes_no_jsonl(tmp_path) -> No
     r = CliRunner().invoke(main, ["vision", "detect", str(bad), "--jsonl", str(out)])
     assert r.exit_code == 2 and "not an image file" in r.output, r.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("value", ["nan,0", "0,inf", "1e400,0", "0", "a,b"])
+def test_a_rendered_frames_truth_is_never_nan(tmp_path, monkeypatch, value) -> None:
+    """`vision render --offset nan,0` wrote an image whose truth was NaN: each offset that is
+    not two finite numbers exits 2 naming the option, and nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "frame.png"
+    r = CliRunner().invoke(main, ["vision", "render", "--offset", value, "--out", str(out)])
+    assert r.exit_code == 2 and "--offset" in r.output, r.output
+    assert not any(tmp_path.iterdir())
