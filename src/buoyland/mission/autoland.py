@@ -646,16 +646,14 @@ class Mission:
         # descent alone (a trial that decided from the commit's height cleared at once)
         near = self._height <= s.deck_gate_height + GATE_BAND
         waiting = (self.mode == LAND_RELATIVE) & self.committed & ~self.cleared & near
-        limit = math.radians(s.deck_gate_tilt_deg)
         heave = s.deck_gate_rate_limit > 0.0 and isinstance(bank, SpectralDeckBank)
         accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
         for k in np.flatnonzero(waiting):
-            h = max(float(self._height[k]), 0.0)
-            t_td = h / s.sink_rate
-            age = max(self.step - int(tilt.taken[k]), 0) * self.dt
-            start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
-            p = tilt.level_probability(int(k), start + age, end + age, limit)
+            h = float(self._height[k])
+            p = self.level_probability(int(k), h, s.deck_gate_window, s.deck_gate_tilt_deg)
             if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
+                t_td = max(h, 0.0) / s.sink_rate
+                start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
                 p *= bank.quiescent_probability(int(k), start, end, s.deck_gate_rate_limit,
                                                 accel)  # fmt: skip
             self.gate_best[k] = max(self.gate_best[k], p)
@@ -723,17 +721,19 @@ class Mission:
         out[:, R_ATT : R_ATT + 2] = np.where(last[:, None], self.match_cmd, 0.0)
         out[:, R_ATT_ON] = np.where(last, band, 0.0)
 
-    def level_probability(self, k: int, height: float) -> float:
+    def level_probability(self, k: int, height: float, window: float | None = None,
+                          limit_deg: float | None = None) -> float:  # fmt: skip
         """Vehicle ``k``'s probability that the deck's roll and pitch stay under
-        ``tilt_limit_deg`` over its touchdown window (as :meth:`lull_probability`), counted
+        ``limit_deg`` (default ``tilt_limit_deg``) over its touchdown window, the touchdown
+        ``height / sink_rate`` after now ``+- window`` (default ``lull_window``), counted
         from its last telemetry packet."""
         s = self.s
         assert self.tilt is not None
+        window = s.lull_window if window is None else window
+        limit = math.radians(s.tilt_limit_deg if limit_deg is None else limit_deg)
         t_td = max(height, 0.0) / s.sink_rate
         age = max(self.step - int(self.tilt.taken[k]), 0) * self.dt
-        return self.tilt.level_probability(k, t_td - s.lull_window + age,
-                                           t_td + s.lull_window + age,
-                                           math.radians(s.tilt_limit_deg))  # fmt: skip
+        return self.tilt.level_probability(k, t_td - window + age, t_td + window + age, limit)
 
     def lull_hold(self, k: int, touchdown: float = math.inf) -> float | None:
         """How long vehicle ``k`` held for its lull (s; None if it never held): until its
