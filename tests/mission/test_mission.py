@@ -495,4 +495,5 @@ def test_the_gate_takes_the_best_window_after_its_wait() -> None:
         h.frame(True, deck=0.0, altitude=0.42)
     assert h.m.gate_forced[0] and h.m.gate_p[0] == 0.3
     assert h.m.t_clear[0] - t_commit == pytest.approx(4.0, abs=0.11)  # one 10 Hz frame
-    assert h.m.summarize({}, {}, 0)["gate_forced"] is True
+    summary = h.m.summarize({}, {}, 0)
+    assert summary["gate_forced"] is True and summary["gate_probability"] == 0.3

@@ -239,6 +239,7 @@ def _run_chunk(
                 held = mission.gate_hold(k, td)
                 row["gate_hold_s"] = math.nan if held is None else float(held)
                 row["gate_forced"] = bool(mission.gate_forced[k])
+                row["gate_probability"] = float(mission.gate_p[k])
         row["outcome"] = mission_outcome(status, fig) if crit or status != SEA else "sea"
         for key in (*CRITERIA, "touchdown_time_s"):
             row[key] = float(crit.get(key, math.nan))

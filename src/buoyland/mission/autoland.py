@@ -780,4 +780,6 @@ class Mission:
             if self._settings[S_GATE_H] > 0.0:
                 out["gate_hold_s"] = self.gate_hold(k, td)
                 out["gate_forced"] = bool(self.gate_forced[k])
+                p = float(self.gate_p[k])
+                out["gate_probability"] = None if math.isnan(p) else p
         return out
