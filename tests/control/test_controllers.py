@@ -373,3 +373,19 @@ def test_margins_past_the_delay_margin_say_unstable(cfg, delay):
     assert md.delay_margin_s == pytest.approx(m0.delay_margin_s - delay, abs=0.02)
     assert md.stable == (delay < m0.delay_margin_s)
     assert (md.phase_margin_deg > 0) == md.stable
+
+
+def test_the_vertical_velocity_filter_defaults_to_the_velocity_filter():
+    """``vertical_velocity_wn = 0`` means the velocity filter's own frequency: the descent
+    flies bit for bit as with the same frequency given, and a different one changes only the
+    vertical command's lag (the sink rate at touchdown moves, the flight stays a landing)."""
+    same = with_overrides(Config(), {"controller.filters.vertical_velocity_wn": 10.0})
+    fast = with_overrides(Config(), {"controller.filters.vertical_velocity_wn": 30.0})
+    a = buoyland.simulate("descent", "bks")
+    b = buoyland.simulate("descent", "bks", config=same)
+    c = buoyland.simulate("descent", "bks", config=fast)
+    for key in ("altitude", "w", "vd", "omega1"):
+        assert np.array_equal(a.timeseries[key], b.timeseries[key])
+    assert a.summary["figures"] == b.summary["figures"]
+    assert c.summary["figures"]["ZDTD_mps"] != a.summary["figures"]["ZDTD_mps"]
+    assert c.summary["outcome"] == "landed"

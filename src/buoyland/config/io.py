@@ -196,6 +196,10 @@ def dumps_commented(cfg: Config) -> str:
                     note += f" ({', '.join(bounds)})"
             if "choices" in meta:
                 note += f" (one of {', '.join(meta['choices'])})"
+            if "tune" in meta:  # what `buoyland tune` searches, and for which controllers
+                t = meta["tune"]
+                along = f", with {', '.join(t.moves_with)}" if t.moves_with else ""
+                note += f" (tune: {t.low:g}..{t.high:g}, {'/'.join(t.controllers)}{along})"
             text = f"{f.name} = {value_text(to_dict(v) if dataclasses.is_dataclass(v) else v)}"
             lines.append(f"{text}  # {note}" if note else text)
         for item in nested:

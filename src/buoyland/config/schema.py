@@ -57,6 +57,8 @@ __all__ = [
     "Simulation",
     "Config",
     "UNCERTAINTY_FIELDS",
+    "Tune",
+    "tunable_fields",
 ]
 
 
@@ -119,9 +121,30 @@ POSITIVE = Rule(gt=0.0)
 NONNEG = Rule(ge=0.0)
 
 
-def num(default: float, unit: str, doc: str, rule: Rule = POSITIVE) -> Any:
-    """A numeric field with its unit, description and admissible range."""
-    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
+@dataclass(frozen=True)
+class Tune:
+    """What ``buoyland tune`` may do with a field: search it over ``low..high``
+    (log-uniform: the gains are time constants and natural frequencies, whose effect goes
+    with their ratio), for the ``controllers`` that read it, setting the fields of
+    ``moves_with`` (in the same section) to the same value (the lateral and longitudinal
+    loops of the symmetric vehicle stay one design)."""
+
+    low: float
+    high: float
+    controllers: tuple[str, ...] = ("lin", "bks", "ibks")
+    moves_with: tuple[str, ...] = ()
+    #: a field whose 0 means "as that field" (in the same section): the search starts there
+    zero_means: str = ""
+
+
+def num(default: float, unit: str, doc: str, rule: Rule = POSITIVE, tune: Tune | None = None
+        ) -> Any:  # fmt: skip
+    """A numeric field with its unit, description and admissible range, and (``tune``) the
+    range over which the tuner may search it."""
+    meta = {"unit": unit, "doc": doc, "rule": rule}
+    if tune is not None:
+        meta["tune"] = tune
+    return field(default=default, metadata=meta)
 
 
 def choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
@@ -381,18 +404,22 @@ class LinearGains(_Checked):
     Integral gains (Eq. 7-97..7-100) are zero in the reference; they are kept as parameters.
     """
 
-    tau_p: float = num(0.05, "s", "roll-rate loop time constant")
+    tau_p: float = num(0.05, "s", "roll-rate loop time constant",
+                        tune=Tune(0.025, 0.1, moves_with=("tau_q",)))
     tau_q: float = num(0.05, "s", "pitch-rate loop time constant")
     tau_r: float = num(0.5, "s", "yaw-rate loop time constant")
-    tau_phi: float = num(0.2, "s", "roll loop time constant")
+    tau_phi: float = num(0.2, "s", "roll loop time constant",
+                          tune=Tune(0.1, 0.4, moves_with=("tau_theta",)))
     tau_theta: float = num(0.2, "s", "pitch loop time constant")
     tau_psi: float = num(4.0, "s", "yaw loop time constant")
-    tau_u: float = num(0.5, "s", "forward-velocity loop time constant")
+    tau_u: float = num(0.5, "s", "forward-velocity loop time constant",
+                        tune=Tune(0.25, 1.0, moves_with=("tau_v",)))
     tau_v: float = num(0.5, "s", "lateral-velocity loop time constant")
-    tau_w: float = num(0.2, "s", "vertical-velocity loop time constant")
-    tau_x: float = num(1.0, "s", "North-position loop time constant")
+    tau_w: float = num(0.2, "s", "vertical-velocity loop time constant", tune=Tune(0.1, 0.4))
+    tau_x: float = num(1.0, "s", "North-position loop time constant",
+                        tune=Tune(0.5, 2.0, moves_with=("tau_y",)))
     tau_y: float = num(1.0, "s", "East-position loop time constant")
-    tau_z: float = num(1.0, "s", "vertical-position loop time constant")
+    tau_z: float = num(1.0, "s", "vertical-position loop time constant", tune=Tune(0.5, 2.0))
     ki_rate: float = num(0.0, "1/s", "integral gain ratio K_i/K_p of the rate loops", NONNEG)
     ki_attitude: float = num(
         0.0, "1/s", "integral gain ratio K_i/K_p of the attitude loops", NONNEG
@@ -428,14 +455,22 @@ class CommandFilters(_Checked):
     feedback.
     """
 
-    velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter")
+    velocity_wn: float = num(10.0, "rad/s", "natural frequency of the velocity command filter",
+                              tune=Tune(5.0, 30.0, controllers=("bks", "ibks")))
+    vertical_velocity_wn: float = num(
+        0.0, "rad/s",
+        "natural frequency of the vertical velocity command filter (not in the reference: "
+        "the sink-rate command lags through it at touchdown, the horizontal ones shape the "
+        "tilt); 0 = velocity_wn", NONNEG, tune=Tune(5.0, 30.0, controllers=("bks", "ibks"),
+                             zero_means="velocity_wn"))
     velocity_zeta: float = num(1.0, "-", "damping of the velocity command filter")
     max_acceleration: float = num(
         2.0,
         "m/s^2",
         "rate limit of the velocity command filter (g tan 11.5 deg: half the tilt limit)",
     )
-    attitude_wn: float = num(40.0, "rad/s", "natural frequency of the attitude command filter")
+    attitude_wn: float = num(40.0, "rad/s", "natural frequency of the attitude command filter",
+                              tune=Tune(20.0, 80.0, controllers=("bks", "ibks")))
     attitude_zeta: float = num(1.0, "-", "damping of the attitude command filter")
     max_attitude_rate_deg: float = num(
         120.0, "deg/s", "rate limit of the attitude command filter (stops within 5 deg)"
@@ -454,6 +489,7 @@ class Incremental(_Checked):
         "s",
         "first-order low-pass on the gyro rates whose derivative gives the angular "
         "acceleration (Appendix D)",
+        tune=Tune(0.01, 0.04, controllers=("ibks",)),
     )
     synchronize: bool = True
     actuator_substeps: int = num(
@@ -909,3 +945,18 @@ class Config(_Checked):
                     "(a faster sensor of the same noise density has a noise_std larger by "
                     "the square root of the rates' ratio)",
                 )
+
+
+def tunable_fields(controller: str, cls: type = Config, prefix: str = ""
+                   ) -> dict[str, Tune]:  # fmt: skip
+    """The fields ``buoyland tune`` searches for ``controller``, by dotted path, with their
+    :class:`Tune` (declared on the field, here in the schema)."""
+    out: dict[str, Tune] = {}
+    for f in dataclasses.fields(cls):
+        tune = f.metadata.get("tune")
+        if tune is not None and controller in tune.controllers:
+            out[prefix + f.name] = tune
+        factory = f.default_factory  # type: ignore[misc]
+        if factory is not dataclasses.MISSING and dataclasses.is_dataclass(factory):
+            out.update(tunable_fields(controller, factory, f"{prefix}{f.name}."))
+    return out

@@ -74,8 +74,8 @@ B_MASS, B_IXX, B_IYY, B_IZZ, B_G = 12, 13, 14, 15, 16
 B_VH, B_VV, B_TILT = 17, 18, 19
 B_VWN, B_VZ, B_VACC, B_AWN, B_AZ, B_ARATE, B_RTAU = 20, 21, 22, 23, 24, 25, 26
 B_INCR, B_ATAU, B_SYNC, B_KM, B_TAU, B_D, B_ETA, B_B, B_ARM, B_UMAX, B_SUB = range(27, 38)
-B_VINERT = 38
-NB = 39
+B_VINERT, B_VWNZ = 38, 39
+NB = 40
 # state row
 S_VC, S_VCD, S_AC, S_ACD, S_RC = (
     0,
@@ -179,7 +179,8 @@ def backstepping_batch(
         cmd = (vdn, vde, vdd)
         for i in range(3):
             x1, x2, _x3 = second_order_step(
-                st_[S_VC + i], st_[S_VCD + i], cmd[i], c[B_VWN], c[B_VZ], dt, inf, c[B_VACC]
+                st_[S_VC + i], st_[S_VCD + i], cmd[i], c[B_VWN] if i < 2 else c[B_VWNZ],
+                c[B_VZ], dt, inf, c[B_VACC],
             )
             st_[S_VC + i], st_[S_VCD + i] = x1, x2
         vc0, vc1, vc2 = st_[S_VC], st_[S_VC + 1], st_[S_VC + 2]
@@ -333,6 +334,7 @@ class BacksteppingController(BatchController):
         row[B_VH], row[B_VV] = lim.max_horizontal_speed, lim.max_vertical_speed
         row[B_TILT] = math.radians(lim.max_tilt_deg)
         row[B_VWN], row[B_VZ], row[B_VACC] = f.velocity_wn, f.velocity_zeta, f.max_acceleration
+        row[B_VWNZ] = f.vertical_velocity_wn or f.velocity_wn
         row[B_AWN], row[B_AZ] = f.attitude_wn, f.attitude_zeta
         row[B_ARATE] = math.radians(f.max_attitude_rate_deg)
         row[B_RTAU] = f.rate_tau
