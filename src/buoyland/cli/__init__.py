@@ -16,6 +16,7 @@ from . import (  # noqa: F401 - register
     heave,
     inertia,
     setup,
+    tune,
     vision,
 )
 from ._common import _Progress  # noqa: F401
