@@ -181,3 +181,18 @@ def test_a_tiny_tuning_run_writes_a_front_and_a_config_simulate_takes(tmp_path: 
     resumed = CliRunner().invoke(main, [*args, "--resume", "--verify-samples", "0"])
     assert resumed.exit_code == 0, resumed.output
     assert "/4 (#" not in resumed.output  # the study was complete: nothing flown again
+
+
+def test_a_storage_that_does_not_open_is_refused_and_nothing_is_written(tmp_path: Path) -> None:
+    """A storage URL SQLAlchemy cannot open, a verification seed equal to the search's, and
+    a config whose gain lies outside its declared range: each exit 2 with the option or field
+    named, before any flight, and leave no output folder."""
+    out = tmp_path / "t"
+    r = CliRunner().invoke(main, ["tune", "--storage", "nonsense://x", "--out", str(out)])
+    assert r.exit_code == 2 and "--storage" in r.output and not out.exists()
+    r = CliRunner().invoke(main, ["tune", "--verify-seed", "1", "--out", str(out)])
+    assert r.exit_code == 2 and "--verify-seed" in r.output and not out.exists()
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text("[controller.gains]\ntau_p = 0.01\n")
+    r = CliRunner().invoke(main, ["tune", "--config", str(cfg), "--out", str(out)])
+    assert r.exit_code == 2 and "controller.gains.tau_p" in r.output and not out.exists()

@@ -7,6 +7,7 @@ import io
 import math
 import multiprocessing
 import os
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -143,15 +144,16 @@ def tune(controller: str, world: str, sea_state: int, trials: int, population: i
                             generations=math.ceil(trials / population), estimator=estimator,
                             limits=limits)  # fmt: skip
     _writable_folder(out)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     storage = storage or f"sqlite:///{(out / 'tune.db').resolve()}"
     name = study_name or (f"{controller}-{world}" + (f"-b{sea_state}" if world == "sea" else ""))
     try:
         study = open_study(storage, name, settings, cfg, resume)
-    except ConfigError as exc:
-        _fail(str(exc))
-    except Exception as exc:  # a storage URL that does not open (SQLAlchemy's errors)
-        _fail(f"--storage {storage!r}: {exc}")
+    except Exception as exc:  # ConfigError, or a storage that does not open (SQLAlchemy's)
+        if created:  # nothing of this run is left behind
+            shutil.rmtree(out, ignore_errors=True)
+        _fail(str(exc) if isinstance(exc, ConfigError) else f"--storage {storage!r}: {exc}")
     _compile_first(cfg, "mission", (controller,), estimator)
     click.echo(f"tuning {controller.upper()} in the {world} world: {settings.generations} "
                f"generations x {population} candidates x {samples} missions, study {name!r} "
