@@ -39,6 +39,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import control as ct
 import numpy as np
 
 from ..analysis.linear import CHAINS, axis_loop, margins, velocity_loop
@@ -95,8 +96,6 @@ def margin_check(cfg: Config, limits: MarginLimits = MarginLimits()) -> dict[str
     for c in ("lateral", "longitudinal"):
         loops[f"velocity {c}"] = (velocity_loop(cfg, c, delay=delay),
                                   limits.vision_delay_margin_s)  # fmt: skip
-    import control as ct
-
     out: dict[str, Any] = {"loops": {}}
     violation = 0.0
     for name, (loop, min_delay) in loops.items():
@@ -569,8 +568,9 @@ def front_figure(rows: list[dict[str, Any]], front_rows: list[dict[str, Any]],
 
 # ----------------------------------------------------------------------------- verification
 
-#: the verification's criteria: a campaign's runs (pandas) -> one number (lower is better)
 def _criteria(target: float, world: str) -> dict[str, Callable[[Any], float]]:
+    """The verification's criteria: each maps a campaign's runs (pandas) to one number, lower
+    better (the objectives, with the observed unsafe rate in place of its bound)."""
     def values(runs: Any) -> list[float]:
         return objectives(runs, target, world)[0]
 

@@ -189,7 +189,8 @@ def tune(controller: str, world: str, sea_state: int, trials: int, population: i
                f"trial {chosen['trial']}; wrote front.json, front.csv, front.png, tuned.toml "
                f"to {out}/")  # fmt: skip
     if verify_samples:
-        _verify(out, settings, cfg, chosen, verify_samples, verify_seed)
+        _verify(out, settings, cfg, chosen, verify_samples, verify_seed,
+                max(workers, min(os.cpu_count() or 1, 2)))
 
 
 def _write_front(out: Path, settings: Any, rows: list[dict[str, Any]],
@@ -227,10 +228,11 @@ def _write_front(out: Path, settings: Any, rows: list[dict[str, Any]],
 
 
 def _verify(out: Path, settings: Any, cfg: Any, chosen: dict[str, Any], samples: int,
-            seed: int) -> None:  # fmt: skip
+            seed: int, workers: int) -> None:  # fmt: skip
+    """The held-out verification, in ``workers`` local processes (the tuning's, at least
+    two where the machine has them: two campaigns of many missions each)."""
     from ..campaign.tune import verify
 
-    workers = max(1, min(os.cpu_count() or 1, 2))
     started = time.perf_counter()
     with _Progress("verification missions") as bar:
         result = verify(settings, cfg, chosen["params"], samples, seed, out / "verify",
