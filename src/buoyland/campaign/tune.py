@@ -610,25 +610,27 @@ def compare_paired(base_runs: Any, tuned_runs: Any, target: float, world: str,
 
 def verify(settings: TuneSettings, base: Config, params: dict[str, float], samples: int,
            seed: int, out: Path, workers: int = 1, progress: Any = None,
-           resume: bool = True) -> dict[str, Any]:  # fmt: skip
+           resume: bool = True, name: str = "tuned") -> dict[str, Any]:  # fmt: skip
     """Fly the baseline and the tuned design on ``samples`` missions of campaign seed
-    ``seed`` (one the search never saw) and compare them (:func:`compare_paired`), with the
-    tuned design's margins."""
+    ``seed`` (one the search never saw) into ``out/baseline`` and ``out/NAME`` (a name of
+    the design's own, so that a study that grew and chose another design never resumes an
+    earlier one's campaign), and compare them (:func:`compare_paired`), with the tuned
+    design's margins."""
     if seed == settings.seed:
         raise ValueError(f"--verify-seed: must differ from the tuning seed {settings.seed} "
                          "(a held-out campaign)")  # fmt: skip
     spec = settings.spec(samples=samples, seed=seed)
     tuned_cfg = candidate_config(base, params, settings.controller)
     runs = {}
-    for i, (name, cfg) in enumerate((("baseline", base), ("tuned", tuned_cfg))):
-        folder = out / name
+    for i, (role, folder, cfg) in enumerate((("baseline", out / "baseline", base),
+                                             ("tuned", out / name, tuned_cfg))):  # fmt: skip
 
         def report(done: int, _all: int, before: int = i * samples) -> None:
             if progress is not None:
                 progress(before + done, 2 * samples)
 
         keep = resume and (folder / "campaign.json").exists()
-        runs[name] = run_campaign(spec, folder, cfg, workers=workers, resume=keep,
+        runs[role] = run_campaign(spec, folder, cfg, workers=workers, resume=keep,
                                   progress=report).to_pandas()  # fmt: skip
     target = resolve_preset(base, settings.world).mission.sink_rate
     rows = compare_paired(runs["baseline"], runs["tuned"], target, settings.world)

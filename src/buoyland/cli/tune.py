@@ -236,7 +236,8 @@ def _verify(out: Path, settings: Any, cfg: Any, chosen: dict[str, Any], samples:
     started = time.perf_counter()
     with _Progress("verification missions") as bar:
         result = verify(settings, cfg, chosen["params"], samples, seed, out / "verify",
-                        workers=workers, progress=bar.update)  # fmt: skip
+                        workers=workers, progress=bar.update,
+                        name=f"trial-{chosen['trial']:05d}")  # fmt: skip
     result["wall_s"] = time.perf_counter() - started
     write_text_atomic(out / "verify.json", strict_json(result) + "\n")
     click.echo(f"verification on seed {seed}, {samples} missions each (lost: baseline "
