@@ -237,7 +237,8 @@ def evaluate(settings: TuneSettings, base: Config, params: dict[str, float],
     """Score one candidate: its margins first (a design that breaks one is not flown), then
     its campaign into ``folder``. Returns values, constraints and the figures behind them."""
     cfg = candidate_config(base, params, settings.controller)
-    check = margin_check(resolve_preset(cfg, settings.world), settings.limits)
+    flown = resolve_preset(cfg, settings.world)  # what the campaign flies, presets applied
+    check = margin_check(flown, settings.limits)
     record: dict[str, Any] = {"margins": check["violation"],
                               "loops": {k: v["violation"] for k, v in check["loops"].items()}}
     if check["violation"] > 0:
@@ -245,8 +246,7 @@ def evaluate(settings: TuneSettings, base: Config, params: dict[str, float],
                 "constraints": {"margins": check["violation"], "lost": 0.0}}  # fmt: skip
     runs = run_campaign(settings.spec(), folder, cfg, workers=1,
                         resume=(folder / "campaign.json").exists()).to_pandas()  # fmt: skip
-    target = resolve_preset(cfg, settings.world).mission.sink_rate
-    values, info = objectives(runs, target, settings.world)
+    values, info = objectives(runs, flown.mission.sink_rate, settings.world)
     return {**record, **info, "flown": True, "values": values,
             "constraints": {"margins": 0.0, "lost": float(info["lost"])}}  # fmt: skip
 
