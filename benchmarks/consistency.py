@@ -60,16 +60,25 @@ def _quad(e: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 class RecordingNavigator(nav.Navigator):
-    """The EKF, its a-priori NEES recorded before each step (the state held is the prediction
-    for this step's time, the truth is this step's)."""
+    """The EKF, its a-priori NEES recorded before each step: the state held is the
+    prediction for the delayed horizon (this step less the vehicle's camera delay), compared
+    with the truth of that step, kept in a ring of the last steps."""
 
     def estimate(self, t, truth, u_m, params, work, active=None):  # type: ignore[no-untyped-def]
-        x = self.state[:, nav.O_X : nav.O_X + 6]
+        k = self.step_index
+        lag = self.horizon_lag()
+        depth = self.history.shape[1]
+        if not hasattr(self, "_truth"):
+            self._truth = np.zeros((depth, truth.shape[0], 6))
+        self._truth[k % depth] = truth[:, 0:6]
+        j = k - lag
+        rows = np.arange(truth.shape[0])
+        x = self.horizon_state()[:, :6]
         p = self.covariance()[:, :6, :6]
-        e = x - truth[:, 0:6]
+        e = np.where((j >= 0)[:, None], x - self._truth[np.maximum(j, 0) % depth, rows], np.nan)
         nees = (_quad(e, p), _quad(e[:, :3], p[:, :3, :3]), _quad(e[:, 3:], p[:, 3:, 3:]))
         out = super().estimate(t, truth, u_m, params, work, active)
-        row = self.log_row()  # this step's innovations (NaN where no fix)
+        row = self.log_row()  # the horizon's innovations (NaN where no fix)
         nis_cam = row[:, 0] ** 2 / row[:, 3] + row[:, 1] ** 2 / row[:, 4]
         nis_baro = row[:, 2] ** 2 / row[:, 5]
         if t > 0 and REC.mission is not None:

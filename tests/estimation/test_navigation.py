@@ -698,12 +698,88 @@ def test_the_gps_gate_takes_the_estimated_gps_error_away(heading: str) -> None:
     p[11, 11] = p[12, 12] = 1e-4
     imu = np.array([[0.0, 0.0, -9.80665, 0.0, 0.0, 0.0]])
     gps = np.array([[3.0, -2.0, -10.0]])
-    for k in range(5):
+    lag = int(nav.horizon_lag()[0])  # the filter's horizon reaches the first fix then
+    for k in range(lag + 5):
         navigate_batch(nav.state, nav.history, nav.params, imu, np.zeros(1), np.array([10.0]),
                        np.zeros((1, 4)), np.array([-1]), k, gps, True, nav.xh, nav.work,
                        np.array([True]))  # fmt: skip
     assert nav.rejections()[0, 1] == 0
     assert abs(nav.xh[0, 0]) < 0.05 and abs(nav.xh[0, 1]) < 0.05
+    # the five fixes were taken: the covariance of North shrank from its initial 0.1 m
+    assert nav.covariance()[0, 0, 0] < 0.5 * cfg.estimation.initial_position_std**2
+
+
+@pytest.mark.parametrize("filt", ["thesis", "error-state"])
+def test_the_delayed_horizon_is_the_undelayed_filter_later(filt: str) -> None:
+    """The EKF on a delayed horizon (module doc) is the same filter as one without delay, fed
+    each camera fix at its time of validity, only ``D`` steps later: with the same
+    measurements of a hover (the IMU, the barometer, GPS fixes at 5 Hz and camera fixes at 10
+    Hz, each with its sensor's noise), the horizon's state and covariance after step ``k + D``
+    are those of the undelayed filter after step ``k``, bit for bit, and so are the gate
+    counts; one covariance prediction a step in both. Its output predictor carries the
+    horizon to now in one state propagation a step: against the horizon's state carried
+    through the ``D`` recorded steps by the filter's own propagation (what a replay gives),
+    within 1 cm and 3 mm/s once the first second's corrections are in. The output moves by a
+    correction at once, where a replay would carry it through the ``D`` steps, so it misses
+    about the correction's rate times ``D dt``: a fix's velocity correction (here up to 8
+    cm/s, the undelayed filter's jumps) times 0.1 s is 8 mm of position, and its bias
+    correction (up to 0.02 m/s^2) times 0.1 s is 2 mm/s of velocity (measured: 6 mm and 2
+    mm/s at most)."""
+    from buoyland.estimation.navigation import (H_ATT, H_IMU, N_DELAY, NX_MAX, O_XO,
+                                                _propagate_output, navigate_batch)  # fmt: skip
+    from buoyland.estimation.navigation_model import FILTERS
+
+    cfg = Config()
+    sen = cfg.sensors
+    x0 = np.zeros((1, NX))
+    x0[0, 2] = -10.0
+    lag, steps = 10, 400
+    navs = [Navigator(cfg, 1, np.array([1]), x0, model=FILTERS[filt]) for _ in range(2)]
+    navs[0].params[:, N_DELAY] = 0.0
+    navs[1].params[:, N_DELAY] = lag
+    for n in navs:
+        n.set_gps(np.array([True]))
+        n.set_target(np.array([0.2]), np.array([-0.1]))  # seen straight down from (0, 0)
+    rng = np.random.default_rng(3)
+    size = steps + lag
+    imu = np.zeros((size, 1, 6))
+    imu[:, 0, :3] = [0.0, 0.0, -9.80665] + sen.accelerometer.noise_std * rng.standard_normal(
+        (size, 3))
+    imu[:, 0, 3:] = sen.gyroscope.noise_std * rng.standard_normal((size, 3))
+    baro = 10.0 + sen.barometer.noise_std * rng.standard_normal(size)
+    gps = sen.gps_noise_std * rng.standard_normal((size, 1, 3))
+    mag = np.zeros((size, 1))
+    cams = np.zeros((size, 1, 4))
+    cams[:, 0, :3] = [0.2, -0.1, 10.0] + 0.02 * rng.standard_normal((size, 3))
+    cams[:, 0, CAM_VALID] = 1.0
+    held = {}
+    for k in range(size):
+        for n, d in zip(navs, (0, lag), strict=True):
+            valid = k - d  # the frame taken at ``valid`` arrives now
+            frame = valid >= 0 and valid % 10 == 0
+            cam = cams[valid] if frame else np.zeros((1, 4))
+            navigate_batch(n.state, n.history, n.params, imu[k], mag[k], baro[k:k + 1], cam,
+                           np.array([valid if frame else -1]), k, gps[k], k % 20 == 0, n.xh,
+                           n.work, np.array([True]))  # fmt: skip
+        held[k] = (navs[0].horizon_state().copy(), navs[0].covariance().copy(),
+                   navs[0].xh.copy(), navs[0].rejections())  # fmt: skip
+        if k >= lag:
+            x_then, p_then, _, rej = held[k - lag]
+            assert np.array_equal(navs[1].horizon_state(), x_then), k
+            assert np.array_equal(navs[1].covariance(), p_then), k
+            assert np.array_equal(navs[1].rejections(), rej), k
+        if k >= 100:  # the replay: from the horizon's next step to the next step's
+            hist, c = navs[1].history[0], navs[1].params[0]
+            x = navs[1].horizon_state()[0].copy()
+            for i in range(k - lag + 1, k + 1):
+                rec = hist[i % hist.shape[0]]
+                _propagate_output(x, rec[H_IMU : H_IMU + 6].copy(), rec[H_ATT : H_ATT + 3].copy(),
+                                  c, np.zeros((NX_MAX, NX_MAX)), 0.0)  # fmt: skip
+            out = navs[1].state[0, O_XO : O_XO + 6]  # the output's prediction for t_k+1
+            assert np.abs(out[:3] - x[:3]).max() < 0.01, k
+            assert np.abs(out[3:6] - x[3:6]).max() < 3e-3, k
+    assert navs[0].rejections().sum() < 0.05 * size  # the measurements were fused
+    assert navs[0].covariance()[0, 0, 0] < 0.1 * cfg.estimation.initial_position_std**2
 
 
 def test_drawn_initial_errors_follow_the_initial_covariance() -> None:

@@ -3,25 +3,37 @@
 The in-loop estimators, batched over vehicles: attitude complementary filter (Appendix C) and
 the position/velocity EKF with accelerometer biases (Section 6-3).
 
-Each control step ``k``, for each vehicle (the state held between steps is the prediction
-for ``t_k``; the output is the estimate *at* ``t_k``, from the measurements of ``t_k``):
+The EKF runs on a **delayed time horizon** (as PX4's EKF2 does): each vehicle's filter state
+is the prediction for ``t_j``, ``j = k - D`` with ``D`` the vehicle's camera delay in steps,
+the time of validity of the camera fixes that arrive now; a cheap **output predictor** carries
+the state to now. Each control step ``k``, for each vehicle:
 
-1. **Measurement updates** at ``t_k``: barometer (Eq. 6-61) and, in search mode, GPS x and y,
-   each through an innovation gate (below).
-2. **Camera** update of x and y at its **time of validity** ``t_j``: the measurement taken at
-   step ``j`` arrives ``D`` steps later; the filter returns to its stored prediction for
-   ``t_j``, applies that step's stored barometer and GPS decisions, fuses the fix there
-   (horizontal position from Eq. 5-13: the known target position minus the relative position
-   rotated to NED with the **attitude estimate of t_j**), and re-runs the stored predictions
-   and updates up to now. The thesis left the delay unhandled.
-3. **Output** the estimate at ``t_k``: position and velocity, the attitude of ``t_k``, and the
-   measured body rates.
-4. **Prediction** to ``t_{k+1}``: Eq. 6-56 for the nine states ``[x, y, z, u, v, w,
-   lambda_Ax, lambda_Ay, lambda_Az]`` (accelerometer minus bias, gravity, estimated attitude,
-   measured rates), the Jacobian Eq. 6-60, ``Phi = I + F dt + (F dt)^2 / 2`` and ``Q_d = G Q
-   G^T dt``; and the attitude complementary filter (Appendix C): Euler rates from the gyros
-   through Eq. 3-7, complemented by the accelerometer's tilt for roll and pitch (time constant
+1. **Record** step ``k``: the output predictor's state for ``t_k`` and the measurements
+   (IMU, attitude estimate, barometer, GPS, magnetometer) in a ring of the last ``D + 2``
+   steps; a camera fix delivered now is held in the record of its time of validity.
+2. **Measurement updates at the horizon** ``t_j``, with that step's records: barometer (Eq.
+   6-61), GPS x and y in search mode (each through an innovation gate, below) and the camera
+   fix valid there (horizontal position from Eq. 5-13: the known target position minus the
+   relative position rotated to NED with the **attitude estimate of t_j**). The thesis left
+   the delay unhandled.
+3. **The output predictor follows**: its states for ``t_j`` to now move by the filter's
+   state less the output's at ``t_j`` (a full correction, so the output is the filter's
+   state carried to now by the same state propagation, less the terms of order ``D dt``
+   that a correction's velocity leaves to the next steps' corrections).
+4. **Prediction** of the horizon to ``t_{j+1}``: Eq. 6-56 for the nine states ``[x, y, z, u,
+   v, w, lambda_Ax, lambda_Ay, lambda_Az]`` (accelerometer minus bias, gravity, estimated
+   attitude, measured rates, all of ``t_j``), the Jacobian Eq. 6-60, ``Phi = I + F dt + (F
+   dt)^2 / 2`` and ``Q_d = G Q G^T dt``: one covariance prediction a step.
+5. **Output** the estimate at ``t_k``: the output predictor's position and velocity, the
+   attitude of ``t_k``, and the measured body rates; then the output predictor's state
+   propagation to ``t_{k+1}`` (Eq. 6-56 without the covariance) and the attitude
+   complementary filter (Appendix C): Euler rates from the gyros through Eq. 3-7,
+   complemented by the accelerometer's tilt for roll and pitch (time constant
    ``cf_time_constant``) and by the magnetometer for yaw.
+
+Before this horizon, each delayed fix was fused by returning to the stored prediction of its
+time and re-running the ``D`` stored predictions and updates up to now: ``D + 1`` covariance
+predictions at each frame (docs/lab/2026-12-25-speed.md).
 
 **Innovation gating** (an addition to the reference): each measurement whose normalised
 innovation squared exceeds the chi-square quantile of ``estimation.gate_probability`` (1
@@ -31,11 +43,8 @@ filter takes the measurement after all, with its covariance widened by the innov
 filter that has drifted must not lock itself out); such recoveries are counted too.
 
 Updates are scalar and sequential, in the Joseph form. Innovations and their predicted
-variances are kept for the reliability tests (camera x, y and barometer).
-
-The attitude and the prediction were one step ahead before (the state after step ``k`` was
-the prediction for ``t_{k+1}``, and a delayed fix was rotated with it): at 7 rad/s that put
-0.07 rad, 2 m at 30 m, into a camera fix.
+variances are kept for the reliability tests (camera x, y and barometer, each of the
+horizon's step).
 """
 
 from __future__ import annotations
@@ -73,11 +82,12 @@ NNP = 25
 #: rate and the fixes, measured by the magnetometer
 NX_MAX = 14
 NP_MAX = NX_MAX * NX_MAX
-# state row: attitude (3), x (13), P (169), innovations [cam x, cam y, baro] (3) and S (3),
-# per gated sensor [camera, gps, baro]: rejections (3), consecutive rejections (3),
-# recoveries (3); the last camera fix (North, East) and its step (3); the previous step's Euler
-# rates and a flag (4); the body velocity's rate held over the last prediction (3); the
-# Euler rates the complementary filter's last step integrated (3)
+# state row: attitude (3), x (14) and P (196) of the delayed horizon, innovations [cam x,
+# cam y, baro] (3) and S (3), per gated sensor [camera, gps, baro]: rejections (3),
+# consecutive rejections (3), recoveries (3); the last camera fix (North, East) and its step
+# (3); the previous step's Euler rates and a flag (4); the body velocity's rate held over the
+# horizon's last prediction (3); the Euler rates the complementary filter's last step
+# integrated (3); the output predictor's state at now (14) and its held rate (3)
 O_ATT, O_X = 0, 3
 O_P = O_X + NX_MAX
 O_NU = O_P + NP_MAX
@@ -85,16 +95,18 @@ O_S = O_NU + 3
 O_REJ, O_CONS, O_REC, O_FIX, O_PREV = O_S + 3, O_S + 6, O_S + 9, O_S + 12, O_S + 15
 O_DV = O_PREV + 4
 O_CFR = O_DV + 3
-NNS = O_CFR + 3
-# history per step: predicted x (14) and P (196) for that step, imu (6), attitude (3), baro
-# (1), gps x-y (2), whether baro and gps were fused (2), the covariance widening of a
-# recovery (baro 1, gps 2) and the magnetometer's heading (1)
-H_X, H_P = 0, NX_MAX
-H_IMU = H_P + NP_MAX
+O_XO = O_CFR + 3
+O_DVO = O_XO + NX_MAX
+NNS = O_DVO + 3
+# history per step: the output predictor's state for that step (14), imu (6), attitude (3),
+# baro (1), gps x-y (2), whether the GPS was sampled and enabled (1), the magnetometer's
+# heading (1), and the camera fix valid at that step (the relative position, 3) with a flag
+H_XO = 0
+H_IMU = H_XO + NX_MAX
 H_ATT, H_BARO, H_GPS = H_IMU + 6, H_IMU + 9, H_IMU + 10
-H_BUSE, H_GUSE, H_BINF, H_GINF = H_IMU + 12, H_IMU + 13, H_IMU + 14, H_IMU + 15
-H_MAG = H_IMU + 17
-NH = H_IMU + 18
+H_GUSE, H_MAG, H_CAM = H_IMU + 12, H_IMU + 13, H_IMU + 14
+H_CUSE = H_CAM + 3
+NH = H_CUSE + 1
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
@@ -325,16 +337,28 @@ def _propagate(
     """Eq. 6-56 state propagation over one step, and F of Eq. 6-60 into ``f``; returns the
     body-axis velocity's rate it held over the step. ``mag``, the magnetometer's heading of
     the step, moves the heading error (14 states)."""
-    return _propagate_n(x, imu, att, c, f, mag, _states(c))
+    return _propagate_n(x, imu, att, c, f, mag, _states(c), True)
+
+
+@njit(cache=True)
+def _propagate_output(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray, mag: float
+) -> tuple[float, float, float]:  # fmt: skip
+    """The output predictor's step: :func:`_propagate`'s state propagation without F."""
+    ns = _states(c)
+    if ns == 9:
+        return _propagate_n(x, imu, att, c, f, mag, 9, False)
+    return _propagate_n(x, imu, att, c, f, mag, ns, False)
 
 
 @njit(cache=True, inline="always")
 def _propagate_n(
     x: np.ndarray, imu: np.ndarray, att: np.ndarray, c: np.ndarray, f: np.ndarray, mag: float,
-    ns: int,
+    ns: int, with_f: bool,
 ) -> tuple[float, float, float]:  # fmt: skip
-    """:func:`_propagate` over ``ns`` states; inlined into its callers, so that the
-    constant count of :func:`_predict9` bounds its loops at compile time."""
+    """:func:`_propagate` over ``ns`` states, and F only ``with_f``; inlined into its
+    callers, so that the constant count of :func:`_predict9` bounds its loops at compile
+    time."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
     cf, sf = math.cos(phi), math.sin(phi)
@@ -392,6 +416,8 @@ def _propagate_n(
     x[3] += dt * du
     x[4] += dt * dv
     x[5] += dt * dw
+    if not with_f:
+        return du, dv, dw
     # F of Eq. 6-60 (and the attitude-error pair's gravity terms; the pair's own motion does
     # not depend on it: a random walk with a known input)
     for i in range(ns):  # the states in use: no product reads beyond them
@@ -525,7 +551,7 @@ def _predict_n(
     out are exact zeros, so the result is the dense one bit for bit, at about a third of the
     multiplications (3 x 81 + 2 x 378
     + ... against 3 x 729). Returns the body velocity's rate held over the step."""
-    d = _propagate_n(x, imu, att, c, f, mag, ns)
+    d = _propagate_n(x, imu, att, c, f, mag, ns, True)
     dt = c[N_DT]
     # Phi = I + F dt + (F dt)^2 / 2, into tmp[0]: F's columns 0..2 and its rows from 6 on
     # are zero, so Phi is the identity there, and (F F)[i, j] sums over k = 3..5 only (the
@@ -665,65 +691,114 @@ def _gate(st: np.ndarray, sensor: int, nis: float, gate: float, max_rej: float) 
 
 
 @njit(cache=True)
-def _store(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Write the first ``ns`` states and their covariance's first ``ns`` rows and columns into
-    a history record (the rest is never read: every loop runs over the first ``ns``), entry
-    by entry: a slice's copy took half as long again (136 against 98 ns for nine states)."""
-    for i in range(ns):
-        h[H_X + i] = x[i]
-    for i in range(ns):
-        for j in range(ns):
-            h[H_P + i * NX_MAX + j] = p[i, j]
-
-
-@njit(cache=True)
-def _load(h: np.ndarray, x: np.ndarray, p: np.ndarray, ns: int) -> None:
-    """Read the first ``ns`` states and their covariance's first ``ns`` rows and columns from
-    a history record (:func:`_store`)."""
-    for i in range(ns):
-        x[i] = h[H_X + i]
-    for i in range(ns):
-        for j in range(ns):
-            p[i, j] = h[H_P + i * NX_MAX + j]
-
-
-@njit(cache=True)
-def _stored_updates(
-    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray
+def _updates(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, st: np.ndarray, c: np.ndarray, sc: np.ndarray
 ) -> None:
-    """The barometer and GPS updates of one stored step, as decided when it was live
-    (``sc``: the updates' scratch, :func:`_joseph`); for nine states, compiled with that
-    count a constant (as :func:`_predict9`)."""
+    """The barometer, GPS and magnetometer updates of the horizon's step ``h``
+    (:func:`_updates_n`); for nine states, compiled with that count a constant (as
+    :func:`_predict9`)."""
     ns = _states(c)
     if ns == 9:
-        _stored_updates9(x, p, h, c, sc)
+        _updates9(x, p, h, st, c, sc)
     else:
-        _stored_updates_n(x, p, h, c, sc, ns)
+        _updates_n(x, p, h, st, c, sc, ns)
 
 
 @njit(cache=True)
-def _stored_updates9(
-    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray
+def _updates9(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, st: np.ndarray, c: np.ndarray, sc: np.ndarray
 ) -> None:
-    """:func:`_stored_updates_n` for nine states."""
-    _stored_updates_n(x, p, h, c, sc, 9)
+    """:func:`_updates_n` for nine states."""
+    _updates_n(x, p, h, st, c, sc, 9)
 
 
 @njit(cache=True, inline="always")
-def _stored_updates_n(
-    x: np.ndarray, p: np.ndarray, h: np.ndarray, c: np.ndarray, sc: np.ndarray, ns: int
-) -> None:
-    """:func:`_stored_updates` over ``ns`` states."""
-    if h[H_BUSE] > 0.5:
-        p[2, 2] += h[H_BINF]
+def _updates_n(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, st: np.ndarray, c: np.ndarray, sc: np.ndarray,
+    ns: int,
+) -> None:  # fmt: skip
+    """The barometer (gated, 1 degree of freedom), the GPS's x-y pair where it was sampled
+    and enabled (gated, 2 degrees of freedom) and, with the heading state, the magnetometer,
+    over ``ns`` states (``sc``: :func:`_joseph`'s scratch); the barometer's innovation and
+    its variance into the state row's log."""
+    max_rej = c[N_MAXREJ]
+    s_b = p[2, 2] + c[N_RBARO]
+    nu_b = -h[H_BARO] - x[2]
+    use = _gate(st, G_BARO, nu_b * nu_b / s_b, c[N_GATE1], max_rej)
+    widen = nu_b * nu_b if use == 2 else 0.0
+    st[O_NU + 2], st[O_S + 2] = nu_b, s_b + widen
+    if use > 0:
+        p[2, 2] += widen
         _scalar_update(x, p, 2, -h[H_BARO], c[N_RBARO], ns, sc)
     if h[H_GUSE] > 0.5:
-        p[0, 0] += h[H_GINF]
-        p[1, 1] += h[H_GINF + 1]
-        _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns, sc)
-        _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns, sc)
+        gx, gy = h[H_GPS] - x[0], h[H_GPS + 1] - x[1]
+        if ns >= 13:  # less the GPS's own error, as estimated
+            gx, gy = gx - x[11], gy - x[12]
+        use = _gate(st, G_GPS, _gps_pair_nis(p, gx, gy, c[N_RGPS], ns), c[N_GATE2], max_rej)
+        if use > 0:
+            if use == 2:
+                p[0, 0] += gx * gx
+                p[1, 1] += gy * gy
+            _gps_update(x, p, 0, h[H_GPS], c[N_RGPS], ns, sc)
+            _gps_update(x, p, 1, h[H_GPS + 1], c[N_RGPS], ns, sc)
     if ns >= 14:
         _heading_update(x, p, h[H_MAG], h[H_ATT + 2], c[N_RMAG], ns, sc)
+
+
+@njit(cache=True)
+def _camera_update(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, st: np.ndarray, c: np.ndarray, sc: np.ndarray,
+    valid: float,
+) -> None:  # fmt: skip
+    """The camera fix of the horizon's step ``h`` (taken at step ``valid``), gated (2 degrees
+    of freedom): the horizontal position of Eq. 5-13, the believed target position less the
+    relative position rotated to NED with the attitude estimate of that step; the fix, its
+    innovations and their variances into the state row."""
+    nst = _states(c)
+    a = h[H_ATT : H_ATT + 3]
+    cf_, sf_ = math.cos(a[0]), math.sin(a[0])
+    ct_, st_ = math.cos(a[1]), math.sin(a[1])
+    cp_, sp_ = math.cos(a[2]), math.sin(a[2])
+    bx, by, bz = h[H_CAM], h[H_CAM + 1], h[H_CAM + 2]
+    rn = cp_ * ct_ * bx + (cp_ * st_ * sf_ - sp_ * cf_) * by + (cp_ * st_ * cf_ + sp_ * sf_) * bz
+    re = sp_ * ct_ * bx + (sp_ * st_ * sf_ + cp_ * cf_) * by + (sp_ * st_ * cf_ - cp_ * sf_) * bz
+    rng = math.sqrt(bx * bx + by * by + bz * bz)
+    # the attitude error as white noise of the fix, or as the attitude-error states
+    r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
+    n9 = n10 = e9 = e10 = n13 = e13 = 0.0
+    if nst >= 11 and c[N_LEVEL] > 0.5:  # at the level attitude, the heading kept
+        n9, n10, e9, e10 = _level_fix_sensitivity(a[2], bx, by, bz)
+    elif nst >= 11:
+        n9, n10, e9, e10 = _fix_sensitivity(a, bx, by, bz)
+    if nst >= 14:  # the heading error turns the relative position: -dT/dpsi b
+        n13, e13 = re, -rn
+    zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
+    st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, valid
+    if nst == 9:
+        nu_x, nu_y = zx - x[0], zy - x[1]
+        nis = _pair_nis(p, nu_x, nu_y, r_cam)
+    else:  # the fix's error: the attitude-error states through the rotation
+        nu_x = zx - x[0] - n9 * x[9] - n10 * x[10]
+        nu_y = zy - x[1] - e9 * x[9] - e10 * x[10]
+        if nst >= 14:
+            nu_x -= n13 * x[13]
+            nu_y -= e13 * x[13]
+        nis = _tilt_pair_nis(p, n9, n10, e9, e10, nu_x, nu_y, r_cam, n13, e13)
+    use = _gate(st, G_CAM, nis, c[N_GATE2], c[N_MAXREJ])
+    if use == 2:
+        p[0, 0] += nu_x * nu_x
+        p[1, 1] += nu_y * nu_y
+    if use > 0 and nst == 9:
+        nu_x, s_x = _scalar_update(x, p, 0, zx, r_cam, 9, sc)
+        nu_y, s_y = _scalar_update(x, p, 1, zy, r_cam, 9, sc)
+    elif use > 0:
+        nu_x, s_x = _tilt_update(x, p, 0, n9, n10, zx, r_cam, nst, sc, n13)
+        nu_y, s_y = _tilt_update(x, p, 1, e9, e10, zy, r_cam, nst, sc, e13)
+    elif nst == 9:
+        s_x, s_y = p[0, 0] + r_cam, p[1, 1] + r_cam
+    else:
+        s_x, _, s_y = _tilt_pair_s(p, n9, n10, e9, e10, r_cam, n13, e13)
+    st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
 
 
 @njit(parallel=True, cache=True)
@@ -743,12 +818,12 @@ def navigate_batch(
     work: np.ndarray,
     active: np.ndarray,
 ) -> None:
-    """One step of the position EKF and the attitude filter for each vehicle where
-    ``active`` (module doc); the others are left as they are.
+    """One step of the position EKF, its output predictor and the attitude filter for each
+    vehicle where ``active`` (module doc); the others are left as they are.
 
-    ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps, ``cam`` the camera
-    measurement delivered now and valid at each vehicle's ``cam_steps`` (-1: none), ``gps``
-    (N, 3) the GPS
+    ``ns`` (N, NNS) filter states, ``hist`` (N, L, NH) the last L steps (L at least a
+    vehicle's horizon lag ``N_DELAY`` plus one), ``cam`` the camera measurement delivered
+    now and valid at each vehicle's ``cam_steps`` (-1: none), ``gps`` (N, 3) the GPS
     position, fused in x and y when ``gps_sample`` and the vehicle's ``N_GPSON`` flag is set,
     ``xh`` (N, 12) the output (the estimate at this step) in the plant layout. The camera fix
     is referred to the believed target position ``N_TGT_N``, ``N_TGT_E`` (the anchor), never to
@@ -765,128 +840,63 @@ def navigate_batch(
         att = st[O_ATT : O_ATT + 3]
         x = st[O_X : O_X + NX_MAX]
         p = st[O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+        xo = st[O_XO : O_XO + NX_MAX]
         nst = _states(c)
         w = work[get_thread_id()]  # the thread's scratch, warm in its cache
         f, tmp = w[0], w[1:3]
-        pj, xj = w[3], w[4, 0]  # the replay's state and covariance
         sc = w[4, 1:3]  # the updates' scratch (P H^T, K)
-        gate1, gate2, max_rej = c[N_GATE1], c[N_GATE2], c[N_MAXREJ]
-        if c[N_TRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
-            _trapezoid(x, imu[n], att, c, st[O_DV : O_DV + 3])
-        if c[N_CFTRAP] > 0.5 and st[O_PREV + 3] > 0.5:  # not on the first step
+        started = st[O_PREV + 3] > 0.5  # not on the first step
+        if c[N_TRAP] > 0.5 and started:
+            _trapezoid(xo, imu[n], att, c, st[O_DVO : O_DVO + 3])
+        if c[N_CFTRAP] > 0.5 and started:
             _attitude_trapezoid(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3], imu[n], c)
-        # the record of this step: the prediction for t_k and its measurements
+        # the record of this step: the output's state for t_k and the measurements
         h = hist[n, step % L]
-        _store(h, x, p, nst)
-        h[H_IMU : H_IMU + 6] = imu[n]
-        h[H_ATT : H_ATT + 3] = att
+        for i in range(nst):
+            h[H_XO + i] = xo[i]
+        for i in range(6):
+            h[H_IMU + i] = imu[n, i]
+        h[H_ATT], h[H_ATT + 1], h[H_ATT + 2] = att[0], att[1], att[2]
         h[H_BARO] = baro[n]
         h[H_GPS], h[H_GPS + 1] = gps[n, 0], gps[n, 1]
+        h[H_GUSE] = 1.0 if gps_sample and c[N_GPSON] > 0.5 else 0.0
         h[H_MAG] = mag[n]
-        h[H_BINF], h[H_GINF], h[H_GINF + 1] = 0.0, 0.0, 0.0
-        # barometer, gated (1 degree of freedom)
-        s_b = p[2, 2] + c[N_RBARO]
-        nu_b = -baro[n] - x[2]
-        use = _gate(st, G_BARO, nu_b * nu_b / s_b, gate1, max_rej)
-        h[H_BUSE] = 1.0 if use > 0 else 0.0
-        if use == 2:
-            h[H_BINF] = nu_b * nu_b
-        st[O_NU + 2], st[O_S + 2] = nu_b, s_b + h[H_BINF]
-        # GPS x-y pair, gated (2 degrees of freedom)
-        h[H_GUSE] = 0.0
-        if gps_sample and c[N_GPSON] > 0.5:
-            gx, gy = gps[n, 0] - x[0], gps[n, 1] - x[1]
-            if nst >= 13:  # less the GPS's own error, as estimated
-                gx, gy = gx - x[11], gy - x[12]
-            use = _gate(st, G_GPS, _gps_pair_nis(p, gx, gy, c[N_RGPS], nst), gate2, max_rej)
-            h[H_GUSE] = 1.0 if use > 0 else 0.0
-            if use == 2:
-                h[H_GINF], h[H_GINF + 1] = gx * gx, gy * gy
-        _stored_updates(x, p, h, c, sc)
-        st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
+        h[H_CUSE] = 0.0
+        lag = int(c[N_DELAY])
+        j = step - lag  # the horizon: the time of validity of the fixes arriving now
         cam_step = cam_steps[n]
-        if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and step - cam_step < L:
-            hj = hist[n, cam_step % L]
-            _load(hj, xj, pj, nst)
-            a = hj[H_ATT : H_ATT + 3]
-            cf_, sf_ = math.cos(a[0]), math.sin(a[0])
-            ct_, st_ = math.cos(a[1]), math.sin(a[1])
-            cp_, sp_ = math.cos(a[2]), math.sin(a[2])
-            bx, by, bz = cam[n, 0], cam[n, 1], cam[n, 2]
-            # Eq. 5-13: the relative position rotated to NED with the attitude of t_j
-            rn = (
-                cp_ * ct_ * bx
-                + (cp_ * st_ * sf_ - sp_ * cf_) * by
-                + (cp_ * st_ * cf_ + sp_ * sf_) * bz
-            )
-            re = (
-                sp_ * ct_ * bx
-                + (sp_ * st_ * sf_ + cp_ * cf_) * by
-                + (sp_ * st_ * cf_ - cp_ * sf_) * bz
-            )
-            rng = math.sqrt(bx * bx + by * by + bz * bz)
-            # the attitude error as white noise of the fix, or as the attitude-error states
-            r_cam = c[N_RCAM] + (c[N_CATT] * rng) ** 2 if nst == 9 else c[N_RCAM]
-            n9 = n10 = e9 = e10 = n13 = e13 = 0.0
-            if nst >= 11 and c[N_LEVEL] > 0.5:  # at the level attitude, the heading kept
-                n9, n10, e9, e10 = _level_fix_sensitivity(a[2], bx, by, bz)
-            elif nst >= 11:
-                n9, n10, e9, e10 = _fix_sensitivity(a, bx, by, bz)
-            if nst >= 14:  # the heading error turns the relative position: -dT/dpsi b
-                n13, e13 = re, -rn
-            zx, zy = c[N_TGT_N] - rn, c[N_TGT_E] - re
-            st[O_FIX], st[O_FIX + 1], st[O_FIX + 2] = zx, zy, float(cam_step)
-            # replay from t_j to t_k: stored updates, the fix at t_j, stored predictions
-            d_held = st[O_DV : O_DV + 3]  # the replay's own, until it reaches this step's
-            for k in range(cam_step, step + 1):
-                hk = hist[n, k % L]
-                if k > cam_step:
-                    if c[N_TRAP] > 0.5:
-                        _trapezoid(xj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, d_held)
-                    _store(hk, xj, pj, nst)
-                _stored_updates(xj, pj, hk, c, sc)
-                if k == cam_step:
-                    if nst == 9:
-                        nu_x, nu_y = zx - xj[0], zy - xj[1]
-                        nis = _pair_nis(pj, nu_x, nu_y, r_cam)
-                    else:  # the fix's error: the attitude-error states through the rotation
-                        nu_x = zx - xj[0] - n9 * xj[9] - n10 * xj[10]
-                        nu_y = zy - xj[1] - e9 * xj[9] - e10 * xj[10]
-                        if nst >= 14:
-                            nu_x -= n13 * xj[13]
-                            nu_y -= e13 * xj[13]
-                        nis = _tilt_pair_nis(pj, n9, n10, e9, e10, nu_x, nu_y, r_cam, n13, e13)
-                    use = _gate(st, G_CAM, nis, gate2, max_rej)
-                    if use == 2:
-                        pj[0, 0] += nu_x * nu_x
-                        pj[1, 1] += nu_y * nu_y
-                    if use > 0 and nst == 9:
-                        nu_x, s_x = _scalar_update(xj, pj, 0, zx, r_cam, 9, sc)
-                        nu_y, s_y = _scalar_update(xj, pj, 1, zy, r_cam, 9, sc)
-                    elif use > 0:
-                        nu_x, s_x = _tilt_update(xj, pj, 0, n9, n10, zx, r_cam, nst, sc, n13)
-                        nu_y, s_y = _tilt_update(xj, pj, 1, e9, e10, zy, r_cam, nst, sc, e13)
-                    elif nst == 9:
-                        s_x, s_y = pj[0, 0] + r_cam, pj[1, 1] + r_cam
-                    else:
-                        s_x, _, s_y = _tilt_pair_s(pj, n9, n10, e9, e10, r_cam, n13, e13)
-                    st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
-                if k < step:
-                    d = _predict(xj, pj, hk[H_IMU : H_IMU + 6], hk[H_ATT : H_ATT + 3], c, f, tmp,
-                                 hk[H_MAG])  # fmt: skip
-                    d_held[0], d_held[1], d_held[2] = d
+        if cam_step >= 0 and cam[n, CAM_VALID] > 0.5 and j <= cam_step <= step:
+            hc = hist[n, cam_step % L]  # held until the horizon reaches it
+            hc[H_CAM], hc[H_CAM + 1], hc[H_CAM + 2] = cam[n, 0], cam[n, 1], cam[n, 2]
+            hc[H_CUSE] = 1.0
+        st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = np.nan, np.nan, np.nan, np.nan
+        st[O_NU + 2], st[O_S + 2] = np.nan, np.nan
+        if j >= 0:
+            hj = hist[n, j % L]
+            if c[N_TRAP] > 0.5 and j > 0:
+                _trapezoid(x, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c,
+                           st[O_DV : O_DV + 3])  # fmt: skip
+            _updates(x, p, hj, st, c, sc)
+            if hj[H_CUSE] > 0.5:
+                _camera_update(x, p, hj, st, c, sc, float(j))
+            # the output predictor follows the filter: its states from t_j to now move by
+            # the filter's state less the output's of t_j
             for i in range(nst):
-                x[i] = xj[i]
-                for j in range(nst):
-                    p[i, j] = pj[i, j]
+                e = x[i] - hj[H_XO + i]
+                for k in range(j + 1, step + 1):
+                    hist[n, k % L, H_XO + i] += e
+                xo[i] += e
+            d = _predict(x, p, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c, f, tmp,
+                         hj[H_MAG])  # fmt: skip
+            st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
         out = xh[n]
-        out[0], out[1], out[2] = x[0], x[1], x[2]
-        out[3], out[4], out[5] = x[3], x[4], x[5]
+        out[0], out[1], out[2] = xo[0], xo[1], xo[2]
+        out[3], out[4], out[5] = xo[3], xo[4], xo[5]
         out[6], out[7], out[8] = att[0], att[1], att[2]
         out[9], out[10], out[11] = imu[n, 3], imu[n, 4], imu[n, 5]
-        # prediction to the next step, with this step's attitude and measurements
-        d = _predict(x, p, imu[n], att, c, f, tmp, mag[n])
-        st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
+        # the output to the next step, with this step's attitude and measurements
+        d = _propagate_output(xo, imu[n], att, c, f, mag[n])
+        st[O_DVO], st[O_DVO + 1], st[O_DVO + 2] = d
         used = _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
         st[O_CFR], st[O_CFR + 1], st[O_CFR + 2] = used
 
@@ -949,7 +959,6 @@ class Navigator:
         row[N_RCAM] = max(s.camera.noise_std, e.camera_noise_floor) ** 2
         row[N_CATT] = math.radians(e.camera_attitude_error_deg)
         row[N_G], row[N_DT] = g0, dt
-        row[N_DELAY] = self.sensors.camera_delay
         gps_states = m.gps_states
         # the GPS's constant error as white noise of each fix, or as two states of its own
         row[N_RGPS] = s.gps_noise_std**2 + (0.0 if gps_states else s.gps_bias_std**2)
@@ -975,6 +984,8 @@ class Navigator:
         row[N_NS] = n_states
         self.n_states = n_states
         self.params = np.tile(row, (n, 1))
+        # each vehicle's horizon lags now by its camera delay (steps)
+        self.params[:, N_DELAY] = self.sensors.delays
         self.state = np.zeros((n, NNS))
         self.state[:, O_ATT : O_ATT + 3] = x0[:, 6:9]
         self.state[:, O_X : O_X + 6] = x0[:, 0:6]
@@ -994,6 +1005,7 @@ class Navigator:
         if e.initial_error == "drawn":
             self._draw_initial_error(p0)
         self.state[:, O_FIX : O_FIX + 3] = np.nan
+        self.state[:, O_XO : O_XO + NX_MAX] = self.state[:, O_X : O_X + NX_MAX]
         self.history = np.zeros((n, int(self.sensors.delays.max()) + 2, NH))
         self.xh = np.zeros((n, 12))
         # scratch for each thread of numba's pool, not each vehicle: every entry is written
@@ -1059,9 +1071,18 @@ class Navigator:
     def covariance(self) -> np.ndarray:
         """The EKF covariances (N, 9, 9), (N, 11, 11) with the attitude-error states,
         (N, 13, 13) with the GPS's error states too, (N, 14, 14) with the heading error too:
-        the prediction for the next step."""
+        the prediction for the horizon's next step (this step less the camera delay, plus
+        one), whose state is :meth:`horizon_state`."""
         p = self.state[:, O_P : O_P + NP_MAX].reshape(-1, NX_MAX, NX_MAX)
         return p[:, : self.n_states, : self.n_states]
+
+    def horizon_state(self) -> np.ndarray:
+        """The EKF's state at the delayed horizon (N, 9..14), of :meth:`covariance`'s time."""
+        return self.state[:, O_X : O_X + self.n_states]
+
+    def horizon_lag(self) -> np.ndarray:
+        """Each vehicle's horizon lag (N,): the steps by which the EKF's state is behind now."""
+        return self.params[:, N_DELAY].astype(np.int64)
 
     def rejections(self) -> np.ndarray:
         """Measurements rejected by the innovation gate so far, (N, 3) in :data:`GATED`
