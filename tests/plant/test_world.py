@@ -551,7 +551,7 @@ def test_the_mission_step_resolves_the_contact():
 @pytest.mark.slow
 def test_touchdown_on_feet_does_not_depend_on_the_step():
     """Five Beaufort 4 sea-world missions (IBKS, the estimators; campaign seed 1, samples 0,
-    1, 5, 9 and 24) at two and at eight RK4 steps per control step:
+    1, 5, 9 and 24) at one (the default) and at eight RK4 steps per control step:
 
     * the sink rate at the first touch agrees within 1e-3 m/s (the flight before it agrees
       to 1e-4 m/s over 40 such missions, the closed loop's own spread). Before the feet's
@@ -569,7 +569,7 @@ def test_touchdown_on_feet_does_not_depend_on_the_step():
 
     spec = CampaignSpec(samples=100, controllers=("ibks",), estimator="ekf", seed=1, world="sea")
     runs = []
-    for nsub in (2, 8):
+    for nsub in (1, 8):
         base = to_dict(Config())
         base["simulation"]["plant_substeps"] = nsub
         rows = run_chunk(spec.as_dict(), base, "ibks", [0, 1, 5, 9, 24], 1)

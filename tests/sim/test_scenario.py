@@ -39,10 +39,12 @@ def test_preliminary_response_is_well_damped(nominal):
 
 
 def test_halving_the_plant_step_changes_figures_by_under_1_percent():
-    """Architecture rule: halving the plant step (5 ms -> 2.5 ms) changes no scenario figure
-    by more than 1 % (figures below 1 mm are compared in absolute terms, to 1e-5 m)."""
+    """Architecture rule: halving the plant step (the default 10 ms -> 5 ms) changes no
+    scenario figure by more than 1 % (figures below 1 mm are compared in absolute terms, to
+    1e-5 m)."""
+    assert Config().simulation.plant_substeps == 1
     cfg2 = Config()
-    cfg4 = with_overrides(Config(), {"simulation.plant_substeps": 4})
+    cfg4 = with_overrides(Config(), {"simulation.plant_substeps": 2})
     f2 = buoyland.simulate("preliminary", config=cfg2).summary["figures"]
     f4 = buoyland.simulate("preliminary", config=cfg4).summary["figures"]
     for key in f2:

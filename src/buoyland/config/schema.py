@@ -731,7 +731,10 @@ class Simulation(_Checked):
     control_rate_hz: float = num(
         100.0, "Hz", "controller and estimator rate", Rule(ge=1.0, le=10000.0)
     )
-    plant_substeps: int = num(2, "-", "RK4 plant steps per control step", Rule(ge=1, le=1000))
+    plant_substeps: int = num(
+        1, "-", "RK4 plant steps per control step (docs/design.md, 'One plant step')",
+        Rule(ge=1, le=1000),
+    )
     max_time: float = num(
         300.0,
         "s",
