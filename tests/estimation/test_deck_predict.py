@@ -187,6 +187,61 @@ def test_each_component_of_the_deck_filter_is_stationary_at_its_variance() -> No
     assert f[0, 0] == 1.0 and not f[5:, 5:].any()  # the offset held, unused slots inert
 
 
+def test_the_closed_form_discretisation_is_van_loans() -> None:
+    """:func:`component_matrices` in closed form (``F = exp(A dt)``, ``Q = S - F S F^T``)
+    against Van Loan's matrix exponential of each damped oscillator, from a pure sinusoid's
+    hour-long time constant to a 2 s one: equal to 1e-10 of the stationary variance (the
+    subtraction's rounding for the slowest damping, Q about 6e-5 of S)."""
+    from scipy.linalg import expm
+
+    from buoyland.estimation.deck.kalman import component_matrices
+
+    omega = np.array([0.3, 0.9, 2.5, 6.0])
+    alpha = np.array([1 / 3600, 0.05, 0.2, 0.5])
+    sigma2 = np.array([0.5, 0.04, 0.01, 0.002])
+    dt = 0.1
+    f, q, _ = component_matrices(omega, alpha, sigma2, dt, 1e-6)
+    for i in range(omega.size):
+        j = 1 + 2 * i
+        wn2 = omega[i] ** 2 + alpha[i] ** 2
+        a = np.array([[0.0, 1.0], [-wn2, -2.0 * alpha[i]]])
+        g = np.array([[0.0, 0.0], [0.0, 4.0 * alpha[i] * wn2 * sigma2[i]]])
+        m = np.zeros((4, 4))
+        m[:2, :2], m[:2, 2:], m[2:, 2:] = -a * dt, g * dt, a.T * dt
+        e = expm(m)
+        phi = e[2:, 2:].T
+        qd = phi @ e[:2, 2:]
+        scale = sigma2[i] * max(1.0, wn2)
+        np.testing.assert_allclose(f[j : j + 2, j : j + 2], phi, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(q[j : j + 2, j : j + 2], 0.5 * (qd + qd.T), rtol=0,
+                                   atol=1e-10 * scale)  # fmt: skip
+
+
+def test_a_held_forecast_is_the_forecast_made_afresh() -> None:
+    """Between frames :meth:`SpectralDeckBank.forecast` serves every horizon from the longest
+    forecast made since the last frame: its first rows are, bit for bit, the forecast of
+    that many frames made afresh; a frame or a reset drops it."""
+    from buoyland.estimation.deck.kalman import SpectralDeckBank, forecast_bands
+
+    t = np.arange(0.0, 60.0, 0.1)
+    z = 0.4 * np.sin(2 * np.pi * t / 7.0) + 0.1 * np.sin(2 * np.pi * t / 4.3 + 1.0)
+    bank = SpectralDeckBank(1, 0.1, noise_std=0.01)
+    on = np.ones(1, dtype=bool)
+    for v in z:
+        bank.frame(on, on, np.array([v]))
+    assert bank.ready[0]
+    long = bank.forecast(0, 30)
+    short = bank.forecast(0, 7)
+    fresh = forecast_bands(bank.x[0], bank.p[0], bank.f[0], bank.q[0], bank.rows[0], 7)
+    assert np.array_equal(short[0], fresh[0]) and np.array_equal(short[1], fresh[1])
+    assert np.array_equal(short[0], long[0][:7])
+    bank.frame(on, on, np.array([z[0]]))
+    after = bank.forecast(0, 7)
+    assert not np.array_equal(after[0], short[0])  # the frame moved the state
+    fresh = forecast_bands(bank.x[0], bank.p[0], bank.f[0], bank.q[0], bank.rows[0], 7)
+    assert np.array_equal(after[0], fresh[0])
+
+
 def test_the_component_filters_structured_step_is_the_dense_kalman_step() -> None:
     """One frame of the component filter, which uses the block-diagonal ``F`` and ``Q`` of
     :func:`component_matrices` and only the states in use, against the dense Kalman step

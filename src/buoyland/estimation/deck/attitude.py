@@ -99,13 +99,9 @@ class DeckAttitudeBank:
             if not bank.ready[k]:
                 out.append(float(self.last[k, j]))
                 continue
-            x = bank.x[k]
-            f = bank.f[k]
-            h = bank.rows[k, 0]
-            for _ in range(lo):
-                x = f @ x
-            a = float(h @ x)
-            b = float(h @ (f @ x))
+            mean, _ = bank.forecast(k, lo + 1)  # packets 1..lo+1 after the last
+            a = float(bank.rows[k, 0] @ bank.x[k]) if lo == 0 else float(mean[lo - 1, 0])
+            b = float(mean[lo, 0])
             out.append(a + frac * (b - a))
         return out[0], out[1]
 

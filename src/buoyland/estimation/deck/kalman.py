@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
-from scipy.linalg import expm, solve_toeplitz
+from scipy.linalg import solve_toeplitz
 
 from .predict import DeckForecast, inside_probability
 
@@ -147,7 +147,10 @@ def component_matrices(
     Each component is the damped oscillator ``c'' + 2 alpha c' + omega_n^2 c = w`` with its
     poles at ``-alpha +- i omega`` (``omega_n^2 = omega^2 + alpha^2``), driven by white ``w`` of
     the intensity ``4 alpha omega_n^2 sigma2`` that gives ``c`` the stationary variance
-    ``sigma2``; ``F`` and ``Q`` are its exact discretisation (Van Loan)."""
+    ``sigma2`` (and ``c'`` the variance ``omega_n^2 sigma2``, uncorrelated with ``c``). ``F`` and
+    ``Q`` are its exact discretisation in closed form: ``F = exp(A dt)`` of the oscillator
+    (``omega > 0``), and, the process being stationary at that covariance ``S``, ``Q = S - F S
+    F^T`` (the discrete Lyapunov relation; the same as Van Loan's integral, to rounding)."""
     f = np.zeros((NS, NS))
     q = np.zeros((NS, NS))
     rows = np.zeros((3, NS))
@@ -156,34 +159,26 @@ def component_matrices(
     rows[0, 0] = 1.0
     for i in range(omega.size):
         j = 1 + 2 * i
-        wn2 = omega[i] ** 2 + alpha[i] ** 2
-        a = np.array([[0.0, 1.0], [-wn2, -2.0 * alpha[i]]])
-        g = np.array([[0.0, 0.0], [0.0, 4.0 * alpha[i] * wn2 * sigma2[i]]])
-        m = np.zeros((4, 4))
-        m[:2, :2], m[:2, 2:], m[2:, 2:] = -a * dt, g * dt, a.T * dt
-        e = expm(m)
-        phi = e[2:, 2:].T
+        w, a = float(omega[i]), float(alpha[i])
+        wn2 = w * w + a * a
+        decay = math.exp(-a * dt)
+        c, s = math.cos(w * dt), math.sin(w * dt)
+        phi = decay * np.array([[c + a / w * s, s / w], [-wn2 / w * s, c - a / w * s]])
+        stat = np.diag([sigma2[i], wn2 * sigma2[i]])
         f[j : j + 2, j : j + 2] = phi
-        qd = phi @ e[:2, 2:]
+        qd = stat - phi @ stat @ phi.T
         q[j : j + 2, j : j + 2] = 0.5 * (qd + qd.T)
         rows[0, j] = 1.0
         rows[1, j + 1] = 1.0
-        rows[2, j], rows[2, j + 1] = -wn2, -2.0 * alpha[i]
+        rows[2, j], rows[2, j + 1] = -wn2, -2.0 * a
     return f, q, rows
 
 
-@njit(cache=True)
-def _kf_step(
-    x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, h: np.ndarray, y: float,
-    measured: bool, r: float, ph: np.ndarray, m: int,
-) -> tuple[float, float]:  # fmt: skip
-    """One frame: predict with ``f``, ``q``, then fuse ``y`` (if ``measured``) through the
-    height row ``h``. Returns the innovation and its variance (NaN when not measured).
-
-    Only the first ``m`` states (the offset and the components in use) are touched, and ``f``
-    and ``q`` are taken as :func:`component_matrices` makes them, block-diagonal (the offset,
-    then one 2 x 2 block per component): ``F P F^T`` costs ``4 m^2`` products, not ``2 m^3``.
-    ``ph`` is scratch of at least ``m``."""
+@njit(cache=True, inline="always")
+def _kf_predict(x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, m: int) -> None:
+    """One frame's prediction of the first ``m`` states and their covariance, ``F`` and ``Q``
+    block-diagonal as :func:`component_matrices` makes them (the offset, then one 2 x 2 block
+    per component): ``F P F^T`` costs ``4 m^2`` products, not ``2 m^3``."""
     x[0] = f[0, 0] * x[0]
     for c in range(m):  # the rows of F P
         p[0, c] = f[0, 0] * p[0, c]
@@ -208,6 +203,19 @@ def _kf_step(
         p[j, j + 1] += q[j, j + 1]
         p[j + 1, j] += q[j + 1, j]
         p[j + 1, j + 1] += q[j + 1, j + 1]
+
+
+@njit(cache=True)
+def _kf_step(
+    x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, h: np.ndarray, y: float,
+    measured: bool, r: float, ph: np.ndarray, m: int,
+) -> tuple[float, float]:  # fmt: skip
+    """One frame: predict with ``f``, ``q``, then fuse ``y`` (if ``measured``) through the
+    height row ``h``. Returns the innovation and its variance (NaN when not measured).
+
+    Only the first ``m`` states (the offset and the components in use) are touched
+    (:func:`_kf_predict`). ``ph`` is scratch of at least ``m``."""
+    _kf_predict(x, p, f, q, m)
     if not measured:
         return np.nan, np.nan
     s = r
@@ -263,19 +271,27 @@ def spectral_frame_batch(run: np.ndarray, measured: np.ndarray, y: np.ndarray, f
 
 @njit(cache=True)
 def forecast_bands(x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, rows: np.ndarray,
-                   steps: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                   steps: int, m: int = NS) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Forecast of height, rate and acceleration ``1..steps`` frames ahead: means and standard
-    deviations, each (steps, 3)."""
+    deviations, each (steps, 3), over the first ``m`` states (the offset and the components in
+    use; :func:`_kf_predict`)."""
     mean = np.empty((steps, 3))
     std = np.empty((steps, 3))
     xs = x.copy()
     ps = p.copy()
     for k in range(steps):
-        xs = f @ xs
-        ps = f @ ps @ f.T + q
+        _kf_predict(xs, ps, f, q, m)
         for i in range(3):
-            mean[k, i] = rows[i] @ xs
-            std[k, i] = math.sqrt(max(float(rows[i] @ ps @ rows[i]), 0.0))
+            acc = 0.0
+            var = 0.0
+            for a in range(m):
+                acc += rows[i, a] * xs[a]
+                pr = 0.0
+                for b in range(m):
+                    pr += ps[a, b] * rows[i, b]
+                var += rows[i, a] * pr
+            mean[k, i] = acc
+            std[k, i] = math.sqrt(max(var, 0.0))
     return mean, std
 
 
@@ -343,11 +359,16 @@ class SpectralDeckBank:
         self.z_std = np.zeros(n)
         self.z_dot_std = np.zeros(n)
         self.z_z_dot_cov = np.zeros(n)  # their covariance (m^2/s)
+        # each vehicle's latest forecast (:meth:`forecast`), until its next frame or reset
+        self._forecasts: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.z_ahead = self.z if self.lead_frames == 0 else np.zeros(n)  # the lead's forecast
         self.z_dot_ahead = self.z_dot if self.lead_frames == 0 else np.zeros(n)
 
     def reset(self, which: np.ndarray) -> None:
         """Forget the vehicles ``which`` (a new observation)."""
+        which = np.asarray(which)
+        for k in np.flatnonzero(which) if which.dtype == bool else which.ravel():
+            self._forecasts.pop(int(k), None)
         self.count[which] = 0
         self.fitted_at[which] = -(10**9)
         self.ready[which] = False
@@ -397,6 +418,8 @@ class SpectralDeckBank:
         act = np.flatnonzero(active)
         if act.size == 0:
             return
+        for k in act:  # their states move: the forecasts go
+            self._forecasts.pop(int(k), None)
         slot = self.count[act] % self.size
         self.ring[act, slot] = np.where(has_meas[act], z[act], 0.0)
         self.ring_ok[act, slot] = has_meas[act]
@@ -438,8 +461,17 @@ class SpectralDeckBank:
 
     def forecast(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s forecast ``1..steps`` frames after its last frame (height, rate,
-        acceleration): means and standard deviations, (steps, 3) each."""
-        return forecast_bands(self.x[k], self.p[k], self.f[k], self.q[k], self.rows[k], steps)
+        acceleration): means and standard deviations, (steps, 3) each (read-only: between
+        frames every call is served from the longest forecast made since the last, whose first
+        ``steps`` rows are the same numbers)."""
+        held = self._forecasts.get(k)
+        if held is None or held[0].shape[0] < steps:
+            held = forecast_bands(self.x[k], self.p[k], self.f[k], self.q[k], self.rows[k],
+                                  steps, 1 + 2 * int(self.components[k]))  # fmt: skip
+            held[0].flags.writeable = False
+            held[1].flags.writeable = False
+            self._forecasts[k] = held
+        return held[0][:steps], held[1][:steps]
 
     def quiescent_probability(self, k: int, start: float, end: float, rate_limit: float,
                               accel_limit: float) -> float:  # fmt: skip
