@@ -87,7 +87,8 @@ NP_MAX = NX_MAX * NX_MAX
 # consecutive rejections (3), recoveries (3); the last camera fix (North, East) and its step
 # (3); the previous step's Euler rates and a flag (4); the body velocity's rate held over the
 # horizon's last prediction (3); the Euler rates the complementary filter's last step
-# integrated (3); the output predictor's state at now (14) and its held rate (3)
+# integrated (3); the output predictor's state at now (14), its held rate (3) and the sum of
+# the corrections it has taken (14)
 O_ATT, O_X = 0, 3
 O_P = O_X + NX_MAX
 O_NU = O_P + NP_MAX
@@ -97,10 +98,13 @@ O_DV = O_PREV + 4
 O_CFR = O_DV + 3
 O_XO = O_CFR + 3
 O_DVO = O_XO + NX_MAX
-NNS = O_DVO + 3
-# history per step: the output predictor's state for that step (14), imu (6), attitude (3),
-# baro (1), gps x-y (2), whether the GPS was sampled and enabled (1), the magnetometer's
-# heading (1), and the camera fix valid at that step (the relative position, 3) with a flag
+O_CORR = O_DVO + 3
+NNS = O_CORR + NX_MAX
+# history per step: the output predictor's state for that step less the corrections taken
+# before it (14; with the sum ``O_CORR`` it is that state with every correction since), imu
+# (6), attitude (3), baro (1), gps x-y (2), whether the GPS was sampled and enabled (1), the
+# magnetometer's heading (1), and the camera fix valid at that step (the relative position,
+# 3) with a flag
 H_XO = 0
 H_IMU = H_XO + NX_MAX
 H_ATT, H_BARO, H_GPS = H_IMU + 6, H_IMU + 9, H_IMU + 10
@@ -841,6 +845,7 @@ def navigate_batch(
         x = st[O_X : O_X + NX_MAX]
         p = st[O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
         xo = st[O_XO : O_XO + NX_MAX]
+        corr = st[O_CORR : O_CORR + NX_MAX]
         nst = _states(c)
         w = work[get_thread_id()]  # the thread's scratch, warm in its cache
         f, tmp = w[0], w[1:3]
@@ -853,7 +858,7 @@ def navigate_batch(
         # the record of this step: the output's state for t_k and the measurements
         h = hist[n, step % L]
         for i in range(nst):
-            h[H_XO + i] = xo[i]
+            h[H_XO + i] = xo[i] - corr[i]
         for i in range(6):
             h[H_IMU + i] = imu[n, i]
         h[H_ATT], h[H_ATT + 1], h[H_ATT + 2] = att[0], att[1], att[2]
@@ -880,11 +885,11 @@ def navigate_batch(
             if hj[H_CUSE] > 0.5:
                 _camera_update(x, p, hj, st, c, sc, float(j))
             # the output predictor follows the filter: its states from t_j to now move by
-            # the filter's state less the output's of t_j
+            # the filter's state less the output's of t_j (its record, with the corrections
+            # taken since); the later records take it through the sum
             for i in range(nst):
-                e = x[i] - hj[H_XO + i]
-                for k in range(j + 1, step + 1):
-                    hist[n, k % L, H_XO + i] += e
+                e = x[i] - (hj[H_XO + i] + corr[i])
+                corr[i] += e
                 xo[i] += e
             d = _predict(x, p, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c, f, tmp,
                          hj[H_MAG])  # fmt: skip
