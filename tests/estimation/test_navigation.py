@@ -725,8 +725,15 @@ def test_the_delayed_horizon_is_the_undelayed_filter_later(filt: str) -> None:
     cm/s, the undelayed filter's jumps) times 0.1 s is 8 mm of position, and its bias
     correction (up to 0.02 m/s^2) times 0.1 s is 2 mm/s of velocity (measured: 6 mm and 2
     mm/s at most)."""
-    from buoyland.estimation.navigation import (H_ATT, H_IMU, N_DELAY, NX_MAX, O_XO,
-                                                _propagate_output, navigate_batch)  # fmt: skip
+    from buoyland.estimation.navigation import (
+        H_ATT,
+        H_IMU,
+        N_DELAY,
+        NX_MAX,
+        O_XO,
+        _propagate_output,
+        navigate_batch,
+    )
     from buoyland.estimation.navigation_model import FILTERS
 
     cfg = Config()
