@@ -31,10 +31,6 @@ the state to now. Each control step ``k``, for each vehicle:
    complemented by the accelerometer's tilt for roll and pitch (time constant
    ``cf_time_constant``) and by the magnetometer for yaw.
 
-Before this horizon, each delayed fix was fused by returning to the stored prediction of its
-time and re-running the ``D`` stored predictions and updates up to now: ``D + 1`` covariance
-predictions at each frame (docs/lab/2026-12-25-speed.md).
-
 **Innovation gating** (an addition to the reference): each measurement whose normalised
 innovation squared exceeds the chi-square quantile of ``estimation.gate_probability`` (1
 degree of freedom for the barometer, 2 for the camera's and the GPS's x-y pair) is rejected
