@@ -732,7 +732,8 @@ class Simulation(_Checked):
         100.0, "Hz", "controller and estimator rate", Rule(ge=1.0, le=10000.0)
     )
     plant_substeps: int = num(
-        1, "-", "RK4 plant steps per control step (docs/design.md, 'One plant step')",
+        1, "-",
+        "RK4 plant steps per control step (docs/design.md, 'Speed that moves the last bits')",
         Rule(ge=1, le=1000),
     )
     max_time: float = num(
