@@ -359,8 +359,9 @@ class SpectralDeckBank:
         self.z_std = np.zeros(n)
         self.z_dot_std = np.zeros(n)
         self.z_z_dot_cov = np.zeros(n)  # their covariance (m^2/s)
-        # each vehicle's latest forecast (:meth:`forecast`), until its next frame or reset
-        self._forecasts: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # each vehicle's longest forecast since its last frame (:meth:`forecast`), with the
+        # frame count it was made at: a frame moves the count, a reset drops it
+        self._forecasts: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
         self.z_ahead = self.z if self.lead_frames == 0 else np.zeros(n)  # the lead's forecast
         self.z_dot_ahead = self.z_dot if self.lead_frames == 0 else np.zeros(n)
 
@@ -418,8 +419,6 @@ class SpectralDeckBank:
         act = np.flatnonzero(active)
         if act.size == 0:
             return
-        for k in act:  # their states move: the forecasts go
-            self._forecasts.pop(int(k), None)
         slot = self.count[act] % self.size
         self.ring[act, slot] = np.where(has_meas[act], z[act], 0.0)
         self.ring_ok[act, slot] = has_meas[act]
@@ -464,14 +463,16 @@ class SpectralDeckBank:
         acceleration): means and standard deviations, (steps, 3) each (read-only: between
         frames every call is served from the longest forecast made since the last, whose first
         ``steps`` rows are the same numbers)."""
+        count = int(self.count[k])
         held = self._forecasts.get(k)
-        if held is None or held[0].shape[0] < steps:
-            held = forecast_bands(self.x[k], self.p[k], self.f[k], self.q[k], self.rows[k],
-                                  steps, 1 + 2 * int(self.components[k]))  # fmt: skip
-            held[0].flags.writeable = False
-            held[1].flags.writeable = False
+        if held is None or held[0] != count or held[1].shape[0] < steps:
+            mean, std = forecast_bands(self.x[k], self.p[k], self.f[k], self.q[k], self.rows[k],
+                                       steps, 1 + 2 * int(self.components[k]))  # fmt: skip
+            mean.flags.writeable = False
+            std.flags.writeable = False
+            held = count, mean, std
             self._forecasts[k] = held
-        return held[0][:steps], held[1][:steps]
+        return held[1][:steps], held[2][:steps]
 
     def quiescent_probability(self, k: int, start: float, end: float, rate_limit: float,
                               accel_limit: float) -> float:  # fmt: skip
