@@ -69,11 +69,12 @@ def test_an_angle_not_identified_is_its_last_packets() -> None:
     """A deck that rolls (the 2.2 s and 5 s components) but does not pitch: the roll's filter
     is identified and forecasts, the pitch's finds no component, and ``angles_ahead`` gives
     for it the last packet (persistence; the matching then still follows the roll, where it
-    waited for both before)."""
+    waited for both before). The component filter's own forecast (the direct regression,
+    once it has its rows, forecasts both angles whatever their filters found)."""
     dt, noise = 0.1, math.radians(0.2)
     rng = np.random.default_rng(5)
     roll = _record(600, dt, rng)[:, 0]
-    bank = DeckAttitudeBank(1, dt, noise)
+    bank = DeckAttitudeBank(1, dt, noise, predictor="components")
     on = np.ones(1, dtype=bool)
     for k in range(roll.size):
         angles = np.array([[roll[k], 0.0]]) + noise * rng.standard_normal((1, 2))

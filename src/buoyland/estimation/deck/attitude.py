@@ -9,6 +9,12 @@ wave components, identified online and filtered by a
 standard deviation at any lead, and with them the probability that the deck stays level
 enough over a touchdown window (:meth:`DeckAttitudeBank.level_probability`).
 
+The forecast itself is, by default, the direct least-squares regression of
+:mod:`.direct`, fitted over the whole record of both angles, once it has 30 s of rows: two
+seconds ahead its error is about 0.55 of persistence's, where the components' is 0.8-1.1
+(docs/results.md, "The deck's attitude"). Beyond its 4 s horizon, and before it has its
+rows, the component filter forecasts.
+
 A deck that tilts so little that no component stands out (its angle's spread under 0.1 deg)
 is never identified; there the probability is that of the measured record itself, a
 stationary normal of its mean and spread.
@@ -20,10 +26,15 @@ import math
 
 import numpy as np
 
+from .direct import DirectForecast
 from .kalman import SpectralDeckBank
 from .predict import inside_probability
 
-__all__ = ["DeckAttitudeBank", "TILT_IDENTIFICATION"]
+__all__ = ["DeckAttitudeBank", "TILT_IDENTIFICATION", "TILT_PREDICTORS"]
+
+#: how the tilt is forecast: "direct" = the regression of :mod:`.direct` where it has its rows
+#: (the component filter beyond), "components" = the component filter alone
+TILT_PREDICTORS = ("direct", "components")
 
 #: the identification of the tilt angles: block means of 2 packets (5 Hz at a 10 Hz link), an
 #: AR order spanning 6 s, periods from 0.8 s. The heave's (2 Hz, periods from 2 s) would miss
@@ -43,12 +54,22 @@ class DeckAttitudeBank:
         Packet interval (s).
     noise_std : float
         Each angle's measurement noise (rad).
+    predictor : str
+        One of :data:`TILT_PREDICTORS`.
+    heave : bool
+        Whether the packets carry the deck's heave too (a regressor of the direct forecast).
     identification
         Overrides of :data:`TILT_IDENTIFICATION` (``decimate``, ``order``, ``period_range``).
     """
 
-    def __init__(self, n: int, dt: float, noise_std: float, **identification: object) -> None:
+    def __init__(self, n: int, dt: float, noise_std: float, predictor: str = "direct",
+                 heave: bool = False, **identification: object) -> None:  # fmt: skip
+        if predictor not in TILT_PREDICTORS:
+            raise ValueError(f"predictor: must be one of {', '.join(TILT_PREDICTORS)}, "
+                             f"got {predictor!r}")  # fmt: skip
         self.dt = dt
+        self.heave = heave
+        self.direct = DirectForecast(n, 3 if heave else 2, 2) if predictor == "direct" else None
         noise = max(noise_std, math.radians(0.02))
         options = {**TILT_IDENTIFICATION, **identification}
         self.axes = (SpectralDeckBank(n, dt, noise_std=noise, **options),  # type: ignore[arg-type]
@@ -65,26 +86,43 @@ class DeckAttitudeBank:
         """Forget the vehicles ``which`` (the mission's return to search)."""
         for bank in self.axes:
             bank.reset(which)
+        if self.direct is not None:
+            self.direct.reset(which)
         self.taken[which] = -1
 
     def frame(self, active: np.ndarray, arrived: np.ndarray, angles: np.ndarray,
-              taken_step: int) -> None:  # fmt: skip
+              taken_step: int, heave: np.ndarray | None = None) -> None:  # fmt: skip
         """One packet slot for the ``active`` vehicles: ``angles`` (n, 2, rad) where
-        ``arrived``, measured at ``taken_step``."""
+        ``arrived``, measured at ``taken_step``, and the deck's ``heave`` (n, m) for a bank
+        made with ``heave``."""
+        if self.heave and heave is None:
+            raise ValueError("heave: this bank forecasts from the heave too, and got none")
         for j, bank in enumerate(self.axes):
             bank.frame(active, arrived, np.ascontiguousarray(angles[:, j]))
+        if self.direct is not None:
+            both = np.column_stack((angles, heave)) if self.heave else angles
+            self.direct.frame(active, arrived, both)
         got = active & arrived
         self.last[got] = angles[got]
         self.taken[got] = taken_step
 
     def forecast(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s forecast of both angles ``1..steps`` packets after its last one:
-        means and standard deviations (rad), (steps, 2) each."""
+        means and standard deviations (rad), (steps, 2) each: the direct regression's up to
+        its horizon where it has its rows, the component filter's beyond."""
+        direct = self.direct
+        near = 0
+        if direct is not None and direct.ready[k]:
+            near = min(steps, direct.horizon)
+            if near == steps:
+                return direct.forecast(k, steps)
         mean = np.empty((steps, 2))
         std = np.empty((steps, 2))
         for j, bank in enumerate(self.axes):
             m, s = bank.forecast(k, steps)
             mean[:, j], std[:, j] = m[:, 0], s[:, 0]
+        if near:
+            mean[:near], std[:near] = direct.forecast(k, near)  # type: ignore[union-attr]
         return mean, std
 
     def angles_ahead(self, k: int, seconds: float) -> tuple[float, float]:
@@ -94,6 +132,12 @@ class DeckAttitudeBank:
         steps = seconds / self.dt
         lo = int(math.floor(steps))
         frac = steps - lo
+        direct = self.direct
+        if direct is not None and direct.ready[k] and lo + 1 <= direct.horizon:
+            mean, _ = direct.forecast(k, lo + 1)  # packets 1..lo+1 after the last
+            a = self.last[k] if lo == 0 else mean[lo - 1]
+            both = a + frac * (mean[lo] - a)
+            return float(both[0]), float(both[1])
         out = []
         for j, bank in enumerate(self.axes):
             if not bank.ready[k]:
@@ -122,11 +166,13 @@ class DeckAttitudeBank:
         (rad) from ``start`` to ``end`` s after its last packet: at each forecast packet the
         product of the two normal probabilities, the least over the window (the record's own
         statistics for a deck too level to identify, module docstring)."""
-        if not self.ready[k]:
-            mean, std = self._record(k)
-            return float(np.prod(inside_probability(mean, std, limit)))
         first = max(1, int(math.floor(start / self.dt)))
         last = max(first, int(math.ceil(end / self.dt)))
+        direct = self.direct
+        near = direct is not None and direct.ready[k] and last <= direct.horizon
+        if not (near or self.ready[k]):
+            mean, std = self._record(k)
+            return float(np.prod(inside_probability(mean, std, limit)))
         mean, std = self.forecast(k, last)
         win = slice(first - 1, last)
         p = inside_probability(mean[win], std[win], limit)
