@@ -10,6 +10,7 @@ import pytest
 
 from buoyland.config import Config, DeckLink, DeckMotion, Wave
 from buoyland.config.presets import preset_config
+from buoyland.plant.environment import platform_height
 from buoyland.plant.params import pack_plant_params
 from buoyland.sensors.deck_link import DeckLinkSensor, deck_angles
 
@@ -40,13 +41,15 @@ def test_angles_follow_the_wave_direction() -> None:
 def test_rate_delay_losses_and_noise() -> None:
     """Packets every 0.1 s, each 0.1 s old on arrival; about 5 % lost (2000 packets x 50
     vehicles: the share within 4 standard errors, 0.4 %); the angles' error has the declared
-    0.2 deg standard deviation within 3 % (4 standard errors of a spread from 95,000 draws)."""
+    0.2 deg standard deviation within 3 % (4 standard errors of a spread from 95,000 draws),
+    the heave's (the deck's height, Eq. 3-55, at the packet's time) its 2 cm within 4 %
+    (47,500 draws)."""
     cfg, p = _rolling_deck()
     n = 50
     link = DeckLinkSensor(cfg, n, np.arange(n) + 11, np.arange(n))
     params = np.tile(p, (n, 1))
     dt = 1.0 / cfg.simulation.control_rate_hz
-    errors, lost, arrivals = [], 0, []
+    errors, heave_errors, lost, arrivals = [], [], 0, []
     truth = np.zeros((n, 2))
     for step in range(20000):
         link.measure(params, step * dt, step)
@@ -58,11 +61,15 @@ def test_rate_delay_losses_and_noise() -> None:
         ok = link.arrived
         lost += int((~ok).sum())
         errors.append((link.angles[ok] - truth[ok]).ravel())
+        heave = platform_height(link.taken_step * dt, params)
+        heave_errors.append(link.heave[ok] - heave[ok])
     assert np.all(np.diff(arrivals) == 10)
     share = lost / (len(arrivals) * n)
     assert abs(share - 0.05) < 4 * math.sqrt(0.05 * 0.95 / (len(arrivals) * n))
     spread = math.degrees(float(np.std(np.concatenate(errors))))
     assert spread == pytest.approx(0.2, rel=0.03)
+    assert link.has_heave
+    assert float(np.std(np.concatenate(heave_errors))) == pytest.approx(0.02, rel=0.04)
 
 
 def test_a_vehicle_alone_gets_its_batch_packets() -> None:
@@ -78,6 +85,7 @@ def test_a_vehicle_alone_gets_its_batch_packets() -> None:
         alone.measure(p[None, :], step * dt, step)
         if batch.fresh:
             assert np.array_equal(batch.angles[7], alone.angles[0])
+            assert batch.heave[7] == alone.heave[0]
             assert batch.arrived[7] == alone.arrived[0]
 
 

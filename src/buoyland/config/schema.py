@@ -603,10 +603,11 @@ class SensorFaults(_Checked):
 @dataclass(frozen=True)
 class DeckLink(_Checked):
     """The buoy's own attitude sensor, sent to the vehicle over a telemetry link (not in the
-    reference): the deck's roll and pitch about North and East, with white noise, a rate, a
-    delay and lost packets (:mod:`buoyland.sensors.deck_link`). The defaults are a MEMS
-    attitude unit on the buoy (0.2 deg, as small AHRS units state for roll and pitch) over a
-    10 Hz radio link."""
+    reference): the deck's roll and pitch about North and East, and its heave (``heave``),
+    with white noise, a rate, a delay and lost packets (:mod:`buoyland.sensors.deck_link`).
+    The defaults are a MEMS attitude unit on the buoy (0.2 deg, as small AHRS units state for
+    roll and pitch) over a 10 Hz radio link, and the heave of a heave-pitch-roll wave buoy (a
+    few cm)."""
 
     model: str = choice(
         "none",
@@ -617,6 +618,13 @@ class DeckLink(_Checked):
     delay: float = num(0.1, "s", "age of a packet when it arrives", Rule(ge=0, le=2))
     noise_deg: float = num(0.2, "deg", "white noise of each angle", NONNEG)
     dropout: float = num(0.05, "-", "probability that a packet is lost", Rule(ge=0, lt=1))
+    heave: bool = True
+    heave_noise_m: float = num(
+        0.02, "m", "white noise of the buoy's heave in each packet, with heave = true: the "
+        "wave height a heave-pitch-roll buoy integrates from its own accelerometer; with the "
+        "angles it feeds the tilt's direct forecast (docs/design.md, 'Landing on a rolling "
+        "deck')", NONNEG,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -817,6 +825,15 @@ class MissionThresholds(_Checked):
         4.0, "deg", "deck roll and pitch (each) a touchdown window stays under, with "
         "'deck-state'", Rule(gt=0, le=30),
     )  # fmt: skip
+    deck_tilt_forecast: str = choice(
+        "direct",
+        ("direct", "components"),
+        "with 'deck-state': how the deck's roll and pitch are forecast: 'direct' = a "
+        "least-squares regression on the last 6 s of both angles for each lead up to 4 s, "
+        "fitted over the whole record (the component filter before it has 30 s of rows, and "
+        "beyond 4 s); 'components' = the component filter of each angle alone "
+        "(docs/design.md, 'Landing on a rolling deck')",
+    )
     deck_match_height: float = num(
         0.0, "m", "with 'deck-state': below this height over the deck, the vehicle's roll and "
         "pitch follow the deck's forecast (it meets the deck level with it); 0 = never",
@@ -859,8 +876,9 @@ class MissionThresholds(_Checked):
         "window stays under too (0 = not judged)", Rule(ge=0, le=50),
     )  # fmt: skip
     deck_gate_wait: float = num(
-        15.0, "s", "longest hold at the gate; then the last descent starts, and the run "
-        "records it", Rule(gt=0, le=600),
+        15.0, "s", "hold at the gate for deck_gate_probability; then the bar falls to 0 over "
+        "as long again and the first window above it is taken, and the run records it as "
+        "forced", Rule(gt=0, le=600),
     )  # fmt: skip
     lull_rate_limit: float = num(
         0.3, "m/s", "deck rate a quiescent period stays under", Rule(gt=0, le=10)

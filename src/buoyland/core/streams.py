@@ -7,7 +7,7 @@ threads or processes.
 Stream numbers in use: 0-16 the sensors (:data:`buoyland.sensors.models.STREAMS`, GPS errors
 14-16), 20-37 the sensor faults (bias walks, scale factors, misalignments), 40-45 the
 turbulence filters (:mod:`buoyland.plant.turbulence`), 50-63 the navigation filters' drawn
-initial errors (:data:`buoyland.estimation.navigation.INITIAL_STREAM`), 70-72 the deck's
+initial errors (:data:`buoyland.estimation.navigation.INITIAL_STREAM`), 70-73 the deck's
 telemetry link (:data:`buoyland.sensors.deck_link.LINK_STREAM`).
 """
 
