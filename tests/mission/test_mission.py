@@ -482,18 +482,32 @@ def test_the_gate_holds_a_committed_vehicle_until_the_deck_is_level() -> None:
 
 
 @pytest.mark.slow
-def test_the_gate_takes_the_best_window_after_its_wait() -> None:
-    """A deck never level enough (0.3 at first, then 0.1, never 0.7): after
-    ``deck_gate_wait`` (3 s here) from the commit the vehicle waits for a window as good as
-    the best it saw at the gate, and is cleared at the first one (4 s, when 0.3 comes back),
-    recorded as forced; with none it would go down at twice the wait."""
+def test_the_gate_takes_a_window_under_a_falling_bar_after_its_wait() -> None:
+    """A deck never level enough (0.69 at first, then 0.1, never 0.7): after
+    ``deck_gate_wait`` (3 s here) from the commit the bar falls from 0.7 to 0 over 3 s more,
+    and the vehicle is cleared at the first window above it, recorded as forced: 0.3 from
+    4.5 s, under the bar (0.35) until 4.71 s. A bar at the best seen (0.69, an early peak)
+    held such vehicles to twice the wait in trials."""
     h, tilt = _at_the_gate(wait=3.0)
     t_commit = h.m.t_commit[0]
     while not h.m.cleared[0] and h.t < t_commit + 10.0:
         waited = h.t - t_commit
-        tilt.p = 0.3 if waited < 1.0 or waited >= 4.0 else 0.1
+        tilt.p = 0.69 if waited < 1.0 else 0.3 if waited >= 4.5 else 0.1
         h.frame(True, deck=0.0, altitude=0.42)
     assert h.m.gate_forced[0] and h.m.gate_p[0] == 0.3
-    assert h.m.t_clear[0] - t_commit == pytest.approx(4.0, abs=0.11)  # one 10 Hz frame
+    assert h.m.t_clear[0] - t_commit == pytest.approx(3.0 + 3.0 * (1 - 0.3 / 0.7), abs=0.11)
     summary = h.m.summarize({}, {}, 0)
     assert summary["gate_forced"] is True and summary["gate_probability"] == 0.3
+
+
+@pytest.mark.slow
+def test_a_gate_with_no_window_lets_the_vehicle_down_at_twice_its_wait() -> None:
+    """A deck whose probability stays 0: the bar reaches 0 at twice the wait (6 s), and the
+    vehicle is cleared then, forced."""
+    h, tilt = _at_the_gate(wait=3.0)
+    t_commit = h.m.t_commit[0]
+    tilt.p = 0.0
+    while not h.m.cleared[0] and h.t < t_commit + 10.0:
+        h.frame(True, deck=0.0, altitude=0.42)
+    assert h.m.gate_forced[0] and h.m.gate_p[0] == 0.0
+    assert h.m.t_clear[0] - t_commit == pytest.approx(6.0, abs=0.11)  # one 10 Hz frame

@@ -177,6 +177,9 @@ class MissionSettings:
     lull_rate_limit, lull_accel_limit, lull_probability, lull_window, lull_wait : float
         The quiescent period's limits (m/s, m/s^2), its probability, the touchdown window's
         half-width (s) and the longest hold (s).
+    deck_tilt_forecast : str
+        ``deck-state``'s forecast of the deck's roll and pitch
+        (:data:`~..estimation.deck.attitude.TILT_PREDICTORS`).
     tilt_limit_deg, deck_match_height, deck_match_lead, deck_match_band_deg : float
         ``deck-state``'s tilt limit (deg), the height under which the attitude follows the
         deck's (m; 0: never), the lead of that forecast (s) and the band about it the
@@ -189,9 +192,9 @@ class MissionSettings:
         gate, where the forecast spans the last descent alone.
     deck_gate_rate_limit, deck_gate_accel_limit, deck_gate_wait : float
         The deck's heave rate and acceleration the gate's window stays under too (m/s,
-        m/s^2; 0: the tilt alone, the rate alone), and the longest hold at the gate (s, from
-        the commit) for such a window, after which the best one seen is taken (the run
-        records the clearing as forced).
+        m/s^2; 0: the tilt alone, the rate alone), and the hold at the gate (s, from the
+        commit) for such a window, after which the bar falls to 0 over as long again and the
+        first window above it is taken (the run records the clearing as forced).
     deck_lead : float
         With the component filter: the relative descent follows the filter's
         forecast of the deck this many seconds after its estimate of the deck now (whole
@@ -225,6 +228,7 @@ class MissionSettings:
     lull_wait: float = 30.0
     deck_lead: float = 0.0
     tilt_limit_deg: float = 4.0
+    deck_tilt_forecast: str = "direct"
     deck_match_height: float = 0.0
     deck_match_lead: float = 0.2
     deck_match_band_deg: float = 4.0
@@ -431,7 +435,9 @@ class Mission:
         self.tilt: DeckAttitudeBank | None = None
         link = getattr(self.sensors, "deck_link", None)
         if self.s.deck_strategy == "deck-state" and link is not None:
-            self.tilt = DeckAttitudeBank(n, link.interval, link.noise)
+            self.tilt = DeckAttitudeBank(n, link.interval, link.noise,
+                                         predictor=self.s.deck_tilt_forecast,
+                                         heave=link.has_heave)  # fmt: skip
         self.lull_level_p = np.full(n, np.nan)  # the tilt's share of lull_p
         self.match_cmd = np.full((n, 2), np.nan)  # the deck matching's band (roll, pitch)
         self._everyone = np.ones(n, dtype=bool)
@@ -553,7 +559,8 @@ class Mission:
         if self.tilt is not None and link is not None and link.fresh:
             # from the start: the telemetry does not need the camera, and its record is kept
             # through a new observation (a return to search resets it, in _switch)
-            self.tilt.frame(self._everyone, link.arrived, link.angles, link.taken_step)
+            self.tilt.frame(self._everyone, link.arrived, link.angles, link.taken_step,
+                            link.heave if link.has_heave else None)  # fmt: skip
         if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
             n_deck = np.minimum(self.deck_n, self.deck_window)
             self.deck = np.where(n_deck > 0, self.deck_buf.sum(axis=1) / np.maximum(n_deck, 1),
@@ -636,8 +643,9 @@ class Mission:
         """Clear the committed vehicles at the gate whose deck stays under
         ``deck_gate_tilt_deg`` (and, with ``deck_gate_rate_limit``, whose heave rate stays
         under it) over their last descent's touchdown window with ``deck_gate_probability``;
-        after ``deck_gate_wait`` with none, the first frame at least as good as the best
-        seen at the gate, at most ``deck_gate_wait`` later (recorded as forced); never in a
+        after ``deck_gate_wait`` with none, the first frame over a bar that falls from
+        ``deck_gate_probability`` to 0 over another ``deck_gate_wait`` (recorded as forced);
+        never in a
         frame without the target (a vehicle that lost it goes back up to
         ``relative_height``, in :func:`~.modes.mission_step`, until it sees it again)."""
         s, tilt, bank = self.s, self.tilt, self.ar
@@ -650,25 +658,36 @@ class Mission:
         accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
         for k in np.flatnonzero(waiting):
             h = float(self._height[k])
-            p = self.level_probability(int(k), h, s.deck_gate_window, s.deck_gate_tilt_deg)
-            if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
-                t_td = max(h, 0.0) / s.sink_rate
-                start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
-                p *= bank.quiescent_probability(int(k), start, end, s.deck_gate_rate_limit,
-                                                accel)  # fmt: skip
+            p = self._gate_probability(int(k), h, heave, accel)
             self.gate_best[k] = max(self.gate_best[k], p)
             waited = t - self.t_commit[k]
             if self.missing[k] > 0:
                 continue  # never down from the gate without the target in this frame
+            # after the wait the bar falls from deck_gate_probability to 0 at twice the wait:
+            # the first window above it is taken (a bar at the best seen, as the lull's, was
+            # left by a rare early peak of 0.69 under 0.7, and those vehicles came down at
+            # twice the wait at whatever the deck did then)
+            late = (waited - s.deck_gate_wait) / s.deck_gate_wait
             if p >= s.deck_gate_probability:
                 forced = False
-            elif waited >= s.deck_gate_wait and (p >= self.gate_best[k]
-                                                 or waited >= 2 * s.deck_gate_wait):
-                forced = True  # no such window came: the best seen recurs (as the lull's)
+            elif late >= 0.0 and p >= s.deck_gate_probability * (1.0 - late):
+                forced = True
             else:
                 continue
             self.cleared[k] = True
             self.t_clear[k], self.gate_p[k], self.gate_forced[k] = t, p, forced
+
+    def _gate_probability(self, k: int, height: float, heave: bool, accel: float) -> float:
+        """Vehicle ``k``'s probability at the gate that the deck stays under
+        ``deck_gate_tilt_deg`` (and its heave rate under ``deck_gate_rate_limit`` where
+        ``heave``) over its last descent's touchdown window."""
+        s, bank = self.s, self.ar
+        p = self.level_probability(k, height, s.deck_gate_window, s.deck_gate_tilt_deg)
+        if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
+            t_td = max(height, 0.0) / s.sink_rate
+            start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
+            p *= bank.quiescent_probability(k, start, end, s.deck_gate_rate_limit, accel)
+        return p
 
     def lull_probability(self, k: int, height: float) -> float:
         """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
