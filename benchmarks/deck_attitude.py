@@ -2,19 +2,26 @@
 
     python benchmarks/deck_attitude.py [--seas 200] [--sea-state 4] [--spectrum jonswap|pm]
                                        [--natural-period 1.5] [--damping 0.15] [--seed 0]
+                                       [--predictor direct|components] [--no-heave]
+                                       [--start 60]
 
 The sea world's seas (sample by sample as a campaign draws them, at the Beaufort level), the
-deck's true tilt about North and East at 10 Hz, sent over the default telemetry link (0.2 deg
-noise, 0.1 s delay, 5 % lost packets, :class:`buoyland.config.DeckLink`) into the mission's
-:class:`~buoyland.estimation.deck.attitude.DeckAttitudeBank`. Once each filter is identified,
-every second: the forecast of both angles 1 s and 2 s after now (the packet's age plus the
+deck's true tilt about North and East and its heave at 10 Hz, sent over the default telemetry
+link (0.2 deg and 2 cm of noise, 0.1 s delay, 5 % lost packets,
+:class:`buoyland.config.DeckLink`) into the mission's
+:class:`~buoyland.estimation.deck.attitude.DeckAttitudeBank` (``--predictor``: its direct
+regression, from the angles and the heave or, with ``--no-heave``, the angles alone; or the
+component filter). Once each filter is identified, every second from ``--start`` (60 s: a
+vehicle reaches the gate 90-110 s into its mission, and a forecast is judged on the record it
+would have): the forecast of both angles 1 s and 2 s after now (the packet's age plus the
 lead) against the truth then, beside persistence (the last packet's angles); the RMS over
-seas, axes and instants. Consistency: the NIS of every packet (1 dof) and the NEES of the
-filtered angle against the truth at the packet's time (1 dof), their means over all seas
-with the 95 % interval of such a mean.
+seas, axes and instants, and the squared error over the forecast's own variance (1 where its
+spread is right). Consistency of the component filter: the NIS of every packet (1 dof) and the
+NEES of the filtered angle against the truth at the packet's time (1 dof), their means over
+all seas with the 95 % interval of such a mean.
 
-``--spectrum pm --natural-period 2 --damping 0.1`` flies seas the filter's settings were not
-chosen on (the defaults, JONSWAP and the default buoy, are those it was).
+``--spectrum pm --natural-period 2 --damping 0.1`` flies seas the settings were not chosen on
+(the defaults, JONSWAP and the default buoy, are those they were).
 """
 
 from __future__ import annotations
@@ -30,9 +37,9 @@ from scipy.stats import chi2
 from buoyland.campaign.core import _sample_config, sample_conditions
 from buoyland.campaign.definition import sea_state_distributions, sea_world_config
 from buoyland.config import Config, DeckLink
-from buoyland.estimation.deck.attitude import DeckAttitudeBank
+from buoyland.estimation.deck.attitude import TILT_PREDICTORS, DeckAttitudeBank
 from buoyland.plant.params import pack_plant_params
-from buoyland.sensors.deck_link import deck_angles
+from buoyland.sensors.deck_link import deck_state
 
 
 def seas(n: int, level: int, seed: int, spectrum: str, period: float, damping: float
@@ -56,7 +63,8 @@ def seas(n: int, level: int, seed: int, spectrum: str, period: float, damping: f
 
 def evaluate(n_seas: int = 200, level: int = 4, seed: int = 0, spectrum: str = "jonswap",
              natural_period: float = 1.5, damping: float = 0.15, duration: float = 150.0,
-             leads: tuple[float, ...] = (1.0, 2.0)) -> dict:  # fmt: skip
+             leads: tuple[float, ...] = (1.0, 2.0), predictor: str = "direct",
+             start: float = 60.0, with_heave: bool = True) -> dict:  # fmt: skip
     """The forecast errors and consistency figures of the module docstring, as a dict."""
     link = DeckLink(model="telemetry")
     dt = 1.0 / link.rate_hz
@@ -65,37 +73,42 @@ def evaluate(n_seas: int = 200, level: int = 4, seed: int = 0, spectrum: str = "
     params = seas(n_seas, level, seed, spectrum, natural_period, damping)
     n = params.shape[0]
     steps = int(duration / dt)
-    truth = np.zeros((steps, n, 2))
+    state = np.zeros((steps, n, 3))
     for k in range(steps):
-        deck_angles(params, k * dt, truth[k])
+        deck_state(params, k * dt, state[k])
+    truth = state[:, :, :2]
     rng = np.random.default_rng(seed)
     meas = truth + noise * rng.standard_normal(truth.shape)
     arrived = rng.random((steps, n)) >= link.dropout
-    bank = DeckAttitudeBank(n, dt, noise)
+    heave = state[:, :, 2] + link.heave_noise_m * rng.standard_normal((steps, n))
+    bank = DeckAttitudeBank(n, dt, noise, predictor=predictor, heave=with_heave)
     on = np.ones(n, dtype=bool)
     err = {lead: [] for lead in leads}
     pers = {lead: [] for lead in leads}
+    z2 = {lead: [] for lead in leads}  # the forecast's squared error over its variance
     nis = np.full((steps, n, 2), np.nan)
     nees = np.full((steps, n, 2), np.nan)
     every = int(round(1.0 / dt))
     horizon = int(round(max(leads) / dt))
     for k in range(delay, steps):
         taken = k - delay  # the packet measured then arrives now
-        bank.frame(on, arrived[taken], meas[taken], taken)
+        bank.frame(on, arrived[taken], meas[taken], taken, heave[taken] if with_heave else None)
         ready = np.flatnonzero(bank.ready & arrived[taken])
         for j, ax in enumerate(bank.axes):
             nis[k, ready, j] = ax.nu[ready] ** 2 / ax.s[ready]
             for v in ready:
                 mean, std = ax.estimate(int(v))
                 nees[k, v, j] = (mean[0] - truth[taken, v, j]) ** 2 / std[0] ** 2
-        if k % every or k + horizon >= steps:
+        if k % every or k + horizon >= steps or k * dt < start:
             continue
         for v in np.flatnonzero(bank.ready):
             age = k - int(bank.taken[v])
-            mean, _ = bank.forecast(int(v), age + horizon)
+            mean, std = bank.forecast(int(v), age + horizon)
             for lead in leads:
                 h = int(round(lead / dt))
-                err[lead].extend(mean[age + h - 1] - truth[k + h, v])
+                e = mean[age + h - 1] - truth[k + h, v]
+                err[lead].extend(e)
+                z2[lead].extend((e / std[age + h - 1]) ** 2)
                 pers[lead].extend(bank.last[v] - truth[k + h, v])
     out = {"seas": n, "tilt_rms_deg": math.degrees(float(np.sqrt(np.mean(
         truth[int(60 / dt):] ** 2)))), "leads": {}, "consistency": {}}  # fmt: skip
@@ -103,7 +116,8 @@ def evaluate(n_seas: int = 200, level: int = 4, seed: int = 0, spectrum: str = "
         e = math.degrees(float(np.sqrt(np.mean(np.square(err[lead])))))
         p = math.degrees(float(np.sqrt(np.mean(np.square(pers[lead])))))
         out["leads"][lead] = {"filter_deg": e, "persistence_deg": p, "ratio": e / p,
-                              "forecasts": len(err[lead])}  # fmt: skip
+                              "forecasts": len(err[lead]),
+                              "normalised_error": float(np.mean(z2[lead]))}  # fmt: skip
     for name, vals in (("NIS", nis), ("NEES", nees)):
         # Bar-Shalom's test over the Monte-Carlo runs: at each packet, the mean over the seas
         # (M of them, each axis 1 dof) against chi2(M) / M; the share of packets inside
@@ -130,16 +144,21 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=150.0)
     ap.add_argument("--leads", type=float, nargs="+", default=[1.0, 2.0])
+    ap.add_argument("--predictor", default="direct", choices=TILT_PREDICTORS)
+    ap.add_argument("--start", type=float, default=60.0)
+    ap.add_argument("--no-heave", action="store_true",
+                    help="packets without the buoy's heave (the angles alone)")
     a = ap.parse_args()
     t0, c0 = time.perf_counter(), time.process_time()
     r = evaluate(a.seas, a.sea_state, a.seed, a.spectrum, a.natural_period, a.damping,
-                 a.duration, tuple(a.leads))  # fmt: skip
+                 a.duration, tuple(a.leads), a.predictor, a.start,
+                 not a.no_heave)  # fmt: skip
     print(f"{r['seas']} seas, Beaufort {a.sea_state}, {a.spectrum}, buoy {a.natural_period:g} s "
           f"/ damping {a.damping:g}; deck tilt angle RMS {r['tilt_rms_deg']:.2f} deg per axis")
     for lead, v in r["leads"].items():
         print(f"  {lead:g} s ahead: filter RMS {v['filter_deg']:.3f} deg, persistence "
               f"{v['persistence_deg']:.3f} deg, ratio {v['ratio']:.3f} ({v['forecasts']} "
-              "forecasts)")
+              f"forecasts); squared error over the forecast's variance {v['normalised_error']:.2f}")
     for name, v in r["consistency"].items():
         print(f"  {name}: mean over the seas at each packet {v['mean']:.3f} (its 95 % bounds "
               f"{v['bounds'][0]:.3f}..{v['bounds'][1]:.3f}), inside them at "

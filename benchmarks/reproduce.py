@@ -119,7 +119,7 @@ def _quick_note(args: argparse.Namespace) -> str:
 
 
 def sea(args: argparse.Namespace) -> str:
-    """The sea world at Beaufort 4 and 5 with its defaults (the sea preset): touchdown
+    """The sea world at Beaufort 4, 5 and 6 with its defaults (the sea preset): touchdown
     against the deck, estimators in the loop."""
     import pandas as pd
 
@@ -133,7 +133,7 @@ def sea(args: argparse.Namespace) -> str:
              "| Beaufort | controller | lost | tipped over | bounced, slid | sink > 0.8 m/s "
              "| sink > 1.0 m/s | tilt > 10 deg | safe | sink (m/s) | tilt (deg) | mean wait (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
-    for level in (4, 5):
+    for level in (4, 5, 6):
         camp = dict(samples=n, controllers=CONTROLLERS, estimator="ekf", world="sea",
                     sea_state=level)  # fmt: skip
         _, rows = _campaign(args, f"sea{level}", camp, seed=0)
@@ -200,28 +200,40 @@ def envelope(args: argparse.Namespace) -> str:
 
 def deck_attitude(args: argparse.Namespace) -> str:
     """The deck's attitude forecast against persistence, and its consistency
-    (benchmarks/deck_attitude.py), on the sea it was chosen on and on one it was not."""
+    (benchmarks/deck_attitude.py), on the sea it was chosen on and on one it was not: the
+    sea preset's direct forecast (the angles and the heave), the angles alone, and the
+    component filter."""
     from deck_attitude import evaluate
 
     n = max(20, int(round(200 * args.scale)))
     seas = (("JONSWAP, buoy 1.5 s / 0.15 (the settings were chosen here)", "jonswap", 1.5, 0.15),
             ("Pierson-Moskowitz, buoy 2.0 s / 0.10 (not)", "pm", 2.0, 0.10))  # fmt: skip
+    forecasts = (("direct, angles and heave (the preset)", "direct", True),
+                 ("direct, angles alone", "direct", False),
+                 ("component filter", "components", False))  # fmt: skip
     lines = [f"{_quick_note(args)}{n} Beaufort-4 seas of the sea world, 150 s each, the "
-             "default telemetry link; RMS over seas, both axes and every second once "
-             "identified; NIS and NEES: the mean over the seas at each packet against its "
-             "chi-square 95 % bounds (1 dof per axis), and the share of packets inside.", "",
-             "| sea | tilt RMS (deg) | 1 s: filter / persistence (deg) | 2 s: filter / "
-             "persistence (deg) | NIS mean, inside | NEES mean, inside |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+             "default telemetry link; RMS over seas, both axes and every second from 60 s "
+             "on; z^2: the squared error over the forecast's variance, averaged (1 when the "
+             "spread is right); NIS and NEES of the component filter: the mean over the seas "
+             "at each packet against its chi-square 95 % bounds (1 dof per axis), and the "
+             "share of packets inside.", "",
+             "| sea | forecast | tilt RMS (deg) | 1 s: forecast / persistence (deg) | 2 s: "
+             "forecast / persistence (deg) | z^2 at 1 s, 2 s | NIS mean, inside | NEES mean, "
+             "inside |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for label, spectrum, period, damping in seas:
-        r = evaluate(n, 4, 0, spectrum, period, damping)
-        one, two = r["leads"][1.0], r["leads"][2.0]
-        nis, nees = r["consistency"]["NIS"], r["consistency"]["NEES"]
-        lines.append(f"| {label} | {r['tilt_rms_deg']:.2f} | {one['filter_deg']:.2f} / "
-                     f"{one['persistence_deg']:.2f} (ratio {one['ratio']:.2f}) | "
-                     f"{two['filter_deg']:.2f} / {two['persistence_deg']:.2f} (ratio "
-                     f"{two['ratio']:.2f}) | {nis['mean']:.3f}, {100 * nis['inside']:.0f} % | "
-                     f"{nees['mean']:.3f}, {100 * nees['inside']:.0f} % |")  # fmt: skip
+        for name, predictor, heave in forecasts:
+            r = evaluate(n, 4, 0, spectrum, period, damping, predictor=predictor,
+                         with_heave=heave)  # fmt: skip
+            one, two = r["leads"][1.0], r["leads"][2.0]
+            nis, nees = r["consistency"]["NIS"], r["consistency"]["NEES"]
+            lines.append(f"| {label} | {name} | {r['tilt_rms_deg']:.2f} | "
+                         f"{one['filter_deg']:.2f} / {one['persistence_deg']:.2f} (ratio "
+                         f"{one['ratio']:.2f}) | {two['filter_deg']:.2f} / "
+                         f"{two['persistence_deg']:.2f} (ratio {two['ratio']:.2f}) | "
+                         f"{one['normalised_error']:.2f}, {two['normalised_error']:.2f} | "
+                         f"{nis['mean']:.3f}, {100 * nis['inside']:.0f} % | "
+                         f"{nees['mean']:.3f}, {100 * nees['inside']:.0f} % |")  # fmt: skip
+            label = ""
     return "\n".join(lines)
 
 

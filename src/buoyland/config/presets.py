@@ -37,6 +37,8 @@ PRESET_VALUES: dict[str, dict[str, Any]] = {
         "mission.tilt_limit_deg": 8.0,
         "mission.deck_match_height": 0.3,
         "mission.deck_gate_height": 0.6,
+        "mission.deck_gate_probability": 0.7,
+        "mission.deck_gate_window": 0.3,
         "sensors.deck_link.model": "telemetry",
     },
 }
