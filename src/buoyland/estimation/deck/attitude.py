@@ -10,10 +10,11 @@ standard deviation at any lead, and with them the probability that the deck stay
 enough over a touchdown window (:meth:`DeckAttitudeBank.level_probability`).
 
 The forecast itself is, by default, the direct least-squares regression of
-:mod:`.direct`, fitted over the whole record of both angles, once it has 30 s of rows: two
-seconds ahead its error is about 0.55 of persistence's, where the components' is 0.8-1.1
-(docs/results.md, "The deck's attitude"). Beyond its 4 s horizon, and before it has its
-rows, the component filter forecasts.
+:mod:`.direct`, fitted over the whole record of both angles (and the heave, where the
+packets carry it), once it has 30 s of rows: two seconds ahead its error is 0.41-0.47 of
+persistence's, where the components' is 0.81-1.06 (docs/results.md, "The deck's
+attitude"). Beyond its 4 s horizon, and before it has its rows, the component filter
+forecasts.
 
 A deck that tilts so little that no component stands out (its angle's spread under 0.1 deg)
 is never identified; there the probability is that of the measured record itself, a
