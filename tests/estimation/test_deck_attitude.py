@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from buoyland.estimation.deck.attitude import DeckAttitudeBank
+from buoyland.config import Config
+from buoyland.estimation.deck.attitude import TILT_PREDICTORS, DeckAttitudeBank
 
 
 def _record(n_steps: int, dt: float, rng: np.random.Generator) -> np.ndarray:
@@ -84,3 +85,13 @@ def test_an_angle_not_identified_is_its_last_packets() -> None:
     assert a_pitch == bank.last[0, 1]
     mean, _ = bank.forecast(0, 5)
     assert a_roll == mean[-1, 0]  # the roll's own forecast, 5 packets on
+
+
+def test_the_config_offers_the_banks_predictors() -> None:
+    """``mission.deck_tilt_forecast`` (the config's layer, which cannot import the
+    estimators) names the same predictors as the bank, the direct one first (the default)."""
+    import dataclasses
+
+    field = {f.name: f for f in dataclasses.fields(Config().mission)}["deck_tilt_forecast"]
+    assert field.metadata["choices"] == TILT_PREDICTORS
+    assert Config().mission.deck_tilt_forecast == TILT_PREDICTORS[0] == "direct"

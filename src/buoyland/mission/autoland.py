@@ -411,7 +411,6 @@ class Mission:
         self.t_clear = np.full(n, np.nan)
         self.gate_p = np.full(n, np.nan)
         self.gate_forced = np.zeros(n, dtype=bool)
-        self.gate_best = np.zeros(n)
         self.switches: list[list[tuple[float, str]]] = [[(0.0, "search")] for _ in range(n)]
         self.deck_buf = np.zeros((n, self.deck_window))
         self.deck_n = np.zeros(n, dtype=np.int64)
@@ -648,8 +647,8 @@ class Mission:
         never in a
         frame without the target (a vehicle that lost it goes back up to
         ``relative_height``, in :func:`~.modes.mission_step`, until it sees it again)."""
-        s, tilt, bank = self.s, self.tilt, self.ar
-        assert tilt is not None
+        s, bank = self.s, self.ar
+        assert self.tilt is not None
         # the decision at the gate, not above it: from there the forecast spans the last
         # descent alone (a trial that decided from the commit's height cleared at once)
         near = self._height <= s.deck_gate_height + GATE_BAND
@@ -659,7 +658,6 @@ class Mission:
         for k in np.flatnonzero(waiting):
             h = float(self._height[k])
             p = self._gate_probability(int(k), h, heave, accel)
-            self.gate_best[k] = max(self.gate_best[k], p)
             waited = t - self.t_commit[k]
             if self.missing[k] > 0:
                 continue  # never down from the gate without the target in this frame

@@ -94,7 +94,7 @@ class DeckAttitudeBank:
     def frame(self, active: np.ndarray, arrived: np.ndarray, angles: np.ndarray,
               taken_step: int, heave: np.ndarray | None = None) -> None:  # fmt: skip
         """One packet slot for the ``active`` vehicles: ``angles`` (n, 2, rad) where
-        ``arrived``, measured at ``taken_step``, and the deck's ``heave`` (n, m) for a bank
+        ``arrived``, measured at ``taken_step``, and the deck's ``heave`` (n,; m) for a bank
         made with ``heave``."""
         if self.heave and heave is None:
             raise ValueError("heave: this bank forecasts from the heave too, and got none")
