@@ -644,8 +644,7 @@ class Mission:
         under it) over their last descent's touchdown window with ``deck_gate_probability``;
         after ``deck_gate_wait`` with none, the first frame over a bar that falls from
         ``deck_gate_probability`` to 0 over another ``deck_gate_wait`` (recorded as forced);
-        never in a
-        frame without the target (a vehicle that lost it goes back up to
+        never in a frame without the target (a vehicle that lost it goes back up to
         ``relative_height``, in :func:`~.modes.mission_step`, until it sees it again)."""
         s, bank = self.s, self.ar
         assert self.tilt is not None
@@ -656,16 +655,18 @@ class Mission:
         heave = s.deck_gate_rate_limit > 0.0 and isinstance(bank, SpectralDeckBank)
         accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
         for k in np.flatnonzero(waiting):
-            h = float(self._height[k])
-            p = self._gate_probability(int(k), h, heave, accel)
-            waited = t - self.t_commit[k]
             if self.missing[k] > 0:
                 continue  # never down from the gate without the target in this frame
-            # after the wait the bar falls from deck_gate_probability to 0 at twice the wait:
-            # the first window above it is taken (a bar at the best seen, as the lull's, was
-            # left by a rare early peak of 0.69 under 0.7, and those vehicles came down at
-            # twice the wait at whatever the deck did then)
-            late = (waited - s.deck_gate_wait) / s.deck_gate_wait
+            h = float(self._height[k])
+            p = self.level_probability(int(k), h, s.deck_gate_window, s.deck_gate_tilt_deg)
+            if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
+                t_td = max(h, 0.0) / s.sink_rate
+                start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
+                p *= bank.quiescent_probability(int(k), start, end, s.deck_gate_rate_limit,
+                                                accel)  # fmt: skip
+            # after the wait the bar falls from deck_gate_probability to 0 at twice the wait
+            # (a bar held at the best seen, as the lull's, is left behind by one early peak)
+            late = (t - self.t_commit[k] - s.deck_gate_wait) / s.deck_gate_wait
             if p >= s.deck_gate_probability:
                 forced = False
             elif late >= 0.0 and p >= s.deck_gate_probability * (1.0 - late):
@@ -674,18 +675,6 @@ class Mission:
                 continue
             self.cleared[k] = True
             self.t_clear[k], self.gate_p[k], self.gate_forced[k] = t, p, forced
-
-    def _gate_probability(self, k: int, height: float, heave: bool, accel: float) -> float:
-        """Vehicle ``k``'s probability at the gate that the deck stays under
-        ``deck_gate_tilt_deg`` (and its heave rate under ``deck_gate_rate_limit`` where
-        ``heave``) over its last descent's touchdown window."""
-        s, bank = self.s, self.ar
-        p = self.level_probability(k, height, s.deck_gate_window, s.deck_gate_tilt_deg)
-        if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
-            t_td = max(height, 0.0) / s.sink_rate
-            start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
-            p *= bank.quiescent_probability(k, start, end, s.deck_gate_rate_limit, accel)
-        return p
 
     def lull_probability(self, k: int, height: float) -> float:
         """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
