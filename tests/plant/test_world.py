@@ -284,24 +284,30 @@ def _sea_deck_params() -> np.ndarray:
     return pack_plant_params(dataclasses.replace(cfg, environment=env))
 
 
-def test_the_row_s_slope_terms_are_the_response_model_s_to_the_last_bit() -> None:
-    """The deck's slope reads each component's gain a k |H(w)| and lag arg H from the row
-    (packed once); against the expression evaluated at every call, term by term in the same
-    order, at 200 times of a 33-component sea: equal to the last bit. The gain and lag agree
-    with H = 1 / (1 - r^2 + 2 j zeta r) evaluated in complex arithmetic to 1e-14."""
-    from buoyland.plant.environment import deck_slope_p
+def test_the_row_s_slope_terms_are_the_response_model_s() -> None:
+    """The deck's slope reads each component's terms from the row (packed once): the gain
+    g = a k |H(w)| and lag arg H as the coefficients g cos(lag) of sin(w t + phase) and
+    -g sin(lag) of its cosine. Against g sin(w t + phase - lag) evaluated at every call from
+    the response model, at 200 times of a 33-component sea: the slope and its rate agree to
+    1e-13 of their largest (the two forms round apart: each term is to 1e-16 of g, 33 of them,
+    summed on angles up to w t = 900 rad whose own rounding is 1e-13 rad). The coefficients
+    agree with H = 1 / (1 - r^2 + 2 j zeta r) evaluated in complex arithmetic to 1e-14. The
+    deck's plane (its heave and slope from one pass) is the heave's and the slope's own, to the
+    bit for the heave and to 1e-15 of the slope's largest."""
+    from buoyland.plant.environment import deck_plane_p, deck_slope_p, platform_height_p
     from buoyland.plant.layout import (
         P_DECK_WN,
         P_DECK_ZETA,
+        P_SLOPE_COS,
+        P_SLOPE_SIN,
         P_WAVE_DIR,
-        P_WAVE_GAIN,
-        P_WAVE_LAG,
         P_WAVES,
     )
 
     p = _sea_deck_params()[0]
     wn, zeta, n = p[P_DECK_WN], p[P_DECK_ZETA], int(p[P_NWAVES])
     assert n == 33
+    got, want, plane, own = [], [], [], []
     for t in np.linspace(0.0, 300.0, 200):
         slope = rate = 0.0
         for k in range(n):
@@ -313,12 +319,22 @@ def test_the_row_s_slope_terms_are_the_response_model_s_to_the_last_bit() -> Non
             slope += gain * math.sin(arg)
             rate += gain * w * math.cos(arg)
         cb, sb = math.cos(p[P_WAVE_DIR]), math.sin(p[P_WAVE_DIR])
-        assert deck_slope_p(t, p) == (slope * cb, slope * sb, rate * cb, rate * sb)
+        want.append((slope * cb, slope * sb, rate * cb, rate * sb))
+        got.append(deck_slope_p(t, p))
+        h, gn, ge = deck_plane_p(t, p)
+        assert h == platform_height_p(t, p)
+        plane.append((gn, ge))
+        own.append(got[-1][:2])
+    got_a, want_a = np.array(got), np.array(want)
+    scale = np.abs(want_a).max(axis=0)
+    assert np.all(np.abs(got_a - want_a).max(axis=0) <= 1e-13 * scale)
+    assert np.all(np.abs(np.array(plane) - np.array(own)).max(axis=0) <= 1e-15 * scale[:2])
     for k in range(n):
         a, w, _ = p[P_WAVES + 3 * k : P_WAVES + 3 * k + 3]
         h = 1.0 / complex(1.0 - (w / wn) ** 2, 2.0 * zeta * w / wn)
-        assert p[P_WAVE_GAIN + k] == pytest.approx(a * w * w / 9.80665 * abs(h), rel=1e-14)
-        assert p[P_WAVE_LAG + k] == pytest.approx(-np.angle(h), abs=1e-14)
+        gain, lag = a * w * w / 9.80665 * abs(h), -np.angle(h)
+        assert p[P_SLOPE_SIN + k] == pytest.approx(gain * math.cos(lag), abs=1e-14 * gain)
+        assert p[P_SLOPE_COS + k] == pytest.approx(-gain * math.sin(lag), abs=1e-14 * gain)
 
 
 def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_bit() -> None:

@@ -26,9 +26,10 @@ from .layout import (
     P_RHO0,
     P_TISA,
     P_TMSL,
-    P_WAVE_DIR,
-    P_WAVE_GAIN,
-    P_WAVE_LAG,
+    P_SLOPE_COS,
+    P_SLOPE_SIN,
+    P_WAVE_COS,
+    P_WAVE_SIN,
     P_WAVES,
     P_WIND_COS,
     P_WIND_H,
@@ -137,9 +138,11 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     ``a cos(w t - k s + phase)`` with ``k = w^2 / g`` along the travel ``s``: at the deck
     centre its elevation is the heave term of Eq. 3-55 and its slope ``a k sin(w t + phase)``.
     The buoy follows that slope through ``H(w) = 1 / (1 - r^2 + 2 j zeta r)``, ``r = w / w_n``
-    (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`). Each
-    component's gain ``a k |H(w)|`` and lag ``arg H(w)`` are constants of the row
-    (:func:`buoyland.plant.params.wave_slope_terms`)."""
+    (a second-order roll/pitch response; :class:`buoyland.config.DeckMotion`): the term
+    ``g sin(w t + phase - lag)``, ``g = a k |H(w)|`` and ``lag = arg H(w)``, is summed as
+    ``g cos(lag) sin(.) - g sin(lag) cos(.)`` of the heave's own angle, the two coefficients
+    constants of the row (:func:`buoyland.plant.params.wave_slope_terms`): one sine and one
+    cosine a component."""
     if p[P_DECK_TILT] == 0.0:
         return 0.0, 0.0, 0.0, 0.0
     slope = 0.0
@@ -148,11 +151,12 @@ def deck_slope_p(t: float, p: np.ndarray) -> tuple[float, float, float, float]:
         if p[P_WAVES + 3 * k] == 0.0:
             continue
         w = p[P_WAVES + 3 * k + 1]
-        gain = p[P_WAVE_GAIN + k]
-        arg = w * t + p[P_WAVES + 3 * k + 2] - p[P_WAVE_LAG + k]
-        slope += gain * math.sin(arg)
-        rate += gain * w * math.cos(arg)
-    cb, sb = math.cos(p[P_WAVE_DIR]), math.sin(p[P_WAVE_DIR])
+        arg = w * t + p[P_WAVES + 3 * k + 2]
+        c, s = math.cos(arg), math.sin(arg)
+        cs, cc = p[P_SLOPE_SIN + k], p[P_SLOPE_COS + k]
+        slope += cs * s + cc * c
+        rate += w * (cs * c - cc * s)
+    cb, sb = p[P_WAVE_COS], p[P_WAVE_SIN]
     return slope * cb, slope * sb, rate * cb, rate * sb
 
 
@@ -165,11 +169,18 @@ def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
     """The deck's plane at time ``t``: its centre's height above MSL (Eq. 3-55) and its
     slope (dh/dN, dh/dE; zero unless the deck follows the waves). A function of time only,
     so an integrator can evaluate it once for every stage that shares a time."""
-    h = platform_height_p(t, p)
-    gn = ge = 0.0
-    if p[P_DECK_TILT] != 0.0:
-        gn, ge, _, _ = deck_slope_p(t, p)
-    return h, gn, ge
+    if p[P_DECK_TILT] == 0.0:
+        return platform_height_p(t, p), 0.0, 0.0
+    h = p[P_PLAT_H]  # the heave and the slope from each component's one cosine and sine
+    slope = 0.0
+    for k in range(int(p[P_NWAVES])):
+        a = p[P_WAVES + 3 * k]
+        if a != 0.0:
+            arg = p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2]
+            c = math.cos(arg)
+            h += a * c
+            slope += p[P_SLOPE_SIN + k] * math.sin(arg) + p[P_SLOPE_COS + k] * c
+    return h, slope * p[P_WAVE_COS], slope * p[P_WAVE_SIN]
 
 
 @njit(cache=True)

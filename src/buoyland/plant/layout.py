@@ -85,13 +85,18 @@ P_DECK_TOP = P_GUST + 25  # the highest the deck can reach anywhere (m above MSL
 P_NWAVES = P_GUST + 26  # heave components in use
 P_WAVES = P_GUST + 27
 # waves: amplitude, angular frequency, phase for each of MAX_WAVES components
-# then, with the deck following the waves, each component's slope gain a k |H(w)| and the
-# phase lag of H(w) (:func:`wave_slope_terms`): constants of the row, not of the time
-P_WAVE_GAIN = P_WAVES + 3 * MAX_WAVES
-P_WAVE_LAG = P_WAVE_GAIN + MAX_WAVES
+# then, with the deck following the waves, each component's slope term g sin(a - lag) (the
+# gain g = a k |H(w)|, the lag arg H(w), :func:`wave_slope_terms`) as the coefficients of
+# sin(a) and cos(a), a = w t + phase: g cos(lag) and -g sin(lag), so that the heave's cosine
+# and one sine give the slope (constants of the row, not of the time)
+P_SLOPE_SIN = P_WAVES + 3 * MAX_WAVES
+P_SLOPE_COS = P_SLOPE_SIN + MAX_WAVES
 # the cosine and sine of the wind's direction (P_WIND_DIR), constants of the row
-P_WIND_COS = P_WAVE_LAG + MAX_WAVES
+P_WIND_COS = P_SLOPE_COS + MAX_WAVES
 P_WIND_SIN = P_WIND_COS + 1
-NP = P_WIND_SIN + 1
+# the cosine and sine of the bearing the waves travel toward (P_WAVE_DIR)
+P_WAVE_COS = P_WIND_SIN + 1
+P_WAVE_SIN = P_WAVE_COS + 1
+NP = P_WAVE_SIN + 1
 #: gravity of the deep-water dispersion relation k = w^2 / g (m/s^2)
 G_WAVE = 9.80665

@@ -66,8 +66,10 @@ from .layout import (
     P_TURB_W20,
     P_UMAX,
     P_WAVE_DIR,
-    P_WAVE_GAIN,
-    P_WAVE_LAG,
+    P_SLOPE_COS,
+    P_SLOPE_SIN,
+    P_WAVE_COS,
+    P_WAVE_SIN,
     P_WAVES,
     P_WIND_COS,
     P_WIND_DIR,
@@ -173,14 +175,17 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
         row[P_WAVE_DIR] = math.radians(motion.wave_direction_deg) + math.pi  # from -> toward
         row[P_DECK_WN] = 2.0 * math.pi / motion.natural_period
         row[P_DECK_ZETA] = motion.damping
+        row[P_WAVE_COS], row[P_WAVE_SIN] = math.cos(row[P_WAVE_DIR]), math.sin(row[P_WAVE_DIR])
+        gains = []
         for i, (a, w, _) in enumerate(waves):
             gain, lag = wave_slope_terms(a, w, row[P_DECK_WN], row[P_DECK_ZETA])
-            row[P_WAVE_GAIN + i], row[P_WAVE_LAG + i] = gain, lag
+            row[P_SLOPE_SIN + i], row[P_SLOPE_COS + i] = gain * math.cos(lag), -gain * math.sin(lag)
+            gains.append(abs(gain))
     # the deck's highest point: every heave component at its crest and every slope term at
     # its largest (a k |H(w)|, buoyland.plant.environment.deck_slope_p) across the radius
     top = plat.deck_height + sum(abs(a) for a, _, _ in waves)
     if motion.model == "slope":
-        top += plat.radius * float(np.abs(row[P_WAVE_GAIN : P_WAVE_GAIN + len(waves)]).sum())
+        top += plat.radius * sum(gains)
     row[P_DECK_TOP] = top
     gear = v.landing_gear
     if gear.model == "feet":
