@@ -296,6 +296,26 @@ def limited_reference(
 
 
 @njit(cache=True)
+def _match_band(vehicles: np.ndarray, angles: np.ndarray, xh: np.ndarray, cmd: np.ndarray,
+                step: float) -> None:  # fmt: skip
+    """The deck matching's band centres ``cmd`` (roll, pitch) of the ``vehicles``, each
+    moved at most ``step`` toward its deck's ``angles`` (about North and East, rad) in its
+    heading frame (at most MATCH_TILT); a band not yet started (NaN) starts from the
+    vehicle's own attitude."""
+    for i in range(vehicles.size):
+        k = vehicles[i]
+        gn, ge = math.tan(angles[i, 0]), math.tan(angles[i, 1])
+        c, s = math.cos(xh[k, 8]), math.sin(xh[k, 8])
+        gx, gy = c * gn + s * ge, -s * gn + c * ge  # the slopes in the heading frame
+        if math.isnan(cmd[k, 0]):
+            cmd[k, 0], cmd[k, 1] = xh[k, 6], xh[k, 7]
+        for j in range(2):
+            goal = -math.atan(gy) if j == 0 else math.atan(gx)
+            goal = min(max(goal, -MATCH_TILT), MATCH_TILT)
+            cmd[k, j] += min(max(goal - cmd[k, j], -step), step)
+
+
+@njit(cache=True)
 def _limited_reference(
     pos: np.ndarray, vel: np.ndarray, goal: np.ndarray, vmax: float, amax: float, dt: float
 ) -> None:
@@ -711,19 +731,11 @@ class Mission:
             herr - MATCH_RADIUS, 0.0)
         band = np.minimum(band, max(MATCH_BAND, math.radians(self.s.deck_match_band_deg)))
         self.match_cmd[~last] = np.nan
-        step = MATCH_RATE * self.dt
-        for k in np.flatnonzero(last):
-            age = max(self.step - int(tilt.taken[k]), 0) * self.dt
-            a_n, a_e = tilt.angles_ahead(int(k), age + self.s.deck_match_lead)
-            gn, ge = math.tan(a_n), math.tan(a_e)
-            c, s = math.cos(xh[k, 8]), math.sin(xh[k, 8])
-            gx, gy = c * gn + s * ge, -s * gn + c * ge  # the slopes in the heading frame
-            cmd = self.match_cmd[k]
-            if np.isnan(cmd[0]):  # the matching starts from the vehicle's own attitude
-                cmd[0], cmd[1] = xh[k, 6], xh[k, 7]
-            for j, goal in enumerate((-math.atan(gy), math.atan(gx))):
-                goal = min(max(goal, -MATCH_TILT), MATCH_TILT)
-                cmd[j] += min(max(goal - cmd[j], -step), step)
+        ks = np.flatnonzero(last)
+        if ks.size:
+            age = np.maximum(self.step - tilt.taken[ks], 0) * self.dt
+            angles = tilt.angles_ahead_many(ks, age + self.s.deck_match_lead)
+            _match_band(ks, angles, xh, self.match_cmd, MATCH_RATE * self.dt)
         out[:, R_ATT : R_ATT + 2] = np.where(last[:, None], self.match_cmd, 0.0)
         out[:, R_ATT_ON] = np.where(last, band, 0.0)
 

@@ -113,7 +113,7 @@ class DeckAttitudeBank:
         its horizon where it has its rows, the component filter's beyond."""
         direct = self.direct
         near = 0
-        if direct is not None and direct.ready[k]:
+        if direct is not None and direct.ready_one(k):
             near = min(steps, direct.horizon)
             if near == steps:
                 return direct.forecast(k, steps)
@@ -134,7 +134,7 @@ class DeckAttitudeBank:
         lo = int(math.floor(steps))
         frac = steps - lo
         direct = self.direct
-        if direct is not None and direct.ready[k] and lo + 1 <= direct.horizon:
+        if direct is not None and direct.ready_one(k) and lo + 1 <= direct.horizon:
             mean, _ = direct.forecast(k, lo + 1)  # packets 1..lo+1 after the last
             a = self.last[k] if lo == 0 else mean[lo - 1]
             both = a + frac * (mean[lo] - a)
@@ -149,6 +149,28 @@ class DeckAttitudeBank:
             b = float(mean[lo, 0])
             out.append(a + frac * (b - a))
         return out[0], out[1]
+
+    def angles_ahead_many(self, vehicles: np.ndarray, seconds: np.ndarray) -> np.ndarray:
+        """:meth:`angles_ahead` of each of the ``vehicles`` (int array) at its ``seconds``:
+        (len, 2) rad, the same numbers, those within the direct forecast's horizon at once."""
+        out = np.empty((vehicles.size, 2))
+        steps = seconds / self.dt
+        lo = np.floor(steps).astype(np.int64)
+        frac = steps - lo
+        direct = self.direct
+        fast = np.zeros(vehicles.size, dtype=bool)
+        if direct is not None:
+            fast = direct.ready[vehicles] & (lo + 1 <= direct.horizon)
+            v = vehicles[fast]
+            direct.refresh(v)
+            mean = direct.means[v]
+            at = np.arange(v.size)
+            lf = lo[fast]
+            a = np.where((lf == 0)[:, None], self.last[v], mean[at, np.maximum(lf - 1, 0)])
+            out[fast] = a + frac[fast, None] * (mean[at, lf] - a)
+        for i in np.flatnonzero(~fast):
+            out[i] = self.angles_ahead(int(vehicles[i]), float(seconds[i]))
+        return out
 
     def _record(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s measured angles' mean and spread (2,), noise included."""
@@ -170,8 +192,8 @@ class DeckAttitudeBank:
         first = max(1, int(math.floor(start / self.dt)))
         last = max(first, int(math.ceil(end / self.dt)))
         direct = self.direct
-        near = direct is not None and direct.ready[k] and last <= direct.horizon
-        if not (near or self.ready[k]):
+        near = direct is not None and direct.ready_one(k) and last <= direct.horizon
+        if not (near or (self.axes[0].ready[k] and self.axes[1].ready[k])):
             mean, std = self._record(k)
             return float(np.prod(inside_probability(mean, std, limit)))
         mean, std = self.forecast(k, last)

@@ -84,12 +84,23 @@ class DirectForecast:
         self._yb = np.zeros((n, BLOCK, horizon * targets))
         self._nb = np.zeros(n, dtype=np.int64)
         self._fit: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+        self._fit_rows = np.full(n, -(10**9), dtype=np.int64)  # each held fit's rows
+        # each vehicle's forecast means from its latest packet (asked again at every control
+        # step between two packets), with that packet's slot and the fit's rows
+        self.means = np.zeros((n, horizon, targets))
+        self._means_last = np.full(n, -1, dtype=np.int64)
+        self._means_rows = np.full(n, -1, dtype=np.int64)
         self._offsets = decimate * np.arange(lags)
 
     @property
     def ready(self) -> np.ndarray:
         """Whether each vehicle's fit has its ``min_rows`` and a packet to start from."""
         return (self.rows >= self.min_rows) & (self.last >= self.count - self.size + self.span)
+
+    def ready_one(self, k: int) -> bool:
+        """:attr:`ready` of vehicle ``k`` alone."""
+        return bool(self.rows[k] >= self.min_rows
+                    and self.last[k] >= self.count[k] - self.size + self.span)  # fmt: skip
 
     def reset(self, which: np.ndarray) -> None:
         """Forget the vehicles ``which``."""
@@ -101,6 +112,8 @@ class DirectForecast:
         self.yty[which] = 0.0
         self.rows[which] = 0
         self._nb[which] = 0
+        self._fit_rows[which] = -(10**9)
+        self._means_last[which] = -1
         for k in np.flatnonzero(which):
             self._fit.pop(int(k), None)
 
@@ -164,19 +177,34 @@ class DirectForecast:
         b = np.linalg.solve(reg, self.xty[k])
         # the fit's own residuals (the ridge's normal equations are not the data's)
         rss = self.yty[k] - 2.0 * np.einsum("ij,ij->j", b, self.xty[k]) + np.einsum(
-            "ij,ik,kj->j", b, a, b)
+            "ij,ij->j", b, a @ b)  # (a three-operand einsum here took 0.5 ms a solve)
         rss = np.maximum(rss, 0.0)
         var = rss / max(rows - self.p, 1) * (1.0 + self.p / max(rows, 1))
         std = np.sqrt(var).reshape(self.horizon, self.targets)
+        std.flags.writeable = False
         self._fit[k] = (rows, b, std)
+        self._fit_rows[k] = rows
         return b, std
 
     def forecast(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s forecast ``1..steps`` slots after its latest packet (``steps`` at
-        most ``horizon``): means and standard deviations, (steps, targets) each."""
+        most ``horizon``): means and standard deviations, (steps, targets) each (until the
+        next packet or refit every call is served from the same numbers: the means are kept in
+        :attr:`means`)."""
         if not 0 < steps <= self.horizon:
             raise ValueError(f"steps: must be 1..{self.horizon}, got {steps}")
         b, std = self._solve(k)
-        x = self._regressors(np.array([k]), np.array([self.last[k]]))[0]
-        mean = (x @ b).reshape(self.horizon, self.targets)
-        return mean[:steps], std[:steps]
+        rows, last = self._fit[k][0], int(self.last[k])
+        if self._means_last[k] != last or self._means_rows[k] != rows:
+            x = self._regressors(np.array([k]), np.array([last]))[0]
+            self.means[k] = (x @ b).reshape(self.horizon, self.targets)
+            self._means_last[k], self._means_rows[k] = last, rows
+        return self.means[k, :steps].copy(), std[:steps]
+
+    def refresh(self, vehicles: np.ndarray) -> None:
+        """Bring the :attr:`means` of the ``vehicles`` (each :attr:`ready`) to their latest
+        packet and fit, as :meth:`forecast` would."""
+        stale = ((self._means_last[vehicles] != self.last[vehicles])
+                 | (self.rows[vehicles] - self._fit_rows[vehicles] >= self.refit))  # fmt: skip
+        for k in vehicles[stale]:
+            self.forecast(int(k), self.horizon)

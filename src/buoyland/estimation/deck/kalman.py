@@ -138,6 +138,7 @@ def identify_components(
     return omega[keep], alpha[keep], sigma2_k[keep]
 
 
+@njit(cache=True)
 def component_matrices(
     omega: np.ndarray, alpha: np.ndarray, sigma2: np.ndarray, dt: float, q_offset: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -159,15 +160,17 @@ def component_matrices(
     rows[0, 0] = 1.0
     for i in range(omega.size):
         j = 1 + 2 * i
-        w, a = float(omega[i]), float(alpha[i])
+        w, a = omega[i], alpha[i]
         wn2 = w * w + a * a
         decay = math.exp(-a * dt)
         c, s = math.cos(w * dt), math.sin(w * dt)
-        phi = decay * np.array([[c + a / w * s, s / w], [-wn2 / w * s, c - a / w * s]])
-        stat = np.diag([sigma2[i], wn2 * sigma2[i]])
-        f[j : j + 2, j : j + 2] = phi
-        qd = stat - phi @ stat @ phi.T
-        q[j : j + 2, j : j + 2] = 0.5 * (qd + qd.T)
+        f00, f01 = decay * (c + a / w * s), decay * (s / w)
+        f10, f11 = decay * (-wn2 / w * s), decay * (c - a / w * s)
+        s0, s1 = sigma2[i], wn2 * sigma2[i]  # the stationary covariance, diagonal
+        f[j, j], f[j, j + 1], f[j + 1, j], f[j + 1, j + 1] = f00, f01, f10, f11
+        q[j, j] = s0 - (f00 * f00 * s0 + f01 * f01 * s1)
+        q[j + 1, j + 1] = s1 - (f10 * f10 * s0 + f11 * f11 * s1)
+        q[j, j + 1] = q[j + 1, j] = -(f00 * f10 * s0 + f01 * f11 * s1)
         rows[0, j] = 1.0
         rows[1, j + 1] = 1.0
         rows[2, j], rows[2, j + 1] = -wn2, -2.0 * a
@@ -295,6 +298,40 @@ def forecast_bands(x: np.ndarray, p: np.ndarray, f: np.ndarray, q: np.ndarray, r
     return mean, std
 
 
+@njit(cache=True)
+def _likeliest_damping(y: np.ndarray, measured: np.ndarray, omega: np.ndarray, raw: np.ndarray,
+                       sigma2: np.ndarray, scales: np.ndarray, dt: float, q_offset: float,
+                       r: float, offset: float, offset_var: float,
+                       burn_in: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray,
+                                              np.ndarray, np.ndarray]:  # fmt: skip
+    """Step 4 of the identification (module docstring): for each factor of ``scales`` on the
+    poles' damping ``raw``, the filter re-run over the record ``y`` from its stationary
+    covariance; returns the index of the factor of the highest likelihood, and that filter's
+    ``F``, ``Q``, rows, and state and covariance at the record's end."""
+    m = 1 + 2 * omega.size  # the states in use
+    lo, hi = 1.0 / TAU_RANGE[1], 1.0 / TAU_RANGE[0]
+    alpha = np.empty(omega.size)
+    best, pick = -math.inf, 0
+    out = (np.zeros((NS, NS)), np.zeros((NS, NS)), np.zeros((3, NS)), np.zeros(NS),
+           np.zeros((NS, NS)))  # fmt: skip
+    for i in range(scales.size):
+        for c in range(omega.size):  # scaled_damping
+            alpha[c] = min(max(raw[c] * scales[i], lo), hi)
+        f, q, rows = component_matrices(omega, alpha, sigma2, dt, q_offset)
+        x = np.zeros(NS)
+        x[0] = offset
+        p = np.zeros((NS, NS))  # from the stationary covariance
+        p[0, 0] = offset_var
+        for c in range(omega.size):
+            p[1 + 2 * c, 1 + 2 * c] = sigma2[c]
+            p[2 + 2 * c, 2 + 2 * c] = sigma2[c] * (omega[c] ** 2 + alpha[c] ** 2)
+        ll = _kf_log_likelihood(y, measured, f, q, rows[0], r, x, p, m, burn_in)
+        if ll > best:
+            best, pick = ll, i
+            out = (f, q, rows, x, p)
+    return pick, out[0], out[1], out[2], out[3], out[4]
+
+
 class SpectralDeckBank:
     """The component Kalman filter in the loop, one per vehicle (the mission's ``deck_strategy =
     "components"``; module docstring).
@@ -392,25 +429,13 @@ class SpectralDeckBank:
                                                  tau_range=(TAU_RANGE[0], math.inf))  # fmt: skip
         if omega.size == 0:
             return
-        m = 1 + 2 * omega.size  # the states in use
         offset, offset_var = float(np.mean(y[ok])), float(np.var(y[ok])) + self.r
-        best = -math.inf
-        for scale in DAMPING_SCALES:  # step 4: the factor the window's innovations favour
-            alpha = scaled_damping(raw, scale)
-            f, q, rows = component_matrices(omega, alpha, sigma2, self.dt, self.q_offset)
-            x = np.zeros(NS)
-            x[0] = offset
-            p = np.zeros((NS, NS))  # from the stationary covariance
-            p[0, 0] = offset_var
-            for i in range(omega.size):
-                p[1 + 2 * i, 1 + 2 * i] = sigma2[i]
-                p[2 + 2 * i, 2 + 2 * i] = sigma2[i] * (omega[i] ** 2 + alpha[i] ** 2)
-            ll = _kf_log_likelihood(y, ok, f, q, rows[0], self.r, x, p, m, burn_in)
-            if ll > best:
-                best = ll
-                self.f[k], self.q[k], self.rows[k] = f, q, rows
-                self.x[k], self.p[k] = x, p
-                self.damping_scale[k] = scale
+        scales = np.asarray(DAMPING_SCALES, dtype=float)  # step 4: the factor the window's
+        pick, f, q, rows, x, p = _likeliest_damping(  # innovations favour
+            y, ok, omega, raw, sigma2, scales, self.dt, self.q_offset, self.r, offset,
+            offset_var, burn_in)  # fmt: skip
+        self.f[k], self.q[k], self.rows[k], self.x[k], self.p[k] = f, q, rows, x, p
+        self.damping_scale[k] = scales[pick]
         self.components[k] = omega.size
         self.ready[k] = True
 
