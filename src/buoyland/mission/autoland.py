@@ -454,12 +454,14 @@ class Mission:
         self.tilt: DeckAttitudeBank | None = None
         link = getattr(self.sensors, "deck_link", None)
         if self.s.deck_strategy == "deck-state" and link is not None:
+            direct = self.s.deck_tilt_forecast == "direct"
             self.tilt = DeckAttitudeBank(n, link.interval, link.noise,
                                          predictor=self.s.deck_tilt_forecast,
-                                         heave=link.has_heave)  # fmt: skip
+                                         heave=link.has_heave,
+                                         components_on_demand=direct)  # fmt: skip
         self.lull_level_p = np.full(n, np.nan)  # the tilt's share of lull_p
         self.match_cmd = np.full((n, 2), np.nan)  # the deck matching's band (roll, pitch)
-        self._everyone = np.ones(n, dtype=bool)
+        self._running = np.ones(n, dtype=bool)  # the vehicles not yet ended (vehicles_ended)
         self.heave_valid = np.zeros(n, dtype=bool)
         self.heave_last = np.zeros((n, 3))  # z, z_dot, total offset of the latest frame
         self.heave_taken = np.zeros(n, dtype=np.int64)  # its image's step ('validity')
@@ -526,6 +528,11 @@ class Mission:
         if hasattr(self.estimator, "set_gps"):
             self.estimator.set_gps(self.mode == SEARCH)
 
+    def vehicles_ended(self, which: np.ndarray) -> None:
+        """The vehicles ``which`` have ended: their deck filters stop (their records of the
+        mission are kept as they were)."""
+        self._running &= ~which
+
     def heave_estimate(self, k: int) -> dict[str, float] | None:
         """The latest heave estimate of vehicle ``k`` (None before its filter runs)."""
         if not self.heave_valid[k]:
@@ -562,7 +569,7 @@ class Mission:
             self.deck_buf[vis, self.deck_n[vis] % self.deck_window] = deck_meas[vis]
             self.deck_n[vis] += 1
             if self.ar is not None:
-                self.ar.frame(self.heave.active, visible, deck_meas)
+                self.ar.frame(self.heave.active & self._running, visible, deck_meas)
             if self.heave.active.any():
                 self.heave.frame(visible, deck_meas)
                 est = self.heave.estimate()
@@ -578,7 +585,7 @@ class Mission:
         if self.tilt is not None and link is not None and link.fresh:
             # from the start: the telemetry does not need the camera, and its record is kept
             # through a new observation (a return to search resets it, in _switch)
-            self.tilt.frame(self._everyone, link.arrived, link.angles, link.taken_step,
+            self.tilt.frame(self._running, link.arrived, link.angles, link.taken_step,
                             link.heave if link.has_heave else None)  # fmt: skip
         if frame or self._deck_stale:  # the measurements' mean changes at a frame or a reset
             n_deck = np.minimum(self.deck_n, self.deck_window)
@@ -725,7 +732,7 @@ class Mission:
             # heaving up into the hold, matched with the band, drove vehicles 1 m sideways
             low &= self.cleared
         kept = ~np.isnan(self.match_cmd[:, 0]) & (h < MATCH_RELEASE * self.s.deck_match_height)
-        last = (self.mode == LAND_RELATIVE) & (low | kept)
+        last = (self.mode == LAND_RELATIVE) & (low | kept) & self._running
         herr = np.hypot(xh[:, 0] - self.target[:, 0], xh[:, 1] - self.target[:, 1])
         band = math.radians(self.s.deck_match_band_deg) + MATCH_WIDEN * np.maximum(
             herr - MATCH_RADIUS, 0.0)

@@ -129,6 +129,15 @@ class Scenario(Protocol):
     def summarize(self, ts: dict[str, np.ndarray], event: dict[str, Any]) -> dict[str, Any]: ...
 
 
+@runtime_checkable
+class EndingScenario(Scenario, Protocol):
+    """A scenario told which vehicles have ended (touched down, flipped, diverged), so that
+    the work it does for each vehicle beside its references (the mission's deck filters)
+    stops with it."""
+
+    def vehicles_ended(self, which: np.ndarray) -> None: ...
+
+
 class PerfectState:
     """Perfect state knowledge: the estimate is the true state, through the same interface."""
 
@@ -227,6 +236,7 @@ def run_batch(
     peak = np.zeros(n)
     peak_t = np.zeros(n)
     gated = isinstance(estimator, GatedEstimator)
+    ending = isinstance(scenario, EndingScenario)
     gate = np.zeros((n, 6)) if gated else None
     ended = np.zeros(n, dtype=bool)
     alive = np.ones(n, dtype=bool)  # the vehicles the stages still compute for
@@ -292,6 +302,8 @@ def run_batch(
             track_peak_tilt(x, (k + 1) * dt, peak, peak_t)
             k += 1
             flying = (status == FLYING) | (status == CONTACT)  # a vehicle on its feet goes on
+            if ending and (alive & ~flying).any():
+                scenario.vehicles_ended(alive & ~flying)  # type: ignore[attr-defined]
             alive = flying
             if gated and (~flying & ~ended).any():
                 snapshot(~flying & ~ended)

@@ -13,8 +13,9 @@ The forecast itself is, by default, the direct least-squares regression of
 :mod:`.direct`, fitted over the whole record of both angles (and the heave, where the
 packets carry it), once it has 30 s of rows: two seconds ahead its error is 0.41-0.47 of
 persistence's, where the components' is 0.81-1.06 (docs/results.md, "The deck's
-attitude"). Beyond its 4 s horizon, and before it has its rows, the component filter
-forecasts.
+attitude"). Beyond its 6 s horizon (past the hold's touchdown window, at most 5 s ahead at
+its height), and before it has its rows, the component filter forecasts: in the mission it
+is then identified on demand, not at every packet.
 
 A deck that tilts so little that no component stands out (its angle's spread under 0.1 deg)
 is never identified; there the probability is that of the measured record itself, a
@@ -59,22 +60,35 @@ class DeckAttitudeBank:
         One of :data:`TILT_PREDICTORS`.
     heave : bool
         Whether the packets carry the deck's heave too (a regressor of the direct forecast).
+    components_on_demand : bool
+        With the direct predictor: the component filters only as its fallback, each
+        identified when a forecast asks for it (:meth:`.SpectralDeckBank.identify_now`), not
+        filtered at every packet (their :attr:`ready`, NIS and estimates are then those of the
+        last such call). The mission's choice: where the direct forecast has its rows and the
+        lead is inside its horizon (a sea-world landing's case), the numbers are the same
+        either way.
     identification
         Overrides of :data:`TILT_IDENTIFICATION` (``decimate``, ``order``, ``period_range``).
     """
 
     def __init__(self, n: int, dt: float, noise_std: float, predictor: str = "direct",
-                 heave: bool = False, **identification: object) -> None:  # fmt: skip
+                 heave: bool = False, components_on_demand: bool = False,
+                 **identification: object) -> None:  # fmt: skip
         if predictor not in TILT_PREDICTORS:
             raise ValueError(f"predictor: must be one of {', '.join(TILT_PREDICTORS)}, "
                              f"got {predictor!r}")  # fmt: skip
+        if components_on_demand and predictor != "direct":
+            raise ValueError("components_on_demand: only beside the direct predictor (the "
+                             "component filters are the forecast otherwise)")  # fmt: skip
+        self.on_demand = components_on_demand
         self.dt = dt
         self.heave = heave
         self.direct = DirectForecast(n, 3 if heave else 2, 2) if predictor == "direct" else None
         noise = max(noise_std, math.radians(0.02))
         options = {**TILT_IDENTIFICATION, **identification}
-        self.axes = (SpectralDeckBank(n, dt, noise_std=noise, **options),  # type: ignore[arg-type]
-                     SpectralDeckBank(n, dt, noise_std=noise, **options))  # type: ignore[arg-type]
+        self.axes = tuple(SpectralDeckBank(n, dt, noise_std=noise, on_demand=self.on_demand,
+                                           **options)  # type: ignore[arg-type]
+                          for _ in range(2))  # fmt: skip
         self.last = np.zeros((n, 2))  # the latest packet's angles (persistence)
         self.taken = np.full(n, -1, dtype=np.int64)  # its step
 
@@ -82,6 +96,13 @@ class DeckAttitudeBank:
     def ready(self) -> np.ndarray:
         """Whether both angles' filters are identified, per vehicle."""
         return self.axes[0].ready & self.axes[1].ready
+
+    def _components(self, k: int) -> None:
+        """Vehicle ``k``'s component filters brought to its latest packet, where they are
+        identified on demand."""
+        if self.on_demand:
+            for bank in self.axes:
+                bank.identify_now(k)
 
     def reset(self, which: np.ndarray) -> None:
         """Forget the vehicles ``which`` (the mission's return to search)."""
@@ -117,6 +138,7 @@ class DeckAttitudeBank:
             near = min(steps, direct.horizon)
             if near == steps:
                 return direct.forecast(k, steps)
+        self._components(k)
         mean = np.empty((steps, 2))
         std = np.empty((steps, 2))
         for j, bank in enumerate(self.axes):
@@ -139,6 +161,7 @@ class DeckAttitudeBank:
             a = self.last[k] if lo == 0 else mean[lo - 1]
             both = a + frac * (mean[lo] - a)
             return float(both[0]), float(both[1])
+        self._components(k)
         out = []
         for j, bank in enumerate(self.axes):
             if not bank.ready[k]:
@@ -193,6 +216,8 @@ class DeckAttitudeBank:
         last = max(first, int(math.ceil(end / self.dt)))
         direct = self.direct
         near = direct is not None and direct.ready_one(k) and last <= direct.horizon
+        if not near:
+            self._components(k)
         if not (near or (self.axes[0].ready[k] and self.axes[1].ready[k])):
             mean, std = self._record(k)
             return float(np.prod(inside_probability(mean, std, limit)))

@@ -60,7 +60,7 @@ class DirectForecast:
     """
 
     def __init__(self, n: int, channels: int, targets: int, lags: int = 30, decimate: int = 2,
-                 horizon: int = 40, ridge: float = 1e-3, min_rows: int = 300,
+                 horizon: int = 60, ridge: float = 1e-3, min_rows: int = 300,
                  refit: int = 10) -> None:  # fmt: skip
         if not 0 < targets <= channels:
             raise ValueError(f"targets: must be 1..{channels}, got {targets}")

@@ -362,13 +362,20 @@ class SpectralDeckBank:
         frames) after :attr:`z` and :attr:`z_dot`; with 0 they are those.
     decimate, period_range
         The identification's block means and sea band (:func:`identify_components`).
+    on_demand : bool
+        Keep the ring alone, and identify a vehicle's filter only when it is asked for
+        (:meth:`identify_now`), at the window's end: for a fallback seldom read (the tilt's,
+        beside the direct forecast), where identifying every vehicle every ``refit`` s took a
+        fifth of a sea-world mission's time.
     """
 
     def __init__(self, n: int, dt: float = 0.1, noise_std: float = 0.03, window: float = 60.0,
                  min_time: float = 30.0, refit: float = 10.0, order: int = 20,
                  q_offset: float = 1e-6, lead: float = 0.0, decimate: int = 5,
-                 period_range: tuple[float, float] = (2.0, 30.0)) -> None:  # fmt: skip
+                 period_range: tuple[float, float] = (2.0, 30.0),
+                 on_demand: bool = False) -> None:  # fmt: skip
         self.n, self.dt, self.r = n, dt, noise_std**2
+        self.on_demand = on_demand
         self.decimate, self.period_range = decimate, period_range
         self.lead_frames = int(round(lead / dt))
         self.size = int(round(window / dt))
@@ -448,6 +455,8 @@ class SpectralDeckBank:
         self.ring[act, slot] = np.where(has_meas[act], z[act], 0.0)
         self.ring_ok[act, slot] = has_meas[act]
         self.count[act] += 1
+        if self.on_demand:
+            return
         run = active & self.ready
         spectral_frame_batch(run, has_meas, z, self.f, self.q, self.rows, self.r, self.x,
                              self.p, self.nu, self.s, self.work, self.components)  # fmt: skip
@@ -474,6 +483,22 @@ class SpectralDeckBank:
                 xn = np.einsum("kij,kj->ki", self.f[ready], xn)
             self.z_ahead[ready] = np.einsum("kj,kj->k", rows[:, 0], xn)
             self.z_dot_ahead[ready] = np.einsum("kj,kj->k", rows[:, 1], xn)
+
+    def identify_now(self, k: int) -> None:
+        """For a bank made ``on_demand``: identify vehicle ``k``'s filter on its window, up to
+        its latest frame, unless that was done at this frame; :attr:`ready` says whether it
+        found a component (on a record at least half measured, of ``min_time`` s)."""
+        count = int(self.count[k])
+        if self.fitted_at[k] == count:
+            return
+        self.fitted_at[k] = count
+        self.ready[k] = False
+        self._forecasts.pop(k, None)
+        if count < self.min_frames:
+            return
+        _, ok = self._ordered(k, min(count, self.size))
+        if ok.mean() > 0.5:
+            self._identify(k)
 
     def estimate(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle ``k``'s filtered height, rate and acceleration at its last frame: means and
