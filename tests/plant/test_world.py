@@ -337,13 +337,19 @@ def test_the_row_s_slope_terms_are_the_response_model_s() -> None:
         assert p[P_SLOPE_COS + k] == pytest.approx(-gain * math.sin(lag), abs=1e-14 * gain)
 
 
-def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_bit() -> None:
-    """Over the deck the integrator evaluates the deck's plane once for each distinct time of
-    its RK4 stages (5 a control step at two sub-steps, not 10). A vehicle drifting off the
-    edge of a heaving, rolling 33-component deck 4 m above its mean height, with turbulence off and
-    the motors at hover: 150 control steps of :func:`step_batch` against plain :func:`rk4`
-    steps, which evaluate the surface in every stage, are equal to the last bit, on the deck
-    and after it has left it (the specific force and the sensors' errors likewise)."""
+def test_the_deck_planes_of_a_step_leave_the_integration_to_rounding() -> None:
+    """Over a rolling deck the integrator takes the deck's planes of an RK4 step's three
+    times from one cosine and sine a component (:func:`deck_planes_p`). A vehicle drifting
+    off the edge of a heaving, rolling 33-component deck 4 m above its mean height, with
+    turbulence off and the motors at hover: 150 control steps of :func:`step_batch` against
+    plain :func:`rk4` steps, which evaluate the surface in every stage, agree to 1e-12 of each
+    state's scale (position 1 m, the rest their own size; measured: the rotation's rounding,
+    1e-16 of a plane, reaches the state only through the ground effect), on the deck and after
+    it has left it; the specific force and the sensors' errors from a given plane are those
+    evaluated where needed to the bit. The planes themselves are :func:`deck_plane_p`'s to
+    1e-15 of the sum of their terms' sizes (the heave's amplitudes, the slope's gains) times
+    their angles' (1 + w t rad): the rounding of ``w t + phase``, 1.1e-16 of it, is each
+    form's own (at t = 40 s it is 200 rad), the rotation's two turns add 2e-16."""
     from buoyland.plant.dynamics import (
         clearance,
         rk4,
@@ -351,10 +357,20 @@ def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_b
         specific_force_on,
         step_batch,
     )
-    from buoyland.plant.environment import NO_PLANE, deck_plane_p, over_deck_p
+    from buoyland.plant.environment import (
+        NO_PLANE,
+        deck_plane_p,
+        deck_planes_p,
+        over_deck_p,
+    )
     from buoyland.sensors.models import SP_BARO_GE, SP_BARO_WIND, SP_MAG_DIST, _mag_baro_errors
 
     p = _sea_deck_params()
+    from buoyland.plant.layout import P_SLOPE_COS, P_SLOPE_SIN, P_WAVES
+
+    n = int(p[0, P_NWAVES])  # each term's size and frequency: its angle's rounding is its own
+    amp, w = p[0, P_WAVES : P_WAVES + 3 * n : 3], p[0, P_WAVES + 1 : P_WAVES + 3 * n : 3]
+    gain = np.hypot(p[0, P_SLOPE_SIN : P_SLOPE_SIN + n], p[0, P_SLOPE_COS : P_SLOPE_COS + n])
     x0 = hover_state(Config(), 0.6, 0.3, 0.5 + 4.0)[None, :]
     x0[0, 3] = 0.8  # drifting North: off the deck's 1 m radius after about half a second
     x, ref = x0.copy(), x0[0].copy()
@@ -379,7 +395,14 @@ def test_the_deck_plane_evaluated_once_per_time_leaves_the_integration_bit_for_b
             ref[:] = xn
             ts += h
         assert status[0] == 0
-        assert np.array_equal(x[0], ref), k
+        np.testing.assert_allclose(x[0], ref, rtol=1e-12, atol=1e-12, err_msg=str(k))
+        planes = deck_planes_p(t, dt, p[0].copy())
+        for plane_i, ti in zip(planes, (t, t + 0.5 * dt, t + dt), strict=True):
+            direct = deck_plane_p(ti, p[0])
+            turns = 1.0 + w * ti  # the angle's size (rad): its rounding, 1.1e-16 of it
+            assert abs(plane_i[0] - direct[0]) <= 1e-15 * float(np.sum(np.abs(amp) * turns))
+            assert max(abs(plane_i[1] - direct[1]), abs(plane_i[2] - direct[2])) <= (
+                1e-15 * float(np.sum(gain * turns)))
         plane = deck_plane_p(t, p[0])
         f_ref, f_on = np.zeros(3), np.zeros(3)
         specific_force_into(ref, u[0], p[0], t, np.zeros(NX), f_ref)
@@ -398,7 +421,11 @@ def test_the_feet_on_a_moving_deck_see_the_same_surface_from_a_given_plane() -> 
     feet that touch, the deck's rates) at one time: from the plane handed over by the
     integrator or evaluated foot by foot, the derivative, the feet's clearance and the
     contact judgement are equal to the last bit. 300 random states within 10 cm of a
-    heaving, rolling 33-component deck (tilted, moving, some feet in it), at random times."""
+    heaving, rolling 33-component deck (tilted, moving, some feet in it), at random times.
+    Then 20 control steps of the contact phase against plain RK4 steps that evaluate the
+    surface in every stage: the same judgement, the states to 1e-12 (the phase takes a
+    step's planes from one cosine and sine a component, :func:`deck_planes_p`, which round
+    apart from the direct evaluation by about 1e-16 of a plane)."""
     from buoyland.config import LandingGear
     from buoyland.plant.contact import (
         feet_clearance,
@@ -434,6 +461,7 @@ def test_the_feet_on_a_moving_deck_see_the_same_surface_from_a_given_plane() -> 
     assert 50 < touching < 250  # both cases drawn
     # the contact phase's control steps against plain RK4 steps and the judgement
     from buoyland.plant.dynamics import CONTACT, contact_phase, rk4
+    from buoyland.plant.layout import P_ROT_H
 
     for _ in range(10):
         t0 = rng.uniform(0.0, 300.0)
@@ -452,7 +480,11 @@ def test_the_feet_on_a_moving_deck_see_the_same_surface_from_a_given_plane() -> 
                     ref[:] = xn
                     ts += h
                     code_ref = judge_contact(ref, ts, t0, pb) or CONTACT  # 0: undecided
-            assert code == code_ref and np.array_equal(x, ref) and np.array_equal(pa, pb)
+            assert code == code_ref
+            # the deck's planes of a step from its rotations (to rounding, as in flight)
+            np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12)
+            # the contact's bookkeeping (the feet's highest lift since the touch) likewise
+            np.testing.assert_allclose(pa[:P_ROT_H], pb[:P_ROT_H], rtol=1e-12, atol=1e-12)
             if code != CONTACT:
                 break
 

@@ -29,6 +29,7 @@ from .contact import contact_wrench_on, feet_clearance_on, judge_contact_on, out
 from .environment import (
     NO_PLANE,
     deck_plane_p,
+    deck_planes_p,
     density_at,
     gravity,
     over_deck_p,
@@ -45,6 +46,7 @@ from .layout import (
     P_CMQ,
     P_CONTACT,
     P_CT,
+    P_DECK_TILT,
     P_ETA_R3_JT,
     P_G0,
     P_GEAR,
@@ -358,13 +360,27 @@ def rk4_on(
 
 @njit(cache=True)
 def _stage_planes(
-    t: float, h: float, p: np.ndarray, near: bool
-) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """The deck's planes at an RK4 step's later times, ``t + h / 2`` (k2 and k3) and ``t + h``
-    (k4, the clearance test, the next step's k1), or NO_PLANE when not ``near`` the deck."""
+    t: float, h: float, p: np.ndarray, near: bool, plane_t: tuple[float, float, float]
+) -> tuple[
+    tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
+]:  # fmt: skip
+    """The deck's planes at an RK4 step's times ``t`` (k1), ``t + h / 2`` (k2 and k3) and
+    ``t + h`` (k4, the clearance test, the next step's k1), or NO_PLANE when not ``near`` the
+    deck: a rolling deck's all three from one cosine and sine a component
+    (:func:`deck_planes_p`); another's the start as carried in ``plane_t`` (the last step's
+    end, the same time) and the two later ones evaluated."""
     if not near:
-        return NO_PLANE, NO_PLANE
-    return deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
+        return NO_PLANE, NO_PLANE, NO_PLANE
+    if p[P_DECK_TILT] != 0.0:
+        return deck_planes_p(t, h, p)
+    return plane_t, deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
+
+
+@njit(cache=True)
+def _first_plane(t: float, p: np.ndarray, near: bool) -> tuple[float, float, float]:
+    """The plane a step starts from for :func:`_stage_planes` (a rolling deck's is made
+    there)."""
+    return deck_plane_p(t, p) if near and p[P_DECK_TILT] == 0.0 else NO_PLANE
 
 
 @njit(cache=True)
@@ -408,9 +424,9 @@ def _substeps(
     # of the RK4 stages and the clearance test, not in every one of them; elsewhere the
     # stages evaluate it if they come over the deck
     near = over_deck_p(x[0], x[1], p)
-    plane_t = deck_plane_p(t, p) if near else NO_PLANE
+    plane_t = _first_plane(t, p, near)
     for _s in range(nsub):
-        plane_mid, plane_end = _stage_planes(t, h, p, near)
+        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near, plane_t)
         rk4_on(x, u_m, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED, t
@@ -456,9 +472,9 @@ def contact_phase(
     xn = work[5]
     off = np.zeros(4)
     near = over_deck_p(x[0], x[1], p)  # the deck's plane once per distinct time (step_one)
-    plane_t = deck_plane_p(t, p) if near else NO_PLANE
+    plane_t = _first_plane(t, p, near)
     for _s in range(nsub):
-        plane_mid, plane_end = _stage_planes(t, h, p, near)
+        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near, plane_t)
         rk4_on(x, off, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED
@@ -661,7 +677,7 @@ def _step_block(
         # over the deck, its plane once for each distinct time of the stages (step_one)
         near[j] = over_deck_p(x[n, 0], x[n, 1], params[n])
         if near[j]:
-            planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = deck_plane_p(t0, params[n])
+            planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = _first_plane(t0, params[n], True)
         for i in range(NX):
             xb[i, j] = x[n, i]
         for i in range(4):
@@ -673,9 +689,11 @@ def _step_block(
     for s in range(nsub):
         for j in range(m):
             if near[j]:
-                p = params[idx[j]]
-                planes[1, 0, j], planes[1, 1, j], planes[1, 2, j] = deck_plane_p(t + 0.5 * h, p)
-                planes[2, 0, j], planes[2, 1, j], planes[2, 2, j] = deck_plane_p(t + h, p)
+                start = (planes[0, 0, j], planes[0, 1, j], planes[0, 2, j])
+                p0, p1, p2 = _stage_planes(t, h, params[idx[j]], True, start)
+                planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = p0
+                planes[1, 0, j], planes[1, 1, j], planes[1, 2, j] = p1
+                planes[2, 0, j], planes[2, 1, j], planes[2, 2, j] = p2
         _rk4_block(xb, um, q, params, idx, m, t, h, near, planes, k, xs, tr, xn)
         keep = 0
         for j in range(m):  # the vehicles that go on together

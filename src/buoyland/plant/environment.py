@@ -24,6 +24,9 @@ from .layout import (
     P_PLAT_R,
     P_RGAS,
     P_RHO0,
+    P_ROT_C,
+    P_ROT_H,
+    P_ROT_S,
     P_SLOPE_COS,
     P_SLOPE_SIN,
     P_TISA,
@@ -44,6 +47,7 @@ __all__ = [
     "ned_velocity_p",
     "surface_below",
     "deck_plane_p",
+    "deck_planes_p",
     "surface_on",
     "surface_from",
     "over_deck_p",
@@ -181,6 +185,48 @@ def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
             h += a * c
             slope += p[P_SLOPE_SIN + k] * math.sin(arg) + p[P_SLOPE_COS + k] * c
     return h, slope * p[P_WAVE_COS], slope * p[P_WAVE_SIN]
+
+
+@njit(cache=True)
+def deck_planes_p(
+    t: float, h: float, p: np.ndarray
+) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
+    """A rolling deck's planes (:func:`deck_plane_p`) at an RK4 step's times ``t``, ``t + h /
+    2`` and ``t + h``, from one cosine and sine a component: each component's angle at ``t``,
+    then turned by ``w h / 2`` twice with the rotation kept in the row (``P_ROT_*``, filled at
+    the first step of length ``h``). The later planes are :func:`deck_plane_p`'s to rounding
+    (the rotation's, about 1e-16 of each term: ``tests/plant/test_world.py``), at a third of
+    its cost a step. For a deck that does not roll (Section 8-1's: three cosines), or ``h``
+    not positive, they are :func:`deck_plane_p`'s own."""
+    if p[P_DECK_TILT] == 0.0 or not h > 0.0:
+        return deck_plane_p(t, p), deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
+    n = int(p[P_NWAVES])
+    half = 0.5 * h
+    if p[P_ROT_H] != half:
+        for k in range(n):
+            p[P_ROT_C + k] = math.cos(p[P_WAVES + 3 * k + 1] * half)
+            p[P_ROT_S + k] = math.sin(p[P_WAVES + 3 * k + 1] * half)
+        p[P_ROT_H] = half
+    h0 = h1 = h2 = p[P_PLAT_H]
+    s0 = s1 = s2 = 0.0
+    for k in range(n):
+        a = p[P_WAVES + 3 * k]
+        if a == 0.0:
+            continue
+        arg = p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2]
+        c0, n0 = math.cos(arg), math.sin(arg)
+        rc, rs = p[P_ROT_C + k], p[P_ROT_S + k]
+        c1, n1 = c0 * rc - n0 * rs, n0 * rc + c0 * rs
+        c2, n2 = c1 * rc - n1 * rs, n1 * rc + c1 * rs
+        ss, sc = p[P_SLOPE_SIN + k], p[P_SLOPE_COS + k]
+        h0 += a * c0
+        h1 += a * c1
+        h2 += a * c2
+        s0 += ss * n0 + sc * c0
+        s1 += ss * n1 + sc * c1
+        s2 += ss * n2 + sc * c2
+    cb, sb = p[P_WAVE_COS], p[P_WAVE_SIN]
+    return (h0, s0 * cb, s0 * sb), (h1, s1 * cb, s1 * sb), (h2, s2 * cb, s2 * sb)
 
 
 @njit(cache=True)

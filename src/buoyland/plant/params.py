@@ -111,7 +111,7 @@ def pack_plant_params(cfg: Config, n: int = 1) -> np.ndarray:
     """
     v, a, env, eps = cfg.vehicle, cfg.actuator, cfg.environment, cfg.uncertainty
     atm, wind, plat = env.atmosphere, env.wind, env.platform
-    row = np.zeros(NP)
+    row = np.zeros(NP)  # (P_ROT_H 0: the deck's rotations are filled at the first step)
     row[P_MASS] = v.mass * eps.mass
     row[P_IXX] = v.ixx * eps.inertia
     row[P_IYY] = v.iyy * eps.inertia
