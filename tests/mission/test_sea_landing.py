@@ -95,3 +95,32 @@ def test_a_touchdown_before_the_commit_is_no_window() -> None:
     assert mission.lull_hold(0, touchdown=65.0) == 25.0
     assert mission.window(1, touchdown=72.0) == ("best", 0.3)
     assert mission.lull_hold(1, touchdown=72.0) == 30.0
+
+
+@pytest.mark.slow
+def test_a_sea_world_vehicle_alone_is_the_same_in_a_batch() -> None:
+    """The sea world's per-vehicle work beside the compiled stages (the tilt forecast's
+    means read for all matched vehicles at once, the component filters identified on
+    demand, the banks dropping the vehicles that ended): Beaufort-4 IBKS samples 3 and 4
+    flown in one chunk of four (samples 2-5) and each alone give the same row to the bit:
+    touchdown criteria, outcome, gate and lull records. A vehicle that ends first in the
+    chunk is among them (their touchdown times differ)."""
+    from buoyland.campaign import CampaignSpec
+    from buoyland.campaign.core import run_chunk
+    from buoyland.config import Config, to_dict
+
+    spec = CampaignSpec(samples=6, controllers=("ibks",), estimator="ekf", seed=0,
+                        sea_state=4, world="sea").as_dict()  # fmt: skip
+    base = to_dict(Config())
+    batch = {r["sample"]: r for r in run_chunk(spec, base, "ibks", [2, 3, 4, 5], threads=1)}
+    times = sorted(r["touchdown_time_s"] for r in batch.values())
+    assert times[0] < times[-1] - 1.0  # the chunk's vehicles end apart
+    for i in (3, 4):
+        (alone,) = run_chunk(spec, base, "ibks", [i], threads=1)
+        for key, value in alone.items():
+            if key == "chunk_wall_s":
+                continue
+            other = batch[i][key]
+            same = (value == other) or (isinstance(value, float) and math.isnan(value)
+                                        and math.isnan(other))  # fmt: skip
+            assert same, (i, key, value, other)

@@ -29,7 +29,7 @@ PRESET_VALUES: dict[str, dict[str, Any]] = {
     "sea": {
         "mission.deck_strategy": "deck-state",
         "mission.deck_measurement": "validity",
-        "mission.deck_lead": 0.2,
+        "mission.deck_lead": 0.35,
         "mission.relative_height": 1.0,
         "mission.lull_window": 0.5,
         "mission.lull_wait": 10.0,

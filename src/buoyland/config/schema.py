@@ -829,9 +829,9 @@ class MissionThresholds(_Checked):
         "direct",
         ("direct", "components"),
         "with 'deck-state': how the deck's roll and pitch are forecast: 'direct' = a "
-        "least-squares regression on the last 6 s of both angles for each lead up to 4 s, "
+        "least-squares regression on the last 6 s of both angles for each lead up to 6 s, "
         "fitted over the whole record (the component filter before it has 30 s of rows, and "
-        "beyond 4 s); 'components' = the component filter of each angle alone "
+        "beyond 6 s); 'components' = the component filter of each angle alone "
         "(docs/design.md, 'Landing on a rolling deck')",
     )
     deck_match_height: float = num(
