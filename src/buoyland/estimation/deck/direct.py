@@ -83,8 +83,8 @@ class DirectForecast:
         self._xb = np.zeros((n, BLOCK, p))
         self._yb = np.zeros((n, BLOCK, horizon * targets))
         self._nb = np.zeros(n, dtype=np.int64)
-        self._fit: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
-        self._fit_rows = np.full(n, -(10**9), dtype=np.int64)  # each held fit's rows
+        self._fit: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # each held fit's b, std
+        self._fit_rows = np.full(n, -(10**9), dtype=np.int64)  # and the rows it was made on
         # each vehicle's forecast means from its latest packet (asked again at every control
         # step between two packets), with that packet's slot and the fit's rows
         self.means = np.zeros((n, horizon, targets))
@@ -166,8 +166,8 @@ class DirectForecast:
     def _solve(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         held = self._fit.get(k)
         rows = int(self.rows[k])
-        if held is not None and rows - held[0] < self.refit:
-            return held[1], held[2]
+        if held is not None and rows - self._fit_rows[k] < self.refit:
+            return held
         if self._nb[k]:
             self._flush(np.array([k]), int(self._nb[k]))
         a = self.xtx[k]
@@ -182,7 +182,7 @@ class DirectForecast:
         var = rss / max(rows - self.p, 1) * (1.0 + self.p / max(rows, 1))
         std = np.sqrt(var).reshape(self.horizon, self.targets)
         std.flags.writeable = False
-        self._fit[k] = (rows, b, std)
+        self._fit[k] = (b, std)
         self._fit_rows[k] = rows
         return b, std
 
@@ -194,7 +194,7 @@ class DirectForecast:
         if not 0 < steps <= self.horizon:
             raise ValueError(f"steps: must be 1..{self.horizon}, got {steps}")
         b, std = self._solve(k)
-        rows, last = self._fit[k][0], int(self.last[k])
+        rows, last = self._fit_rows[k], int(self.last[k])
         if self._means_last[k] != last or self._means_rows[k] != rows:
             x = self._regressors(np.array([k]), np.array([last]))[0]
             self.means[k] = (x @ b).reshape(self.horizon, self.targets)
