@@ -306,12 +306,13 @@ def _likeliest_damping(y: np.ndarray, measured: np.ndarray, omega: np.ndarray, r
                                               np.ndarray, np.ndarray]:  # fmt: skip
     """Step 4 of the identification (module docstring): for each factor of ``scales`` on the
     poles' damping ``raw``, the filter re-run over the record ``y`` from its stationary
-    covariance; returns the index of the factor of the highest likelihood, and that filter's
-    ``F``, ``Q``, rows, and state and covariance at the record's end."""
+    covariance; returns the index of the factor of the highest likelihood (-1 if none was
+    finite), and that filter's ``F``, ``Q``, rows, and state and covariance at the record's
+    end."""
     m = 1 + 2 * omega.size  # the states in use
-    lo, hi = 1.0 / TAU_RANGE[1], 1.0 / TAU_RANGE[0]
+    lo, hi = 1.0 / TAU_RANGE[1], 1.0 / TAU_RANGE[0]  # (scaled_damping's clip)
     alpha = np.empty(omega.size)
-    best, pick = -math.inf, 0
+    best, pick = -math.inf, -1
     out = (np.zeros((NS, NS)), np.zeros((NS, NS)), np.zeros((3, NS)), np.zeros(NS),
            np.zeros((NS, NS)))  # fmt: skip
     for i in range(scales.size):
@@ -441,6 +442,8 @@ class SpectralDeckBank:
         pick, f, q, rows, x, p = _likeliest_damping(  # innovations favour
             y, ok, omega, raw, sigma2, scales, self.dt, self.q_offset, self.r, offset,
             offset_var, burn_in)  # fmt: skip
+        if pick < 0:  # no finite likelihood: the filter is left as it was
+            return
         self.f[k], self.q[k], self.rows[k], self.x[k], self.p[k] = f, q, rows, x, p
         self.damping_scale[k] = scales[pick]
         self.components[k] = omega.size
