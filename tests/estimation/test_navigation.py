@@ -290,6 +290,44 @@ def test_sparse_covariance_propagation_is_the_dense_one():
         np.testing.assert_array_equal(out[0][1], out[1][1])
 
 
+def test_the_block_prediction_is_the_nine_state_one_to_the_bit():
+    """``navigate_batch`` predicts the nine-state filters' covariances a block of vehicles at
+    once, with the vehicles innermost (``_predict9_into``, ``_predict_block``). Over 45
+    random filters (a block and a part block), half with the gyro's noise on the velocity,
+    the states and covariances equal ``_predict9``'s one vehicle at a time bit for bit: the
+    block sums each element's terms in the same order."""
+    n, b = 45, nav.NAV_BLOCK
+    rng = np.random.default_rng(11)
+    c = np.zeros((n, nav.NNP))
+    c[:, nav.N_DT], c[:, nav.N_G], c[:, nav.N_NS] = 0.01, 9.81, 9
+    c[:, nav.N_QACC], c[:, nav.N_QACCZ], c[:, nav.N_QB] = 0.02, 0.01, 1e-6
+    c[::2, nav.N_QGYRO] = np.radians(0.5) ** 2 * 0.01
+    x = rng.normal(0, 2, (n, nav.NX_MAX))
+    p = np.zeros((n, nav.NX_MAX, nav.NX_MAX))
+    for k in range(n):
+        a = rng.normal(0, 1, (9, 9))
+        p[k, :9, :9] = a @ a.T + 0.1 * np.eye(9)
+    imu = rng.normal(0, 3, (n, 6))
+    att = rng.uniform(-0.6, 0.6, (n, 3))
+    f, tmp = np.zeros((nav.NX_MAX, nav.NX_MAX)), np.zeros((2, nav.NX_MAX, nav.NX_MAX))
+    x1, p1, d1 = x.copy(), p.copy(), np.zeros((n, 3))
+    for k in range(n):
+        d1[k] = nav._predict9(x1[k], p1[k], imu[k], att[k], c[k], f, tmp, 0.0)
+    x2, p2, d2 = x.copy(), p.copy(), np.zeros((n, 3))
+    phi, pb, ab = np.empty((6, 6, b)), np.empty((9, 9, b)), np.empty((9, 9, b))
+    qv = np.empty((8, b))
+    for lo in range(0, n, b):
+        hi = min(n, lo + b)
+        for k in range(lo, hi):
+            d2[k] = nav._predict9_into(x2[k], p2[k], imu[k], att[k], nav._trig(att[k]), c[k], f,
+                                       0.0, phi, pb, qv, k - lo)  # fmt: skip
+        nav._predict_block(phi, pb, ab, qv, hi - lo)
+        p2[lo:hi, :9, :9] = np.moveaxis(pb[:, :, : hi - lo], 2, 0)
+    np.testing.assert_array_equal(x1, x2)
+    np.testing.assert_array_equal(d1, d2)
+    np.testing.assert_array_equal(p1, p2)
+    assert not np.array_equal(p1, p)  # the prediction moved them
+
 def _error_state_row(ns: int) -> np.ndarray:
     """A parameter row of the error-state filter with ``ns`` states (11: the attitude-error
     pair; 13: the GPS's error pair too; 14: the heading error too), gyro noise 0.5 deg/s at

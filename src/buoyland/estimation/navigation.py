@@ -99,14 +99,16 @@ NNS = O_CORR + NX_MAX
 # history per step: the output predictor's state for that step less the corrections taken
 # before it (14; with the sum ``O_CORR`` it is that state with every correction since), imu
 # (6), attitude (3), baro (1), gps x-y (2), whether the GPS was sampled and enabled (1), the
-# magnetometer's heading (1), and the camera fix valid at that step (the relative position,
-# 3) with a flag
+# magnetometer's heading (1), the camera fix valid at that step (the relative position, 3)
+# with a flag, and the attitude's cosines and sines (roll, pitch, yaw: 6), taken once for
+# the output's step and read again when the horizon reaches the record
 H_XO = 0
 H_IMU = H_XO + NX_MAX
 H_ATT, H_BARO, H_GPS = H_IMU + 6, H_IMU + 9, H_IMU + 10
 H_GUSE, H_MAG, H_CAM = H_IMU + 12, H_IMU + 13, H_IMU + 14
 H_CUSE = H_CAM + 3
-NH = H_CUSE + 1
+H_TRIG = H_CUSE + 1
+NH = H_TRIG + 6
 NAV_LOG = ("nu_cam_x", "nu_cam_y", "nu_baro", "s_cam_x", "s_cam_y", "s_baro")
 #: the gated sensors, in the order of the rejection counters
 GATED = ("camera", "gps", "baro")
@@ -298,9 +300,17 @@ def _body_acceleration(
     """The body-axis velocity's rate of Eq. 6-56 (accelerometer less its bias, gravity through
     the attitude, the rates' cross products) at the state ``x``; with the attitude-error
     states, gravity through the true attitude (the estimate less its error)."""
-    g = c[N_G]
     cf, sf = math.cos(att[0]), math.sin(att[0])
     ct, st = math.cos(att[1]), math.sin(att[1])
+    return _body_acceleration_t(x, imu, cf, sf, ct, st, c)
+
+
+@njit(cache=True, inline="always")
+def _body_acceleration_t(
+    x: np.ndarray, imu: np.ndarray, cf: float, sf: float, ct: float, st: float, c: np.ndarray
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_body_acceleration` with the roll's and the pitch's cosine and sine given."""
+    g = c[N_G]
     pr, qr, rr = imu[3], imu[4], imu[5]
     u, v, w = x[3], x[4], x[5]
     ax, ay, az = imu[0] - x[6], imu[1] - x[7], imu[2] - x[8]
@@ -322,7 +332,18 @@ def _trapezoid(
     """``FilterModel.accel_trapezoid``: the velocity predicted over the last step
     with the rate then held (``d_prev``) is corrected to the mean of that rate and this
     step's, from this step's IMU: ``v += dt (d_now - d_prev) / 2``."""
-    du, dv, dw = _body_acceleration(x, imu, att, c)
+    cf, sf = math.cos(att[0]), math.sin(att[0])
+    ct, st = math.cos(att[1]), math.sin(att[1])
+    _trapezoid_t(x, imu, cf, sf, ct, st, c, d_prev)
+
+
+@njit(cache=True, inline="always")
+def _trapezoid_t(
+    x: np.ndarray, imu: np.ndarray, cf: float, sf: float, ct: float, st: float, c: np.ndarray,
+    d_prev: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`_trapezoid` with the roll's and the pitch's cosine and sine given."""
+    du, dv, dw = _body_acceleration_t(x, imu, cf, sf, ct, st, c)
     half = 0.5 * c[N_DT]
     x[3] += half * (du - d_prev[0])
     x[4] += half * (dv - d_prev[1])
@@ -359,11 +380,26 @@ def _propagate_n(
     """:func:`_propagate` over ``ns`` states, and F only ``with_f``; inlined into its
     callers, so that the constant count of :func:`_predict9` bounds its loops at compile
     time."""
+    return _propagate_t(x, imu, att, _trig(att), c, f, mag, ns, with_f)
+
+
+@njit(cache=True, inline="always")
+def _trig(att: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """The cosines and sines of roll, pitch and yaw: ``(cf, sf, ct, st, cp, sp)``."""
+    return (math.cos(att[0]), math.sin(att[0]), math.cos(att[1]), math.sin(att[1]),
+            math.cos(att[2]), math.sin(att[2]))  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _propagate_t(
+    x: np.ndarray, imu: np.ndarray, att: np.ndarray,
+    trig: tuple[float, float, float, float, float, float], c: np.ndarray, f: np.ndarray,
+    mag: float, ns: int, with_f: bool,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_propagate_n` with the attitude's cosines and sines given (:func:`_trig`)."""
     dt, g = c[N_DT], c[N_G]
     phi, th, psi = att[0], att[1], att[2]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(psi), math.sin(psi)
+    cf, sf, ct, st, cp, sp = trig
     pr, qr, rr = imu[3], imu[4], imu[5]
     u, v, w = x[3], x[4], x[5]
     t = (
@@ -616,8 +652,16 @@ def _scalar_update(
 def _euler_rates(phi: float, th: float, imu: np.ndarray) -> tuple[float, float, float]:
     """Eq. 3-7: the Euler angles' rates at roll ``phi`` and pitch ``th`` from the IMU's body
     rates ``imu[3:6]``."""
+    return _euler_rates_t(math.sin(phi), math.cos(phi), math.tan(th), math.cos(th), imu)
+
+
+@njit(cache=True, inline="always")
+def _euler_rates_t(
+    sf: float, cf: float, tt: float, ct: float, imu: np.ndarray
+) -> tuple[float, float, float]:
+    """:func:`_euler_rates` from the roll's sine and cosine and the pitch's tangent and
+    cosine."""
     p, q, r = imu[3], imu[4], imu[5]
-    sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(th), math.cos(th)
     return p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct
 
 
@@ -632,9 +676,19 @@ def _attitude(
     lags half a step, 0.035 rad at 7 rad/s and 100 Hz. Returns the rates integrated, which
     :func:`_attitude_trapezoid` corrects at the next sample.
     """
+    return _attitude_t(att, prev, imu, mag, c, math.sin(att[0]), math.cos(att[0]),
+                       math.cos(att[1]))  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _attitude_t(
+    att: np.ndarray, prev: np.ndarray, imu: np.ndarray, mag: float, c: np.ndarray, sf: float,
+    cf: float, ct: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_attitude` with the roll's sine and cosine and the pitch's cosine given."""
     dt = c[N_DT]
     phi, th = att[0], att[1]
-    phid, thd, psid = _euler_rates(phi, th, imu)
+    phid, thd, psid = _euler_rates_t(sf, cf, math.tan(th), ct, imu)
     if prev[3] < 0.5:  # the first step: Euler
         prev[0], prev[1], prev[2], prev[3] = phid, thd, psid, 1.0
     rates = (1.5 * phid - 0.5 * prev[0], 1.5 * thd - 0.5 * prev[1], 1.5 * psid - 0.5 * prev[2])
@@ -659,8 +713,19 @@ def _attitude_trapezoid(
     predicted (Heun's rule): ``a += dt ((e_k + e_k+1) / 2 - used)``. The rule's error over a
     step is a fifth of Adams-Bashforth's (1/12 against 5/12 of dt^3 times the rates'
     curvature)."""
+    _attitude_trapezoid_t(att, prev, used, imu, c, math.sin(att[0]), math.cos(att[0]),
+                          math.cos(att[1]))  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _attitude_trapezoid_t(
+    att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray,
+    sf: float, cf: float, ct: float,
+) -> None:  # fmt: skip
+    """:func:`_attitude_trapezoid` with the roll's sine and cosine and the pitch's cosine
+    given."""
     dt = c[N_DT]
-    now = _euler_rates(att[0], att[1], imu)
+    now = _euler_rates_t(sf, cf, math.tan(att[1]), ct, imu)
     for i in range(3):
         att[i] += dt * (0.5 * (prev[i] + now[i]) - used[i])
     att[2] = wrap_angle(att[2])
@@ -801,6 +866,113 @@ def _camera_update(
     st[O_NU], st[O_NU + 1], st[O_S], st[O_S + 1] = nu_x, nu_y, s_x, s_y
 
 
+#: vehicles whose nine-state covariance predictions run together (:func:`_covariance_block`)
+NAV_BLOCK = 32
+
+
+@njit(cache=True)
+def _phi_rows(f: np.ndarray, dt: float, phi: np.ndarray, v: int) -> None:
+    """Phi's rows 0..5 over columns 3..8 of the nine-state filter, into ``phi[:, :, v]``
+    ((6, 6, B)), as :func:`_predict_n` builds them: the rest of Phi is the identity."""
+    for i in range(6):
+        for j in range(3, 9):
+            acc = 0.0
+            for k in range(3, 6):
+                acc += f[i, k] * f[k, j]
+            phi[i, j - 3, v] = (1.0 if i == j else 0.0) + f[i, j] * dt + 0.5 * acc * dt * dt
+
+
+@njit(cache=True)
+def _covariance_block(phi: np.ndarray, pb: np.ndarray, ab: np.ndarray, m: int) -> None:
+    """``P = Phi P Phi^T`` of :func:`_predict_n` for ``m`` nine-state filters at once, stored
+    with the vehicles innermost (``phi`` (6, 6, B) from :func:`_phi_rows`, ``pb`` (9, 9, B) the
+    covariances, overwritten; ``ab`` (9, 9, B) scratch), so that the compiler runs the
+    products several vehicles at a time. Each element is the sum of :func:`_predict_n` in its
+    order, with the identity's ones (exact products), so the numbers are its to the bit
+    (``tests/estimation/test_navigation.py``)."""
+    for i in range(9):  # A = Phi P: row i of Phi is its own one (rows 0..2, 6..8), 3..8
+        for j in range(9):
+            for v in range(m):
+                acc = 0.0
+                if i < 3 or i >= 6:
+                    acc += pb[i, j, v]
+                if i < 6:
+                    for k in range(3, 9):
+                        acc += phi[i, k - 3, v] * pb[k, j, v]
+                ab[i, j, v] = acc
+    for i in range(9):  # P = A Phi^T
+        for j in range(9):
+            for v in range(m):
+                acc = 0.0
+                if j < 3 or j >= 6:
+                    acc += ab[i, j, v]
+                if j < 6:
+                    for k in range(3, 9):
+                        acc += ab[i, k, v] * phi[j, k - 3, v]
+                pb[i, j, v] = acc
+
+
+@njit(cache=True)
+def _noise_block(pb: np.ndarray, qv: np.ndarray, m: int) -> None:
+    """:func:`_add_process_noise_n` for ``m`` nine-state filters at once (``pb`` (9, 9, B) as
+    :func:`_covariance_block` leaves it; ``qv`` (8, B) each vehicle's ``N_QACC``,
+    ``N_QACCZ``, ``N_QB``, ``N_QGYRO`` and ``N_DT``, then its body velocity ``u, v, w``), the
+    same expressions in the same order: the numbers are its to the bit."""
+    for i in range(3):
+        for v in range(m):
+            dt = qv[4, v]
+            q_acc = (qv[0, v] if i < 2 else qv[1, v]) * dt
+            pb[3 + i, 3 + i, v] += q_acc
+            pb[i, i, v] += q_acc * dt * dt / 3.0
+            pb[i, 3 + i, v] += q_acc * dt / 2.0
+            pb[3 + i, i, v] += q_acc * dt / 2.0
+            pb[6 + i, 6 + i, v] += qv[2, v] * dt
+    for v in range(m):
+        if qv[3, v] > 0.0:
+            q = qv[3, v] * qv[4, v]
+            u, vv, w = qv[5, v], qv[6, v], qv[7, v]
+            mm = ((0.0, -w, vv), (w, 0.0, -u), (-vv, u, 0.0))
+            for i in range(3):
+                for j in range(3):
+                    pb[3 + i, 3 + j, v] += q * (
+                        mm[i][0] * mm[j][0] + mm[i][1] * mm[j][1] + mm[i][2] * mm[j][2]
+                    )
+    for i in range(9):
+        for j in range(i + 1, 9):
+            for v in range(m):
+                h = 0.5 * (pb[i, j, v] + pb[j, i, v])
+                pb[i, j, v] = h
+                pb[j, i, v] = h
+
+
+@njit(cache=True, inline="always")
+def _predict9_into(
+    x: np.ndarray, p: np.ndarray, imu: np.ndarray, att: np.ndarray,
+    trig: tuple[float, float, float, float, float, float], c: np.ndarray, f: np.ndarray,
+    mag: float, phi: np.ndarray, pb: np.ndarray, qv: np.ndarray, v: int,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`_predict9` of one vehicle for a block: the state propagated now, and what its
+    covariance's prediction needs (Phi's rows, P, the noise's parameters and the propagated
+    body velocity) put in the block's slot ``v`` for :func:`_predict_block`."""
+    d = _propagate_t(x, imu, att, trig, c, f, mag, 9, True)
+    _phi_rows(f, c[N_DT], phi, v)
+    for i in range(9):
+        for k in range(9):
+            pb[i, k, v] = p[i, k]
+    qv[0, v], qv[1, v], qv[2, v], qv[3, v] = c[N_QACC], c[N_QACCZ], c[N_QB], c[N_QGYRO]
+    qv[4, v], qv[5, v], qv[6, v], qv[7, v] = c[N_DT], x[3], x[4], x[5]
+    return d
+
+
+@njit(cache=True)
+def _predict_block(phi: np.ndarray, pb: np.ndarray, ab: np.ndarray, qv: np.ndarray, m: int
+                   ) -> None:  # fmt: skip
+    """The covariance predictions of the block's ``m`` filters (:func:`_predict9_into`) into
+    ``pb``: :func:`_predict9`'s numbers to the bit."""
+    _covariance_block(phi, pb, ab, m)
+    _noise_block(pb, qv, m)
+
+
 @njit(parallel=True, cache=True)
 def navigate_batch(
     ns: np.ndarray,
@@ -831,8 +1003,30 @@ def navigate_batch(
     pool (``numba.config.NUMBA_NUM_THREADS``, as :class:`Navigator` allocates it), indexed
     by :func:`numba.get_thread_id`; it must have that many (no index is checked).
     """
+    n_all = ns.shape[0]
+    for blk in prange((n_all + NAV_BLOCK - 1) // NAV_BLOCK):
+        _navigate_block(ns, hist, npar, imu, mag, baro, cam, cam_steps, step, gps, gps_sample,
+                        xh, work, active, blk * NAV_BLOCK, min(n_all, (blk + 1) * NAV_BLOCK))
+
+
+@njit(cache=True)
+def _navigate_block(
+    ns: np.ndarray, hist: np.ndarray, npar: np.ndarray, imu: np.ndarray, mag: np.ndarray,
+    baro: np.ndarray, cam: np.ndarray, cam_steps: np.ndarray, step: int, gps: np.ndarray,
+    gps_sample: bool, xh: np.ndarray, work: np.ndarray, active: np.ndarray, lo: int, hi: int,
+) -> None:  # fmt: skip
+    """:func:`navigate_batch` for the vehicles ``lo..hi``: each vehicle's step in turn, the
+    nine-state filters' covariance predictions together (:func:`_covariance_block`), then
+    their process noise (:func:`_noise_block`)."""
     L = hist.shape[1]
-    for n in prange(ns.shape[0]):
+    b = hi - lo
+    idx = np.empty(b, dtype=np.int64)  # the nine-state filters predicted in the block
+    m = 0
+    phi = np.empty((6, 6, b))
+    pb = np.empty((9, 9, b))
+    ab = np.empty((9, 9, b))
+    qv = np.empty((8, b))
+    for n in range(lo, hi):
         if not active[n]:
             continue
         c = npar[n]
@@ -847,10 +1041,15 @@ def navigate_batch(
         f, tmp = w[0], w[1:3]
         sc = w[4, 1:3]  # the updates' scratch (P H^T, K)
         started = st[O_PREV + 3] > 0.5  # not on the first step
-        if c[N_TRAP] > 0.5 and started:
-            _trapezoid(xo, imu[n], att, c, st[O_DVO : O_DVO + 3])
-        if c[N_CFTRAP] > 0.5 and started:
-            _attitude_trapezoid(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3], imu[n], c)
+        trap, cftrap = c[N_TRAP] > 0.5 and started, c[N_CFTRAP] > 0.5 and started
+        if trap or cftrap:  # at the attitude predicted last step, for both
+            cf0, sf0 = math.cos(att[0]), math.sin(att[0])
+            ct0, st0 = math.cos(att[1]), math.sin(att[1])
+            if trap:
+                _trapezoid_t(xo, imu[n], cf0, sf0, ct0, st0, c, st[O_DVO : O_DVO + 3])
+            if cftrap:
+                _attitude_trapezoid_t(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3],
+                                      imu[n], c, sf0, cf0, ct0)  # fmt: skip
         # the record of this step: the output's state for t_k and the measurements
         h = hist[n, step % L]
         for i in range(nst):
@@ -858,6 +1057,9 @@ def navigate_batch(
         for i in range(6):
             h[H_IMU + i] = imu[n, i]
         h[H_ATT], h[H_ATT + 1], h[H_ATT + 2] = att[0], att[1], att[2]
+        tk = _trig(att)  # for the output's step now and the horizon's when it gets here
+        for i in range(6):
+            h[H_TRIG + i] = tk[i]
         h[H_BARO] = baro[n]
         h[H_GPS], h[H_GPS + 1] = gps[n, 0], gps[n, 1]
         h[H_GUSE] = 1.0 if gps_sample and c[N_GPSON] > 0.5 else 0.0
@@ -874,9 +1076,11 @@ def navigate_batch(
         st[O_NU + 2], st[O_S + 2] = np.nan, np.nan
         if j >= 0:
             hj = hist[n, j % L]
+            tj = (hj[H_TRIG], hj[H_TRIG + 1], hj[H_TRIG + 2], hj[H_TRIG + 3], hj[H_TRIG + 4],
+                  hj[H_TRIG + 5])  # fmt: skip
             if c[N_TRAP] > 0.5 and j > 0:
-                _trapezoid(x, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c,
-                           st[O_DV : O_DV + 3])  # fmt: skip
+                _trapezoid_t(x, hj[H_IMU : H_IMU + 6], tj[0], tj[1], tj[2], tj[3], c,
+                             st[O_DV : O_DV + 3])  # fmt: skip
             _updates(x, p, hj, st, c, sc)
             if hj[H_CUSE] > 0.5:
                 _camera_update(x, p, hj, st, c, sc, float(j))
@@ -887,8 +1091,14 @@ def navigate_batch(
                 e = x[i] - (hj[H_XO + i] + corr[i])
                 corr[i] += e
                 xo[i] += e
-            d = _predict(x, p, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c, f, tmp,
-                         hj[H_MAG])  # fmt: skip
+            if nst == 9:  # the state now, the covariance with the block's below
+                d = _predict9_into(x, p, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], tj, c,
+                                   f, hj[H_MAG], phi, pb, qv, m)  # fmt: skip
+                idx[m] = n
+                m += 1
+            else:
+                d = _predict(x, p, hj[H_IMU : H_IMU + 6], hj[H_ATT : H_ATT + 3], c, f, tmp,
+                             hj[H_MAG])  # fmt: skip
             st[O_DV], st[O_DV + 1], st[O_DV + 2] = d
         out = xh[n]
         out[0], out[1], out[2] = xo[0], xo[1], xo[2]
@@ -896,10 +1106,21 @@ def navigate_batch(
         out[6], out[7], out[8] = att[0], att[1], att[2]
         out[9], out[10], out[11] = imu[n, 3], imu[n, 4], imu[n, 5]
         # the output to the next step, with this step's attitude and measurements
-        d = _propagate_output(xo, imu[n], att, c, f, mag[n])
+        if nst == 9:
+            d = _propagate_t(xo, imu[n], att, tk, c, f, mag[n], 9, False)
+        else:
+            d = _propagate_t(xo, imu[n], att, tk, c, f, mag[n], nst, False)
         st[O_DVO], st[O_DVO + 1], st[O_DVO + 2] = d
-        used = _attitude(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c)
+        used = _attitude_t(att, st[O_PREV : O_PREV + 4], imu[n], mag[n], c, tk[1], tk[0], tk[2])
         st[O_CFR], st[O_CFR + 1], st[O_CFR + 2] = used
+    if m == 0:
+        return
+    _predict_block(phi, pb, ab, qv, m)
+    for v in range(m):
+        p = ns[idx[v], O_P : O_P + NP_MAX].reshape(NX_MAX, NX_MAX)
+        for i in range(9):
+            for k in range(9):
+                p[i, k] = pb[i, k, v]
 
 
 class Navigator:
