@@ -611,7 +611,7 @@ class Mission:
             self._no_cov if cov is None else cov(), self.heave.converged, self.heave.started,
             self.t_observe, self.forced, self.prev_pos, self.prev_vel, self.ref_h, self.ref_vh,
             self.ref_z, self.ref_vz, self.goal, self._settings, flags, self._cols, out,
-            self._request, self._height, self._holding,
+            self._request, self._height, self._holding, self._running,
         )  # fmt: skip
         if s.landing_rule == "lull" and frame and self._holding.any():
             self._decide_lull(self._holding, self._height, t)
@@ -679,6 +679,7 @@ class Mission:
         # descent alone (a trial that decided from the commit's height cleared at once)
         near = self._height <= s.deck_gate_height + GATE_BAND
         waiting = (self.mode == LAND_RELATIVE) & self.committed & ~self.cleared & near
+        waiting &= self._running  # an ended vehicle's height is no longer kept
         heave = s.deck_gate_rate_limit > 0.0 and isinstance(bank, SpectralDeckBank)
         accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
         for k in np.flatnonzero(waiting):

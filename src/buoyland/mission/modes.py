@@ -117,8 +117,10 @@ def mission_step(
     request: np.ndarray,
     height: np.ndarray,
     holding: np.ndarray,
+    running: np.ndarray,
 ) -> None:
-    """One control step of the mission's mode logic for every vehicle (module docstring).
+    """One control step of the mission's mode logic for every vehicle still ``running`` (module
+    docstring); an ended vehicle's rows are left as they were, and it requests nothing.
 
     ``mode`` is each vehicle's mode at the start of the step; ``request`` gets the mode it
     asks for (:data:`STAY` for none), ``height`` its height above the deck estimate and
@@ -139,6 +141,10 @@ def mission_step(
     dv = np.empty(2)
     goal_z = np.empty(1)
     for i in range(n):
+        if not running[i]:
+            request[i] = STAY
+            holding[i] = False
+            continue
         out[i, c_psi] = 0.0
         m = mode[i]
         search = m == SEARCH
