@@ -147,10 +147,20 @@ def derivative_on(
     """:func:`derivative` with the deck's ``plane`` of time ``t`` given
     (:func:`buoyland.plant.environment.deck_plane_p`, a function of time alone), or
     :data:`NO_PLANE` to evaluate it here: the same numbers either way."""
-    phi, theta, psi = x[6], x[7], x[8]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    cf, sf = math.cos(x[6]), math.sin(x[6])
+    ct, st = math.cos(x[7]), math.sin(x[7])
+    cp, sp = math.cos(x[8]), math.sin(x[8])
+    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, cp, sp)
+
+
+@njit(cache=True, inline="always")
+def _derivative_t(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
+    plane: tuple[float, float, float], cf: float, sf: float, ct: float, st: float, cp: float,
+    sp: float,
+) -> None:  # fmt: skip
+    """:func:`derivative_on` with the attitude's cosines and sines given."""
+    psi = x[8]
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
 
@@ -262,10 +272,10 @@ def specific_force_on(
 ) -> None:  # fmt: skip
     """:func:`specific_force_into` with the deck's plane of time ``t`` given (or
     :data:`NO_PLANE`; :func:`derivative_on`)."""
-    derivative_on(x, u_m, p, t, xd, plane)
-    g = gravity(-x[2], p[P_G0], p[P_RE])
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
+    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, math.cos(x[8]), math.sin(x[8]))
+    g = gravity(-x[2], p[P_G0], p[P_RE])
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
     out[0] = xd[3] - (rr * v - qr * w) + g * st
