@@ -8,8 +8,9 @@ sliding spectral re-estimate every ``spectrum_every`` seconds, both needing an F
 
 The prediction matches ``ExtendedKalmanFilter.predict``: RK4 on Eq. 6-42 (two sub-steps), Phi
 and Q_d from the Van Loan exponential of the Jacobian at x(k|k), here summed as a Taylor
-series (the 8x8 matrix's norm is below 0.5 for any saturated state at 10 Hz, so 14 terms leave
-an error below 1e-16). ``tests/estimation/test_estimation.py`` checks the bank against the
+series over the matrix's ten nonzeros (its norm is below 0.5 for any saturated state at
+10 Hz, so 14 terms leave an error below 1e-16), with no array made and no library product
+in a frame. ``tests/estimation/test_estimation.py`` checks the bank against the
 single-vehicle estimator sample by sample.
 """
 
@@ -36,28 +37,25 @@ _TAYLOR_TERMS = 14
 
 
 @njit(cache=True)
-def _deriv(x: np.ndarray, out: np.ndarray) -> None:
-    out[0] = x[1]
-    out[1] = -x[2] * x[0]  # Eq. 6-42
-    out[2] = 0.0
-    out[3] = 0.0
+def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
+    """Eq. 6-24..6-26 over one frame: RK4 state, Van Loan Phi and Q_d at x(k|k)."""
+    _predict_into(x, p, c, np.empty((3, 8, 8)))
 
 
 @njit(cache=True)
-def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
-    """Eq. 6-24..6-26 over one frame: RK4 state, Van Loan Phi and Q_d at x(k|k)."""
+def _predict_into(x: np.ndarray, p: np.ndarray, c: np.ndarray, w: np.ndarray) -> None:
+    """:func:`_predict` with ``w`` (3, 8, 8) scratch: no array made, no library product."""
     dt = c[C_DT]
-    # Van Loan: M = [[-F, Q], [0, F^T]] dt, E = exp(M); Phi = E22^T, Q_d = Phi E12
-    m = np.zeros((8, 8))
-    f = np.zeros((4, 4))
-    f[0, 1] = 1.0
-    f[1, 0] = -x[2]
-    f[1, 2] = -x[0]  # Eq. 6-44
+    # Van Loan: M = [[-F, Q], [0, F^T]] dt, E = exp(M); Phi = E22^T, Q_d = Phi E12, with F of
+    # Eq. 6-44 ([[0, 1, 0, 0], [-omega^2, 0, -z, 0], 0, 0]): ten nonzeros of 64
+    m, e, term = w[0], w[1], w[2]
+    for i in range(8):
+        for j in range(8):
+            m[i, j] = 0.0
+    m[0, 1], m[1, 0], m[1, 2] = -dt, x[2] * dt, x[0] * dt
+    m[5, 4], m[4, 5], m[6, 5] = dt, -x[2] * dt, -x[0] * dt
     q = (1e-8, c[C_QRATE], c[C_QOM], c[C_QOFF])
     for i in range(4):
-        for j in range(4):
-            m[i, j] = -f[i, j] * dt
-            m[4 + i, 4 + j] = f[j, i] * dt
         m[i, 4 + i] = q[i] * dt
     # scaling and squaring: exp(M) = exp(M / 2^sq)^(2^sq) with the scaled norm below 0.5,
     # so the Taylor series stays exact for long steps (sq = 0, the plain series, at 10 Hz)
@@ -72,51 +70,73 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
         norm *= 0.5
         sq += 1
     if sq:
-        m *= 0.5**sq
-    # M holds 10 nonzeros of 64: each column's are listed once, and the series' products
-    # visit those alone, in the order of the dense sums (the terms left out are exact zeros,
-    # so the sums are the dense ones to the bit; five times fewer multiplications)
-    rows = np.empty((8, 8), dtype=np.int64)
-    count = np.zeros(8, dtype=np.int64)
-    for j in range(8):
-        for l in range(8):
-            if m[l, j] != 0.0:
-                rows[j, count[j]] = l
-                count[j] += 1
-    e = np.eye(8)
-    term = np.eye(8)
-    nxt = np.zeros((8, 8))
+        for i in range(8):
+            for j in range(8):
+                m[i, j] *= 0.5**sq
+    for i in range(8):
+        for j in range(8):
+            e[i, j] = 1.0 if i == j else 0.0
+            term[i, j] = e[i, j]
+    # term_k = term_(k-1) M / k over M's nonzeros alone (a row of term needs only its own)
     for k in range(1, _TAYLOR_TERMS):
+        inv = 1.0 / k
+        for i in range(8):
+            t = term[i]
+            n0 = t[1] * m[1, 0] * inv
+            n1 = t[0] * m[0, 1] * inv
+            n2 = t[1] * m[1, 2] * inv
+            n4 = (t[0] * m[0, 4] + t[5] * m[5, 4]) * inv
+            n5 = (t[1] * m[1, 5] + t[4] * m[4, 5] + t[6] * m[6, 5]) * inv
+            n6 = t[2] * m[2, 6] * inv
+            n7 = t[3] * m[3, 7] * inv
+            t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7] = n0, n1, n2, 0.0, n4, n5, n6, n7
+            for j in range(8):
+                e[i, j] += t[j]
+    for _ in range(sq):  # E = E E, through term
         for i in range(8):
             for j in range(8):
                 acc = 0.0
-                for u in range(count[j]):
-                    l = rows[j, u]
-                    acc += term[i, l] * m[l, j]
-                nxt[i, j] = acc / k
-        term[:, :] = nxt
-        e += term
-    for _ in range(sq):
-        e = e @ e
-    phi = e[4:, 4:].T.copy()
-    qd = phi @ e[:4, 4:].copy()
-    # RK4, two sub-steps
+                for k in range(8):
+                    acc += e[i, k] * e[k, j]
+                term[i, j] = acc
+        for i in range(8):
+            for j in range(8):
+                e[i, j] = term[i, j]
+    phi, qd, a = m[:4, :4], m[4:, :4], m[:4, 4:]  # M is no longer needed
+    for i in range(4):
+        for j in range(4):
+            phi[i, j] = e[4 + j, 4 + i]
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += phi[i, k] * e[k, 4 + j]
+            qd[i, j] = acc
+    # RK4 on Eq. 6-42, two sub-steps (omega and the offset do not move)
     h = dt / 2.0
-    k1, k2, k3, k4, tmp = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    z, zd, om2 = x[0], x[1], x[2]
     for _ in range(2):
-        _deriv(x, k1)
-        for i in range(4):
-            tmp[i] = x[i] + 0.5 * h * k1[i]
-        _deriv(tmp, k2)
-        for i in range(4):
-            tmp[i] = x[i] + 0.5 * h * k2[i]
-        _deriv(tmp, k3)
-        for i in range(4):
-            tmp[i] = x[i] + h * k3[i]
-        _deriv(tmp, k4)
-        for i in range(4):
-            x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
-    pn = phi @ p @ phi.T
+        k1z, k1v = zd, -om2 * z
+        k2z, k2v = zd + 0.5 * h * k1v, -om2 * (z + 0.5 * h * k1z)
+        k3z, k3v = zd + 0.5 * h * k2v, -om2 * (z + 0.5 * h * k2z)
+        k4z, k4v = zd + h * k3v, -om2 * (z + h * k3z)
+        z += h / 6.0 * (k1z + 2 * k2z + 2 * k3z + k4z)
+        zd += h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    x[0], x[1] = z, zd
+    # P = Phi P Phi^T + Q_d, made symmetric: A = Phi P into a, then A Phi^T
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += phi[i, k] * p[k, j]
+            a[i, j] = acc
+    pn = e[:4, :4]  # E is no longer needed
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += a[i, k] * phi[j, k]
+            pn[i, j] = acc
     for i in range(4):
         for j in range(4):
             p[i, j] = 0.5 * (pn[i, j] + pn[j, i]) + 0.5 * (qd[i, j] + qd[j, i])
@@ -125,13 +145,29 @@ def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
 @njit(cache=True)
 def _update(x: np.ndarray, p: np.ndarray, hv: np.ndarray, nu: float, r: float) -> float:
     """Scalar update with row ``hv`` and innovation ``nu``, Joseph form; returns S."""
-    ph = p @ hv
-    s = hv @ ph + r
-    k = ph / s
+    w = np.empty((4, 4))  # P (I - K H)^T
+    ph = (
+        p[0, 0] * hv[0] + p[0, 1] * hv[1] + p[0, 2] * hv[2] + p[0, 3] * hv[3],
+        p[1, 0] * hv[0] + p[1, 1] * hv[1] + p[1, 2] * hv[2] + p[1, 3] * hv[3],
+        p[2, 0] * hv[0] + p[2, 1] * hv[1] + p[2, 2] * hv[2] + p[2, 3] * hv[3],
+        p[3, 0] * hv[0] + p[3, 1] * hv[1] + p[3, 2] * hv[2] + p[3, 3] * hv[3],
+    )
+    s = hv[0] * ph[0] + hv[1] * ph[1] + hv[2] * ph[2] + hv[3] * ph[3] + r
+    k = (ph[0] / s, ph[1] / s, ph[2] / s, ph[3] / s)
     for i in range(4):
         x[i] += k[i] * nu
-    a = np.eye(4) - np.outer(k, hv)
-    p[:, :] = a @ p @ a.T + np.outer(k, k) * r
+    for i in range(4):  # (I - K H) P (I - K H)^T + K K^T R, with (I - K H)_ij = d_ij - k_i h_j
+        for j in range(4):
+            acc = 0.0
+            for l in range(4):
+                acc += p[i, l] * ((1.0 if j == l else 0.0) - k[j] * hv[l])
+            w[i, j] = acc
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for l in range(4):
+                acc += ((1.0 if i == l else 0.0) - k[i] * hv[l]) * w[l, j]
+            p[i, j] = acc + k[i] * k[j] * r
     return s
 
 
@@ -161,7 +197,7 @@ def heave_frame_batch(
     for n in prange(x.shape[0]):
         if not run[n]:
             continue
-        _predict(x[n], p[n], c)
+        _predict_into(x[n], p[n], c, np.empty((3, 8, 8)))
         if has_meas[n]:
             nu = z[n] - offset[n] - x[n, 0] - x[n, 3]
             s = _update(x[n], p[n], hv, nu, c[C_R])
@@ -336,8 +372,9 @@ def _record_segment(
     predict, update, saturate, as :func:`heave_frame_batch` for one vehicle; the state, the
     covariance diagonal, the innovation and its S after each sample go to ``out_*``."""
     hv = np.array([1.0, 0.0, 0.0, 1.0])
+    w = np.empty((3, 8, 8))
     for k in range(z.shape[0]):
-        _predict(x, p, c)
+        _predict_into(x, p, c, w)
         nu = z[k] - offset - x[0] - x[3]
         out_s[k] = _update(x, p, hv, nu, c[C_R])
         out_nu[k] = nu
