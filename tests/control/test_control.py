@@ -173,3 +173,19 @@ def test_command_filter_states_never_go_subnormal():
             assert v == 0.0 or abs(v) >= smallest
     assert x1 == 0.0 and x2 == 0.0 and x == 0.0
     assert first_order_step(2 * TINY, 2 * TINY, 0.05, 0.01, math.inf, math.inf)[0] == 2 * TINY
+
+
+def test_the_first_order_filter_with_its_decay_given_is_the_step_to_the_bit():
+    """``first_order_decay`` (the exponential ``exp(-dt / tau)`` taken once by the caller,
+    as the backstepping kernel does for its three filters of one time constant) returns
+    ``first_order_step``'s unlimited state and rate bit for bit, over commands, states and
+    time constants drawn at random (Eq. D-2's exact solution over the step)."""
+    from buoyland.control.filters import first_order_decay, first_order_step
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        x, x0 = rng.normal(0.0, 5.0, 2)
+        tau, dt = rng.uniform(0.005, 0.5), rng.choice([0.01, 0.02, 0.1])
+        want = first_order_step(x, x0, tau, dt, math.inf, math.inf)
+        got = first_order_decay(x, x0, math.exp(-dt / tau), tau)
+        assert got == want

@@ -59,7 +59,7 @@ from ..config import Config
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
 from .allocation import NominalActuator
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
-from .filters import first_order_step, near, second_order_step
+from .filters import first_order_decay, near, second_order_step
 
 __all__ = [
     "BacksteppingController",
@@ -102,6 +102,7 @@ def _actuator_model(om: np.ndarray, u_prev: np.ndarray, c: np.ndarray, dt: float
     h = dt / n
     tau, km = c[B_TAU], c[B_KM]
     load = c[B_D] / c[B_ETA]
+    h6 = h / 6.0
     for i in range(4):
         ui = min(max(u_prev[i], 0.0), c[B_UMAX])
         drive = ui / (km * tau)
@@ -114,7 +115,7 @@ def _actuator_model(om: np.ndarray, u_prev: np.ndarray, c: np.ndarray, dt: float
             k3 = -w3 / tau - load * w3 * w3 + drive
             w4 = w + h * k3
             k4 = -w4 / tau - load * w4 * w4 + drive
-            w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            w += h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         om[i] = w
 
 
@@ -225,8 +226,9 @@ def backstepping_batch(
         rdes = (ea - sth * ec, cf * eb + sf * ct * ec, -sf * eb + cf * ct * ec)
         if first:
             st_[S_RC], st_[S_RC + 1], st_[S_RC + 2] = p, q, rr
+        decay = math.exp(-dt / c[B_RTAU])
         for i in range(3):
-            x1, x1d = first_order_step(st_[S_RC + i], rdes[i], c[B_RTAU], dt, inf, inf)
+            x1, x1d = first_order_decay(st_[S_RC + i], rdes[i], decay, c[B_RTAU])
             st_[S_RC + i] = x1
             st_[S_RCD + i] = x1d
         zp, zq, zr = p - st_[S_RC], q - st_[S_RC + 1], rr - st_[S_RC + 2]
@@ -267,14 +269,15 @@ def backstepping_batch(
                 fz0 += t_i
             st_[S_M0], st_[S_M0 + 1], st_[S_M0 + 2] = m0x, m0y, m0z
             # angular accelerations: derivative of the low-passed gyro (Appendix D)
+            decay = math.exp(-dt / c[B_ATAU])
             for i in range(3):
-                x1, x1d = first_order_step(st_[S_WF + i], imu[n, 3 + i], c[B_ATAU], dt, inf, inf)
+                x1, x1d = first_order_decay(st_[S_WF + i], imu[n, 3 + i], decay, c[B_ATAU])
                 st_[S_WF + i] = x1
                 st_[S_WD0 + i] = x1d
                 if c[B_SYNC] > 0.5:
                     if first:
                         st_[S_M0F + i] = st_[S_M0 + i]
-                    mf, _ = first_order_step(st_[S_M0F + i], st_[S_M0 + i], c[B_ATAU], dt, inf, inf)
+                    mf, _ = first_order_decay(st_[S_M0F + i], st_[S_M0 + i], decay, c[B_ATAU])
                     st_[S_M0F + i] = mf
                     st_[S_M0 + i] = mf
             # Eq. 7-83/7-84

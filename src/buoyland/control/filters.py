@@ -94,6 +94,16 @@ def first_order_step(
     return x, _flush(_sat((target - x) / tau, rate))
 
 
+@njit(cache=True, inline="always")
+def first_order_decay(x: float, x0: float, decay: float, tau: float) -> tuple[float, float]:
+    """:func:`first_order_step` without limits, given ``decay = exp(-dt / tau)``: a caller
+    that steps several filters of one time constant takes the exponential once (the same
+    numbers, to the bit). Returns (x, x_dot) at the end of the step."""
+    target = _sat(x0, math.inf)
+    x = _flush(target + (x - target) * decay)
+    return x, _flush((target - x) / tau)
+
+
 @njit(cache=True)
 def _f2(x1: float, x2: float, target: float, wn: float, zeta: float, rate: float) -> float:
     return 2.0 * zeta * wn * (_sat(wn / (2.0 * zeta) * (target - x1), rate) - x2)
@@ -123,17 +133,20 @@ def second_order_step(
     target = _sat(x0, mag)
     n = max(1, int(math.ceil(dt * wn / 0.1)))
     h = dt / n
+    h6 = h / 6.0
+    g1 = 2.0 * zeta * wn
+    g2 = wn / (2.0 * zeta)
     for _ in range(n):
         a1 = x2
-        b1 = _f2(x1, x2, target, wn, zeta, rate)
+        b1 = g1 * (_sat(g2 * (target - x1), rate) - x2)
         a2 = x2 + 0.5 * h * b1
-        b2 = _f2(x1 + 0.5 * h * a1, a2, target, wn, zeta, rate)
+        b2 = g1 * (_sat(g2 * (target - (x1 + 0.5 * h * a1)), rate) - a2)
         a3 = x2 + 0.5 * h * b2
-        b3 = _f2(x1 + 0.5 * h * a2, a3, target, wn, zeta, rate)
+        b3 = g1 * (_sat(g2 * (target - (x1 + 0.5 * h * a2)), rate) - a3)
         a4 = x2 + h * b3
-        b4 = _f2(x1 + h * a3, a4, target, wn, zeta, rate)
-        x1 += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        x2 += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+        b4 = g1 * (_sat(g2 * (target - (x1 + h * a3)), rate) - a4)
+        x1 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        x2 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
         if abs(x1) > mag:
             x1 = mag if x1 > 0 else -mag
             if x1 * x2 > 0.0:
