@@ -92,3 +92,24 @@ def test_the_one_rotation_is_the_transpose_of_eq_3_4(phi, theta, psi, bx, by, bz
     x = np.zeros((1, 16))
     x[0, 6:9] = phi, theta, psi
     assert np.array_equal(body_to_ned_rows(x, b[None, :])[0], n)
+
+
+def test_wrap_angle_is_the_remainder_form_to_the_bit():
+    """``wrap_angle`` skips the remainder when ``a + pi`` is already in ``[0, 2 pi)``; over
+    angles spread across several turns, the boundaries (-pi, pi, +-3 pi) and their
+    neighbours, signed zeros and NaN it returns ``(a + pi) % 2 pi - pi`` bit for bit, and
+    stays in [-pi, pi] (pi itself where ``a + pi`` rounds up to 2 pi's float, as the remainder
+    form gives it)."""
+    from buoyland.core.frames import wrap_angle
+
+    rng = np.random.default_rng(5)
+    edges = [-math.pi, math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0, 2 * math.pi]
+    near = [np.nextafter(e, d) for e in edges for d in (-np.inf, np.inf)]
+    angles = [*rng.uniform(-20.0, 20.0, 2000), *rng.uniform(-math.pi, math.pi, 2000),
+              *edges, *near]  # fmt: skip
+    for a in angles:
+        want = (a + math.pi) % (2.0 * math.pi) - math.pi
+        got = wrap_angle(float(a))
+        assert math.copysign(1.0, got) == math.copysign(1.0, want) and got == want, a
+        assert -math.pi <= got <= math.pi
+    assert math.isnan(wrap_angle(math.nan))

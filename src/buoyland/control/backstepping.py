@@ -56,6 +56,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
+from ..core.frames import wrap_angle
 from ..plant.rotors import ROTOR_X, ROTOR_Y, SPIN
 from .allocation import NominalActuator
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
@@ -217,7 +218,7 @@ def backstepping_batch(
             st_[S_AC + i], st_[S_ACD + i] = x1, x2
         zph = phi - st_[S_AC]
         zth = th - st_[S_AC + 1]
-        zps = (psi - st_[S_AC + 2] + math.pi) % (2.0 * math.pi) - math.pi
+        zps = wrap_angle(psi - st_[S_AC + 2])
 
         # attitude loop (Eq. 7-65): omega_des = N^-1 (-K_Theta z_Theta + Theta_dot_c), N^-1 Eq. 3-6
         ea = -c[B_KA] * zph + st_[S_ACD]

@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import Config
-from ..core.frames import body_to_ned
+from ..core.frames import body_to_ned, wrap_angle
 from .base import R_ATT, R_ATT_ON, R_PSI, R_ZMODE, BatchController
 from .filters import near
 
@@ -146,7 +146,7 @@ def linear_control_batch(
             fz /= max(cf * ct, 0.5)
 
         # attitude loop, Eq. 7-98
-        epsi = (r[R_PSI] - s[8] + math.pi) % (2.0 * math.pi) - math.pi
+        epsi = wrap_angle(r[R_PSI] - s[8])
         p_ref = _loop(phi_ref - s[6], c[C_KP + 3], c[C_KI + 3], ig, 3, dt, imax)
         q_ref = _loop(theta_ref - s[7], c[C_KP + 4], c[C_KI + 4], ig, 4, dt, imax)
         r_ref = _loop(epsi, c[C_KP + 5], c[C_KI + 5], ig, 5, dt, imax)

@@ -87,8 +87,13 @@ def euler_rates_matrix(phi: float, theta: float) -> np.ndarray:
 
 @njit(cache=True)
 def wrap_angle(a: float) -> float:
-    """The angle ``a`` wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    """The angle ``a`` wrapped to [-pi, pi): ``(a + pi) % 2 pi - pi``, with the remainder
+    taken only when ``a + pi`` is outside ``[0, 2 pi)`` (inside, the remainder is the number
+    itself: the same result, without the division)."""
+    b = a + math.pi
+    if 0.0 <= b < 2.0 * math.pi:
+        return b - math.pi
+    return b % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True, inline="always")

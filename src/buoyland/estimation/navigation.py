@@ -1256,7 +1256,7 @@ class Navigator:
         if self.n_states >= 11:
             att[:, :2] += sd[9:11] * draw[:, 9:11]
         if self.n_states >= 14:
-            att[:, 2] = wrap_angle(att[:, 2] + sd[13] * draw[:, 13])
+            att[:, 2] = np.remainder(att[:, 2] + sd[13] * draw[:, 13] + np.pi, 2.0 * np.pi) - np.pi
 
     def estimate(
         self, t: float, truth: np.ndarray, u_m: np.ndarray, params: np.ndarray, work: np.ndarray,
