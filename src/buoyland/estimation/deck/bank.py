@@ -37,6 +37,18 @@ _TAYLOR_TERMS = 14
 
 
 @njit(cache=True)
+def _product(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """``out = a b`` for the filter's small matrices, each sum in the order of its index (no
+    library call: BLAS's kernels sum in their own order, differently on different CPUs)."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] * b[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True)
 def _predict(x: np.ndarray, p: np.ndarray, c: np.ndarray) -> None:
     """Eq. 6-24..6-26 over one frame: RK4 state, Van Loan Phi and Q_d at x(k|k)."""
     _predict_into(x, p, c, np.empty((3, 8, 8)))
@@ -93,25 +105,11 @@ def _predict_into(x: np.ndarray, p: np.ndarray, c: np.ndarray, w: np.ndarray) ->
             for j in range(8):
                 e[i, j] += t[j]
     for _ in range(sq):  # E = E E, through term
-        for i in range(8):
-            for j in range(8):
-                acc = 0.0
-                for k in range(8):
-                    acc += e[i, k] * e[k, j]
-                term[i, j] = acc
-        for i in range(8):
-            for j in range(8):
-                e[i, j] = term[i, j]
+        _product(e, e, term)
+        e[:, :] = term
     phi, qd, a = m[:4, :4], m[4:, :4], m[:4, 4:]  # M is no longer needed
-    for i in range(4):
-        for j in range(4):
-            phi[i, j] = e[4 + j, 4 + i]
-    for i in range(4):
-        for j in range(4):
-            acc = 0.0
-            for k in range(4):
-                acc += phi[i, k] * e[k, 4 + j]
-            qd[i, j] = acc
+    phi[:, :] = e[4:, 4:].T
+    _product(phi, e[:4, 4:], qd)
     # RK4 on Eq. 6-42, two sub-steps (omega and the offset do not move)
     h = dt / 2.0
     z, zd, om2 = x[0], x[1], x[2]
@@ -124,19 +122,9 @@ def _predict_into(x: np.ndarray, p: np.ndarray, c: np.ndarray, w: np.ndarray) ->
         zd += h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
     x[0], x[1] = z, zd
     # P = Phi P Phi^T + Q_d, made symmetric: A = Phi P into a, then A Phi^T
-    for i in range(4):
-        for j in range(4):
-            acc = 0.0
-            for k in range(4):
-                acc += phi[i, k] * p[k, j]
-            a[i, j] = acc
+    _product(phi, p, a)
     pn = e[:4, :4]  # E is no longer needed
-    for i in range(4):
-        for j in range(4):
-            acc = 0.0
-            for k in range(4):
-                acc += a[i, k] * phi[j, k]
-            pn[i, j] = acc
+    _product(a, phi.T, pn)
     for i in range(4):
         for j in range(4):
             p[i, j] = 0.5 * (pn[i, j] + pn[j, i]) + 0.5 * (qd[i, j] + qd[j, i])
