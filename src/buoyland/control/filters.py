@@ -105,8 +105,10 @@ def first_order_decay(x: float, x0: float, decay: float, tau: float) -> tuple[fl
 
 
 @njit(cache=True)
-def _f2(x1: float, x2: float, target: float, wn: float, zeta: float, rate: float) -> float:
-    return 2.0 * zeta * wn * (_sat(wn / (2.0 * zeta) * (target - x1), rate) - x2)
+def _f2(x1: float, x2: float, target: float, g1: float, g2: float, rate: float) -> float:
+    """Eq. D-4's rate of ``x2``, with its gains ``g1 = 2 zeta wn`` and ``g2 = wn / 2 zeta``
+    taken once by the caller."""
+    return g1 * (_sat(g2 * (target - x1), rate) - x2)
 
 
 @njit(cache=True)
@@ -138,13 +140,13 @@ def second_order_step(
     g2 = wn / (2.0 * zeta)
     for _ in range(n):
         a1 = x2
-        b1 = g1 * (_sat(g2 * (target - x1), rate) - x2)
+        b1 = _f2(x1, x2, target, g1, g2, rate)
         a2 = x2 + 0.5 * h * b1
-        b2 = g1 * (_sat(g2 * (target - (x1 + 0.5 * h * a1)), rate) - a2)
+        b2 = _f2(x1 + 0.5 * h * a1, a2, target, g1, g2, rate)
         a3 = x2 + 0.5 * h * b2
-        b3 = g1 * (_sat(g2 * (target - (x1 + 0.5 * h * a2)), rate) - a3)
+        b3 = _f2(x1 + 0.5 * h * a2, a3, target, g1, g2, rate)
         a4 = x2 + h * b3
-        b4 = g1 * (_sat(g2 * (target - (x1 + h * a3)), rate) - a4)
+        b4 = _f2(x1 + h * a3, a4, target, g1, g2, rate)
         x1 += h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         x2 += h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
         if abs(x1) > mag:
@@ -152,7 +154,7 @@ def second_order_step(
             if x1 * x2 > 0.0:
                 x2 = 0.0
     x1, x2 = _flush(x1), _flush(x2)
-    return x1, x2, _flush(_f2(x1, x2, target, wn, zeta, rate))
+    return x1, x2, _flush(_f2(x1, x2, target, g1, g2, rate))
 
 
 class FirstOrderFilter:
