@@ -648,19 +648,13 @@ def _scalar_update(
     return nu, s
 
 
-@njit(cache=True)
-def _euler_rates(phi: float, th: float, imu: np.ndarray) -> tuple[float, float, float]:
-    """Eq. 3-7: the Euler angles' rates at roll ``phi`` and pitch ``th`` from the IMU's body
-    rates ``imu[3:6]``."""
-    return _euler_rates_t(math.sin(phi), math.cos(phi), math.tan(th), math.cos(th), imu)
-
-
 @njit(cache=True, inline="always")
-def _euler_rates_t(
+def _euler_rates(
     sf: float, cf: float, tt: float, ct: float, imu: np.ndarray
 ) -> tuple[float, float, float]:
-    """:func:`_euler_rates` from the roll's sine and cosine and the pitch's tangent and
-    cosine."""
+    """Eq. 3-7: the Euler angles' rates from the IMU's body rates ``imu[3:6]``, at the roll
+    whose sine and cosine are ``sf``, ``cf`` and the pitch whose tangent and cosine are
+    ``tt``, ``ct``."""
     p, q, r = imu[3], imu[4], imu[5]
     return p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct
 
@@ -688,7 +682,7 @@ def _attitude_t(
     """:func:`_attitude` with the roll's sine and cosine and the pitch's cosine given."""
     dt = c[N_DT]
     phi, th = att[0], att[1]
-    phid, thd, psid = _euler_rates_t(sf, cf, math.tan(th), ct, imu)
+    phid, thd, psid = _euler_rates(sf, cf, math.tan(th), ct, imu)
     if prev[3] < 0.5:  # the first step: Euler
         prev[0], prev[1], prev[2], prev[3] = phid, thd, psid, 1.0
     rates = (1.5 * phid - 0.5 * prev[0], 1.5 * thd - 0.5 * prev[1], 1.5 * psid - 0.5 * prev[2])
@@ -703,29 +697,20 @@ def _attitude_t(
     return rates
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _attitude_trapezoid(
-    att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray
-) -> None:
+    att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray,
+    sf: float, cf: float, ct: float,
+) -> None:  # fmt: skip
     """``FilterModel.rate_trapezoid``: the complementary filter's last step, taken with the
     Adams-Bashforth rates ``used``, is corrected with this step's sample to the mean of the
     last sample's Euler rates (``prev``) and this one's, evaluated at the attitude so
     predicted (Heun's rule): ``a += dt ((e_k + e_k+1) / 2 - used)``. The rule's error over a
     step is a fifth of Adams-Bashforth's (1/12 against 5/12 of dt^3 times the rates'
-    curvature)."""
-    _attitude_trapezoid_t(att, prev, used, imu, c, math.sin(att[0]), math.cos(att[0]),
-                          math.cos(att[1]))  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _attitude_trapezoid_t(
-    att: np.ndarray, prev: np.ndarray, used: np.ndarray, imu: np.ndarray, c: np.ndarray,
-    sf: float, cf: float, ct: float,
-) -> None:  # fmt: skip
-    """:func:`_attitude_trapezoid` with the roll's sine and cosine and the pitch's cosine
-    given."""
+    curvature). ``sf``, ``cf``, ``ct``: that attitude's roll sine and cosine and pitch
+    cosine, as the accelerometer's trapezoid takes them."""
     dt = c[N_DT]
-    now = _euler_rates_t(sf, cf, math.tan(att[1]), ct, imu)
+    now = _euler_rates(sf, cf, math.tan(att[1]), ct, imu)
     for i in range(3):
         att[i] += dt * (0.5 * (prev[i] + now[i]) - used[i])
     att[2] = wrap_angle(att[2])
@@ -1048,8 +1033,8 @@ def _navigate_block(
             if trap:
                 _trapezoid_t(xo, imu[n], cf0, sf0, ct0, st0, c, st[O_DVO : O_DVO + 3])
             if cftrap:
-                _attitude_trapezoid_t(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3],
-                                      imu[n], c, sf0, cf0, ct0)  # fmt: skip
+                _attitude_trapezoid(att, st[O_PREV : O_PREV + 3], st[O_CFR : O_CFR + 3],
+                                    imu[n], c, sf0, cf0, ct0)  # fmt: skip
         # the record of this step: the output's state for t_k and the measurements
         h = hist[n, step % L]
         for i in range(nst):
