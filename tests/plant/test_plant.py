@@ -502,27 +502,36 @@ def _scattered_batch(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     return params, x, u
 
 
-def test_derivative_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
-    """The plant's derivative for a block of vehicles stored with the vehicles innermost
-    (the batch step's fast path) gives derivative_on's numbers exactly, over the deck (its
-    plane given, as step_one gives it) and beside it."""
-    from buoyland.plant.dynamics import _BLOCK_COLS, _derivative_block, derivative_on
-    from buoyland.plant.environment import deck_plane_p, over_deck_p
+def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
+    """An RK4 step of a block of vehicles stored with the vehicles innermost (the batch
+    step's fast path, its arithmetic run several vehicles at a time) gives rk4_on's numbers
+    exactly, over the deck (its planes given, as step_one gives them) and beside it; with a
+    few angles past the range of the widened cosine and sine (the library's then)."""
+    from buoyland.core.trig import REDUCED_RANGE
+    from buoyland.plant.dynamics import (
+        BLOCK, W_PL, W_ROWS, W_XN, _load_block, _rk4_block, _stage_planes, rk4_on,
+    )  # fmt: skip
+    from buoyland.plant.environment import over_deck_p
 
-    params, x, u = _scattered_batch(64, 3)
-    t = 1.37
+    params, x, u = _scattered_batch(BLOCK, 3)
+    x[:3, 8] += 2.0 * REDUCED_RANGE  # a yaw far past the range
+    t, h = 1.37, 0.005
     near = np.array([over_deck_p(r[0], r[1], p) for r, p in zip(x, params, strict=True)])
     assert 10 < near.sum() < 54  # both kinds in the block
-    plane = np.array([deck_plane_p(t, p) for p in params]).T
-    want = np.zeros((64, NX))
-    for n in range(64):
-        given = tuple(plane[:, n]) if near[n] else NO_PLANE
-        derivative_on(x[n], u[n], params[n], t, want[n], given)
-    got = np.zeros((NX, 64))
-    _derivative_block(np.ascontiguousarray(x.T), np.ascontiguousarray(u.T),
-                      np.ascontiguousarray(params[:, _BLOCK_COLS].T), params, np.arange(64), 64,
-                      t, near, plane, np.zeros((10, 64)), got)  # fmt: skip
-    np.testing.assert_array_equal(got.T, want)
+    want = np.zeros((BLOCK, NX))
+    w = np.zeros(W_ROWS * BLOCK)
+    _load_block(w, x, u, params, np.arange(BLOCK), BLOCK, t)
+    for n in range(BLOCK):
+        start = tuple(w[(W_PL + i) * BLOCK + n] for i in range(3))
+        planes = _stage_planes(t, h, params[n], near[n], start)
+        if near[n]:
+            for k in range(3):
+                for i in range(3):
+                    w[(W_PL + 3 * k + i) * BLOCK + n] = planes[k][i]
+        rk4_on(x[n], u[n], params[n], t, h, np.zeros((5, NX)), want[n], *planes)
+    _rk4_block(w, params, np.arange(BLOCK), BLOCK, t, h)
+    got = w[W_XN * BLOCK : (W_XN + NX) * BLOCK].reshape(NX, BLOCK).T
+    np.testing.assert_array_equal(got, want)
 
 
 def test_batch_step_is_the_one_at_a_time_step_to_the_bit():

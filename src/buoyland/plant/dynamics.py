@@ -25,17 +25,19 @@ import numpy as np
 from numba import njit, prange
 
 from ..core.frames import body_to_ned
+from ..core.trig import REDUCED_RANGE, cos_sin, cos_sin_reduced
 from .contact import contact_wrench_on, feet_clearance_on, judge_contact_on, out_of_reach
 from .environment import (
     NO_PLANE,
     deck_plane_p,
     deck_planes_p,
     density_at,
+    density_near,
+    density_series,
     gravity,
     over_deck_p,
     surface_below,
     surface_from,
-    surface_on,
     wind_ned,
 )
 from .layout import (
@@ -60,15 +62,22 @@ from .layout import (
     P_IZZ,
     P_JR,
     P_KM,
+    P_LAPSE,
     P_LIFT,
     P_MASS,
     P_MDIST,
+    P_PLAT_E,
+    P_PLAT_N,
+    P_PLAT_R,
     P_R,
     P_RE,
+    P_RGAS,
     P_ROTOR_H,
     P_TAU,
+    P_TMSL,
     P_TURB,
     P_UMAX,
+    P_WIND_V,
 )
 from .rotors import ROTOR_X, ROTOR_Y, SPIN, ground_effect_ratio
 
@@ -146,26 +155,36 @@ def derivative_on(
 ) -> None:  # fmt: skip
     """:func:`derivative` with the deck's ``plane`` of time ``t`` given
     (:func:`buoyland.plant.environment.deck_plane_p`, a function of time alone), or
-    :data:`NO_PLANE` to evaluate it here: the same numbers either way."""
-    cf, sf = math.cos(x[6]), math.sin(x[6])
-    ct, st = math.cos(x[7]), math.sin(x[7])
-    cp, sp = math.cos(x[8]), math.sin(x[8])
-    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, cp, sp)
+    :data:`NO_PLANE` to evaluate it here: the same numbers either way. The attitude's
+    cosines and sines are :func:`buoyland.core.trig.cos_sin`'s, which a block of vehicles
+    computes several at a time (:func:`_derivative_block`)."""
+    _derivative_rho(x, u_m, p, t, xd, plane, density_at(-x[2], p))
+
+
+@njit(cache=True, inline="always")
+def _derivative_rho(
+    x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
+    plane: tuple[float, float, float], rho: float,
+) -> None:  # fmt: skip
+    """:func:`derivative_on` with the air density ``rho`` at the state's height given."""
+    cf, sf = cos_sin(x[6])
+    ct, st = cos_sin(x[7])
+    cp, sp = cos_sin(x[8])
+    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, cp, sp, rho)
 
 
 @njit(cache=True, inline="always")
 def _derivative_t(
     x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
     plane: tuple[float, float, float], cf: float, sf: float, ct: float, st: float, cp: float,
-    sp: float,
+    sp: float, rho: float,
 ) -> None:  # fmt: skip
-    """:func:`derivative_on` with the attitude's cosines and sines given."""
+    """:func:`derivative_on` with the attitude's cosines and sines and the density given."""
     psi = x[8]
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
 
     h = -x[2]
-    rho = density_at(h, p)
     g = gravity(h, p[P_G0], p[P_RE])
     radius = p[P_R]
     area_r2 = math.pi * radius**4  # A R^2
@@ -274,7 +293,8 @@ def specific_force_on(
     :data:`NO_PLANE`; :func:`derivative_on`)."""
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
-    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, math.cos(x[8]), math.sin(x[8]))
+    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, math.cos(x[8]), math.sin(x[8]),
+                  density_at(-x[2], p))  # fmt: skip
     g = gravity(-x[2], p[P_G0], p[P_RE])
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
@@ -352,18 +372,23 @@ def rk4_on(
     plane1: tuple[float, float, float],
 ) -> None:  # fmt: skip
     """:func:`rk4` with the deck's planes at ``t``, ``t + h / 2`` and ``t + h`` given (or
-    :data:`NO_PLANE`): the stages k2 and k3 share a time, and k4's is the next step's k1."""
+    :data:`NO_PLANE`): the stages k2 and k3 share a time, and k4's is the next step's k1.
+    The density of the later stages is the first's carried by its series
+    (:func:`buoyland.plant.environment.density_near`): the power law's to a few units in the
+    last place, one power a step instead of four."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
-    derivative_on(x, u_m, p, t, k1, plane0)
+    h1 = -x[2]
+    rho1 = density_at(h1, p)
+    _derivative_rho(x, u_m, p, t, k1, plane0, rho1)
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k1[j]
-    derivative_on(xs, u_m, p, t + 0.5 * h, k2, plane_mid)
+    _derivative_rho(xs, u_m, p, t + 0.5 * h, k2, plane_mid, density_near(-xs[2], h1, rho1, p))
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k2[j]
-    derivative_on(xs, u_m, p, t + 0.5 * h, k3, plane_mid)
+    _derivative_rho(xs, u_m, p, t + 0.5 * h, k3, plane_mid, density_near(-xs[2], h1, rho1, p))
     for j in range(NX):
         xs[j] = x[j] + h * k3[j]
-    derivative_on(xs, u_m, p, t + h, k4, plane1)
+    _derivative_rho(xs, u_m, p, t + h, k4, plane1, density_near(-xs[2], h1, rho1, p))
     for j in range(NX):
         out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
@@ -514,7 +539,8 @@ def track_peak_tilt(x: np.ndarray, t: float, peak: np.ndarray, peak_t: np.ndarra
 _BLOCK_COLS = np.array([
     P_RE, P_G0, P_R, P_CT, P_CMQ, P_ROTOR_H, P_TAU, P_KM, P_ETA_R3_JT, P_ARM, P_UMAX,
     P_GSIGN, P_GSIGN + 1, P_GSIGN + 2, P_GSIGN + 3, P_GYRO, P_JR, P_MDIST, P_MDIST + 1,
-    P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ,
+    P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ, P_TMSL, P_LAPSE, P_RGAS, P_WIND_V,
+    P_PLAT_N, P_PLAT_E, P_PLAT_R, P_DECK_TILT, P_GEAR,
 ])  # fmt: skip
 
 
@@ -528,119 +554,278 @@ Q_ROTOR_H, Q_TAU, Q_KM, Q_ETA = (_block_row(c) for c in (P_ROTOR_H, P_TAU, P_KM,
 Q_ARM, Q_UMAX, Q_GSIGN, Q_GYRO = (_block_row(c) for c in (P_ARM, P_UMAX, P_GSIGN, P_GYRO))
 Q_JR, Q_MDIST, Q_CDAD, Q_MASS = (_block_row(c) for c in (P_JR, P_MDIST, P_CDAD, P_MASS))
 Q_IXX, Q_IYY, Q_IZZ = (_block_row(c) for c in (P_IXX, P_IYY, P_IZZ))
+Q_TMSL, Q_LAPSE, Q_RGAS, Q_WIND_V = (_block_row(c) for c in (P_TMSL, P_LAPSE, P_RGAS, P_WIND_V))
+Q_PLAT_N, Q_PLAT_E, Q_PLAT_R = (_block_row(c) for c in (P_PLAT_N, P_PLAT_E, P_PLAT_R))
+Q_DECK_TILT, Q_GEAR = (_block_row(c) for c in (P_DECK_TILT, P_GEAR))
 #: vehicles stepped together with the vehicles innermost (:func:`_step_block`)
 BLOCK = 64
+#: rows of the derivative's scratch: the attitude's cosines and sines (0-5), the density (6),
+#: the wind (7, 8), the surface below (9), the RK4 step's first height and density (10, 11),
+#: and a mark on the vehicles the widened pass left for the one at a time (12)
+TR_ROWS = 13
+# A block's scratch is one array of (W_ROWS, BLOCK) rows, flat, each quantity a row of the
+# vehicles: every access in the block's loops is then a constant offset from one base, which
+# lets the compiler prove the loops' loads and stores apart and widen them (with an array
+# for each quantity, or two-dimensional arrays whose strides it does not know, it cannot,
+# and runs them a vehicle at a time)
+W_X = 0  # NX rows: the states at an RK4 step's start
+W_XS = W_X + NX  # the stage's state
+W_K = W_XS + NX  # 4 NX: the stages k1 to k4
+W_XN = W_K + 4 * NX  # the step's end
+W_UM = W_XN + NX  # the 4 motor inputs
+W_Q = W_UM + 4  # the parameters of _BLOCK_COLS
+W_TR = W_Q + _BLOCK_COLS.shape[0]  # TR_ROWS of the derivative's scratch
+W_PL = W_TR + TR_ROWS  # 9: the deck's plane at a step's start, middle and end
+W_NEAR = W_PL + 9  # 1.0 where the vehicle began the control step over the deck
+W_BAD = W_NEAR + 1  # the step end's finiteness test
+W_ROWS = W_BAD + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _derivative_block(
-    xs: np.ndarray, um: np.ndarray, q: np.ndarray, params: np.ndarray, idx: np.ndarray,
-    m: int, t: float, near: np.ndarray, plane: np.ndarray, tr: np.ndarray, xd: np.ndarray,
+    w: np.ndarray, src: int, dst: int, pl: int, params: np.ndarray, idx: np.ndarray, m: int,
+    t: float, first: bool,
 ) -> None:  # fmt: skip
-    """:func:`derivative_on` for ``m`` vehicles at once, stored with the vehicles innermost
-    (``xs`` (NX, B) states, ``um`` (4, B) inputs, ``q`` (25, B) their :data:`_BLOCK_COLS`,
-    ``idx`` their rows of ``params``; the deck's ``plane`` (3, B) of time ``t`` where ``near``,
-    as :func:`step_one` gives it; ``tr`` (10, B) scratch, ``xd`` (NX, B) out), for
-    vehicles without turbulence or landing-gear feet. The library calls (the angles' sines
-    and cosines, the density's and the wind's power laws, the surface below) come first, a
-    vehicle at a time; then the arithmetic, the same expressions as :func:`derivative_on`
-    term for term, in a loop over the vehicles that the compiler runs four at a time. The
-    numbers are :func:`derivative_on`'s to the bit (``tests/plant/test_plant.py``)."""
+    """:func:`derivative_on` for the ``m`` vehicles of a block's scratch ``w`` (rows of
+    :data:`BLOCK`, the ``W_*`` offsets): the states of rows ``src`` into the derivatives of
+    rows ``dst``, the deck's plane of time ``t`` in rows ``pl`` where the vehicle is near
+    (:data:`W_NEAR`), as :func:`step_one` gives it; ``idx`` their rows of ``params``. For
+    vehicles without turbulence or landing-gear feet, at an RK4 step's ``first`` stage or a
+    later one, whose density is the first's carried by its series, as :func:`rk4_on` takes
+    it.
+
+    Four passes. The first two are arithmetic only, which the compiler runs eight vehicles
+    at a time: the attitude's cosines and sines (:func:`buoyland.core.trig.cos_sin_reduced`);
+    then the later stages' density (:func:`buoyland.plant.environment.density_series`), the
+    surface below where the deck's plane is given or the vehicle is not over the deck, and a
+    mark on what it could not do. The third, a vehicle at a time, does that: the first
+    stage's density by its power law, and for the marked the angles out of range, the wind's
+    power law, the surface of a deck not yet evaluated. The fourth is the arithmetic of the
+    derivative, the same expressions as :func:`derivative_on` term for term, again several
+    vehicles at a time. The numbers are :func:`rk4_on`'s stages' to the bit
+    (``tests/plant/test_plant.py``)."""
+    b = BLOCK
+    tr = W_TR * b
+    q = W_Q * b
     for j in range(m):
-        p = params[idx[j]]
-        tr[0, j], tr[1, j] = math.cos(xs[6, j]), math.sin(xs[6, j])
-        tr[2, j], tr[3, j] = math.cos(xs[7, j]), math.sin(xs[7, j])
-        tr[4, j], tr[5, j] = math.cos(xs[8, j]), math.sin(xs[8, j])
-        h = -xs[2, j]
-        tr[6, j] = density_at(h, p)
-        tr[7, j], tr[8, j] = wind_ned(h, p)
-        if near[j]:
-            tr[9, j], _ = surface_on(xs[0, j], xs[1, j], p, (plane[0, j], plane[1, j], plane[2, j]))
-        else:
-            tr[9, j], _ = surface_below(t, xs[0, j], xs[1, j], p)
+        w[tr + j], w[tr + b + j] = cos_sin_reduced(w[(src + 6) * b + j])
+        w[tr + 2 * b + j], w[tr + 3 * b + j] = cos_sin_reduced(w[(src + 7) * b + j])
+        w[tr + 4 * b + j], w[tr + 5 * b + j] = cos_sin_reduced(w[(src + 8) * b + j])
     for j in range(m):
-        cf, sf, ct, st, cp, sp = tr[0, j], tr[1, j], tr[2, j], tr[3, j], tr[4, j], tr[5, j]
-        rho = tr[6, j]
-        u, v, w = xs[3, j], xs[4, j], xs[5, j]
-        pr, qr, rr = xs[9, j], xs[10, j], xs[11, j]
-        h = -xs[2, j]
-        g = gravity(h, q[Q_G0, j], q[Q_RE, j])
-        radius = q[Q_R, j]
+        a6, a7, a8 = w[(src + 6) * b + j], w[(src + 7) * b + j], w[(src + 8) * b + j]
+        fix = (not abs(a6) <= REDUCED_RANGE) | (not abs(a7) <= REDUCED_RANGE)
+        fix = fix | (not abs(a8) <= REDUCED_RANGE)
+        if not first:
+            rho, ok = density_series(
+                -w[(src + 2) * b + j], w[tr + 10 * b + j], w[tr + 11 * b + j],
+                w[q + Q_TMSL * b + j], w[q + Q_LAPSE * b + j], w[q + Q_RGAS * b + j],
+                w[q + Q_G0 * b + j],
+            )  # fmt: skip
+            w[tr + 6 * b + j] = rho
+            fix = fix | (not ok)
+        w[tr + 7 * b + j] = 0.0
+        w[tr + 8 * b + j] = 0.0
+        fix = fix | (w[q + Q_WIND_V * b + j] != 0.0)
+        dn = w[src * b + j] - w[q + Q_PLAT_N * b + j]  # the surface as surface_from takes it
+        de = w[(src + 1) * b + j] - w[q + Q_PLAT_E * b + j]
+        radius = w[q + Q_PLAT_R * b + j]
+        over = dn * dn + de * de <= radius * radius
+        near = w[W_NEAR * b + j] != 0.0
+        tilt = w[q + Q_DECK_TILT * b + j] != 0.0
+        slope = w[(pl + 1) * b + j] * dn + w[(pl + 2) * b + j] * de if tilt else 0.0
+        w[tr + 9 * b + j] = w[pl * b + j] + slope if over & near else 0.0
+        fix = fix | (over & (not near))
+        w[tr + 12 * b + j] = 1.0 if fix else 0.0
+    for j in range(m):
+        h = -w[(src + 2) * b + j]
+        if first:
+            w[tr + 10 * b + j] = h
+            w[tr + 6 * b + j] = density_at(h, params[idx[j]])
+            w[tr + 11 * b + j] = w[tr + 6 * b + j]
+        if w[tr + 12 * b + j] != 0.0:
+            p = params[idx[j]]
+            north, east = w[src * b + j], w[(src + 1) * b + j]
+            w[tr + j], w[tr + b + j] = cos_sin(w[(src + 6) * b + j])
+            w[tr + 2 * b + j], w[tr + 3 * b + j] = cos_sin(w[(src + 7) * b + j])
+            w[tr + 4 * b + j], w[tr + 5 * b + j] = cos_sin(w[(src + 8) * b + j])
+            if not first:
+                w[tr + 6 * b + j] = density_near(h, w[tr + 10 * b + j], w[tr + 11 * b + j], p)
+            w[tr + 7 * b + j], w[tr + 8 * b + j] = wind_ned(h, p)
+            if w[W_NEAR * b + j] == 0.0:
+                w[tr + 9 * b + j], _ = surface_below(t, north, east, p)
+    for j in range(m):
+        cf, sf = w[tr + j], w[tr + b + j]
+        ct, st = w[tr + 2 * b + j], w[tr + 3 * b + j]
+        cp, sp = w[tr + 4 * b + j], w[tr + 5 * b + j]
+        rho = w[tr + 6 * b + j]
+        u, v, vw = w[(src + 3) * b + j], w[(src + 4) * b + j], w[(src + 5) * b + j]
+        pr, qr, rr = w[(src + 9) * b + j], w[(src + 10) * b + j], w[(src + 11) * b + j]
+        h = -w[(src + 2) * b + j]
+        g = gravity(h, w[q + Q_G0 * b + j], w[q + Q_RE * b + j])
+        radius = w[q + Q_R * b + j]
         area_r2 = math.pi * radius**4
-        b = q[Q_CT, j] * rho * area_r2
-        d = q[Q_CMQ, j] * rho * area_r2 * radius
-        ge = ground_effect_ratio(h + q[Q_ROTOR_H, j] * ct * cf - tr[9, j], radius)
-        tau = q[Q_TAU, j]
-        km = q[Q_KM, j]
-        load = d / q[Q_ETA, j]
-        arm = q[Q_ARM, j]
-        umax = q[Q_UMAX, j]
-        fz = 0.0
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        om_r = 0.0
-        om_r_dot = 0.0
-        for i in range(4):
-            om = xs[12 + i, j]
-            ui = min(max(um[i, j], 0.0), umax)
-            omd = -om / tau - load * om * om + ui / (km * tau)
-            xd[12 + i, j] = omd
-            thrust = b * om * om * ge
-            fz += thrust
-            mx -= ROTOR_Y[i] * arm * thrust
-            my += ROTOR_X[i] * arm * thrust
-            mz -= SPIN[i] * d * om * om
-            om_r += q[Q_GSIGN + i, j] * om
-            om_r_dot += q[Q_GSIGN + i, j] * omd
-        jr = q[Q_GYRO, j] * q[Q_JR, j]
-        mx += jr * qr * om_r + q[Q_MDIST, j]
-        my += -jr * pr * om_r + q[Q_MDIST + 1, j]
-        mz += jr * om_r_dot + q[Q_MDIST + 2, j]
-        wn, we = tr[7, j], tr[8, j]
+        thrust_k = w[q + Q_CT * b + j] * rho * area_r2
+        d = w[q + Q_CMQ * b + j] * rho * area_r2 * radius
+        ge = ground_effect_ratio(h + w[q + Q_ROTOR_H * b + j] * ct * cf - w[tr + 9 * b + j],
+                                 radius)  # fmt: skip
+        tau = w[q + Q_TAU * b + j]
+        km = w[q + Q_KM * b + j]
+        load = d / w[q + Q_ETA * b + j]
+        arm = w[q + Q_ARM * b + j]
+        umax = w[q + Q_UMAX * b + j]
+        # the four rotors written out: a loop over them inside the loop over the vehicles
+        # keeps the compiler from widening the outer one
+        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        w[(dst + 12) * b + j], sums = _rotor(
+            w[(src + 12) * b + j], w[(W_UM + 0) * b + j], w[q + (Q_GSIGN + 0) * b + j], 0,
+            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+        )  # fmt: skip
+        w[(dst + 13) * b + j], sums = _rotor(
+            w[(src + 13) * b + j], w[(W_UM + 1) * b + j], w[q + (Q_GSIGN + 1) * b + j], 1,
+            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+        )  # fmt: skip
+        w[(dst + 14) * b + j], sums = _rotor(
+            w[(src + 14) * b + j], w[(W_UM + 2) * b + j], w[q + (Q_GSIGN + 2) * b + j], 2,
+            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+        )  # fmt: skip
+        w[(dst + 15) * b + j], sums = _rotor(
+            w[(src + 15) * b + j], w[(W_UM + 3) * b + j], w[q + (Q_GSIGN + 3) * b + j], 3,
+            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+        )  # fmt: skip
+        fz, mx, my, mz, om_r, om_r_dot = sums
+        jr = w[q + Q_GYRO * b + j] * w[q + Q_JR * b + j]
+        mx += jr * qr * om_r + w[q + Q_MDIST * b + j]
+        my += -jr * pr * om_r + w[q + (Q_MDIST + 1) * b + j]
+        mz += jr * om_r_dot + w[q + (Q_MDIST + 2) * b + j]
+        wn, we = w[tr + 7 * b + j], w[tr + 8 * b + j]
         ur = u - (cp * ct * wn + sp * ct * we)
         vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
-        wr = w - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
-        kd = 0.5 * q[Q_CDAD, j] * rho
-        mass = q[Q_MASS, j]
-        xd[3, j] = rr * v - qr * w - g * st - kd * ur * abs(ur) / mass
-        xd[4, j] = pr * w - rr * u + g * ct * sf - kd * vr * abs(vr) / mass
-        xd[5, j] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / mass
-        xd[0, j], xd[1, j], xd[2, j] = body_to_ned(cf, sf, ct, st, cp, sp, u, v, w)
-        xd[6, j] = pr + st / ct * (qr * sf + rr * cf)
-        xd[7, j] = qr * cf - rr * sf
-        xd[8, j] = (qr * sf + rr * cf) / ct
-        ixx, iyy, izz = q[Q_IXX, j], q[Q_IYY, j], q[Q_IZZ, j]
-        xd[9, j] = ((iyy - izz) * qr * rr + mx) / ixx
-        xd[10, j] = ((izz - ixx) * rr * pr + my) / iyy
-        xd[11, j] = ((ixx - iyy) * pr * qr + mz) / izz
+        wr = vw - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
+        kd = 0.5 * w[q + Q_CDAD * b + j] * rho
+        mass = w[q + Q_MASS * b + j]
+        w[(dst + 3) * b + j] = rr * v - qr * vw - g * st - kd * ur * abs(ur) / mass
+        w[(dst + 4) * b + j] = pr * vw - rr * u + g * ct * sf - kd * vr * abs(vr) / mass
+        w[(dst + 5) * b + j] = qr * u - pr * v + g * ct * cf - (fz + kd * wr * abs(wr)) / mass
+        n_dot, e_dot, d_dot = body_to_ned(cf, sf, ct, st, cp, sp, u, v, vw)
+        w[dst * b + j], w[(dst + 1) * b + j], w[(dst + 2) * b + j] = n_dot, e_dot, d_dot
+        w[(dst + 6) * b + j] = pr + st / ct * (qr * sf + rr * cf)
+        w[(dst + 7) * b + j] = qr * cf - rr * sf
+        w[(dst + 8) * b + j] = (qr * sf + rr * cf) / ct
+        ixx, iyy, izz = w[q + Q_IXX * b + j], w[q + Q_IYY * b + j], w[q + Q_IZZ * b + j]
+        w[(dst + 9) * b + j] = ((iyy - izz) * qr * rr + mx) / ixx
+        w[(dst + 10) * b + j] = ((izz - ixx) * rr * pr + my) / iyy
+        w[(dst + 11) * b + j] = ((ixx - iyy) * pr * qr + mz) / izz
+
+
+@njit(cache=True, inline="always")
+def _rotor(
+    om: float, u_cmd: float, gsign: float, i: int, tau: float, km: float, load: float,
+    umax: float, b: float, ge: float, d: float, arm: float,
+    sums: tuple[float, float, float, float, float, float],
+) -> tuple[float, tuple[float, float, float, float, float, float]]:  # fmt: skip
+    """Rotor ``i``'s terms of :func:`_derivative_t`'s loop over the rotors, without
+    turbulence: its motor's acceleration, and ``sums`` (F_z, M_x, M_y, M_z and the gyro's
+    rotor speed and its rate) with its terms added, in that loop's order of operations."""
+    fz, mx, my, mz, om_r, om_r_dot = sums
+    ui = min(max(u_cmd, 0.0), umax)
+    omd = -om / tau - load * om * om + ui / (km * tau)  # Eq. 3-39
+    thrust = b * om * om * ge
+    sums = (
+        fz + thrust,
+        mx - ROTOR_Y[i] * arm * thrust,
+        my + ROTOR_X[i] * arm * thrust,
+        mz - SPIN[i] * d * om * om,
+        om_r + gsign * om,
+        om_r_dot + gsign * omd,
+    )
+    return omd, sums
+
+
+#: how far (m) above the highest surface it could be over a vehicle's centre must be, less its
+#: gear height, for :func:`_clear_above` to take it as clear: far above the rounding of the
+#: clearance (1e-14 m at these heights)
+CLEAR_MARGIN = 1.0e-6
+
+
+@njit(cache=True, inline="always")
+def _clear_above(w: np.ndarray, j: int) -> bool:
+    """Whether vehicle ``j`` of a block's scratch ``w``, at the end of an RK4 step (rows
+    :data:`W_XN`), is above the surface by more than :data:`CLEAR_MARGIN` for certain, so
+    that its clearance need not be computed: its underside is at least ``|gear height|``
+    below its centre, and the surface beneath it is the sea (zero) off the deck, and on the
+    deck at most the deck's centre height (the step end's plane, where it began near) plus
+    its slope times the radius. A vehicle not near at the step's start that ends over the
+    deck is not judged here (the deck's height then is not at hand). The clearance test it
+    skips would have found it clear: the outcome is the same, without the test's two
+    cosines."""
+    b = BLOCK
+    q = W_Q * b
+    top = 0.0
+    radius = w[q + Q_PLAT_R * b + j]
+    if w[W_NEAR * b + j] != 0.0:
+        slope = abs(w[(W_PL + 7) * b + j]) + abs(w[(W_PL + 8) * b + j])
+        top = max(0.0, w[(W_PL + 6) * b + j] + slope * radius)
+    else:
+        dn = w[W_XN * b + j] - w[q + Q_PLAT_N * b + j]
+        de = w[(W_XN + 1) * b + j] - w[q + Q_PLAT_E * b + j]
+        if dn * dn + de * de <= radius * radius:
+            return False
+    height = -w[(W_XN + 2) * b + j]
+    return height - abs(w[q + Q_GEAR * b + j]) - top > CLEAR_MARGIN * (1.0 + 1e-6 * abs(height))
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4_block(
+    w: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int, t: float, h: float
+) -> None:  # fmt: skip
+    """:func:`rk4_on` for the ``m`` vehicles of a block's scratch ``w``
+    (:func:`_derivative_block`): from rows :data:`W_X` to rows :data:`W_XN`, the stages in
+    rows :data:`W_K`, the deck's planes at ``t``, ``t + h / 2`` and ``t + h`` in rows
+    :data:`W_PL` where near."""
+    b = BLOCK
+    k1, k2, k3, k4 = W_K, W_K + NX, W_K + 2 * NX, W_K + 3 * NX
+    _derivative_block(w, W_X, k1, W_PL, params, idx, m, t, True)
+    for i in range(NX):
+        for j in range(m):
+            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + 0.5 * h * w[(k1 + i) * b + j]
+    _derivative_block(w, W_XS, k2, W_PL + 3, params, idx, m, t + 0.5 * h, False)
+    for i in range(NX):
+        for j in range(m):
+            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + 0.5 * h * w[(k2 + i) * b + j]
+    _derivative_block(w, W_XS, k3, W_PL + 3, params, idx, m, t + 0.5 * h, False)
+    for i in range(NX):
+        for j in range(m):
+            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + h * w[(k3 + i) * b + j]
+    _derivative_block(w, W_XS, k4, W_PL + 6, params, idx, m, t + h, False)
+    for i in range(NX):
+        for j in range(m):
+            s = w[(k1 + i) * b + j] + 2.0 * w[(k2 + i) * b + j] + 2.0 * w[(k3 + i) * b + j]
+            w[(W_XN + i) * b + j] = w[(W_X + i) * b + j] + h / 6.0 * (s + w[(k4 + i) * b + j])
 
 
 @njit(cache=True)
-def _rk4_block(
-    x: np.ndarray, um: np.ndarray, q: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int,
-    t: float, h: float, near: np.ndarray, planes: np.ndarray, k: np.ndarray, xs: np.ndarray,
-    tr: np.ndarray, out: np.ndarray,
+def _load_block(
+    w: np.ndarray, x: np.ndarray, u_m: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int,
+    t0: float,
 ) -> None:  # fmt: skip
-    """:func:`rk4_on` for a block (:func:`_derivative_block`), ``k`` (4, NX, B) the stages,
-    ``planes`` (3, 3, B) the deck's at ``t``, ``t + h / 2`` and ``t + h`` where ``near``."""
-    k1, k2, k3, k4 = k[0], k[1], k[2], k[3]
-    _derivative_block(x, um, q, params, idx, m, t, near, planes[0], tr, k1)
-    for i in range(NX):
-        for j in range(m):
-            xs[i, j] = x[i, j] + 0.5 * h * k1[i, j]
-    _derivative_block(xs, um, q, params, idx, m, t + 0.5 * h, near, planes[1], tr, k2)
-    for i in range(NX):
-        for j in range(m):
-            xs[i, j] = x[i, j] + 0.5 * h * k2[i, j]
-    _derivative_block(xs, um, q, params, idx, m, t + 0.5 * h, near, planes[1], tr, k3)
-    for i in range(NX):
-        for j in range(m):
-            xs[i, j] = x[i, j] + h * k3[i, j]
-    _derivative_block(xs, um, q, params, idx, m, t + h, near, planes[2], tr, k4)
-    for i in range(NX):
-        for j in range(m):
-            out[i, j] = x[i, j] + h / 6.0 * (k1[i, j] + 2.0 * k2[i, j] + 2.0 * k3[i, j] + k4[i, j])
+    """Gather the vehicles ``idx[:m]`` into a block's scratch ``w``: their states (rows
+    :data:`W_X`), motor inputs, parameters, whether each is over the deck and, where it is,
+    the deck's plane at ``t0`` (the first of :func:`_stage_planes`)."""
+    b = BLOCK
+    for j in range(m):
+        n = idx[j]
+        # over the deck, its plane once for each distinct time of the stages (step_one)
+        near = over_deck_p(x[n, 0], x[n, 1], params[n])
+        w[W_NEAR * b + j] = 1.0 if near else 0.0
+        if near:
+            w[W_PL * b + j], w[(W_PL + 1) * b + j], w[(W_PL + 2) * b + j] = _first_plane(
+                t0, params[n], True)  # fmt: skip
+        for i in range(NX):
+            w[(W_X + i) * b + j] = x[n, i]
+        for i in range(4):
+            w[(W_UM + i) * b + j] = u_m[n, i]
+        for c in range(_BLOCK_COLS.shape[0]):
+            w[(W_Q + c) * b + j] = params[n, _BLOCK_COLS[c]]
 
 
 @njit(cache=True)
@@ -649,13 +834,13 @@ def _step_block(
     status: np.ndarray, event_t: np.ndarray, event_x: np.ndarray, work: np.ndarray,
     lo: int, hi: int,
 ) -> None:  # fmt: skip
-    """:func:`step_batch` for the vehicles ``lo..hi``: those flying without turbulence or
-    feet together, with the vehicles innermost (:func:`_rk4_block`), the others one at a
-    time. A vehicle of the block whose RK4 step ends at or below the surface, or not
-    finite, goes on from that step's start through :func:`_substeps`, which takes the same
-    step again (the same numbers) and finds the touchdown; one whose attitude passes the
-    flip limit ends there, as in :func:`_substeps`."""
-    b = hi - lo
+    """:func:`step_batch` for the vehicles ``lo..hi`` (at most :data:`BLOCK`): those flying
+    without turbulence or feet together, with the vehicles innermost (:func:`_rk4_block`),
+    the others one at a time. A vehicle of the block whose RK4 step ends at or below the
+    surface, or not finite, goes on from that step's start through :func:`_substeps`, which
+    takes the same step again (the same numbers) and finds the touchdown; one whose attitude
+    passes the flip limit ends there, as in :func:`_substeps`."""
+    b = BLOCK
     idx = np.empty(b, dtype=np.int64)
     m = 0
     for n in range(lo, hi):
@@ -673,79 +858,74 @@ def _step_block(
                     event_t[n] = te
     if m == 0:
         return
-    xb = np.empty((NX, b))
-    xn = np.empty((NX, b))
-    xs = np.empty((NX, b))
-    k = np.empty((4, NX, b))
-    um = np.empty((4, b))
-    q = np.empty((_BLOCK_COLS.shape[0], b))
-    tr = np.empty((10, b))
-    near = np.empty(b, dtype=np.bool_)
-    planes = np.empty((3, 3, b))  # the deck's at a step's start, middle and end
-    for j in range(m):
-        n = idx[j]
-        # over the deck, its plane once for each distinct time of the stages (step_one)
-        near[j] = over_deck_p(x[n, 0], x[n, 1], params[n])
-        if near[j]:
-            planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = _first_plane(t0, params[n], True)
-        for i in range(NX):
-            xb[i, j] = x[n, i]
-        for i in range(4):
-            um[i, j] = u_m[n, i]
-        for c in range(_BLOCK_COLS.shape[0]):
-            q[c, j] = params[n, _BLOCK_COLS[c]]
+    w = np.empty(W_ROWS * b)
+    _load_block(w, x, u_m, params, idx, m, t0)
     h = dt / nsub
     t = t0
     for s in range(nsub):
         for j in range(m):
-            if near[j]:
-                start = (planes[0, 0, j], planes[0, 1, j], planes[0, 2, j])
-                p0, p1, p2 = _stage_planes(t, h, params[idx[j]], True, start)
-                planes[0, 0, j], planes[0, 1, j], planes[0, 2, j] = p0
-                planes[1, 0, j], planes[1, 1, j], planes[1, 2, j] = p1
-                planes[2, 0, j], planes[2, 1, j], planes[2, 2, j] = p2
-        _rk4_block(xb, um, q, params, idx, m, t, h, near, planes, k, xs, tr, xn)
+            if w[W_NEAR * b + j] != 0.0:
+                start = (w[W_PL * b + j], w[(W_PL + 1) * b + j], w[(W_PL + 2) * b + j])
+                planes = _stage_planes(t, h, params[idx[j]], True, start)
+                for k in range(3):
+                    for i in range(3):
+                        w[(W_PL + 3 * k + i) * b + j] = planes[k][i]
+        _rk4_block(w, params, idx, m, t, h)
+        for j in range(m):
+            w[W_BAD * b + j] = 0.0
+        for i in range(NX):  # x - x is 0 where x is finite, NaN where not
+            for j in range(m):
+                w[W_BAD * b + j] += w[(W_XN + i) * b + j] - w[(W_XN + i) * b + j]
         keep = 0
         for j in range(m):  # the vehicles that go on together
             n = idx[j]
-            ok = _finite(xn[:, j])
-            if ok:  # the underside above the surface, the deck's plane as step_one has it
-                end = (planes[2, 0, j], planes[2, 1, j], planes[2, 2, j]) if near[j] else NO_PLANE
-                c1, _ = clearance_on(xn[:, j], t + h, params[n], end)
+            ok = w[W_BAD * b + j] == 0.0
+            if ok and not _clear_above(w, j):
+                # the underside above the surface, the deck's plane as step_one has it
+                end = NO_PLANE
+                if w[W_NEAR * b + j] != 0.0:
+                    end = (w[(W_PL + 6) * b + j], w[(W_PL + 7) * b + j], w[(W_PL + 8) * b + j])
+                xn = work[n, 5]
+                for i in range(NX):
+                    xn[i] = w[(W_XN + i) * b + j]
+                c1, _ = clearance_on(xn, t + h, params[n], end)
                 ok = c1 > 0.0
             if not ok:  # from this step's start, one vehicle at a time
                 for i in range(NX):
-                    x[n, i] = xb[i, j]
+                    x[n, i] = w[(W_X + i) * b + j]
                 code, te = _substeps(x[n], u_m[n], params[n], t, h, nsub - s, work[n],
                                      event_x[n])  # fmt: skip
                 if code != FLYING:
                     status[n] = code
                     event_t[n] = te
                 continue
-            if abs(xn[6, j]) > FLIP_LIMIT or abs(xn[7, j]) > FLIP_LIMIT:
+            if (abs(w[(W_XN + 6) * b + j]) > FLIP_LIMIT
+                    or abs(w[(W_XN + 7) * b + j]) > FLIP_LIMIT):  # fmt: skip
                 for i in range(NX):
-                    x[n, i] = xn[i, j]
-                    event_x[n, i] = xn[i, j]
+                    x[n, i] = w[(W_XN + i) * b + j]
+                    event_x[n, i] = w[(W_XN + i) * b + j]
                 status[n] = FLIPPED
                 event_t[n] = t + h
                 continue
-            idx[keep] = n
-            for i in range(NX):
-                xb[i, keep] = xn[i, j]
-            for i in range(4):
-                um[i, keep] = um[i, j]
-            for c in range(q.shape[0]):
-                q[c, keep] = q[c, j]
-            near[keep] = near[j]
+            if keep != j:  # close the gap a vehicle that left made
+                idx[keep] = n
+                for r in range(W_UM, W_UM + 4 + _BLOCK_COLS.shape[0]):  # inputs, parameters
+                    w[r * b + keep] = w[r * b + j]
+                w[W_NEAR * b + keep] = w[W_NEAR * b + j]
+                for i in range(NX):
+                    w[(W_XN + i) * b + keep] = w[(W_XN + i) * b + j]
             for i in range(3):  # the end's plane is the next step's start's
-                planes[0, i, keep] = planes[2, i, j]
+                w[(W_PL + i) * b + keep] = w[(W_PL + 6 + i) * b + j]
             keep += 1
         m = keep
+        for i in range(NX):  # the step's end is the next one's start
+            for j in range(m):
+                w[(W_X + i) * b + j] = w[(W_XN + i) * b + j]
         t += h
     for j in range(m):
         n = idx[j]
         for i in range(NX):
-            x[n, i] = xb[i, j]
+            x[n, i] = w[(W_X + i) * b + j]
 
 
 @njit(parallel=True, cache=True)

@@ -58,6 +58,9 @@ __all__ = [
     "platform_height",
     "platform_rate",
     "density_at",
+    "density_near",
+    "density_series",
+    "DENSITY_SERIES_RANGE",
     "platform_height_p",
     "platform_rate_p",
 ]
@@ -77,7 +80,39 @@ def isa_density(
     return rho_msl * (1.0 + lapse * h / t_msl) ** (-g0 / (r_gas * lapse) - 1.0)
 
 
+#: the largest relative change of Eq. 3-51's base, ``lapse (h - h0) / (T_msl + lapse h0)``,
+#: that :func:`density_series` takes: its first left-out term is then below 2e-16 of the
+#: density (a height change of 4.4 m; an RK4 stage moves a vehicle a few centimetres)
+DENSITY_SERIES_RANGE = 1.0e-4
+
+
+@njit(cache=True, inline="always")
+def density_series(
+    h: float, h0: float, rho_h0: float, t_msl: float, lapse: float, r_gas: float, g0: float
+) -> tuple[float, bool]:
+    """Eq. 3-51 at height ``h`` from its value ``rho_h0`` at a nearby height ``h0``: the power
+    law ``(1 + eps)^n`` of the base's relative change ``eps`` by its Taylor series to the third
+    order, and whether ``eps`` is within :data:`DENSITY_SERIES_RANGE` (where the series is the
+    power law's to rounding: the fourth-order term, ``n (n-1) (n-2) (n-3) / 24 eps^4`` with
+    ``n = 4.26``, is 1.6 eps^4). Only arithmetic, so a loop over vehicles runs it several at a
+    time; the caller takes :func:`isa_density` where it is not within range."""
+    n = -g0 / (r_gas * lapse) - 1.0
+    eps = lapse * (h - h0) / (t_msl + lapse * h0)
+    c2 = 0.5 * n * (n - 1.0)
+    c3 = c2 * (n - 2.0) / 3.0
+    rho = rho_h0 * (1.0 + eps * (n + eps * (c2 + eps * c3)))
+    return rho, abs(eps) <= DENSITY_SERIES_RANGE
+
+
 @njit(cache=True)
+def density_near(h: float, h0: float, rho_h0: float, p: np.ndarray) -> float:
+    """Eq. 3-51 for parameter row ``p`` at height ``h``, from its value ``rho_h0`` at ``h0``
+    (:func:`density_series`, or the power law where ``h`` is not near ``h0``)."""
+    rho, near = density_series(h, h0, rho_h0, p[P_TMSL], p[P_LAPSE], p[P_RGAS], p[P_G0])
+    return rho if near else density_at(h, p)
+
+
+@njit(cache=True, inline="always")
 def gravity(h: float, g0: float, earth_radius: float) -> float:
     """Eq. 3-53: magnitude of gravity (m/s^2) at height ``h`` (m)."""
     k = earth_radius / (earth_radius + h)

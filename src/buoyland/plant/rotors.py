@@ -42,7 +42,7 @@ ROTOR_Y = np.array([0.0, 0.0, 1.0, -1.0])
 SPIN = np.array([1.0, 1.0, -1.0, -1.0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ground_effect_ratio(height: float, rotor_radius: float) -> float:
     """Eq. 3-28: F_IGE / F_OGE = 1 / (1 - (R / 4 Z)^2) at rotor-plane height ``height`` (m).
 
