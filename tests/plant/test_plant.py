@@ -11,7 +11,6 @@ from buoyland.config import Config, Platform, Vehicle, Wave, Wind, with_override
 from buoyland.control.allocation import NominalActuator
 from buoyland.plant.dynamics import FLYING, LANDED, SEA, clearance, derivative
 from buoyland.plant.environment import (
-    NO_PLANE,
     density_at,
     gravity,
     isa_density,
@@ -509,7 +508,14 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
     few angles past the range of the widened cosine and sine (the library's then)."""
     from buoyland.core.trig import REDUCED_RANGE
     from buoyland.plant.dynamics import (
-        BLOCK, W_PL, W_ROWS, W_XN, _load_block, _rk4_block, _stage_planes, rk4_on,
+        BLOCK,
+        W_PL,
+        W_ROWS,
+        W_XN,
+        _load_block,
+        _rk4_block,
+        _stage_planes,
+        rk4_on,
     )  # fmt: skip
     from buoyland.plant.environment import over_deck_p
 

@@ -38,7 +38,9 @@ from .environment import (
     over_deck_p,
     surface_below,
     surface_from,
+    wind_near,
     wind_ned,
+    wind_series,
 )
 from .layout import (
     CONTACT_PHASE,
@@ -77,7 +79,8 @@ from .layout import (
     P_TMSL,
     P_TURB,
     P_UMAX,
-    P_WIND_V,
+    P_WIND_HMIN,
+    P_WIND_P,
 )
 from .rotors import ROTOR_X, ROTOR_Y, SPIN, ground_effect_ratio
 
@@ -158,28 +161,31 @@ def derivative_on(
     :data:`NO_PLANE` to evaluate it here: the same numbers either way. The attitude's
     cosines and sines are :func:`buoyland.core.trig.cos_sin`'s, which a block of vehicles
     computes several at a time (:func:`_derivative_block`)."""
-    _derivative_rho(x, u_m, p, t, xd, plane, density_at(-x[2], p))
+    wn, we = wind_ned(-x[2], p)
+    _derivative_air(x, u_m, p, t, xd, plane, density_at(-x[2], p), wn, we)
 
 
 @njit(cache=True, inline="always")
-def _derivative_rho(
+def _derivative_air(
     x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
-    plane: tuple[float, float, float], rho: float,
+    plane: tuple[float, float, float], rho: float, wn: float, we: float,
 ) -> None:  # fmt: skip
-    """:func:`derivative_on` with the air density ``rho`` at the state's height given."""
+    """:func:`derivative_on` with the air's density ``rho`` and mean wind ``wn, we`` at the
+    state's height given."""
     cf, sf = cos_sin(x[6])
     ct, st = cos_sin(x[7])
     cp, sp = cos_sin(x[8])
-    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, cp, sp, rho)
+    _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, cp, sp, rho, wn, we)
 
 
 @njit(cache=True, inline="always")
 def _derivative_t(
     x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, xd: np.ndarray,
     plane: tuple[float, float, float], cf: float, sf: float, ct: float, st: float, cp: float,
-    sp: float, rho: float,
+    sp: float, rho: float, wn: float, we: float,
 ) -> None:  # fmt: skip
-    """:func:`derivative_on` with the attitude's cosines and sines and the density given."""
+    """:func:`derivative_on` with the attitude's cosines and sines, the density and the
+    mean wind (North, East) given."""
     psi = x[8]
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
@@ -234,7 +240,6 @@ def _derivative_t(
     mz += jr * om_r_dot + p[P_MDIST + 2]
 
     # velocity relative to the air, in body axes (the mean wind is horizontal)
-    wn, we = wind_ned(h, p)
     ur = u - (cp * ct * wn + sp * ct * we)
     vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
     wr = w - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
@@ -293,8 +298,9 @@ def specific_force_on(
     :data:`NO_PLANE`; :func:`derivative_on`)."""
     cf, sf = math.cos(x[6]), math.sin(x[6])
     ct, st = math.cos(x[7]), math.sin(x[7])
+    wn, we = wind_ned(-x[2], p)
     _derivative_t(x, u_m, p, t, xd, plane, cf, sf, ct, st, math.cos(x[8]), math.sin(x[8]),
-                  density_at(-x[2], p))  # fmt: skip
+                  density_at(-x[2], p), wn, we)  # fmt: skip
     g = gravity(-x[2], p[P_G0], p[P_RE])
     u, v, w = x[3], x[4], x[5]
     pr, qr, rr = x[9], x[10], x[11]
@@ -365,6 +371,18 @@ def rk4(
     rk4_on(x, u_m, p, t, h, work, out, NO_PLANE, NO_PLANE, NO_PLANE)
 
 
+@njit(cache=True, inline="always")
+def _stage(
+    xs: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, k: np.ndarray,
+    plane: tuple[float, float, float], h1: float, rho1: float, wn1: float, we1: float,
+) -> None:  # fmt: skip
+    """A later RK4 stage of :func:`rk4_on` into ``k``: the air from the first stage's, at
+    height ``h1`` (density ``rho1``, wind ``wn1, we1``), by the power laws' series."""
+    h = -xs[2]
+    wn, we = wind_near(h, h1, wn1, we1, p)
+    _derivative_air(xs, u_m, p, t, k, plane, density_near(h, h1, rho1, p), wn, we)
+
+
 @njit(cache=True)
 def rk4_on(
     x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t: float, h: float, work: np.ndarray,
@@ -373,22 +391,23 @@ def rk4_on(
 ) -> None:  # fmt: skip
     """:func:`rk4` with the deck's planes at ``t``, ``t + h / 2`` and ``t + h`` given (or
     :data:`NO_PLANE`): the stages k2 and k3 share a time, and k4's is the next step's k1.
-    The density of the later stages is the first's carried by its series
-    (:func:`buoyland.plant.environment.density_near`): the power law's to a few units in the
-    last place, one power a step instead of four."""
+    The density and the mean wind of the later stages are the first's carried by their
+    series (:func:`buoyland.plant.environment.density_near`, :func:`wind_near`): the power
+    laws' to a few units in the last place, two powers a step instead of eight."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
     h1 = -x[2]
     rho1 = density_at(h1, p)
-    _derivative_rho(x, u_m, p, t, k1, plane0, rho1)
+    wn1, we1 = wind_ned(h1, p)
+    _derivative_air(x, u_m, p, t, k1, plane0, rho1, wn1, we1)
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k1[j]
-    _derivative_rho(xs, u_m, p, t + 0.5 * h, k2, plane_mid, density_near(-xs[2], h1, rho1, p))
+    _stage(xs, u_m, p, t + 0.5 * h, k2, plane_mid, h1, rho1, wn1, we1)
     for j in range(NX):
         xs[j] = x[j] + 0.5 * h * k2[j]
-    _derivative_rho(xs, u_m, p, t + 0.5 * h, k3, plane_mid, density_near(-xs[2], h1, rho1, p))
+    _stage(xs, u_m, p, t + 0.5 * h, k3, plane_mid, h1, rho1, wn1, we1)
     for j in range(NX):
         xs[j] = x[j] + h * k3[j]
-    _derivative_rho(xs, u_m, p, t + h, k4, plane1, density_near(-xs[2], h1, rho1, p))
+    _stage(xs, u_m, p, t + h, k4, plane1, h1, rho1, wn1, we1)
     for j in range(NX):
         out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
@@ -539,8 +558,8 @@ def track_peak_tilt(x: np.ndarray, t: float, peak: np.ndarray, peak_t: np.ndarra
 _BLOCK_COLS = np.array([
     P_RE, P_G0, P_R, P_CT, P_CMQ, P_ROTOR_H, P_TAU, P_KM, P_ETA_R3_JT, P_ARM, P_UMAX,
     P_GSIGN, P_GSIGN + 1, P_GSIGN + 2, P_GSIGN + 3, P_GYRO, P_JR, P_MDIST, P_MDIST + 1,
-    P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ, P_TMSL, P_LAPSE, P_RGAS, P_WIND_V,
-    P_PLAT_N, P_PLAT_E, P_PLAT_R, P_DECK_TILT, P_GEAR,
+    P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ, P_TMSL, P_LAPSE, P_RGAS,
+    P_PLAT_N, P_PLAT_E, P_PLAT_R, P_DECK_TILT, P_GEAR, P_WIND_HMIN, P_WIND_P,
 ])  # fmt: skip
 
 
@@ -554,15 +573,17 @@ Q_ROTOR_H, Q_TAU, Q_KM, Q_ETA = (_block_row(c) for c in (P_ROTOR_H, P_TAU, P_KM,
 Q_ARM, Q_UMAX, Q_GSIGN, Q_GYRO = (_block_row(c) for c in (P_ARM, P_UMAX, P_GSIGN, P_GYRO))
 Q_JR, Q_MDIST, Q_CDAD, Q_MASS = (_block_row(c) for c in (P_JR, P_MDIST, P_CDAD, P_MASS))
 Q_IXX, Q_IYY, Q_IZZ = (_block_row(c) for c in (P_IXX, P_IYY, P_IZZ))
-Q_TMSL, Q_LAPSE, Q_RGAS, Q_WIND_V = (_block_row(c) for c in (P_TMSL, P_LAPSE, P_RGAS, P_WIND_V))
+Q_TMSL, Q_LAPSE, Q_RGAS = (_block_row(c) for c in (P_TMSL, P_LAPSE, P_RGAS))
 Q_PLAT_N, Q_PLAT_E, Q_PLAT_R = (_block_row(c) for c in (P_PLAT_N, P_PLAT_E, P_PLAT_R))
 Q_DECK_TILT, Q_GEAR = (_block_row(c) for c in (P_DECK_TILT, P_GEAR))
+Q_WIND_HMIN, Q_WIND_P = (_block_row(c) for c in (P_WIND_HMIN, P_WIND_P))
 #: vehicles stepped together with the vehicles innermost (:func:`_step_block`)
 BLOCK = 64
 #: rows of the derivative's scratch: the attitude's cosines and sines (0-5), the density (6),
 #: the wind (7, 8), the surface below (9), the RK4 step's first height and density (10, 11),
-#: and a mark on the vehicles the widened pass left for the one at a time (12)
-TR_ROWS = 13
+#: a mark on the vehicles the widened pass left for the one at a time (12), and the first
+#: stage's wind (13, 14)
+TR_ROWS = 15
 # A block's scratch is one array of (W_ROWS, BLOCK) rows, flat, each quantity a row of the
 # vehicles: every access in the block's loops is then a constant offset from one base, which
 # lets the compiler prove the loops' loads and stores apart and widen them (with an array
@@ -591,16 +612,17 @@ def _derivative_block(
     rows ``dst``, the deck's plane of time ``t`` in rows ``pl`` where the vehicle is near
     (:data:`W_NEAR`), as :func:`step_one` gives it; ``idx`` their rows of ``params``. For
     vehicles without turbulence or landing-gear feet, at an RK4 step's ``first`` stage or a
-    later one, whose density is the first's carried by its series, as :func:`rk4_on` takes
-    it.
+    later one, whose density and wind are the first's carried by their series, as
+    :func:`rk4_on` takes them.
 
     Four passes. The first two are arithmetic only, which the compiler runs eight vehicles
     at a time: the attitude's cosines and sines (:func:`buoyland.core.trig.cos_sin_reduced`);
-    then the later stages' density (:func:`buoyland.plant.environment.density_series`), the
-    surface below where the deck's plane is given or the vehicle is not over the deck, and a
-    mark on what it could not do. The third, a vehicle at a time, does that: the first
-    stage's density by its power law, and for the marked the angles out of range, the wind's
-    power law, the surface of a deck not yet evaluated. The fourth is the arithmetic of the
+    then the later stages' density and wind (:func:`buoyland.plant.environment.density_series`,
+    :func:`buoyland.plant.environment.wind_series`), the surface below where the deck's plane
+    is given or the vehicle is not over the deck, and a mark on what it could not do. The
+    third, a vehicle at a time, does that: the first stage's density and wind by their power
+    laws, and for the marked the angles out of range, the air's series out of range, the
+    surface of a deck not yet evaluated. The fourth is the arithmetic of the
     derivative, the same expressions as :func:`derivative_on` term for term, again several
     vehicles at a time. The numbers are :func:`rk4_on`'s stages' to the bit
     (``tests/plant/test_plant.py``)."""
@@ -622,10 +644,13 @@ def _derivative_block(
                 w[q + Q_G0 * b + j],
             )  # fmt: skip
             w[tr + 6 * b + j] = rho
-            fix = fix | (not ok)
-        w[tr + 7 * b + j] = 0.0
-        w[tr + 8 * b + j] = 0.0
-        fix = fix | (w[q + Q_WIND_V * b + j] != 0.0)
+            wn, we, near_h = wind_series(
+                -w[(src + 2) * b + j], w[tr + 10 * b + j], w[tr + 13 * b + j],
+                w[tr + 14 * b + j], w[q + Q_WIND_HMIN * b + j], w[q + Q_WIND_P * b + j],
+            )  # fmt: skip
+            w[tr + 7 * b + j] = wn
+            w[tr + 8 * b + j] = we
+            fix = fix | (not ok) | (not near_h)
         dn = w[src * b + j] - w[q + Q_PLAT_N * b + j]  # the surface as surface_from takes it
         de = w[(src + 1) * b + j] - w[q + Q_PLAT_E * b + j]
         radius = w[q + Q_PLAT_R * b + j]
@@ -639,9 +664,12 @@ def _derivative_block(
     for j in range(m):
         h = -w[(src + 2) * b + j]
         if first:
+            p = params[idx[j]]
             w[tr + 10 * b + j] = h
-            w[tr + 6 * b + j] = density_at(h, params[idx[j]])
+            w[tr + 6 * b + j] = density_at(h, p)
             w[tr + 11 * b + j] = w[tr + 6 * b + j]
+            w[tr + 7 * b + j], w[tr + 8 * b + j] = wind_ned(h, p)
+            w[tr + 13 * b + j], w[tr + 14 * b + j] = w[tr + 7 * b + j], w[tr + 8 * b + j]
         if w[tr + 12 * b + j] != 0.0:
             p = params[idx[j]]
             north, east = w[src * b + j], w[(src + 1) * b + j]
@@ -649,8 +677,10 @@ def _derivative_block(
             w[tr + 2 * b + j], w[tr + 3 * b + j] = cos_sin(w[(src + 7) * b + j])
             w[tr + 4 * b + j], w[tr + 5 * b + j] = cos_sin(w[(src + 8) * b + j])
             if not first:
-                w[tr + 6 * b + j] = density_near(h, w[tr + 10 * b + j], w[tr + 11 * b + j], p)
-            w[tr + 7 * b + j], w[tr + 8 * b + j] = wind_ned(h, p)
+                h1 = w[tr + 10 * b + j]
+                w[tr + 6 * b + j] = density_near(h, h1, w[tr + 11 * b + j], p)
+                w[tr + 7 * b + j], w[tr + 8 * b + j] = wind_near(
+                    h, h1, w[tr + 13 * b + j], w[tr + 14 * b + j], p)  # fmt: skip
             if w[W_NEAR * b + j] == 0.0:
                 w[tr + 9 * b + j], _ = surface_below(t, north, east, p)
     for j in range(m):

@@ -59,6 +59,9 @@ __all__ = [
     "platform_rate",
     "density_at",
     "density_near",
+    "wind_near",
+    "wind_series",
+    "WIND_SERIES_RANGE",
     "density_series",
     "DENSITY_SERIES_RANGE",
     "platform_height_p",
@@ -133,6 +136,49 @@ def wind_ned(h: float, p: np.ndarray) -> tuple[float, float]:
     hh = max(h, p[P_WIND_HMIN])
     speed = v_ref * (hh / p[P_WIND_H]) ** p[P_WIND_P]
     return -speed * p[P_WIND_COS], -speed * p[P_WIND_SIN]
+
+
+#: the largest relative change of the wind law's height, ``(h - h0) / h0`` (each clipped at
+#: ``P_WIND_HMIN``), that :func:`wind_series` takes: its first left-out term, ``C(n, 6) d^6``
+#: with ``|C(n, 6)| < 0.025`` for exponents ``n`` up to 1 (0.1 over open sea), is then below
+#: 2e-18 of the speed (a change of 2 mm at 1 m; an RK4 stage moves a vehicle a few
+#: centimetres, so near the sea a stage may take the power law instead)
+WIND_SERIES_RANGE = 2.0e-3
+
+
+@njit(cache=True, inline="always")
+def wind_series(
+    h: float, h0: float, wn0: float, we0: float, h_min: float, exponent: float
+) -> tuple[float, float, bool]:
+    """Eq. 3-54 at height ``h`` from its (North, East) value ``wn0, we0`` at a nearby height
+    ``h0`` (:func:`wind_ned`'s): the power law ``(1 + d)^n`` of the clipped height's relative
+    change ``d`` by its Taylor series to the fifth order, and whether ``d`` is within
+    :data:`WIND_SERIES_RANGE` and ``n`` at most 1 (where the series is the power law's to
+    rounding). Only
+    arithmetic, so a loop over vehicles runs it several at a time; the caller takes
+    :func:`wind_ned` where it is not within range."""
+    hh = max(h, h_min)
+    hh0 = max(h0, h_min)
+    d = (hh - hh0) / hh0 if hh0 > 0.0 else math.inf
+    c1 = exponent
+    c2 = c1 * (exponent - 1.0) / 2.0
+    c3 = c2 * (exponent - 2.0) / 3.0
+    c4 = c3 * (exponent - 3.0) / 4.0
+    c5 = c4 * (exponent - 4.0) / 5.0
+    f = 1.0 + d * (c1 + d * (c2 + d * (c3 + d * (c4 + d * c5))))
+    return wn0 * f, we0 * f, abs(d) <= WIND_SERIES_RANGE and exponent <= 1.0
+
+
+@njit(cache=True)
+def wind_near(
+    h: float, h0: float, wn0: float, we0: float, p: np.ndarray
+) -> tuple[float, float]:  # fmt: skip
+    """Eq. 3-54 for parameter row ``p`` at height ``h``, from its value at ``h0``
+    (:func:`wind_series`, or :func:`wind_ned` where ``h`` is not near ``h0``)."""
+    wn, we, near = wind_series(h, h0, wn0, we0, p[P_WIND_HMIN], p[P_WIND_P])
+    if near:
+        return wn, we
+    return wind_ned(h, p)
 
 
 @njit(cache=True)
