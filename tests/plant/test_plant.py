@@ -16,7 +16,18 @@ from buoyland.plant.environment import (
     isa_density,
     platform_height,
 )
-from buoyland.plant.layout import NX, P_CT, P_MASS, P_R, P_UMAX, X_OMEGA
+from buoyland.plant.layout import (
+    NX,
+    P_CONTACT,
+    P_CT,
+    P_GUST,
+    P_GUST_CHI,
+    P_MASS,
+    P_R,
+    P_TURB,
+    P_UMAX,
+    X_OMEGA,
+)  # fmt: skip
 from buoyland.plant.params import hover_state, pack_plant_params
 from buoyland.plant.rotors import ROTOR_X, ROTOR_Y, SPIN, allocation_matrix, ground_effect_ratio
 from helpers import OpenLoop, steady_motor_input
@@ -478,15 +489,24 @@ def test_vehicle_defaults_table_a1():
     assert (v.rotor_radius, v.arm_length, v.rotor_inertia) == (0.1, 0.15, 6e-7)
 
 
-def _scattered_batch(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _scattered_batch(
+    n: int, seed: int, sea: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """``n`` vehicles in a 4 m/s wind about a heaving deck: some over it and sinking
     onto it, some beside it, some tumbling toward the flip limit; their rows, states and
-    motor inputs."""
+    motor inputs. With ``sea``, every other vehicle has turbulence (gusts of about 1 m/s
+    and 1 rad/s, drawn) and landing-gear feet, as the sea world's have."""
     cfg = with_overrides(heaving_config(amplitude=0.3, period=5.0), {
         "environment.wind.speed_ref": 4.0, "uncertainty.mass": 1.1,
     })  # fmt: skip
     rng = np.random.default_rng(seed)
     params = pack_plant_params(cfg, n)
+    if sea:
+        rough = with_overrides(cfg, {"environment.turbulence.model": "dryden",
+                                     "vehicle.landing_gear.model": "feet"})  # fmt: skip
+        params[1::2] = pack_plant_params(rough, n)[1::2]
+        params[1::2, P_GUST : P_GUST + 5] = rng.normal(0.0, 1.0, (len(params[1::2]), 5))
+        params[1::2, P_GUST_CHI] = rng.uniform(-math.pi, math.pi, len(params[1::2]))
     params[:, P_MASS] *= 1.0 + 0.05 * rng.standard_normal(n)
     x = np.tile(hover_state(cfg, 0.0, 0.0, 1.5), (n, 1))
     x[:, 0:2] = rng.uniform(-1.6, 1.6, (n, 2))  # the deck's radius is 1 m
@@ -501,7 +521,8 @@ def _scattered_batch(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     return params, x, u
 
 
-def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
+@pytest.mark.parametrize("sea", [False, True])
+def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit(sea):
     """An RK4 step of a block of vehicles stored with the vehicles innermost (the batch
     step's fast path, its arithmetic run several vehicles at a time) gives rk4_on's numbers
     exactly, over the deck (its planes given, as step_one gives them) and beside it; with a
@@ -519,7 +540,8 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
     )  # fmt: skip
     from buoyland.plant.environment import over_deck_p
 
-    params, x, u = _scattered_batch(BLOCK, 3)
+    params, x, u = _scattered_batch(BLOCK, 3, sea)
+    assert (params[:, P_TURB] != 0).sum() == (BLOCK // 2 if sea else 0)
     x[:3, 8] += 2.0 * REDUCED_RANGE  # a yaw far past the range
     t, h = 1.37, 0.005
     near = np.array([over_deck_p(r[0], r[1], p) for r, p in zip(x, params, strict=True)])
@@ -540,15 +562,26 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit():
     np.testing.assert_array_equal(got, want)
 
 
-def test_batch_step_is_the_one_at_a_time_step_to_the_bit():
+@pytest.mark.parametrize("sea", [False, True])
+def test_batch_step_is_the_one_at_a_time_step_to_the_bit(sea):
     """150 vehicles (three blocks, the last part full) stepped as a batch, the vehicles
     innermost, end as each does stepped alone by step_one: the same states, outcomes, event
     times and event states to the bit, through touchdowns on the deck and in the sea, and
-    flips, found inside a control step."""
-    from buoyland.plant.dynamics import FLIPPED, step_batch, step_one
+    flips, found inside a control step; at sea, half with turbulence and feet, which go on
+    on the deck one at a time."""
+    from buoyland.plant.dynamics import (
+        CONTACT,
+        CONTACT_REFINE,
+        FLIPPED,
+        ON_DECK,
+        contact_phase,
+        step_batch,
+        step_one,
+    )  # fmt: skip
 
     n, dt, nsub = 150, 0.01, 2
-    params, x0, u = _scattered_batch(n, 4)
+    params, x0, u = _scattered_batch(n, 4, sea)
+    assert (params[:, P_CONTACT] != 0).sum() == (n // 2 if sea else 0)
     x = x0.copy()
     status = np.zeros(n, dtype=np.int64)
     ev_t, ev_x = np.full(n, np.nan), np.full((n, NX), np.nan)
@@ -556,12 +589,16 @@ def test_batch_step_is_the_one_at_a_time_step_to_the_bit():
     ref_x, ref_status = x0.copy(), np.zeros(n, dtype=np.int64)
     ref_t, ref_ev = np.full(n, np.nan), np.full((n, NX), np.nan)
     w1 = np.zeros((6, NX))
+    ref_params = params.copy()  # a touchdown on feet marks its row
     for k in range(150):
         step_batch(x, u, params, k * dt, dt, nsub, status, ev_t, ev_x, work)
         for i in range(n):
-            if ref_status[i] == FLYING:
-                ref_status[i], te = step_one(ref_x[i], u[i], params[i], k * dt, dt, nsub, w1,
-                                             ref_ev[i])  # fmt: skip
+            if ref_status[i] == CONTACT:
+                ref_status[i] = contact_phase(ref_x[i], ref_params[i], k * dt, dt,
+                                              nsub * CONTACT_REFINE, w1, ref_t[i])  # fmt: skip
+            elif ref_status[i] == FLYING:
+                ref_status[i], te = step_one(ref_x[i], u[i], ref_params[i], k * dt, dt, nsub,
+                                             w1, ref_ev[i])  # fmt: skip
                 if ref_status[i] != FLYING:
                     ref_t[i] = te
     np.testing.assert_array_equal(status, ref_status)
@@ -569,5 +606,8 @@ def test_batch_step_is_the_one_at_a_time_step_to_the_bit():
     np.testing.assert_array_equal(ev_t, ref_t)
     np.testing.assert_array_equal(ev_x, ref_ev)
     outcomes = {int(c): int((status == c).sum()) for c in np.unique(status)}
-    assert outcomes.get(LANDED, 0) > 10 and outcomes.get(SEA, 0) > 10, outcomes
+    on_deck = sum(outcomes.get(c, 0) for c in ON_DECK)
+    assert on_deck > 10 and outcomes.get(SEA, 0) > 10, outcomes
     assert outcomes.get(FLIPPED, 0) > 5 and outcomes.get(FLYING, 0) > 0, outcomes
+    if sea:  # feet on the deck: the contact phase, one at a time, and its outcomes
+        assert sum(outcomes.get(c, 0) for c in ON_DECK if c != LANDED) >= 3, outcomes

@@ -52,6 +52,7 @@ from .layout import (
     P_CT,
     P_DECK_TILT,
     P_ETA_R3_JT,
+    P_FOOT_R,
     P_G0,
     P_GEAR,
     P_GSIGN,
@@ -215,9 +216,9 @@ def _derivative_t(
     if turbulent:  # the gust's axial airflow through the discs (buoyland.plant.turbulence)
         gz = (cp * st * cf + sp * sf) * p[P_GUST] + (sp * st * cf - cp * sf) * p[P_GUST + 1]
         gz += ct * cf * p[P_GUST + 2]
-        delta = p[P_GUST_CHI] - psi
-        gp = math.cos(delta) * p[P_GUST + 3] - math.sin(delta) * p[P_GUST + 4]
-        gq = math.sin(delta) * p[P_GUST + 3] + math.cos(delta) * p[P_GUST + 4]
+        cd, sd = cos_sin(p[P_GUST_CHI] - psi)
+        gp = cd * p[P_GUST + 3] - sd * p[P_GUST + 4]
+        gq = sd * p[P_GUST + 3] + cd * p[P_GUST + 4]
     inflow = p[P_INFLOW] * rho * math.pi * radius * radius if turbulent else 0.0
     for i in range(4):
         om = x[12 + i]
@@ -559,7 +560,9 @@ _BLOCK_COLS = np.array([
     P_RE, P_G0, P_R, P_CT, P_CMQ, P_ROTOR_H, P_TAU, P_KM, P_ETA_R3_JT, P_ARM, P_UMAX,
     P_GSIGN, P_GSIGN + 1, P_GSIGN + 2, P_GSIGN + 3, P_GYRO, P_JR, P_MDIST, P_MDIST + 1,
     P_MDIST + 2, P_CDAD, P_MASS, P_IXX, P_IYY, P_IZZ, P_TMSL, P_LAPSE, P_RGAS,
-    P_PLAT_N, P_PLAT_E, P_PLAT_R, P_DECK_TILT, P_GEAR, P_WIND_HMIN, P_WIND_P,
+    P_PLAT_N, P_PLAT_E, P_PLAT_R, P_DECK_TILT, P_GEAR, P_WIND_HMIN, P_WIND_P, P_TURB,
+    P_GUST, P_GUST + 1, P_GUST + 2, P_GUST + 3, P_GUST + 4, P_GUST_CHI, P_INFLOW, P_CONTACT,
+    P_FOOT_R,
 ])  # fmt: skip
 
 
@@ -577,13 +580,16 @@ Q_TMSL, Q_LAPSE, Q_RGAS = (_block_row(c) for c in (P_TMSL, P_LAPSE, P_RGAS))
 Q_PLAT_N, Q_PLAT_E, Q_PLAT_R = (_block_row(c) for c in (P_PLAT_N, P_PLAT_E, P_PLAT_R))
 Q_DECK_TILT, Q_GEAR = (_block_row(c) for c in (P_DECK_TILT, P_GEAR))
 Q_WIND_HMIN, Q_WIND_P = (_block_row(c) for c in (P_WIND_HMIN, P_WIND_P))
+Q_TURB, Q_GUST, Q_GUST_CHI, Q_INFLOW = (_block_row(c) for c in (P_TURB, P_GUST, P_GUST_CHI,
+                                                                 P_INFLOW))  # fmt: skip
+Q_CONTACT, Q_FOOT_R = (_block_row(c) for c in (P_CONTACT, P_FOOT_R))
 #: vehicles stepped together with the vehicles innermost (:func:`_step_block`)
 BLOCK = 64
 #: rows of the derivative's scratch: the attitude's cosines and sines (0-5), the density (6),
 #: the wind (7, 8), the surface below (9), the RK4 step's first height and density (10, 11),
-#: a mark on the vehicles the widened pass left for the one at a time (12), and the first
-#: stage's wind (13, 14)
-TR_ROWS = 15
+#: a mark on the vehicles the widened pass left for the one at a time (12), the first
+#: stage's wind (13, 14), and the gust's angle's cosine and sine (15, 16)
+TR_ROWS = 17
 # A block's scratch is one array of (W_ROWS, BLOCK) rows, flat, each quantity a row of the
 # vehicles: every access in the block's loops is then a constant offset from one base, which
 # lets the compiler prove the loops' loads and stores apart and widen them (with an array
@@ -611,21 +617,22 @@ def _derivative_block(
     :data:`BLOCK`, the ``W_*`` offsets): the states of rows ``src`` into the derivatives of
     rows ``dst``, the deck's plane of time ``t`` in rows ``pl`` where the vehicle is near
     (:data:`W_NEAR`), as :func:`step_one` gives it; ``idx`` their rows of ``params``. For
-    vehicles without turbulence or landing-gear feet, at an RK4 step's ``first`` stage or a
-    later one, whose density and wind are the first's carried by their series, as
-    :func:`rk4_on` takes them.
+    vehicles in flight (not on their feet: no contact forces), at an RK4 step's ``first``
+    stage or a later one, whose density and wind are the first's carried by their series,
+    as :func:`rk4_on` takes them.
 
     Four passes. The first two are arithmetic only, which the compiler runs eight vehicles
-    at a time: the attitude's cosines and sines (:func:`buoyland.core.trig.cos_sin_reduced`);
-    then the later stages' density and wind (:func:`buoyland.plant.environment.density_series`,
-    :func:`buoyland.plant.environment.wind_series`), the surface below where the deck's plane
-    is given or the vehicle is not over the deck, and a mark on what it could not do. The
-    third, a vehicle at a time, does that: the first stage's density and wind by their power
-    laws, and for the marked the angles out of range, the air's series out of range, the
-    surface of a deck not yet evaluated. The fourth is the arithmetic of the
-    derivative, the same expressions as :func:`derivative_on` term for term, again several
-    vehicles at a time. The numbers are :func:`rk4_on`'s stages' to the bit
-    (``tests/plant/test_plant.py``)."""
+    at a time: the cosines and sines of the attitude and of the gust's angle
+    (:func:`buoyland.core.trig.cos_sin_reduced`); then the later stages' density and wind
+    (:func:`buoyland.plant.environment.density_series`,
+    :func:`buoyland.plant.environment.wind_series`), the surface below where the deck's
+    plane is given or the vehicle is not over the deck, and a mark on what it could not do.
+    The third, a vehicle at a time, does that: the first stage's density and wind by their
+    power laws, and for the marked the angles out of range, the air's series out of range,
+    the surface of a deck not yet evaluated. The fourth is the arithmetic of the
+    derivative, the same expressions as :func:`derivative_on` term for term (the gust's
+    terms taken where the vehicle has turbulence), again several vehicles at a time. The
+    numbers are :func:`rk4_on`'s stages' to the bit (``tests/plant/test_plant.py``)."""
     b = BLOCK
     tr = W_TR * b
     q = W_Q * b
@@ -633,10 +640,14 @@ def _derivative_block(
         w[tr + j], w[tr + b + j] = cos_sin_reduced(w[(src + 6) * b + j])
         w[tr + 2 * b + j], w[tr + 3 * b + j] = cos_sin_reduced(w[(src + 7) * b + j])
         w[tr + 4 * b + j], w[tr + 5 * b + j] = cos_sin_reduced(w[(src + 8) * b + j])
+        delta = w[q + Q_GUST_CHI * b + j] - w[(src + 8) * b + j]
+        w[tr + 15 * b + j], w[tr + 16 * b + j] = cos_sin_reduced(delta)
     for j in range(m):
         a6, a7, a8 = w[(src + 6) * b + j], w[(src + 7) * b + j], w[(src + 8) * b + j]
         fix = (not abs(a6) <= REDUCED_RANGE) | (not abs(a7) <= REDUCED_RANGE)
         fix = fix | (not abs(a8) <= REDUCED_RANGE)
+        delta = w[q + Q_GUST_CHI * b + j] - a8
+        fix = fix | ((not abs(delta) <= REDUCED_RANGE) & (w[q + Q_TURB * b + j] != 0.0))
         if not first:
             rho, ok = density_series(
                 -w[(src + 2) * b + j], w[tr + 10 * b + j], w[tr + 11 * b + j],
@@ -676,6 +687,8 @@ def _derivative_block(
             w[tr + j], w[tr + b + j] = cos_sin(w[(src + 6) * b + j])
             w[tr + 2 * b + j], w[tr + 3 * b + j] = cos_sin(w[(src + 7) * b + j])
             w[tr + 4 * b + j], w[tr + 5 * b + j] = cos_sin(w[(src + 8) * b + j])
+            delta = w[q + Q_GUST_CHI * b + j] - w[(src + 8) * b + j]
+            w[tr + 15 * b + j], w[tr + 16 * b + j] = cos_sin(delta)
             if not first:
                 h1 = w[tr + 10 * b + j]
                 w[tr + 6 * b + j] = density_near(h, h1, w[tr + 11 * b + j], p)
@@ -703,24 +716,36 @@ def _derivative_block(
         load = d / w[q + Q_ETA * b + j]
         arm = w[q + Q_ARM * b + j]
         umax = w[q + Q_UMAX * b + j]
+        # the gust's terms, taken where the vehicle has turbulence, as _derivative_t takes them
+        turbulent = w[q + Q_TURB * b + j] != 0.0
+        g0, g1, g2 = w[q + Q_GUST * b + j], w[q + (Q_GUST + 1) * b + j], w[q + (Q_GUST + 2) * b + j]
+        g3, g4 = w[q + (Q_GUST + 3) * b + j], w[q + (Q_GUST + 4) * b + j]
+        gz = (cp * st * cf + sp * sf) * g0 + (sp * st * cf - cp * sf) * g1
+        gz = gz + ct * cf * g2
+        cd, sd = w[tr + 15 * b + j], w[tr + 16 * b + j]
+        gp = cd * g3 - sd * g4
+        gq = sd * g3 + cd * g4
+        if not turbulent:
+            gz = gp = gq = 0.0
+        inflow = w[q + Q_INFLOW * b + j] * rho * math.pi * radius * radius if turbulent else 0.0
         # the four rotors written out: a loop over them inside the loop over the vehicles
         # keeps the compiler from widening the outer one
         sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         w[(dst + 12) * b + j], sums = _rotor(
             w[(src + 12) * b + j], w[(W_UM + 0) * b + j], w[q + (Q_GSIGN + 0) * b + j], 0,
-            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+            tau, km, load, umax, thrust_k, ge, d, arm, turbulent, inflow, gz, gp, gq, sums,
         )  # fmt: skip
         w[(dst + 13) * b + j], sums = _rotor(
             w[(src + 13) * b + j], w[(W_UM + 1) * b + j], w[q + (Q_GSIGN + 1) * b + j], 1,
-            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+            tau, km, load, umax, thrust_k, ge, d, arm, turbulent, inflow, gz, gp, gq, sums,
         )  # fmt: skip
         w[(dst + 14) * b + j], sums = _rotor(
             w[(src + 14) * b + j], w[(W_UM + 2) * b + j], w[q + (Q_GSIGN + 2) * b + j], 2,
-            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+            tau, km, load, umax, thrust_k, ge, d, arm, turbulent, inflow, gz, gp, gq, sums,
         )  # fmt: skip
         w[(dst + 15) * b + j], sums = _rotor(
             w[(src + 15) * b + j], w[(W_UM + 3) * b + j], w[q + (Q_GSIGN + 3) * b + j], 3,
-            tau, km, load, umax, thrust_k, ge, d, arm, sums,
+            tau, km, load, umax, thrust_k, ge, d, arm, turbulent, inflow, gz, gp, gq, sums,
         )  # fmt: skip
         fz, mx, my, mz, om_r, om_r_dot = sums
         jr = w[q + Q_GYRO * b + j] * w[q + Q_JR * b + j]
@@ -731,6 +756,10 @@ def _derivative_block(
         ur = u - (cp * ct * wn + sp * ct * we)
         vr = v - ((cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we)
         wr = vw - ((cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we)
+        if turbulent:  # the linear gust, NED
+            ur -= cp * ct * g0 + sp * ct * g1 - st * g2
+            vr -= (cp * st * sf - sp * cf) * g0 + (sp * st * sf + cp * cf) * g1 + ct * sf * g2
+            wr -= gz
         kd = 0.5 * w[q + Q_CDAD * b + j] * rho
         mass = w[q + Q_MASS * b + j]
         w[(dst + 3) * b + j] = rr * v - qr * vw - g * st - kd * ur * abs(ur) / mass
@@ -750,16 +779,19 @@ def _derivative_block(
 @njit(cache=True, inline="always")
 def _rotor(
     om: float, u_cmd: float, gsign: float, i: int, tau: float, km: float, load: float,
-    umax: float, b: float, ge: float, d: float, arm: float,
-    sums: tuple[float, float, float, float, float, float],
+    umax: float, b: float, ge: float, d: float, arm: float, turbulent: bool, inflow: float,
+    gz: float, gp: float, gq: float, sums: tuple[float, float, float, float, float, float],
 ) -> tuple[float, tuple[float, float, float, float, float, float]]:  # fmt: skip
-    """Rotor ``i``'s terms of :func:`_derivative_t`'s loop over the rotors, without
-    turbulence: its motor's acceleration, and ``sums`` (F_z, M_x, M_y, M_z and the gyro's
-    rotor speed and its rate) with its terms added, in that loop's order of operations."""
+    """Rotor ``i``'s terms of :func:`_derivative_t`'s loop over the rotors: its motor's
+    acceleration, and ``sums`` (F_z, M_x, M_y, M_z and the gyro's rotor speed and its rate)
+    with its terms added, in that loop's order of operations."""
     fz, mx, my, mz, om_r, om_r_dot = sums
     ui = min(max(u_cmd, 0.0), umax)
     omd = -om / tau - load * om * om + ui / (km * tau)  # Eq. 3-39
     thrust = b * om * om * ge
+    if turbulent:
+        w_i = gz + (gp * ROTOR_Y[i] - gq * ROTOR_X[i]) * arm
+        thrust += inflow * om * w_i
     sums = (
         fz + thrust,
         mx - ROTOR_Y[i] * arm * thrust,
@@ -781,10 +813,11 @@ CLEAR_MARGIN = 1.0e-6
 def _clear_above(w: np.ndarray, j: int) -> bool:
     """Whether vehicle ``j`` of a block's scratch ``w``, at the end of an RK4 step (rows
     :data:`W_XN`), is above the surface by more than :data:`CLEAR_MARGIN` for certain, so
-    that its clearance need not be computed: its underside is at least ``|gear height|``
-    below its centre, and the surface beneath it is the sea (zero) off the deck, and on the
-    deck at most the deck's centre height (the step end's plane, where it began near) plus
-    its slope times the radius. A vehicle not near at the step's start that ends over the
+    that its clearance need not be computed: its underside is at most ``|gear height|``
+    below its centre (with feet, ``|gear height| + |foot radius|``, and as far to the side),
+    and the surface beneath it is the sea (zero) off the deck, and on the deck at most the
+    deck's centre height (the step end's plane, where it began near) plus its slope times
+    the radius. A vehicle not near at the step's start that ends over the
     deck is not judged here (the deck's height then is not at hand). The clearance test it
     skips would have found it clear: the outcome is the same, without the test's two
     cosines."""
@@ -792,6 +825,10 @@ def _clear_above(w: np.ndarray, j: int) -> bool:
     q = W_Q * b
     top = 0.0
     radius = w[q + Q_PLAT_R * b + j]
+    reach = abs(w[q + Q_GEAR * b + j])  # how far below the centre the underside can be
+    if w[q + Q_CONTACT * b + j] != 0.0:  # the feet, and how far to the side
+        reach += abs(w[q + Q_FOOT_R * b + j])
+        radius += reach
     if w[W_NEAR * b + j] != 0.0:
         slope = abs(w[(W_PL + 7) * b + j]) + abs(w[(W_PL + 8) * b + j])
         top = max(0.0, w[(W_PL + 6) * b + j] + slope * radius)
@@ -801,7 +838,7 @@ def _clear_above(w: np.ndarray, j: int) -> bool:
         if dn * dn + de * de <= radius * radius:
             return False
     height = -w[(W_XN + 2) * b + j]
-    return height - abs(w[q + Q_GEAR * b + j]) - top > CLEAR_MARGIN * (1.0 + 1e-6 * abs(height))
+    return height - reach - top > CLEAR_MARGIN * (1.0 + 1e-6 * abs(height))
 
 
 @njit(cache=True, error_model="numpy")
@@ -865,8 +902,8 @@ def _step_block(
     lo: int, hi: int,
 ) -> None:  # fmt: skip
     """:func:`step_batch` for the vehicles ``lo..hi`` (at most :data:`BLOCK`): those flying
-    without turbulence or feet together, with the vehicles innermost (:func:`_rk4_block`),
-    the others one at a time. A vehicle of the block whose RK4 step ends at or below the
+    together, with the vehicles innermost (:func:`_rk4_block`), those on their feet one at a
+    time. A vehicle of the block whose RK4 step ends at or below the
     surface, or not finite, goes on from that step's start through :func:`_substeps`, which
     takes the same step again (the same numbers) and finds the touchdown; one whose attitude
     passes the flip limit ends there, as in :func:`_substeps`."""
@@ -878,14 +915,8 @@ def _step_block(
             status[n] = contact_phase(x[n], params[n], t0, dt, nsub * CONTACT_REFINE, work[n],
                                       event_t[n])  # fmt: skip
         elif status[n] == FLYING:
-            if params[n, P_TURB] == 0.0 and params[n, P_CONTACT] == 0.0:
-                idx[m] = n
-                m += 1
-            else:
-                code, te = step_one(x[n], u_m[n], params[n], t0, dt, nsub, work[n], event_x[n])
-                if code != FLYING:
-                    status[n] = code
-                    event_t[n] = te
+            idx[m] = n
+            m += 1
     if m == 0:
         return
     w = np.empty(W_ROWS * b)
