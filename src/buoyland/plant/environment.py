@@ -139,11 +139,10 @@ def wind_ned(h: float, p: np.ndarray) -> tuple[float, float]:
 
 
 #: the largest relative change of the wind law's height, ``(h - h0) / h0`` (each clipped at
-#: ``P_WIND_HMIN``), that :func:`wind_series` takes: its first left-out term, ``C(n, 6) d^6``
-#: with ``|C(n, 6)| < 0.025`` for exponents ``n`` up to 1 (0.1 over open sea), is then below
-#: 2e-18 of the speed (a change of 2 mm at 1 m; an RK4 stage moves a vehicle a few
-#: centimetres, so near the sea a stage may take the power law instead)
-WIND_SERIES_RANGE = 2.0e-3
+#: ``P_WIND_HMIN``), that :func:`wind_series` takes: its first left-out term, ``C(n, 9) d^9``
+#: with ``|C(n, 9)| < 0.014`` for exponents ``n`` up to 1 (0.1 over open sea), is then below
+#: 2e-20 of the speed (a change of 1 cm at 1 m: an RK4 stage at 1 m/s moves a vehicle 5 mm)
+WIND_SERIES_RANGE = 1.0e-2
 
 
 @njit(cache=True, inline="always")
@@ -152,11 +151,11 @@ def wind_series(
 ) -> tuple[float, float, bool]:
     """Eq. 3-54 at height ``h`` from its (North, East) value ``wn0, we0`` at a nearby height
     ``h0`` (:func:`wind_ned`'s): the power law ``(1 + d)^n`` of the clipped height's relative
-    change ``d`` by its Taylor series to the fifth order, and whether ``d`` is within
-    :data:`WIND_SERIES_RANGE` and ``n`` at most 1 (where the series is the power law's to
-    rounding). Only
-    arithmetic, so a loop over vehicles runs it several at a time; the caller takes
-    :func:`wind_ned` where it is not within range."""
+    change ``d`` by its Taylor series to the eighth order, and whether it is the power law's
+    to rounding: ``d`` within :data:`WIND_SERIES_RANGE` and ``n`` at most 1, or no wind at
+    all. Only arithmetic (the terms written out: a loop over them would keep the compiler
+    from widening a loop over vehicles), so a loop over vehicles runs it several at a time;
+    the caller takes :func:`wind_ned` where it is not the power law's."""
     hh = max(h, h_min)
     hh0 = max(h0, h_min)
     d = (hh - hh0) / hh0 if hh0 > 0.0 else math.inf
@@ -165,8 +164,15 @@ def wind_series(
     c3 = c2 * (exponent - 2.0) / 3.0
     c4 = c3 * (exponent - 3.0) / 4.0
     c5 = c4 * (exponent - 4.0) / 5.0
-    f = 1.0 + d * (c1 + d * (c2 + d * (c3 + d * (c4 + d * c5))))
-    return wn0 * f, we0 * f, abs(d) <= WIND_SERIES_RANGE and exponent <= 1.0
+    c6 = c5 * (exponent - 5.0) / 6.0
+    c7 = c6 * (exponent - 6.0) / 7.0
+    c8 = c7 * (exponent - 7.0) / 8.0
+    f = c6 + d * (c7 + d * c8)
+    f = 1.0 + d * (c1 + d * (c2 + d * (c3 + d * (c4 + d * (c5 + d * f)))))
+    calm = (wn0 == 0.0) & (we0 == 0.0)  # no wind at any height (and d may not be finite)
+    wn = wn0 if calm else wn0 * f
+    we = we0 if calm else we0 * f
+    return wn, we, ((abs(d) <= WIND_SERIES_RANGE) & (exponent <= 1.0)) | calm
 
 
 @njit(cache=True)
