@@ -12,16 +12,14 @@ Prints microseconds per vehicle-step (one vehicle advanced by one 10 ms control 
 two RK4 sub-steps), the best of ``--repeat`` runs, for each world and place: over the deck at
 ``--height`` above the sea, away from it, and (with feet) just within their reach of the
 deck's highest point, where each foot looks for the surface. Then, for Section 8-1's world,
-nanoseconds per derivative three ways: ``derivative_on`` one vehicle at a time, the batch
-step's ``_derivative_block`` with the vehicles innermost (blocks of 64), and that block's
-library calls alone (its first loop: the sines and cosines, the power laws, the surface).
+nanoseconds per RK4 step of one vehicle two ways: ``rk4_on`` one vehicle at a time and the
+batch step's ``_rk4_block`` with the vehicles innermost (blocks of 64).
 Not a test: nothing here asserts a time.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 
@@ -33,14 +31,15 @@ from buoyland.campaign.core import build_chunk
 from buoyland.config import Config
 from buoyland.plant.contact import out_of_reach
 from buoyland.plant.dynamics import (
-    _BLOCK_COLS,
     BLOCK,
     FLYING,
-    _derivative_block,
-    derivative_on,
+    W_ROWS,
+    _load_block,
+    _rk4_block,
+    rk4_on,
     step_batch,
 )
-from buoyland.plant.environment import NO_PLANE, density_at, surface_below, wind_ned
+from buoyland.plant.environment import NO_PLANE, density_at
 from buoyland.plant.layout import (
     NX,
     P_CMQ,
@@ -48,6 +47,7 @@ from buoyland.plant.layout import (
     P_DECK_TOP,
     P_ETA_R3_JT,
     P_KM,
+    P_PLAT_N,
     P_R,
     P_TAU,
 )
@@ -82,64 +82,48 @@ def per_vehicle_step(params: np.ndarray, x0: np.ndarray, steps: int, repeat: int
     return best / steps / n * 1e6
 
 
-@njit(cache=True)
-def _one_at_a_time(x: np.ndarray, u: np.ndarray, params: np.ndarray, xd: np.ndarray,
+@njit  # not cached: a cached caller keeps the code of the kernels it was compiled with
+def _one_at_a_time(x: np.ndarray, u: np.ndarray, params: np.ndarray, h: float,
                    reps: int) -> None:  # fmt: skip
+    work, xn = np.zeros((5, NX)), np.zeros(NX)
     for _ in range(reps):
         for n in range(x.shape[0]):
-            derivative_on(x[n], u[n], params[n], 100.0, xd[n], NO_PLANE)
+            rk4_on(x[n], u[n], params[n], 100.0, h, work, xn, NO_PLANE, NO_PLANE, NO_PLANE)
 
 
-@njit(cache=True)
-def _blocks(xs: np.ndarray, us: np.ndarray, q: np.ndarray, params: np.ndarray, reps: int,
-            calls_only: bool) -> None:  # fmt: skip
-    """``_derivative_block`` over blocks of BLOCK vehicles (``xs``, ``us``, ``q`` each
-    (blocks, rows, BLOCK)), or only the library calls of its first loop."""
-    near = np.zeros(BLOCK, dtype=np.bool_)
-    plane = np.zeros((3, BLOCK))
-    tr = np.empty((10, BLOCK))
-    xd = np.empty((16, BLOCK))
+@njit
+def _blocks(ws: np.ndarray, params: np.ndarray, h: float, reps: int) -> None:
+    """``_rk4_block`` over the loaded blocks ``ws`` (blocks, W_ROWS * BLOCK) of BLOCK
+    vehicles each (their states stay: the step's end goes to other rows)."""
     idx = np.empty(BLOCK, dtype=np.int64)
     for _ in range(reps):
-        for b in range(xs.shape[0]):
+        for b in range(ws.shape[0]):
             for j in range(BLOCK):
                 idx[j] = b * BLOCK + j
-            if calls_only:
-                x = xs[b]
-                for j in range(BLOCK):
-                    p = params[idx[j]]
-                    tr[0, j], tr[1, j] = math.cos(x[6, j]), math.sin(x[6, j])
-                    tr[2, j], tr[3, j] = math.cos(x[7, j]), math.sin(x[7, j])
-                    tr[4, j], tr[5, j] = math.cos(x[8, j]), math.sin(x[8, j])
-                    tr[6, j] = density_at(-x[2, j], p)
-                    tr[7, j], tr[8, j] = wind_ned(-x[2, j], p)
-                    tr[9, j], _ = surface_below(100.0, x[0, j], x[1, j], p)
-            else:
-                _derivative_block(xs[b], us[b], q[b], params, idx, BLOCK, 100.0, near, plane,
-                                  tr, xd)  # fmt: skip
+            _rk4_block(ws[b], params, idx, BLOCK, 100.0, h, False)
 
 
-def derivative_split(params: np.ndarray, x0: np.ndarray, reps: int = 200) -> None:
-    """Nanoseconds per derivative: one vehicle at a time, in blocks, the block's library
-    calls alone (Section 8-1's world; the vehicles a multiple of BLOCK)."""
+def rk4_split(params: np.ndarray, x0: np.ndarray, reps: int = 200) -> None:
+    """Nanoseconds per RK4 step of one vehicle (four derivatives), away from the deck: one
+    vehicle at a time (``rk4_on``) and in blocks with the vehicles innermost
+    (``_rk4_block``, the batch step's path); Section 8-1's world, the vehicles a multiple of
+    BLOCK."""
     n = (x0.shape[0] // BLOCK) * BLOCK
     if n == 0:
         return
-    params, x = params[:n], x0[:n].copy()
+    params, x = params[:n].copy(), x0[:n].copy()
+    params[:, P_PLAT_N] += 1.0e3  # away from the deck: no surface below to evaluate
     rng = np.random.default_rng(1)  # attitudes and rates away from the hover's zeros
     x[:, 3:12] += rng.normal(0.0, 0.2, (n, 9))
     u = hover_inputs(params, x)
-    nb = n // BLOCK
-
-    def blocked(a: np.ndarray) -> np.ndarray:
-        return np.ascontiguousarray(a.reshape(nb, BLOCK, -1).transpose(0, 2, 1))
-
-    xs, us, q = blocked(x), blocked(u), blocked(params[:, _BLOCK_COLS])
-    xd = np.zeros_like(x)
+    h = 0.005
+    ws = np.zeros((n // BLOCK, W_ROWS * BLOCK))
+    for b in range(n // BLOCK):
+        rows = np.arange(b * BLOCK, (b + 1) * BLOCK)
+        _load_block(ws[b], x, u, params, rows, BLOCK, 100.0)
     runs = {
-        "one vehicle at a time": lambda r: _one_at_a_time(x, u, params, xd, r),
-        "vehicles innermost, blocks of 64": lambda r: _blocks(xs, us, q, params, r, False),
-        "  of which the library calls": lambda r: _blocks(xs, us, q, params, r, True),
+        "one vehicle at a time": lambda r: _one_at_a_time(x, u, params, h, r),
+        "vehicles innermost, blocks of 64": lambda r: _blocks(ws, params, h, r),
     }
     times = {}
     for name, run in runs.items():
@@ -147,7 +131,7 @@ def derivative_split(params: np.ndarray, x0: np.ndarray, reps: int = 200) -> Non
         t0 = time.perf_counter()
         run(reps)
         times[name] = (time.perf_counter() - t0) / reps / n * 1e9
-    print(f"derivatives, Section 8-1's world, {n} vehicles, one thread:")
+    print(f"RK4 steps, Section 8-1's world away from the deck, {n} vehicles, one thread:")
     for name, ns in times.items():
         print(f"  {name:<34} {ns:7.0f} ns")
 
@@ -187,7 +171,7 @@ def main() -> None:
             print(f"{world:>7} {place:>10} {us:>20.2f}")
         if world == "thesis":
             thesis = params.copy(), x0.copy()
-    derivative_split(*thesis)
+    rk4_split(*thesis)
 
 
 if __name__ == "__main__":

@@ -557,7 +557,7 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit(sea):
                 for i in range(3):
                     w[(W_PL + 3 * k + i) * BLOCK + n] = planes[k][i]
         rk4_on(x[n], u[n], params[n], t, h, np.zeros((5, NX)), want[n], *planes)
-    _rk4_block(w, params, np.arange(BLOCK), BLOCK, t, h)
+    _rk4_block(w, params, np.arange(BLOCK), BLOCK, t, h, sea)
     got = w[W_XN * BLOCK : (W_XN + NX) * BLOCK].reshape(NX, BLOCK).T
     np.testing.assert_array_equal(got, want)
 

@@ -43,7 +43,7 @@ def compile_command(
     """Compile the kernels of the autoland mission (the estimators in the loop, every heave
     filter the configuration uses) into numba's on-disk cache, in parallel processes, so that
     later runs load them in seconds. The README's set-up ends with it; without it the first
-    run compiles them itself (about 45 s on two cores, with a message at once).
+    run compiles them itself (a minute or two, with a message at once).
 
     A cache that already holds this version's kernels is left as it is unless --force; the
     cache folder is keyed by a hash of buoyland's sources, so an edit compiles again."""

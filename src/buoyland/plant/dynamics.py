@@ -605,21 +605,29 @@ W_TR = W_Q + _BLOCK_COLS.shape[0]  # TR_ROWS of the derivative's scratch
 W_PL = W_TR + TR_ROWS  # 9: the deck's plane at a step's start, middle and end
 W_NEAR = W_PL + 9  # 1.0 where the vehicle began the control step over the deck
 W_BAD = W_NEAR + 1  # the step end's finiteness test
-W_ROWS = W_BAD + 1
+W_KD = W_BAD + 1  # NX rows: the derivative of a stage, before it goes to its row of W_K
+W_PLS = W_KD + NX  # 3: the deck's plane at the stage's time
+W_ROWS = W_PLS + 3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _derivative_block(
-    w: np.ndarray, src: int, dst: int, pl: int, params: np.ndarray, idx: np.ndarray, m: int,
-    t: float, first: bool,
+    w: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int, t: float, first: bool,
+    gusts: bool,
 ) -> None:  # fmt: skip
     """:func:`derivative_on` for the ``m`` vehicles of a block's scratch ``w`` (rows of
-    :data:`BLOCK`, the ``W_*`` offsets): the states of rows ``src`` into the derivatives of
-    rows ``dst``, the deck's plane of time ``t`` in rows ``pl`` where the vehicle is near
-    (:data:`W_NEAR`), as :func:`step_one` gives it; ``idx`` their rows of ``params``. For
-    vehicles in flight (not on their feet: no contact forces), at an RK4 step's ``first``
-    stage or a later one, whose density and wind are the first's carried by their series,
-    as :func:`rk4_on` takes them.
+    :data:`BLOCK`, the ``W_*`` offsets): the states of rows :data:`W_XS` into the
+    derivatives of rows :data:`W_KD`, the deck's plane of time ``t`` in rows :data:`W_PLS`
+    where the vehicle is near (:data:`W_NEAR`), as :func:`step_one` gives it; ``idx`` their
+    rows of ``params``. For vehicles in flight (not on their feet: no contact forces), at an
+    RK4 step's ``first`` stage or a later one, whose density and wind are the first's
+    carried by their series, as :func:`rk4_on` takes them; ``gusts`` where some of them have
+    turbulence.
+
+    The rows are fixed, not arguments, so that every access is a constant offset from
+    ``w``'s start: the compiler then proves the loops' loads and stores apart and widens
+    them. Compiled once, not inlined into each stage: four inlined copies of it took
+    minutes to compile and ran no faster.
 
     Four passes. The first two are arithmetic only, which the compiler runs eight vehicles
     at a time: the cosines and sines of the attitude and of the gust's angle
@@ -634,6 +642,7 @@ def _derivative_block(
     terms taken where the vehicle has turbulence), again several vehicles at a time. The
     numbers are :func:`rk4_on`'s stages' to the bit (``tests/plant/test_plant.py``)."""
     b = BLOCK
+    src, dst, pl = W_XS, W_KD, W_PLS
     tr = W_TR * b
     q = W_Q * b
     for j in range(m):
@@ -717,7 +726,7 @@ def _derivative_block(
         arm = w[q + Q_ARM * b + j]
         umax = w[q + Q_UMAX * b + j]
         # the gust's terms, taken where the vehicle has turbulence, as _derivative_t takes them
-        turbulent = w[q + Q_TURB * b + j] != 0.0
+        turbulent = gusts and w[q + Q_TURB * b + j] != 0.0
         g0, g1, g2 = w[q + Q_GUST * b + j], w[q + (Q_GUST + 1) * b + j], w[q + (Q_GUST + 2) * b + j]
         g3, g4 = w[q + (Q_GUST + 3) * b + j], w[q + (Q_GUST + 4) * b + j]
         gz = (cp * st * cf + sp * sf) * g0 + (sp * st * cf - cp * sf) * g1
@@ -841,29 +850,55 @@ def _clear_above(w: np.ndarray, j: int) -> bool:
     return height - reach - top > CLEAR_MARGIN * (1.0 + 1e-6 * abs(height))
 
 
+@njit(cache=True, inline="always")
+def _plane_of_stage(w: np.ndarray, m: int, plane: int) -> None:
+    """Copy the deck's plane of rows ``plane`` to the stage's rows :data:`W_PLS`."""
+    b = BLOCK
+    for i in range(3):
+        for j in range(m):
+            w[(W_PLS + i) * b + j] = w[(plane + i) * b + j]
+
+
+@njit(cache=True, inline="always")
+def _take_stage(w: np.ndarray, m: int, k: int, step: float) -> None:
+    """Keep the stage's derivative (rows :data:`W_KD`) in rows ``k`` and form the next
+    stage's state ``x + step k`` in rows :data:`W_XS`."""
+    b = BLOCK
+    for i in range(NX):
+        for j in range(m):
+            kd = w[(W_KD + i) * b + j]
+            w[(k + i) * b + j] = kd
+            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + step * kd
+
+
 @njit(cache=True, error_model="numpy")
 def _rk4_block(
-    w: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int, t: float, h: float
+    w: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int, t: float, h: float,
+    gusts: bool,
 ) -> None:  # fmt: skip
     """:func:`rk4_on` for the ``m`` vehicles of a block's scratch ``w``
     (:func:`_derivative_block`): from rows :data:`W_X` to rows :data:`W_XN`, the stages in
     rows :data:`W_K`, the deck's planes at ``t``, ``t + h / 2`` and ``t + h`` in rows
-    :data:`W_PL` where near."""
+    :data:`W_PL` where near; ``gusts`` where some of the vehicles have turbulence. The
+    error model is NumPy's: a zero divisor gives an infinity (and the step ends DIVERGED)
+    instead of raising, and the divisions have no test, so the compiler can widen the
+    loops."""
     b = BLOCK
     k1, k2, k3, k4 = W_K, W_K + NX, W_K + 2 * NX, W_K + 3 * NX
-    _derivative_block(w, W_X, k1, W_PL, params, idx, m, t, True)
     for i in range(NX):
         for j in range(m):
-            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + 0.5 * h * w[(k1 + i) * b + j]
-    _derivative_block(w, W_XS, k2, W_PL + 3, params, idx, m, t + 0.5 * h, False)
-    for i in range(NX):
-        for j in range(m):
-            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + 0.5 * h * w[(k2 + i) * b + j]
-    _derivative_block(w, W_XS, k3, W_PL + 3, params, idx, m, t + 0.5 * h, False)
-    for i in range(NX):
-        for j in range(m):
-            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j] + h * w[(k3 + i) * b + j]
-    _derivative_block(w, W_XS, k4, W_PL + 6, params, idx, m, t + h, False)
+            w[(W_XS + i) * b + j] = w[(W_X + i) * b + j]
+    _plane_of_stage(w, m, W_PL)
+    _derivative_block(w, params, idx, m, t, True, gusts)
+    _take_stage(w, m, k1, 0.5 * h)
+    _plane_of_stage(w, m, W_PL + 3)
+    _derivative_block(w, params, idx, m, t + 0.5 * h, False, gusts)
+    _take_stage(w, m, k2, 0.5 * h)
+    _derivative_block(w, params, idx, m, t + 0.5 * h, False, gusts)
+    _take_stage(w, m, k3, h)
+    _plane_of_stage(w, m, W_PL + 6)
+    _derivative_block(w, params, idx, m, t + h, False, gusts)
+    _take_stage(w, m, k4, h)
     for i in range(NX):
         for j in range(m):
             s = w[(k1 + i) * b + j] + 2.0 * w[(k2 + i) * b + j] + 2.0 * w[(k3 + i) * b + j]
@@ -921,6 +956,9 @@ def _step_block(
         return
     w = np.empty(W_ROWS * b)
     _load_block(w, x, u_m, params, idx, m, t0)
+    gusts = False
+    for j in range(m):
+        gusts = gusts or params[idx[j], P_TURB] != 0.0
     h = dt / nsub
     t = t0
     for s in range(nsub):
@@ -931,7 +969,7 @@ def _step_block(
                 for k in range(3):
                     for i in range(3):
                         w[(W_PL + 3 * k + i) * b + j] = planes[k][i]
-        _rk4_block(w, params, idx, m, t, h)
+        _rk4_block(w, params, idx, m, t, h, gusts)
         for j in range(m):
             w[W_BAD * b + j] = 0.0
         for i in range(NX):  # x - x is 0 where x is finite, NaN where not
