@@ -95,3 +95,37 @@ def test_the_config_offers_the_banks_predictors() -> None:
     field = {f.name: f for f in dataclasses.fields(Config().mission)}["deck_tilt_forecast"]
     assert field.metadata["choices"] == TILT_PREDICTORS
     assert Config().mission.deck_tilt_forecast == TILT_PREDICTORS[0] == "direct"
+
+
+def test_the_level_probabilities_of_many_are_each_one_s() -> None:
+    """The lull decision asks every holding vehicle's level probability at once
+    (:meth:`DeckAttitudeBank.level_probabilities`): five vehicles whose records start at
+    different times (so some have the direct forecast's rows and some not yet), at several
+    frames, windows within and beyond the direct forecast's horizon; the same numbers to
+    the bit as :meth:`~DeckAttitudeBank.level_probability` asked a vehicle at a time of a
+    second bank fed the same packets."""
+    dt, noise = 0.1, math.radians(0.2)
+    rng = np.random.default_rng(8)
+    n, steps = 5, 900
+    truth = np.stack([_record(steps, dt, rng) for _ in range(n)], axis=1)
+    meas = truth + noise * rng.standard_normal(truth.shape)
+    many, one = DeckAttitudeBank(n, dt, noise), DeckAttitudeBank(n, dt, noise)
+    begins = np.array([0, 100, 250, 400, 600])
+    horizon = many.direct.horizon * dt
+    paths = set()
+    for k in range(steps):
+        active = k >= begins
+        many.frame(active, active, meas[k], k)
+        one.frame(active, active, meas[k], k)
+        if k % 11:
+            continue
+        ks = np.flatnonzero(active)
+        start = rng.uniform(0.0, 1.5 * horizon, ks.size)
+        end = start + rng.uniform(0.0, 1.0, ks.size)
+        got = many.level_probabilities(ks, start, end, math.radians(4.0))
+        want = [one.level_probability(int(v), float(a), float(b), math.radians(4.0))
+                for v, a, b in zip(ks, start, end, strict=True)]  # fmt: skip
+        assert got.tolist() == want
+        ready = many.direct.ready[ks]
+        paths.update(zip(ready.tolist(), (end <= horizon).tolist(), strict=True))
+    assert paths == {(True, True), (True, False), (False, True), (False, False)}

@@ -446,3 +446,37 @@ def test_heave_predict_has_no_bias_on_a_record_far_from_zero(model: str) -> None
     err = pred.rolling["z"] - zt[(k + 20) * 5]
     assert abs(float(np.mean(err))) < 0.01
     assert 140.0 < float(np.mean(pred.final.z)) < 160.0
+
+
+def test_the_quiescent_probabilities_of_many_are_each_one_s() -> None:
+    """The lull decision asks every holding vehicle's probability at once
+    (:meth:`SpectralDeckBank.quiescent_probabilities`): for four vehicles on four seas, at
+    several frames and windows of different lengths (some starting before the first slot),
+    the same numbers to the bit as :meth:`~SpectralDeckBank.quiescent_probability` asked a
+    vehicle at a time of a second bank fed the same frames."""
+    from buoyland.estimation.deck.kalman import SpectralDeckBank
+
+    n, dt = 4, 0.1
+    t = np.arange(0.0, 120.0, dt)
+    rng = np.random.default_rng(4)
+    meas = np.stack([0.4 * np.cos(2 * np.pi / (7.0 + j) * t + j) for j in range(n)], axis=1)
+    meas += rng.normal(0.0, 0.02, meas.shape)
+    many, one = SpectralDeckBank(n, dt, noise_std=0.02), SpectralDeckBank(n, dt, noise_std=0.02)
+    on = np.ones(n, dtype=bool)
+    asked = 0
+    for k in range(t.size):
+        many.frame(on, on, meas[k])
+        one.frame(on, on, meas[k])
+        ks = np.flatnonzero(many.ready)
+        if k % 7 or ks.size == 0:
+            continue
+        start = rng.uniform(-0.5, 4.0, ks.size)
+        end = start + rng.uniform(0.0, 3.0, ks.size)
+        got = many.quiescent_probabilities(ks, start, end, 0.3, 0.4)
+        want = [one.quiescent_probability(int(v), float(a), float(b), 0.3, 0.4)
+                for v, a, b in zip(ks, start, end, strict=True)]  # fmt: skip
+        assert got.tolist() == want
+        asked += ks.size
+    assert asked > 100
+    assert many.quiescent_probabilities(np.empty(0, np.int64), np.empty(0), np.empty(0),
+                                        0.3, 0.4).shape == (0,)  # fmt: skip

@@ -420,6 +420,10 @@ class _Tilt:
         self.asked.append((start, end, limit))
         return self.p
 
+    def level_probabilities(self, ks, start, end, limit):
+        return np.array([self.level_probability(int(k), float(a), float(b), limit)
+                         for k, a, b in zip(ks, start, end, strict=True)])  # fmt: skip
+
 
 def _at_the_gate(wait: float) -> tuple[Harness, _Tilt]:
     """A vehicle committed on a calm deck (as the test above) with a gate at 0.4 m."""

@@ -641,23 +641,27 @@ class Mission:
         s, bank = self.s, self.ar
         assert isinstance(bank, SpectralDeckBank)
         self.t_hold = np.where(holding & np.isnan(self.t_hold), t, self.t_hold)
-        for k in np.flatnonzero(holding & bank.ready):
-            p = self.lull_probability(int(k), float(height[k]))
+        ks = np.flatnonzero(holding & bank.ready)
+        if ks.size:  # the probabilities of them all at once (a vehicle at a time took a
+            # sixth of a sea-world mission's time)
+            t_td = np.maximum(height[ks], 0.0) / s.sink_rate
+            p = bank.quiescent_probabilities(ks, t_td - s.lull_window, t_td + s.lull_window,
+                                             s.lull_rate_limit, s.lull_accel_limit)  # fmt: skip
             if self.tilt is not None:  # the deck level enough too (deck_strategy 'deck-state')
-                level = self.level_probability(int(k), float(height[k]))
-                self.lull_level_p[k] = level
-                p *= level
-            waited = t - self.t_hold[k]
-            if p > self.lull_best[k]:
-                self.lull_best[k] = p
-            if p >= s.lull_probability:
-                kind = LULL_QUIESCENT
-            elif waited >= s.lull_wait and (p >= self.lull_best[k] or waited >= 2 * s.lull_wait):
-                kind = LULL_BEST  # no quiescent period came: the best window seen recurs
-            else:
-                continue
-            self.committed[k] = True
-            self.lull_kind[k], self.lull_p[k], self.t_commit[k] = kind, p, t
+                level = self.level_probabilities(ks, height[ks])
+                self.lull_level_p[ks] = level
+                p = p * level
+            self.lull_best[ks] = np.where(p > self.lull_best[ks], p, self.lull_best[ks])
+            waited = t - self.t_hold[ks]
+            quiescent = p >= s.lull_probability
+            # no quiescent period came: the best window seen recurs
+            recurs = (p >= self.lull_best[ks]) | (waited >= 2 * s.lull_wait)
+            best = (waited >= s.lull_wait) & recurs
+            go = quiescent | best
+            kc = ks[go]
+            self.committed[kc] = True
+            self.lull_kind[kc] = np.where(quiescent[go], LULL_QUIESCENT, LULL_BEST)
+            self.lull_p[kc], self.t_commit[kc] = p[go], t
         # a deck the filter finds no wave component in (a calm sea) never makes it ready:
         # after lull_wait such a vehicle lands without a forecast, recorded as 'unassessed'
         blind = holding & ~bank.ready & (t - self.t_hold >= s.lull_wait)
@@ -682,37 +686,29 @@ class Mission:
         waiting &= self._running  # an ended vehicle's height is no longer kept
         heave = s.deck_gate_rate_limit > 0.0 and isinstance(bank, SpectralDeckBank)
         accel = s.deck_gate_accel_limit if s.deck_gate_accel_limit > 0.0 else math.inf
-        for k in np.flatnonzero(waiting):
-            if self.missing[k] > 0:
-                continue  # never down from the gate without the target in this frame
-            h = float(self._height[k])
-            p = self.level_probability(int(k), h, s.deck_gate_window, s.deck_gate_tilt_deg)
-            if heave and bank.ready[k]:  # the heave rate, with deck_gate_rate_limit
-                t_td = max(h, 0.0) / s.sink_rate
-                start, end = t_td - s.deck_gate_window, t_td + s.deck_gate_window
-                p *= bank.quiescent_probability(int(k), start, end, s.deck_gate_rate_limit,
-                                                accel)  # fmt: skip
-            # after the wait the bar falls from deck_gate_probability to 0 at twice the wait
-            # (a bar held at the best seen, as the lull's, is left behind by one early peak)
-            late = (t - self.t_commit[k] - s.deck_gate_wait) / s.deck_gate_wait
-            if p >= s.deck_gate_probability:
-                forced = False
-            elif late >= 0.0 and p >= s.deck_gate_probability * (1.0 - late):
-                forced = True
-            else:
-                continue
-            self.cleared[k] = True
-            self.t_clear[k], self.gate_p[k], self.gate_forced[k] = t, p, forced
-
-    def lull_probability(self, k: int, height: float) -> float:
-        """Vehicle ``k``'s probability of a quiescent deck over its touchdown window
-        (:meth:`~..estimation.deck_kalman.SpectralDeckBank.quiescent_probability`), the
-        touchdown predicted ``height / sink_rate`` after now."""
-        s = self.s
-        assert isinstance(self.ar, SpectralDeckBank)
-        t_td = max(height, 0.0) / s.sink_rate
-        return self.ar.quiescent_probability(k, t_td - s.lull_window, t_td + s.lull_window,
-                                             s.lull_rate_limit, s.lull_accel_limit)  # fmt: skip
+        # never down from the gate without the target in this frame; the probabilities of
+        # them all at once
+        ks = np.flatnonzero(waiting & (self.missing <= 0))
+        if ks.size == 0:
+            return
+        h = self._height[ks]
+        p = self.level_probabilities(ks, h, s.deck_gate_window, s.deck_gate_tilt_deg)
+        if heave:  # the heave rate, with deck_gate_rate_limit
+            r = bank.ready[ks]
+            if r.any():
+                t_td = np.maximum(h[r], 0.0) / s.sink_rate
+                p[r] = p[r] * bank.quiescent_probabilities(
+                    ks[r], t_td - s.deck_gate_window, t_td + s.deck_gate_window,
+                    s.deck_gate_rate_limit, accel)  # fmt: skip
+        # after the wait the bar falls from deck_gate_probability to 0 at twice the wait
+        # (a bar held at the best seen, as the lull's, is left behind by one early peak)
+        late = (t - self.t_commit[ks] - s.deck_gate_wait) / s.deck_gate_wait
+        unforced = p >= s.deck_gate_probability
+        forced = ~unforced & (late >= 0.0) & (p >= s.deck_gate_probability * (1.0 - late))
+        go = unforced | forced
+        kc = ks[go]
+        self.cleared[kc] = True
+        self.t_clear[kc], self.gate_p[kc], self.gate_forced[kc] = t, p[go], forced[go]
 
     def _match_deck(self, xh: np.ndarray, out: np.ndarray) -> None:
         """The attitude band of the vehicles in relative descent below
@@ -747,19 +743,22 @@ class Mission:
         out[:, R_ATT : R_ATT + 2] = np.where(last[:, None], self.match_cmd, 0.0)
         out[:, R_ATT_ON] = np.where(last, band, 0.0)
 
-    def level_probability(self, k: int, height: float, window: float | None = None,
-                          limit_deg: float | None = None) -> float:  # fmt: skip
-        """Vehicle ``k``'s probability that the deck's roll and pitch stay under
-        ``limit_deg`` (default ``tilt_limit_deg``) over its touchdown window, the touchdown
-        ``height / sink_rate`` after now ``+- window`` (default ``lull_window``), counted
-        from its last telemetry packet."""
+    def level_probabilities(self, ks: np.ndarray, height: np.ndarray,
+                            window: float | None = None, limit_deg: float | None = None
+                            ) -> np.ndarray:  # fmt: skip
+        """Each of the vehicles ``ks``'s (int array) probability that the deck's roll and
+        pitch stay under ``limit_deg`` (default ``tilt_limit_deg``) over its touchdown
+        window, the touchdown ``height / sink_rate`` after now ``+- window`` (default
+        ``lull_window``), counted from its last telemetry packet
+        (:meth:`~..estimation.deck.attitude.DeckAttitudeBank.level_probabilities`)."""
         s = self.s
         assert self.tilt is not None
         window = s.lull_window if window is None else window
         limit = math.radians(s.tilt_limit_deg if limit_deg is None else limit_deg)
-        t_td = max(height, 0.0) / s.sink_rate
-        age = max(self.step - int(self.tilt.taken[k]), 0) * self.dt
-        return self.tilt.level_probability(k, t_td - window + age, t_td + window + age, limit)
+        t_td = np.maximum(height, 0.0) / s.sink_rate
+        age = np.maximum(self.step - self.tilt.taken[ks], 0) * self.dt
+        return self.tilt.level_probabilities(ks, t_td - window + age, t_td + window + age,
+                                             limit)  # fmt: skip
 
     def lull_hold(self, k: int, touchdown: float = math.inf) -> float | None:
         """How long vehicle ``k`` held for its lull (s; None if it never held): until its

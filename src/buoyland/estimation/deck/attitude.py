@@ -30,7 +30,7 @@ import numpy as np
 
 from .direct import DirectForecast
 from .kalman import SpectralDeckBank
-from .predict import inside_probability
+from .predict import inside_probability, least_in_window, window_slots
 
 __all__ = ["DeckAttitudeBank", "TILT_IDENTIFICATION", "TILT_PREDICTORS"]
 
@@ -206,6 +206,26 @@ class DeckAttitudeBank:
             else:
                 std[j] = math.inf
         return mean, std
+
+    def level_probabilities(self, vehicles: np.ndarray, start: np.ndarray, end: np.ndarray,
+                            limit: float) -> np.ndarray:  # fmt: skip
+        """:meth:`level_probability` of each of the ``vehicles`` (int array) over its own
+        window ``start..end`` (arrays): the same numbers, those within the direct forecast's
+        horizon from its bands at once, the others a vehicle at a time."""
+        first, last = window_slots(start, end, self.dt)
+        out = np.empty(vehicles.size)
+        direct = self.direct
+        fast = np.zeros(vehicles.size, dtype=bool)
+        if direct is not None:
+            fast = direct.ready[vehicles] & (last <= direct.horizon)
+            if fast.any():
+                mean, std = direct.bands(vehicles[fast])
+                p = inside_probability(mean, std, limit)
+                out[fast] = least_in_window(p[:, :, 0] * p[:, :, 1], first[fast], last[fast])
+        for i in np.flatnonzero(~fast):
+            out[i] = self.level_probability(int(vehicles[i]), float(start[i]), float(end[i]),
+                                            limit)  # fmt: skip
+        return out
 
     def level_probability(self, k: int, start: float, end: float, limit: float) -> float:
         """The probability that vehicle ``k``'s deck keeps both tilt angles under ``limit``

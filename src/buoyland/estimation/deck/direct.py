@@ -201,6 +201,16 @@ class DirectForecast:
             self._means_last[k], self._means_rows[k] = last, rows
         return self.means[k, :steps].copy(), std[:steps]
 
+    def bands(self, vehicles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`forecast` over the whole horizon of each of the ``vehicles`` (int array,
+        each :attr:`ready`): means and standard deviations, (len, horizon, targets) each, the
+        same numbers."""
+        self.refresh(vehicles)  # the means, and so the fits, to the latest packet
+        std = np.empty((vehicles.size, self.horizon, self.targets))
+        for i, k in enumerate(vehicles):
+            std[i] = self._fit[int(k)][1]
+        return self.means[vehicles], std
+
     def refresh(self, vehicles: np.ndarray) -> None:
         """Bring the :attr:`means` of the ``vehicles`` (each :attr:`ready`) to their latest
         packet and fit, as :meth:`forecast` would."""

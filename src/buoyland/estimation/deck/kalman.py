@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit, prange
 from scipy.linalg import solve_toeplitz
 
-from .predict import DeckForecast, inside_probability
+from .predict import DeckForecast, inside_probability, least_in_window, window_slots
 
 __all__ = [
     "SpectralDeckBank",
@@ -526,6 +526,23 @@ class SpectralDeckBank:
             held = count, mean, std
             self._forecasts[k] = held
         return held[1][:steps], held[2][:steps]
+
+    def quiescent_probabilities(self, vehicles: np.ndarray, start: np.ndarray,
+                                end: np.ndarray, rate_limit: float, accel_limit: float
+                                ) -> np.ndarray:  # fmt: skip
+        """:meth:`quiescent_probability` of each of the ``vehicles`` (int array, each
+        :attr:`ready`) over its own window ``start..end`` (arrays): the same numbers, the
+        normal probabilities of them all at once."""
+        first, last = window_slots(start, end, self.dt)
+        width = int(last.max()) if vehicles.size else 0
+        mean = np.zeros((vehicles.size, width, 2))
+        std = np.ones((vehicles.size, width, 2))
+        for i, k in enumerate(vehicles):
+            m, sd = self.forecast(int(k), int(last[i]))
+            mean[i, : last[i]], std[i, : last[i]] = m[:, 1:3], sd[:, 1:3]
+        p = inside_probability(mean[:, :, 0], std[:, :, 0], rate_limit) * inside_probability(
+            mean[:, :, 1], std[:, :, 1], accel_limit)
+        return least_in_window(p, first, last)
 
     def quiescent_probability(self, k: int, start: float, end: float, rate_limit: float,
                               accel_limit: float) -> float:  # fmt: skip

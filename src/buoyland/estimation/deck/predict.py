@@ -27,11 +27,13 @@ __all__ = [
     "DeckForecast",
     "forecast",
     "inside_probability",
+    "least_in_window",
     "quiescent_windows",
     "rolling_forecasts",
     "oscillator_forecasts",
     "carry_oscillator",
     "ArDeckBank",
+    "window_slots",
 ]
 
 
@@ -121,6 +123,24 @@ def inside_probability(mu: np.ndarray, sigma: np.ndarray, limit: float) -> np.nd
     """``P(|x| < limit)`` for normal ``x`` of mean ``mu`` and standard deviation ``sigma``."""
     s = np.maximum(np.asarray(sigma, dtype=float), 1e-12)
     return ndtr((limit - mu) / s) - ndtr((-limit - mu) / s)
+
+
+def window_slots(start: np.ndarray, end: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The forecast slots (``dt`` apart, the first 1) of the windows ``start..end`` (s after
+    the last frame): the first at or before each start and at least 1, the last at or after
+    each end and at least the first, as the filters' ``*_probability`` methods take them."""
+    first = np.maximum(1, np.floor(np.asarray(start) / dt).astype(np.int64))
+    last = np.maximum(first, np.ceil(np.asarray(end) / dt).astype(np.int64))
+    return first, last
+
+
+def least_in_window(p: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """The least of each row of ``p`` (rows, slots 1..) over its slots ``first..last``."""
+    if p.shape[0] == 0:
+        return np.empty(0)
+    slots = np.arange(1, p.shape[1] + 1)
+    inside = (slots >= first[:, None]) & (slots <= last[:, None])
+    return np.where(inside, p, np.inf).min(axis=1)
 
 
 def quiescent_windows(
