@@ -172,7 +172,7 @@ def _compile_first(
         return
     if say:
         say(f"buoyland: compiling the numba kernels for this version, once, in {workers} "
-            f"processes (about 40 s on two cores; later runs start in seconds)...")  # fmt: skip
+            f"processes (about a minute on two cores; later runs start in seconds)...")  # fmt: skip
     t0 = time.perf_counter()
     errors: list[str] = []
     compile_kernels(cfg, scenario, controllers, estimator, workers=workers, say=say,
