@@ -214,7 +214,14 @@ class DirectForecast:
     def refresh(self, vehicles: np.ndarray) -> None:
         """Bring the :attr:`means` of the ``vehicles`` (each :attr:`ready`) to their latest
         packet and fit, as :meth:`forecast` would."""
-        stale = ((self._means_last[vehicles] != self.last[vehicles])
-                 | (self.rows[vehicles] - self._fit_rows[vehicles] >= self.refit))  # fmt: skip
-        for k in vehicles[stale]:
-            self.forecast(int(k), self.horizon)
+        refit = self.rows[vehicles] - self._fit_rows[vehicles] >= self.refit
+        v = vehicles[(self._means_last[vehicles] != self.last[vehicles]) | refit]
+        if v.size == 0:
+            return
+        for k in vehicles[refit]:
+            self._solve(int(k))
+        last = self.last[v]
+        x = self._regressors(v, last)  # the regressors of them all, then each one's product
+        for i, k in enumerate(v):
+            self.means[k] = (x[i] @ self._fit[int(k)][0]).reshape(self.horizon, self.targets)
+        self._means_last[v], self._means_rows[v] = last, self._fit_rows[v]
