@@ -550,8 +550,7 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit(sea):
     w = np.zeros(W_ROWS * BLOCK)
     _load_block(w, x, u, params, np.arange(BLOCK), BLOCK, t)
     for n in range(BLOCK):
-        start = tuple(w[(W_PL + i) * BLOCK + n] for i in range(3))
-        planes = _stage_planes(t, h, params[n], near[n], start)
+        planes = _stage_planes(t, h, params[n], near[n])
         if near[n]:
             for k in range(3):
                 for i in range(3):

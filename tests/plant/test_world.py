@@ -402,7 +402,8 @@ def test_the_deck_planes_of_a_step_leave_the_integration_to_rounding() -> None:
             turns = 1.0 + w * ti  # the angle's size (rad): its rounding, 1.1e-16 of it
             assert abs(plane_i[0] - direct[0]) <= 1e-15 * float(np.sum(np.abs(amp) * turns))
             assert max(abs(plane_i[1] - direct[1]), abs(plane_i[2] - direct[2])) <= (
-                1e-15 * float(np.sum(gain * turns)))
+                1e-15 * float(np.sum(gain * turns))
+            )
         plane = deck_plane_p(t, p[0])
         f_ref, f_on = np.zeros(3), np.zeros(3)
         specific_force_into(ref, u[0], p[0], t, np.zeros(NX), f_ref)
@@ -414,6 +415,67 @@ def test_the_deck_planes_of_a_step_leave_the_integration_to_rounding() -> None:
         assert errors == _mag_baro_errors(ref, c, p[0], t, NO_PLANE)
         assert (errors[0] != 0.0) == over_deck_p(ref[0], ref[1], p[0])  # the deck's own
     assert any(on_deck) and not all(on_deck)
+
+
+def test_the_deck_s_angles_carried_from_step_to_step_are_evaluated_ones_to_rounding() -> None:
+    """Each RK4 step takes its components' angles at its start from the last step's end
+    (:func:`deck_planes_p`'s slots), evaluated afresh after PHASE_CARRY such steps. Over a whole
+    mission's 15,000 steps of 0.01 s, for a heave-only deck of three sinusoids (Section 8-1's
+    kind) and the rolling 33-component sea deck, every plane is :func:`deck_plane_p`'s within
+    the rounding of each term's angle, 1.1e-16 of (1 + w t rad) as in the rotations' test
+    above, plus two units in the last place for each of the carry's 2 PHASE_CARRY rotations
+    at most (each rounds the cosine and sine): 1.1e-16 (1 + w t + 4 PHASE_CARRY) of the
+    terms' sizes. A step taken again from the
+    same start (a touchdown's) finds the same angles: the same planes to the bit; the
+    sensors' plane at a step's end (:func:`deck_plane_now`) is the plant's, and away from
+    the slots' times it is evaluated (deck_plane_p's own)."""
+    from buoyland.config import DeckMotion
+    from buoyland.plant.environment import (
+        PHASE_CARRY,
+        deck_plane_now,
+        deck_plane_p,
+        deck_planes_p,
+    )
+    from buoyland.plant.layout import (
+        P_DECK_TILT,
+        P_PH_LEFT,
+        P_PH_T,
+        P_SLOPE_COS,
+        P_SLOPE_SIN,
+        P_WAVES,
+    )
+
+    heave = _deck_config(((0.5, 6.0, 30.0), (0.4, 8.0, 100.0), (0.2, 12.0, 200.0)))
+    heave = dataclasses.replace(heave, environment=dataclasses.replace(
+        heave.environment, platform=dataclasses.replace(
+            heave.environment.platform, motion=DeckMotion())))  # fmt: skip
+    rows = {"heave": pack_plant_params(heave)[0], "sea": _sea_deck_params()[0]}
+    assert rows["heave"][P_DECK_TILT] == 0.0 and rows["sea"][P_DECK_TILT] != 0.0
+    for name, p in rows.items():
+        n = int(p[P_NWAVES])
+        amp, w = p[P_WAVES : P_WAVES + 3 * n : 3], p[P_WAVES + 1 : P_WAVES + 3 * n : 3]
+        gain = np.hypot(p[P_SLOPE_SIN : P_SLOPE_SIN + n], p[P_SLOPE_COS : P_SLOPE_COS + n])
+        dt, fresh = 0.01, 0
+        for k in range(15000):
+            t = k * dt
+            again = p.copy()
+            planes = deck_planes_p(t, dt, p)
+            assert deck_planes_p(t, dt, again) == planes, (name, k)  # the same start again
+            slot = int(np.argmin(np.abs(p[P_PH_T : P_PH_T + 2] - (t + dt))))  # of t + dt
+            fresh += p[P_PH_LEFT + slot] == PHASE_CARRY
+            for plane_i, ti in zip(planes, (t, t + 0.5 * dt, t + dt), strict=True):
+                direct = deck_plane_p(ti, p)
+                units = 1.1e-16 * (1.0 + w * ti + 4 * PHASE_CARRY)
+                assert abs(plane_i[0] - direct[0]) <= float(np.sum(np.abs(amp) * units)), (
+                    name, k)  # fmt: skip
+                assert max(abs(plane_i[1] - direct[1]), abs(plane_i[2] - direct[2])) <= (
+                    float(np.sum(gain * units))), (name, k)  # fmt: skip
+            if k % 37 == 0:  # from the slot of t + dt, unless it is to be evaluated afresh
+                end = deck_plane_now((k + 1) * dt, p)
+                held = p[P_PH_LEFT + slot] > 0.0
+                assert end == (planes[2] if held else deck_plane_p((k + 1) * dt, p))
+                assert deck_plane_now(t + 0.3 * dt, p) == deck_plane_p(t + 0.3 * dt, p)
+        assert fresh == -(-15000 // (PHASE_CARRY + 1)), name  # afresh after PHASE_CARRY carried
 
 
 def test_the_feet_on_a_moving_deck_see_the_same_surface_from_a_given_plane() -> None:

@@ -29,7 +29,6 @@ from ..core.trig import REDUCED_RANGE, cos_sin, cos_sin_reduced
 from .contact import contact_wrench_on, feet_clearance_on, judge_contact_on, out_of_reach
 from .environment import (
     NO_PLANE,
-    deck_plane_p,
     deck_planes_p,
     density_at,
     density_near,
@@ -415,27 +414,16 @@ def rk4_on(
 
 @njit(cache=True)
 def _stage_planes(
-    t: float, h: float, p: np.ndarray, near: bool, plane_t: tuple[float, float, float]
+    t: float, h: float, p: np.ndarray, near: bool
 ) -> tuple[
     tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
 ]:  # fmt: skip
     """The deck's planes at an RK4 step's times ``t`` (k1), ``t + h / 2`` (k2 and k3) and
-    ``t + h`` (k4, the clearance test, the next step's k1), or NO_PLANE when not ``near`` the
-    deck: a rolling deck's all three from one cosine and sine a component
-    (:func:`deck_planes_p`); another's the start as carried in ``plane_t`` (the last step's
-    end, the same time) and the two later ones evaluated."""
+    ``t + h`` (k4, the clearance test), with the components' angles carried from the last
+    step (:func:`deck_planes_p`), or NO_PLANE when not ``near`` the deck."""
     if not near:
         return NO_PLANE, NO_PLANE, NO_PLANE
-    if p[P_DECK_TILT] != 0.0:
-        return deck_planes_p(t, h, p)
-    return plane_t, deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
-
-
-@njit(cache=True)
-def _first_plane(t: float, p: np.ndarray, near: bool) -> tuple[float, float, float]:
-    """The plane a step starts from for :func:`_stage_planes` (a rolling deck's is made
-    there)."""
-    return deck_plane_p(t, p) if near and p[P_DECK_TILT] == 0.0 else NO_PLANE
+    return deck_planes_p(t, h, p)
 
 
 @njit(cache=True)
@@ -463,25 +451,26 @@ def step_one(
     found by bisection on the step length (to ~1e-12 of the step); ``x`` and ``event_x``
     then hold the state at that instant.
     """
-    return _substeps(x, u_m, p, t0, dt / nsub, nsub, work, event_x)
+    near = over_deck_p(x[0], x[1], p)  # decided once a control step, as step_batch does
+    return _substeps(x, u_m, p, t0, dt / nsub, nsub, work, event_x, near)
 
 
 @njit(cache=True)
 def _substeps(
     x: np.ndarray, u_m: np.ndarray, p: np.ndarray, t0: float, h: float, nsub: int,
-    work: np.ndarray, event_x: np.ndarray,
+    work: np.ndarray, event_x: np.ndarray, near: bool,
 ) -> tuple[int, float]:  # fmt: skip
     """:func:`step_one`'s ``nsub`` RK4 steps of length ``h`` from time ``t0``: also the rest
-    of a control step that :func:`_step_block` began with the vehicles innermost."""
+    of a control step that :func:`_step_block` began with the vehicles innermost. ``near``:
+    whether the vehicle was over the deck at the control step's start; there its plane (a
+    function of time) is made once for each distinct time of the RK4 stages and the clearance
+    test (:func:`_stage_planes`), not in every one of them; elsewhere the stages evaluate it
+    if they come over the deck. Decided once a control step, so that a step the block takes
+    again from a later substep has the planes step_one gives it."""
     t = t0
     xn = work[5]
-    # over the deck, its plane (a function of time) is evaluated once for each distinct time
-    # of the RK4 stages and the clearance test, not in every one of them; elsewhere the
-    # stages evaluate it if they come over the deck
-    near = over_deck_p(x[0], x[1], p)
-    plane_t = _first_plane(t, p, near)
     for _s in range(nsub):
-        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near, plane_t)
+        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near)
         rk4_on(x, u_m, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED, t
@@ -507,7 +496,6 @@ def _substeps(
             return (LANDED if over_deck else SEA), t + h * hi
         x[:] = xn
         t += h
-        plane_t = plane_end
         if abs(x[6]) > FLIP_LIMIT or abs(x[7]) > FLIP_LIMIT:
             event_x[:] = x
             return FLIPPED, t
@@ -527,15 +515,13 @@ def contact_phase(
     xn = work[5]
     off = np.zeros(4)
     near = over_deck_p(x[0], x[1], p)  # the deck's plane once per distinct time (step_one)
-    plane_t = _first_plane(t, p, near)
     for _s in range(nsub):
-        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near, plane_t)
+        plane_t, plane_mid, plane_end = _stage_planes(t, h, p, near)
         rk4_on(x, off, p, t, h, work, xn, plane_t, plane_mid, plane_end)
         if not _finite(xn):
             return DIVERGED
         x[:] = xn
         t += h
-        plane_t = plane_end
         code = judge_contact_on(x, t, t_event, p, plane_end)
         if code != 0:
             return code
@@ -911,17 +897,13 @@ def _load_block(
     t0: float,
 ) -> None:  # fmt: skip
     """Gather the vehicles ``idx[:m]`` into a block's scratch ``w``: their states (rows
-    :data:`W_X`), motor inputs, parameters, whether each is over the deck and, where it is,
-    the deck's plane at ``t0`` (the first of :func:`_stage_planes`)."""
+    :data:`W_X`), motor inputs, parameters and whether each is over the deck (its planes are
+    :func:`_stage_planes`'s, at each step)."""
     b = BLOCK
     for j in range(m):
         n = idx[j]
-        # over the deck, its plane once for each distinct time of the stages (step_one)
         near = over_deck_p(x[n, 0], x[n, 1], params[n])
         w[W_NEAR * b + j] = 1.0 if near else 0.0
-        if near:
-            w[W_PL * b + j], w[(W_PL + 1) * b + j], w[(W_PL + 2) * b + j] = _first_plane(
-                t0, params[n], True)  # fmt: skip
         for i in range(NX):
             w[(W_X + i) * b + j] = x[n, i]
         for i in range(4):
@@ -964,8 +946,7 @@ def _step_block(
     for s in range(nsub):
         for j in range(m):
             if w[W_NEAR * b + j] != 0.0:
-                start = (w[W_PL * b + j], w[(W_PL + 1) * b + j], w[(W_PL + 2) * b + j])
-                planes = _stage_planes(t, h, params[idx[j]], True, start)
+                planes = _stage_planes(t, h, params[idx[j]], True)
                 for k in range(3):
                     for i in range(3):
                         w[(W_PL + 3 * k + i) * b + j] = planes[k][i]
@@ -993,7 +974,7 @@ def _step_block(
                 for i in range(NX):
                     x[n, i] = w[(W_X + i) * b + j]
                 code, te = _substeps(x[n], u_m[n], params[n], t, h, nsub - s, work[n],
-                                     event_x[n])  # fmt: skip
+                                     event_x[n], w[W_NEAR * b + j] != 0.0)  # fmt: skip
                 if code != FLYING:
                     status[n] = code
                     event_t[n] = te

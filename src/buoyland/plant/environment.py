@@ -18,6 +18,10 @@ from .layout import (
     P_G0,
     P_LAPSE,
     P_NWAVES,
+    P_PH_C,
+    P_PH_LEFT,
+    P_PH_S,
+    P_PH_T,
     P_PLAT_E,
     P_PLAT_H,
     P_PLAT_N,
@@ -48,6 +52,8 @@ __all__ = [
     "surface_below",
     "deck_plane_p",
     "deck_planes_p",
+    "deck_plane_now",
+    "PHASE_CARRY",
     "surface_on",
     "surface_from",
     "over_deck_p",
@@ -274,18 +280,41 @@ def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
     return h, slope * p[P_WAVE_COS], slope * p[P_WAVE_SIN]
 
 
+#: RK4 steps that take a component's angle carried by rotations from the last step's end
+#: (:func:`deck_planes_p`) before one evaluates it afresh: each rotation rounds its cosine
+#: and sine by about one unit in the last place, so that a carried angle's stay within a few
+#: hundred units, 4e-14 (``tests/plant/test_world.py``)
+PHASE_CARRY = 100
+#: how near (s, relative to 1 + |t|) a time must be to a slot's to take its carried angles: the
+#: rounding between a step's end and the next step's start, not a different time
+PHASE_MATCH = 1e-12
+
+
+@njit(cache=True, inline="always")
+def _phase_slot(t: float, p: np.ndarray) -> int:
+    """The slot of the row's carried angles (``P_PH_*``) that holds time ``t``, or -1."""
+    tol = PHASE_MATCH * (1.0 + abs(t))
+    for i in range(2):
+        if p[P_PH_LEFT + i] > 0.0 and abs(t - p[P_PH_T + i]) <= tol:
+            return i
+    return -1
+
+
 @njit(cache=True)
 def deck_planes_p(
     t: float, h: float, p: np.ndarray
 ) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
-    """A rolling deck's planes (:func:`deck_plane_p`) at an RK4 step's times ``t``, ``t + h /
-    2`` and ``t + h``, from one cosine and sine a component: each component's angle at ``t``,
-    then turned by ``w h / 2`` twice with the rotation kept in the row (``P_ROT_*``, filled at
-    the first step of length ``h``). The later planes are :func:`deck_plane_p`'s to rounding
-    (the rotation's, about 1e-16 of each term: ``tests/plant/test_world.py``), at a third of
-    its cost a step. For a deck that does not roll (Section 8-1's: three cosines), or ``h``
-    not positive, they are :func:`deck_plane_p`'s own."""
-    if p[P_DECK_TILT] == 0.0 or not h > 0.0:
+    """The deck's planes (:func:`deck_plane_p`) at an RK4 step's times ``t``, ``t + h / 2``
+    and ``t + h``, with no cosine or sine at most steps: each component's angle at ``t`` is
+    the one the last step carried to its end (a slot of ``P_PH_*``), or evaluated where no
+    slot holds ``t`` (the first step, a vehicle just come over the deck) and after
+    :data:`PHASE_CARRY` steps carried; it is turned by ``w h / 2`` twice with the rotation
+    kept in the row (``P_ROT_*``, filled at the first step of length ``h``), and the angle at
+    ``t + h`` goes to the other slot, so that a step taken again from ``t`` (a touchdown's)
+    finds the same angles. The planes are :func:`deck_plane_p`'s to rounding (within 4e-14
+    of the terms' sizes: ``tests/plant/test_world.py``). ``h`` not positive:
+    :func:`deck_plane_p`'s own."""
+    if not h > 0.0:
         return deck_plane_p(t, p), deck_plane_p(t + 0.5 * h, p), deck_plane_p(t + h, p)
     n = int(p[P_NWAVES])
     half = 0.5 * h
@@ -294,17 +323,24 @@ def deck_planes_p(
             p[P_ROT_C + k] = math.cos(p[P_WAVES + 3 * k + 1] * half)
             p[P_ROT_S + k] = math.sin(p[P_WAVES + 3 * k + 1] * half)
         p[P_ROT_H] = half
+    slot = _phase_slot(t, p)
+    new = 1 - slot if slot >= 0 else 0
+    held, put = max(slot, 0) * MAX_WAVES, new * MAX_WAVES
     h0 = h1 = h2 = p[P_PLAT_H]
     s0 = s1 = s2 = 0.0
     for k in range(n):
         a = p[P_WAVES + 3 * k]
         if a == 0.0:
             continue
-        arg = p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2]
-        c0, n0 = math.cos(arg), math.sin(arg)
+        if slot >= 0:
+            c0, n0 = p[P_PH_C + held + k], p[P_PH_S + held + k]
+        else:
+            arg = p[P_WAVES + 3 * k + 1] * t + p[P_WAVES + 3 * k + 2]
+            c0, n0 = math.cos(arg), math.sin(arg)
         rc, rs = p[P_ROT_C + k], p[P_ROT_S + k]
         c1, n1 = c0 * rc - n0 * rs, n0 * rc + c0 * rs
         c2, n2 = c1 * rc - n1 * rs, n1 * rc + c1 * rs
+        p[P_PH_C + put + k], p[P_PH_S + put + k] = c2, n2
         ss, sc = p[P_SLOPE_SIN + k], p[P_SLOPE_COS + k]
         h0 += a * c0
         h1 += a * c1
@@ -312,8 +348,35 @@ def deck_planes_p(
         s0 += ss * n0 + sc * c0
         s1 += ss * n1 + sc * c1
         s2 += ss * n2 + sc * c2
+    p[P_PH_T + new] = t + h
+    p[P_PH_LEFT + new] = p[P_PH_LEFT + slot] - 1.0 if slot >= 0 else float(PHASE_CARRY)
+    if p[P_DECK_TILT] == 0.0:  # a deck that heaves alone (Section 8-1's three cosines)
+        return (h0, 0.0, 0.0), (h1, 0.0, 0.0), (h2, 0.0, 0.0)
     cb, sb = p[P_WAVE_COS], p[P_WAVE_SIN]
     return (h0, s0 * cb, s0 * sb), (h1, s1 * cb, s1 * sb), (h2, s2 * cb, s2 * sb)
+
+
+@njit(cache=True)
+def deck_plane_now(t: float, p: np.ndarray) -> tuple[float, float, float]:
+    """:func:`deck_plane_p` from the angles the plant's last step carried to ``t``
+    (:func:`deck_planes_p`) where the row holds them (a vehicle over the deck, sensed at the
+    step's end), evaluated where it does not: the same plane to rounding, without a cosine
+    or sine a component. The row is only read."""
+    slot = _phase_slot(t, p)
+    if slot < 0:
+        return deck_plane_p(t, p)
+    held = slot * MAX_WAVES
+    h = p[P_PLAT_H]
+    slope = 0.0
+    for k in range(int(p[P_NWAVES])):
+        a = p[P_WAVES + 3 * k]
+        if a != 0.0:
+            c = p[P_PH_C + held + k]
+            h += a * c
+            slope += p[P_SLOPE_SIN + k] * p[P_PH_S + held + k] + p[P_SLOPE_COS + k] * c
+    if p[P_DECK_TILT] == 0.0:
+        return h, 0.0, 0.0
+    return h, slope * p[P_WAVE_COS], slope * p[P_WAVE_SIN]
 
 
 @njit(cache=True)

@@ -97,12 +97,19 @@ P_WIND_SIN = P_WIND_COS + 1
 # the cosine and sine of the bearing the waves travel toward (P_WAVE_DIR)
 P_WAVE_COS = P_WIND_SIN + 1
 P_WAVE_SIN = P_WAVE_COS + 1
-# a rolling deck's planes at an RK4 step's later times (:func:`buoyland.plant.environment.
+# the deck's planes at an RK4 step's later times (:func:`buoyland.plant.environment.
 # deck_planes_p`): the half step they are for (s; 0 until the first), and each component's
 # rotation over it, cos(w h / 2) and sin(w h / 2), filled at the first step of that length
 P_ROT_H = P_WAVE_SIN + 1
 P_ROT_C = P_ROT_H + 1
 P_ROT_S = P_ROT_C + MAX_WAVES
-NP = P_ROT_S + MAX_WAVES
+# each component's angle carried from one RK4 step's end to the next step (deck_planes_p) in
+# two slots: each slot's time (s), the steps it may still be carried (0: empty, the zeros of a
+# new row), then each component's cosine and sine at that time, MAX_WAVES a slot
+P_PH_T = P_ROT_S + MAX_WAVES
+P_PH_LEFT = P_PH_T + 2
+P_PH_C = P_PH_LEFT + 2
+P_PH_S = P_PH_C + 2 * MAX_WAVES
+NP = P_PH_S + 2 * MAX_WAVES
 #: gravity of the deep-water dispersion relation k = w^2 / g (m/s^2)
 G_WAVE = 9.80665

@@ -20,7 +20,7 @@ from numba import njit, prange
 
 from ..config import Config
 from ..core.streams import normal
-from ..plant.environment import deck_slope_p, platform_height_p
+from ..plant.environment import deck_plane_now, deck_slope_p
 
 __all__ = ["DeckLinkSensor", "deck_angles", "deck_state", "LINK_STREAM"]
 
@@ -41,12 +41,13 @@ def deck_angles(params: np.ndarray, t: float, out: np.ndarray) -> None:
 @njit(cache=True, parallel=True)
 def deck_state(params: np.ndarray, t: float, out: np.ndarray) -> None:
     """:func:`deck_angles` into ``out[:, :2]`` and the deck's heave (m, up) into
-    ``out[:, 2]``."""
+    ``out[:, 2]``: from the deck's plane, whose slopes are :func:`deck_slope_p`'s, with the
+    angles the plant carried to ``t`` where it did (:func:`deck_plane_now`)."""
     for k in prange(params.shape[0]):
-        gn, ge, _, _ = deck_slope_p(t, params[k])
+        height, gn, ge = deck_plane_now(t, params[k])
         out[k, 0] = math.atan(gn)
         out[k, 1] = math.atan(ge)
-        out[k, 2] = platform_height_p(t, params[k])
+        out[k, 2] = height
 
 
 @njit(cache=True)

@@ -36,7 +36,7 @@ from ..core.streams import normal, normal_at, stream_key
 from ..plant.dynamics import specific_force_on
 from ..plant.environment import (
     NO_PLANE,
-    deck_plane_p,
+    deck_plane_now,
     density_at,
     ned_velocity_p,
     over_deck_p,
@@ -150,7 +150,7 @@ def _mag_baro_errors(
     """The heading error near the deck (rad) and the barometer's error (m): the pressure rise
     of the rotor downwash in ground effect and the airflow's dynamic pressure, both reading
     the height low (:class:`buoyland.config.SensorFaults`). ``plane``: the deck's of time
-    ``t`` (:func:`buoyland.plant.environment.deck_plane_p`), or NO_PLANE away from it."""
+    ``t`` (:func:`buoyland.plant.environment.deck_plane_now`), or NO_PLANE away from it."""
     h = -s[2]
     surface, over_deck = surface_from(t, s[0], s[1], p, plane)
     above = max(h - surface, 0.0)
@@ -234,8 +234,9 @@ def measure_batch(
         base = step * 16
         xd = work[n, 0]
         # over the deck, its plane at t once for the specific force, the faults and the camera
+        # (from the angles the plant carried to t)
         near = over_deck_p(s[0], s[1], params[n])
-        plane = deck_plane_p(t, params[n]) if near else NO_PLANE
+        plane = deck_plane_now(t, params[n]) if near else NO_PLANE
         specific_force_on(s, u_m[n], params[n], t, xd, imu[n, :3], plane)
         # lever arm, Eq. 3-41/3-42: omega x (omega x D) + omega_dot x D
         dx, dy, dz = c[SP_LEVER], c[SP_LEVER + 1], c[SP_LEVER + 2]
@@ -250,9 +251,7 @@ def measure_batch(
         for i in range(3):  # Eq. 3-44, 3-46
             imu[n, i] += c[SP_ACC_B + i] + c[SP_ACC_S] * normal_at(key[0 + i], base + i)
             rate = s[9 + i] if c[SP_FAULTS] == 0.0 else imu[n, 3 + i]
-            imu[n, 3 + i] = (
-                rate + c[SP_GYR_B + i] + c[SP_GYR_S] * normal_at(key[3 + i], base + i)
-            )
+            imu[n, 3 + i] = rate + c[SP_GYR_B + i] + c[SP_GYR_S] * normal_at(key[3 + i], base + i)
         mag[n] = s[8] + c[SP_MAG_S] * normal_at(key[6], base)  # Eq. 3-48
         baro[n] = -s[2] + c[SP_BARO_B] + c[SP_BARO_S] * normal_at(key[7], base)  # Eq. 3-49
         if c[SP_FAULTS] != 0.0:

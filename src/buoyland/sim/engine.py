@@ -33,7 +33,7 @@ from ..control.base import NR
 from ..core.threads import ThreadGovernor
 from ..plant.dynamics import CONTACT, FLYING, ideal_imu_batch, step_batch, track_peak_tilt
 from ..plant.environment import platform_height
-from ..plant.layout import NX, P_CONTACT, P_TURB
+from ..plant.layout import NX, P_TURB
 from ..plant.turbulence import NT, gust_step
 
 __all__ = [
@@ -216,9 +216,9 @@ def run_batch(
     if params.shape[0] != n:
         raise ValueError("params and x0 must have one row per vehicle")
     turbulent = bool(np.any(params[:, P_TURB] != 0.0))
-    if turbulent or np.any(params[:, P_CONTACT] != 0.0):
-        # the gust and contact columns change during the run: the caller's rows stay as given
-        params = np.array(params, dtype=float, copy=True)
+    # the gust and contact columns and the deck's carried angles change during the run: the
+    # caller's rows stay as given
+    params = np.array(params, dtype=float, copy=True)
     turb_state = np.zeros((n, NT))
     estimator = estimator or PerfectState()
     t_end = scenario.t_end if t_end is None else t_end
