@@ -101,6 +101,34 @@ def test_batched_closed_loop_equals_one_at_a_time():
     assert not np.allclose(batch.state[:, 0], batch.state[:, 1])
 
 
+def test_a_run_holds_blas_to_one_thread_and_gives_its_threads_back():
+    """The deck filters' BLAS calls are small, and BLAS's own threads spinning beside
+    numba's made a sea-world chunk flown in one process 2.4-2.7x slower: while a run flies,
+    every BLAS library the process has loaded runs one thread, and afterwards the count it
+    had before is back."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    seen: list[list[int]] = []
+
+    class Watching(Preliminary):
+        def references(self, t, xh, out):
+            if not seen:
+                seen.append([i["num_threads"] for i in threadpool_info()
+                             if i["user_api"] == "blas"])  # fmt: skip
+            return super().references(t, xh, out)
+
+    scen = dataclasses.replace(Watching(), t_end=0.05)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+        run_batch(pack_plant_params(Config()), scen.initial_states(Config(), 1),
+                  LinearController(Config(), 1), NonlinearAllocation.from_config(Config(), 1),
+                  scen, 0.01, 1)  # fmt: skip
+        after = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    assert before and all(n == 2 for n in before)
+    assert seen == [[1] * len(before)]
+    assert after == before
+
+
 def test_mass_uncertainty_gives_steady_sink_rate_error():
     """Section 8-5-1: without integral action a heavier plant (epsilon 1.25) sinks faster than
     commanded, by the thrust deficit over K_w: dw = (m - m0) g / |K_w| = 0.125 * 9.81 / 2.5

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..control.base import NR
 from ..core.threads import ThreadGovernor
@@ -275,6 +276,10 @@ def run_batch(
     k = 0
     reported = 0
     governor = ThreadGovernor()  # fewer threads while other processes hold cores
+    # the deck filters' small BLAS calls (solves of 91 unknowns, 20-row products) on one
+    # thread: BLAS's own threads, spinning beside numba's, made a sea-world chunk flown in
+    # this process 2.4-2.7x slower (campaign workers have one already)
+    blas = threadpool_limits(limits=1, user_api="blas")
     try:
         while k < steps:
             governor.check()
@@ -317,6 +322,7 @@ def run_batch(
                 break
     finally:
         governor.close()
+        blas.restore_original_limits()
     if gated and not ended.all():
         snapshot(~ended)
     if logs:
