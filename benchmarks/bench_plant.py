@@ -120,7 +120,7 @@ def rk4_split(params: np.ndarray, x0: np.ndarray, reps: int = 200) -> None:
     ws = np.zeros((n // BLOCK, W_ROWS * BLOCK))
     for b in range(n // BLOCK):
         rows = np.arange(b * BLOCK, (b + 1) * BLOCK)
-        _load_block(ws[b], x, u, params, rows, BLOCK, 100.0)
+        _load_block(ws[b], x, u, params, rows, BLOCK)
     runs = {
         "one vehicle at a time": lambda r: _one_at_a_time(x, u, params, h, r),
         "vehicles innermost, blocks of 64": lambda r: _blocks(ws, params, h, r),

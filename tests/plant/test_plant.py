@@ -548,7 +548,7 @@ def test_rk4_with_the_vehicles_innermost_is_the_scalar_one_to_the_bit(sea):
     assert 10 < near.sum() < 54  # both kinds in the block
     want = np.zeros((BLOCK, NX))
     w = np.zeros(W_ROWS * BLOCK)
-    _load_block(w, x, u, params, np.arange(BLOCK), BLOCK, t)
+    _load_block(w, x, u, params, np.arange(BLOCK), BLOCK)
     for n in range(BLOCK):
         planes = _stage_planes(t, h, params[n], near[n])
         if near[n]:

@@ -894,7 +894,6 @@ def _rk4_block(
 @njit(cache=True)
 def _load_block(
     w: np.ndarray, x: np.ndarray, u_m: np.ndarray, params: np.ndarray, idx: np.ndarray, m: int,
-    t0: float,
 ) -> None:  # fmt: skip
     """Gather the vehicles ``idx[:m]`` into a block's scratch ``w``: their states (rows
     :data:`W_X`), motor inputs, parameters and whether each is over the deck (its planes are
@@ -937,7 +936,7 @@ def _step_block(
     if m == 0:
         return
     w = np.empty(W_ROWS * b)
-    _load_block(w, x, u_m, params, idx, m, t0)
+    _load_block(w, x, u_m, params, idx, m)
     gusts = False
     for j in range(m):
         gusts = gusts or params[idx[j], P_TURB] != 0.0

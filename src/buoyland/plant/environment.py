@@ -282,8 +282,8 @@ def deck_plane_p(t: float, p: np.ndarray) -> tuple[float, float, float]:
 
 #: RK4 steps that take a component's angle carried by rotations from the last step's end
 #: (:func:`deck_planes_p`) before one evaluates it afresh: each rotation rounds its cosine
-#: and sine by about one unit in the last place, so that a carried angle's stay within a few
-#: hundred units, 4e-14 (``tests/plant/test_world.py``)
+#: and sine by about one unit in the last place, so that the carried ones stay within a few
+#: hundred units of the evaluated ones, 4e-14 (``tests/plant/test_world.py``)
 PHASE_CARRY = 100
 #: how near (s, relative to 1 + |t|) a time must be to a slot's to take its carried angles: the
 #: rounding between a step's end and the next step's start, not a different time
